@@ -1,0 +1,60 @@
+//! The seed paper's motor-boat model in a water-current field.
+//!
+//! Everything here follows `spec/MODEL.md`: the state is
+//! `[x, y, theta, vx, vy, omega]` (world-frame velocities, heading measured
+//! from +y toward +x), the input is `[F, delta]` (thrust at the stern and its
+//! angle from the heading). The one idea this crate rests on: the planner
+//! evaluates the model and its Jacobians `N` times per iteration, so
+//! [`model::dynamics_and_jacobians`] computes `f`, `df/dx` and `df/du` in one
+//! allocation-free pass from hand-derived formulas, which the property tests
+//! check against central differences.
+//!
+//! The crate knows physics and nothing of optimization: [`params`] holds the
+//! boat, [`current`] the water, [`model`] the continuous dynamics,
+//! [`discrete`] the transcriptions (forward and backward Euler, RK4) and
+//! [`simulate`] the fixed-step and adaptive integrators.
+#![warn(missing_docs)]
+
+pub mod current;
+pub mod discrete;
+pub mod error;
+pub mod model;
+pub mod params;
+pub mod simulate;
+
+pub use current::{CurrentField, GridField, Interpolation};
+pub use error::ModelError;
+pub use model::{dynamics, dynamics_and_jacobians, Control, InputJacobian, State, StateJacobian};
+pub use params::BoatParams;
+
+/// Number of state components `[x, y, theta, vx, vy, omega]`.
+pub const NX: usize = 6;
+/// Number of input components `[F, delta]`.
+pub const NU: usize = 2;
+
+/// Check that a value is finite, naming the field when it is not.
+pub fn check_finite(field: &str, value: f64) -> Result<(), ModelError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ModelError::invalid(field, value, "must be finite"))
+    }
+}
+
+/// Check that a value is finite and strictly positive, naming the field when it is not.
+pub fn check_positive(field: &str, value: f64) -> Result<(), ModelError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::invalid(field, value, "must be finite and > 0"))
+    }
+}
+
+/// Check that a value is finite and not negative, naming the field when it is not.
+pub fn check_nonnegative(field: &str, value: f64) -> Result<(), ModelError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::invalid(field, value, "must be finite and >= 0"))
+    }
+}

@@ -1,0 +1,205 @@
+//! Rolling an input sequence forward: fixed-step RK4 and adaptive Dormand-Prince 5(4).
+//!
+//! Inputs are held constant over each interval of length `dt` (zero-order
+//! hold). Both integrators restart at every interval boundary, where the
+//! input jumps, and report the state at each boundary.
+
+use crate::{
+    check_positive, current::CurrentField, discrete::rk4_step, model::dynamics, params::BoatParams,
+    Control, ModelError, State,
+};
+
+/// A simulated trajectory: `states[k]` at `times[k] = k dt`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Times of the states, seconds.
+    pub times: Vec<f64>,
+    /// States at those times.
+    pub states: Vec<State>,
+}
+
+/// The integrator of a simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integrator {
+    /// Fixed-step classic RK4 with `substeps` steps per input interval (>= 1).
+    Rk4 {
+        /// Steps per input interval.
+        substeps: usize,
+    },
+    /// Adaptive Dormand-Prince 5(4) with error control.
+    Dopri5 {
+        /// Relative tolerance, > 0.
+        rtol: f64,
+        /// Absolute tolerance, > 0.
+        atol: f64,
+    },
+}
+
+impl Default for Integrator {
+    fn default() -> Self {
+        Integrator::Rk4 { substeps: 10 }
+    }
+}
+
+/// Roll `inputs` forward from `start` with steps of `dt`; returns `inputs.len() + 1` states.
+pub fn simulate(
+    p: &BoatParams,
+    current: &CurrentField,
+    start: &State,
+    inputs: &[Control],
+    dt: f64,
+    integrator: Integrator,
+) -> Result<Trajectory, ModelError> {
+    p.validate().map_err(|e| e.within("boat"))?;
+    current.validate()?;
+    check_positive("dt", dt)?;
+    for (i, v) in start.iter().enumerate() {
+        crate::check_finite(&format!("start[{i}]"), *v)?;
+    }
+    for (k, u) in inputs.iter().enumerate() {
+        for (i, v) in u.iter().enumerate() {
+            crate::check_finite(&format!("inputs[{k}][{i}]"), *v)?;
+        }
+    }
+    let mut times = Vec::with_capacity(inputs.len() + 1);
+    let mut states = Vec::with_capacity(inputs.len() + 1);
+    let mut x = *start;
+    times.push(0.0);
+    states.push(x);
+    for (k, u) in inputs.iter().enumerate() {
+        let t0 = k as f64 * dt;
+        x = match integrator {
+            Integrator::Rk4 { substeps } => {
+                if substeps == 0 {
+                    return Err(ModelError::invalid("substeps", substeps, "must be >= 1"));
+                }
+                let h = dt / substeps as f64;
+                let mut y = x;
+                for i in 0..substeps {
+                    y = rk4_step(p, current, &y, u, t0 + i as f64 * h, h);
+                }
+                y
+            }
+            Integrator::Dopri5 { rtol, atol } => {
+                check_positive("rtol", rtol)?;
+                check_positive("atol", atol)?;
+                dopri5_interval(p, current, &x, u, t0, dt, rtol, atol)?
+            }
+        };
+        times.push((k + 1) as f64 * dt);
+        states.push(x);
+    }
+    Ok(Trajectory { times, states })
+}
+
+// Dormand & Prince (1980) coefficients, as in Hairer, Norsett & Wanner, Table 5.2.
+const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+const B5: [f64; 7] = [
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+    0.0,
+];
+const B4: [f64; 7] = [
+    5179.0 / 57600.0,
+    0.0,
+    7571.0 / 16695.0,
+    393.0 / 640.0,
+    -92097.0 / 339200.0,
+    187.0 / 2100.0,
+    1.0 / 40.0,
+];
+
+/// Integrate one input interval `[t0, t0 + dt]` adaptively.
+#[allow(clippy::too_many_arguments)]
+fn dopri5_interval(
+    p: &BoatParams,
+    cur: &CurrentField,
+    x0: &State,
+    u: &Control,
+    t0: f64,
+    dt: f64,
+    rtol: f64,
+    atol: f64,
+) -> Result<State, ModelError> {
+    const MAX_STEPS: usize = 100_000;
+    let t_end = t0 + dt;
+    let mut t = t0;
+    let mut y = *x0;
+    let mut h = dt.min(0.1);
+    let mut steps = 0;
+    while t < t_end {
+        steps += 1;
+        if steps > MAX_STEPS {
+            return Err(ModelError::invalid(
+                "rtol",
+                rtol,
+                "Dormand-Prince needed more than 100000 steps in one interval",
+            ));
+        }
+        let h_step = h.min(t_end - t);
+        let mut k = [State::zeros(); 7];
+        for i in 0..7 {
+            let mut yi = y;
+            for (j, kj) in k.iter().enumerate().take(i) {
+                yi += kj * (A[i][j] * h_step);
+            }
+            k[i] = dynamics(p, cur, &yi, u, t + C[i] * h_step);
+        }
+        let mut y5 = y;
+        let mut y4 = y;
+        for i in 0..7 {
+            y5 += k[i] * (B5[i] * h_step);
+            y4 += k[i] * (B4[i] * h_step);
+        }
+        let mut err: f64 = 0.0;
+        for i in 0..6 {
+            let sc = atol + rtol * y[i].abs().max(y5[i].abs());
+            err = err.max(((y5[i] - y4[i]) / sc).abs());
+        }
+        if !err.is_finite() {
+            h = h_step * 0.1;
+            continue;
+        }
+        if err <= 1.0 {
+            t += h_step;
+            y = y5;
+        }
+        let factor = if err > 0.0 { 0.9 * err.powf(-0.2) } else { 5.0 };
+        h = h_step * factor.clamp(0.2, 5.0);
+    }
+    Ok(y)
+}

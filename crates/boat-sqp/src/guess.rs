@@ -1,0 +1,440 @@
+//! Initial trajectories for the SCP: the paper's straight line and an
+//! obstacle-aware shortest path around the inflated static obstacles.
+//!
+//! The obstacle-aware guess searches a grid (A*, 8-connected) around the
+//! obstacles inflated by the hull's half width and the clearance, shortens
+//! the path by line of sight, times it along the horizon with a smooth speed
+//! profile, and estimates the inputs by inverting the dynamics (the thrust
+//! that produces each step's acceleration against the drag).
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::f64::consts::PI;
+
+use boat_dynamics::{dynamics, Control, State};
+
+use crate::geometry::{signed_distance, Collider, Pose, Shape};
+use crate::scenario::Problem;
+
+/// A trajectory: `N + 1` states and `N` inputs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Guess {
+    /// States.
+    pub states: Vec<State>,
+    /// Inputs.
+    pub inputs: Vec<Control>,
+}
+
+fn wrap(a: f64) -> f64 {
+    let mut a = (a + PI) % (2.0 * PI);
+    if a < 0.0 {
+        a += 2.0 * PI;
+    }
+    a - PI
+}
+
+/// Goal position, with free components taken from the start.
+fn goal_xy(p: &Problem) -> (f64, f64) {
+    let g = &p.scenario.goal;
+    (g[0].unwrap_or(p.start[0]), g[1].unwrap_or(p.start[1]))
+}
+
+/// Heading that points from `a` to `b` (from +y toward +x).
+fn heading(a: (f64, f64), b: (f64, f64)) -> f64 {
+    (b.0 - a.0).atan2(b.1 - a.1)
+}
+
+/// The paper's guess (Sec. IV-A): straight line, constant heading toward the
+/// goal, constant velocity, zero thrust, thrust angle turning over the first
+/// and last 10 steps.
+pub fn straight_line(p: &Problem) -> Guess {
+    let n = p.steps();
+    let dt = p.dt();
+    let s = p.start;
+    let g = goal_xy(p);
+    let head = {
+        let h = heading((s[0], s[1]), g);
+        // the branch nearest the start heading
+        s[2] + wrap(h - s[2])
+    };
+    let t_total = n as f64 * dt;
+    let (vx, vy) = ((g.0 - s[0]) / t_total, (g.1 - s[1]) / t_total);
+    let mut states = Vec::with_capacity(n + 1);
+    for k in 0..=n {
+        let a = k as f64 / n as f64;
+        states.push(State::from([
+            s[0] + a * (g.0 - s[0]),
+            s[1] + a * (g.1 - s[1]),
+            head,
+            vx,
+            vy,
+            0.0,
+        ]));
+    }
+    states[0] = s;
+    apply_goal(p, &mut states[n]);
+    let lim = p.scenario.limits.thrust_angle;
+    let turn_in = (-(head - s[2])).clamp(-lim, lim);
+    let goal_head = p.scenario.goal[2].unwrap_or(head);
+    let turn_out = (-(goal_head - head)).clamp(-lim, lim);
+    let inputs = (0..n)
+        .map(|k| {
+            let delta = if k < 10 {
+                turn_in
+            } else if k + 10 >= n {
+                turn_out
+            } else {
+                0.0
+            };
+            Control::new(0.0, delta)
+        })
+        .collect();
+    Guess { states, inputs }
+}
+
+fn apply_goal(p: &Problem, x: &mut State) {
+    for i in 0..6 {
+        if let Some(g) = p.scenario.goal[i] {
+            x[i] = g;
+        }
+    }
+}
+
+#[derive(Copy, Clone, PartialEq)]
+struct Node {
+    f: f64,
+    idx: usize,
+}
+impl Eq for Node {}
+impl Ord for Node {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.f.partial_cmp(&self.f)
+            .unwrap_or(Ordering::Equal)
+            .then(o.idx.cmp(&self.idx))
+    }
+}
+impl PartialOrd for Node {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// Occupancy grid of the inflated static obstacles.
+struct Grid {
+    x0: f64,
+    y0: f64,
+    h: f64,
+    nx: usize,
+    ny: usize,
+    blocked: Vec<bool>,
+}
+
+impl Grid {
+    fn cell(&self, x: f64, y: f64) -> (usize, usize) {
+        let i = ((x - self.x0) / self.h)
+            .round()
+            .clamp(0.0, (self.nx - 1) as f64) as usize;
+        let j = ((y - self.y0) / self.h)
+            .round()
+            .clamp(0.0, (self.ny - 1) as f64) as usize;
+        (i, j)
+    }
+    fn center(&self, i: usize, j: usize) -> (f64, f64) {
+        (self.x0 + i as f64 * self.h, self.y0 + j as f64 * self.h)
+    }
+    fn is_blocked(&self, x: f64, y: f64) -> bool {
+        let (i, j) = self.cell(x, y);
+        self.blocked[j * self.nx + i]
+    }
+    fn segment_clear(&self, a: (f64, f64), b: (f64, f64)) -> bool {
+        let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+        let m = (len / (0.5 * self.h)).ceil().max(1.0) as usize;
+        (0..=m).all(|i| {
+            let s = i as f64 / m as f64;
+            !self.is_blocked(a.0 + s * (b.0 - a.0), a.1 + s * (b.1 - a.1))
+        })
+    }
+}
+
+/// Half the hull's width across the body (the clearance a bow-first boat needs sideways).
+fn half_width(shape: &Shape) -> f64 {
+    match shape {
+        Shape::Disc { radius } => *radius,
+        Shape::Rectangle { half_extents } => half_extents[0],
+        Shape::Polygon { points } => {
+            let lo = points.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+            let hi = points
+                .iter()
+                .map(|p| p[0])
+                .fold(f64::NEG_INFINITY, f64::max);
+            0.5 * (hi - lo)
+        }
+    }
+}
+
+/// A shortest path around the inflated static obstacles (start to goal), or
+/// `None` when there are none in the way or no path exists.
+pub fn shortest_path(p: &Problem) -> Option<Vec<(f64, f64)>> {
+    let s = (p.start[0], p.start[1]);
+    let g = goal_xy(p);
+    let statics: Vec<_> = p.obstacles.iter().filter(|o| !o.is_moving()).collect();
+    if statics.is_empty() {
+        return None;
+    }
+    let inflate = half_width(&p.hull_shape) + p.scenario.clearance + 0.5;
+    let (mut xmin, mut xmax) = (s.0.min(g.0), s.0.max(g.0));
+    let (mut ymin, mut ymax) = (s.1.min(g.1), s.1.max(g.1));
+    for o in &statics {
+        xmin = xmin.min(o.pose0.x - o.radius);
+        xmax = xmax.max(o.pose0.x + o.radius);
+        ymin = ymin.min(o.pose0.y - o.radius);
+        ymax = ymax.max(o.pose0.y + o.radius);
+    }
+    let pad = 20.0 + inflate;
+    let (x0, y0) = (xmin - pad, ymin - pad);
+    let extent = (xmax - xmin + 2.0 * pad).max(ymax - ymin + 2.0 * pad);
+    let h = (extent / 250.0).max(0.25);
+    let nx = ((xmax - xmin + 2.0 * pad) / h).ceil() as usize + 1;
+    let ny = ((ymax - ymin + 2.0 * pad) / h).ceil() as usize + 1;
+    let mut grid = Grid {
+        x0,
+        y0,
+        h,
+        nx,
+        ny,
+        blocked: vec![false; nx * ny],
+    };
+    let probe = Collider::new(&Shape::Disc { radius: inflate }).ok()?;
+    for o in &statics {
+        let (ilo, jlo) = grid.cell(
+            o.pose0.x - o.radius - inflate,
+            o.pose0.y - o.radius - inflate,
+        );
+        let (ihi, jhi) = grid.cell(
+            o.pose0.x + o.radius + inflate,
+            o.pose0.y + o.radius + inflate,
+        );
+        for j in jlo..=jhi {
+            for i in ilo..=ihi {
+                let c = grid.center(i, j);
+                let pose = Pose {
+                    x: c.0,
+                    y: c.1,
+                    theta: 0.0,
+                };
+                if signed_distance(&probe, pose, &o.collider, o.pose0).distance < 0.0 {
+                    grid.blocked[j * nx + i] = true;
+                }
+            }
+        }
+    }
+    if grid.segment_clear(s, g) {
+        return None;
+    }
+    // The start may overlap an inflated obstacle (a boat leaving a berth): free its cell.
+    let (si, sj) = grid.cell(s.0, s.1);
+    let (gi, gj) = grid.cell(g.0, g.1);
+    grid.blocked[sj * nx + si] = false;
+    grid.blocked[gj * nx + gi] = false;
+    let start = sj * nx + si;
+    let goal = gj * nx + gi;
+    let hdist = |idx: usize| {
+        let (i, j) = (idx % nx, idx / nx);
+        let (dx, dy) = ((i as f64 - gi as f64).abs(), (j as f64 - gj as f64).abs());
+        h * (dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy))
+    };
+    let mut cost = vec![f64::INFINITY; nx * ny];
+    let mut parent = vec![usize::MAX; nx * ny];
+    let mut open = BinaryHeap::new();
+    cost[start] = 0.0;
+    open.push(Node {
+        f: hdist(start),
+        idx: start,
+    });
+    while let Some(Node { idx, .. }) = open.pop() {
+        if idx == goal {
+            break;
+        }
+        let (i, j) = ((idx % nx) as isize, (idx / nx) as isize);
+        for (di, dj) in [
+            (-1, 0),
+            (1, 0),
+            (0, -1),
+            (0, 1),
+            (-1, -1),
+            (-1, 1),
+            (1, -1),
+            (1, 1),
+        ] {
+            let (ni, nj) = (i + di, j + dj);
+            if ni < 0 || nj < 0 || ni >= nx as isize || nj >= ny as isize {
+                continue;
+            }
+            let nidx = nj as usize * nx + ni as usize;
+            if grid.blocked[nidx] {
+                continue;
+            }
+            let step = if di != 0 && dj != 0 {
+                h * std::f64::consts::SQRT_2
+            } else {
+                h
+            };
+            let c = cost[idx] + step;
+            if c < cost[nidx] {
+                cost[nidx] = c;
+                parent[nidx] = idx;
+                open.push(Node {
+                    f: c + hdist(nidx),
+                    idx: nidx,
+                });
+            }
+        }
+    }
+    if parent[goal] == usize::MAX {
+        return None;
+    }
+    let mut cells = vec![goal];
+    while let Some(&last) = cells.last() {
+        if last == start {
+            break;
+        }
+        cells.push(parent[last]);
+    }
+    cells.reverse();
+    let mut pts: Vec<(f64, f64)> = cells.iter().map(|&c| grid.center(c % nx, c / nx)).collect();
+    pts[0] = s;
+    let last = pts.len() - 1;
+    pts[last] = g;
+    // line-of-sight shortening
+    let mut out = vec![pts[0]];
+    let mut i = 0;
+    while i < last {
+        let mut j = last;
+        while j > i + 1 && !grid.segment_clear(pts[i], pts[j]) {
+            j -= 1;
+        }
+        out.push(pts[j]);
+        i = j;
+    }
+    Some(out)
+}
+
+/// The obstacle-aware guess: the shortest path timed along the horizon, or
+/// the straight line with estimated inputs when nothing is in the way.
+pub fn obstacle_aware(p: &Problem) -> Guess {
+    let s = (p.start[0], p.start[1]);
+    let path = shortest_path(p).unwrap_or_else(|| vec![s, goal_xy(p)]);
+    timed_path(p, &path)
+}
+
+/// Time a polyline along the horizon: a cubic speed profile from the start's
+/// speed to rest, headings along the path, inputs by inverse dynamics.
+pub fn timed_path(p: &Problem, path: &[(f64, f64)]) -> Guess {
+    let n = p.steps();
+    let dt = p.dt();
+    let t_total = n as f64 * dt;
+    let mut cum = vec![0.0];
+    for w in path.windows(2) {
+        let d = ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt();
+        cum.push(cum.last().copied().unwrap_or(0.0) + d);
+    }
+    let length = cum.last().copied().unwrap_or(0.0);
+    let at = |d: f64| -> ((f64, f64), f64) {
+        if path.len() < 2 || length <= 0.0 {
+            return (path[0], p.start[2]);
+        }
+        let d = d.clamp(0.0, length);
+        let mut seg = 0;
+        while seg + 2 < cum.len() && cum[seg + 1] < d {
+            seg += 1;
+        }
+        let (a, b) = (path[seg], path[seg + 1]);
+        let span = (cum[seg + 1] - cum[seg]).max(1e-12);
+        let u = (d - cum[seg]) / span;
+        (
+            (a.0 + u * (b.0 - a.0), a.1 + u * (b.1 - a.1)),
+            heading(a, b),
+        )
+    };
+    // speed along the path: start speed projected on the first leg, rest at the end
+    let first_head = at(0.0).1;
+    let v0 = (p.start[3] * first_head.sin() + p.start[4] * first_head.cos()).max(0.0);
+    // cubic Hermite s(tau) with s(0)=0, s(1)=L, s'(0)=v0 T, s'(1)=0, made monotone
+    let profile = |tau: f64| -> f64 {
+        let (t2, t3) = (tau * tau, tau * tau * tau);
+        let h10 = t3 - 2.0 * t2 + tau;
+        let h01 = -2.0 * t3 + 3.0 * t2;
+        (h01 * length + h10 * v0 * t_total).clamp(0.0, length)
+    };
+    let mut states = Vec::with_capacity(n + 1);
+    let mut prev_head = p.start[2];
+    let mut prev_d: f64 = 0.0;
+    for k in 0..=n {
+        let tau = k as f64 / n as f64;
+        let d = profile(tau).max(prev_d);
+        prev_d = d;
+        let (pos, h) = at(d);
+        let h = prev_head + wrap(h - prev_head);
+        prev_head = h;
+        states.push(State::from([pos.0, pos.1, h, 0.0, 0.0, 0.0]));
+    }
+    // blend the heading from the start's and into the goal's over 10 knots
+    let blend = 10.min(n / 3).max(1);
+    // the goal heading is absolute (no wrapping): the guess must end on it
+    let goal_head = p.scenario.goal[2];
+    for k in 0..=n {
+        let mut th = states[k][2];
+        if k < blend {
+            let a = k as f64 / blend as f64;
+            th = p.start[2] + a * (th - p.start[2]);
+        }
+        if let Some(gh) = goal_head {
+            if k + blend > n {
+                let a = (k + blend - n) as f64 / blend as f64;
+                th = th + a * (gh - th);
+            }
+        }
+        states[k][2] = th;
+    }
+    // velocities by differences of the positions
+    for k in 0..n {
+        let (a, b) = (states[k], states[k + 1]);
+        states[k][3] = (b[0] - a[0]) / dt;
+        states[k][4] = (b[1] - a[1]) / dt;
+        states[k][5] = (b[2] - a[2]) / dt;
+    }
+    states[0] = p.start;
+    apply_goal(p, &mut states[n]);
+    let inputs = inverse_inputs(p, &states);
+    Guess { states, inputs }
+}
+
+/// Inputs that best produce each step's velocity change against the drag,
+/// clipped to the limits.
+pub fn inverse_inputs(p: &Problem, states: &[State]) -> Vec<Control> {
+    let sc = &p.scenario;
+    let dt = p.dt();
+    let lim = sc.limits;
+    (0..states.len() - 1)
+        .map(|k| {
+            let x = &states[k];
+            let drift = dynamics(&sc.boat, &sc.current, x, &Control::zeros(), k as f64 * dt);
+            let ax = (states[k + 1][3] - x[3]) / dt - drift[3];
+            let ay = (states[k + 1][4] - x[4]) / dt - drift[4];
+            let (fx, fy) = (sc.boat.mass * ax, sc.boat.mass * ay);
+            let mut force = (fx * fx + fy * fy).sqrt();
+            if force < 1e-9 {
+                return Control::zeros();
+            }
+            let mut delta = wrap(fx.atan2(fy) - x[2]);
+            if delta.abs() > PI / 2.0 {
+                force = -force;
+                delta = wrap(delta + PI);
+            }
+            Control::new(
+                force.clamp(-lim.thrust, lim.thrust),
+                delta.clamp(-lim.thrust_angle, lim.thrust_angle),
+            )
+        })
+        .collect()
+}

@@ -1,0 +1,132 @@
+//! The solver's result in the format of `SCENARIO.md`, with its history and diagnosis.
+
+use serde::{Deserialize, Serialize};
+
+/// Why a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolveStatus {
+    /// Feasible to tolerance and stationary: a solution.
+    Converged,
+    /// The penalty found a minimum-violation point that still violates
+    /// constraints: see the diagnosis.
+    Infeasible,
+    /// The iteration limit ended the solve.
+    MaxIterations,
+    /// The time limit ended the solve.
+    TimeLimit,
+    /// A subproblem failed numerically and no progress was possible.
+    NumericalError,
+}
+
+impl SolveStatus {
+    /// The snake_case name used in result files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SolveStatus::Converged => "converged",
+            SolveStatus::Infeasible => "infeasible",
+            SolveStatus::MaxIterations => "max_iterations",
+            SolveStatus::TimeLimit => "time_limit",
+            SolveStatus::NumericalError => "numerical_error",
+        }
+    }
+}
+
+/// Which kind of constraint a [`Violation`] concerns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ViolationKind {
+    /// A goal component (index = state component).
+    Goal,
+    /// An obstacle (index = obstacle index).
+    Obstacle,
+    /// The dynamics (index = state component).
+    Dynamics,
+    /// An input bound (index 0 thrust, 1 thrust angle).
+    Limit,
+}
+
+/// One constraint that the trajectory does not meet.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Violation {
+    /// Kind of constraint.
+    pub kind: ViolationKind,
+    /// Goal or state component, obstacle index, or input index.
+    pub index: usize,
+    /// First and last knot involved.
+    pub knots: [usize; 2],
+    /// Largest violation, in the constraint's units (m, rad, m/s, rad/s, N).
+    pub size: f64,
+    /// A sentence a user can act on.
+    pub message: String,
+}
+
+/// One SCP iteration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IterationRecord {
+    /// Iteration number, from 1.
+    pub iteration: usize,
+    /// Cost of the candidate.
+    pub cost: f64,
+    /// Largest dynamics defect of the candidate.
+    pub defect: f64,
+    /// Largest goal or clearance violation of the candidate.
+    pub violation: f64,
+    /// Trust-region weight used.
+    pub trust_weight: f64,
+    /// Penalty weight used.
+    pub penalty: f64,
+    /// Ratio of actual to predicted merit decrease.
+    pub ratio: f64,
+    /// Whether the candidate became the new reference.
+    pub accepted: bool,
+    /// Clarabel's status for the subproblem.
+    pub subproblem_status: String,
+    /// Subproblem solve time, seconds.
+    pub subproblem_time: f64,
+}
+
+/// What a solve returns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SolveResult {
+    /// Scenario name.
+    pub name: String,
+    /// Why the solve ended.
+    pub status: SolveStatus,
+    /// True only when the trajectory satisfies every constraint to tolerance.
+    pub success: bool,
+    /// One line for a person.
+    pub message: String,
+    /// Step length.
+    pub dt: f64,
+    /// Knot times.
+    pub times: Vec<f64>,
+    /// `N + 1` states.
+    pub states: Vec<[f64; 6]>,
+    /// `N` inputs `[F, delta]`.
+    pub inputs: Vec<[f64; 2]>,
+    /// SCP iterations used.
+    pub iterations: usize,
+    /// Wall-clock time of the solve, seconds.
+    pub solve_time: f64,
+    /// Cost of the returned trajectory (0 without cost terms).
+    pub cost: f64,
+    /// Largest absolute transcription residual over all knots and components.
+    pub max_defect: f64,
+    /// Smallest hull-to-obstacle distance over all knots (`None` without obstacles).
+    pub min_clearance: Option<f64>,
+    /// Smallest distance over the motion between knots, when checked.
+    #[serde(default)]
+    pub min_swept_clearance: Option<f64>,
+    /// Constraints that could not be met (empty on success).
+    pub diagnosis: Vec<Violation>,
+    /// Per-iteration record.
+    pub history: Vec<IterationRecord>,
+}
+
+impl SolveResult {
+    /// JSON text in the result format.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+}

@@ -1,0 +1,594 @@
+//! The scenario file of `SCENARIO.md`: the boat, the water, where to go,
+//! what to avoid and what to minimize.
+//!
+//! Parsing is strict (unknown keys are errors) and [`Scenario::validate`]
+//! checks every number, naming the field (`obstacles[2].radius`) and the value.
+
+use std::f64::consts::PI;
+
+use boat_dynamics::{
+    check_finite, check_nonnegative, check_positive, BoatParams, CurrentField, State,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::error::PlanError;
+use crate::geometry::{Collider, Pose, Shape};
+use crate::settings::SolverSettings;
+
+/// One planning problem.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Free text.
+    #[serde(default)]
+    pub name: String,
+    /// Boat parameters; missing ones take Table I values.
+    #[serde(default)]
+    pub boat: BoatParams,
+    /// Hull shape for clearance; default a disc of radius `width / 2`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hull: Option<Hull>,
+    /// The water-current field.
+    #[serde(default)]
+    pub current: CurrentField,
+    /// Start state `[x, y, theta, vx, vy, omega]`.
+    pub start: [f64; 6],
+    /// Goal state; `None` (JSON `null`) leaves a component free.
+    pub goal: [Option<f64>; 6],
+    /// `|x[N][i] - goal[i]| <= goal_tolerance[i]`.
+    #[serde(default)]
+    pub goal_tolerance: [f64; 6],
+    /// Number of steps and step length.
+    pub horizon: Horizon,
+    /// Input bounds.
+    #[serde(default)]
+    pub limits: Limits,
+    /// Static and moving obstacles.
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
+    /// Extra margin in metres between hull and every obstacle.
+    #[serde(default)]
+    pub clearance: f64,
+    /// Cost weights.
+    #[serde(default)]
+    pub costs: Costs,
+    /// Solver settings.
+    #[serde(default)]
+    pub solver: SolverSettings,
+}
+
+/// `steps` N (knots 0..=N) of length `dt`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Horizon {
+    /// Number of steps N (N + 1 knots), >= 1.
+    pub steps: usize,
+    /// Step length in seconds, > 0.
+    pub dt: f64,
+    /// Let the solver choose dt within bounds (not supported yet: rejected by validation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free_time: Option<FreeTime>,
+}
+
+/// Bounds on a solver-chosen step length.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreeTime {
+    /// Smallest dt.
+    pub min_dt: f64,
+    /// Largest dt.
+    pub max_dt: f64,
+}
+
+/// Symmetric input bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Limits {
+    /// `|F| <= thrust`, newtons.
+    pub thrust: f64,
+    /// `|delta| <= thrust_angle`, radians.
+    pub thrust_angle: f64,
+}
+
+impl Default for Limits {
+    /// The paper's limits: 10 kN and 2 pi / 5.
+    fn default() -> Self {
+        Limits {
+            thrust: 10000.0,
+            thrust_angle: 2.0 * PI / 5.0,
+        }
+    }
+}
+
+/// Cost weights; all zero is the paper's feasibility problem.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Costs {
+    /// Weight on `sum dt |F|`.
+    pub fuel: f64,
+    /// Weight on `sum dt (vx^2 + vy^2)`.
+    pub distance: f64,
+    /// Weight on total time (free time only; not supported yet).
+    pub time: f64,
+}
+
+impl Costs {
+    /// Whether any cost is switched on.
+    pub fn any(&self) -> bool {
+        self.fuel > 0.0 || self.distance > 0.0 || self.time > 0.0
+    }
+}
+
+/// Shape names of hulls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HullShape {
+    /// A disc of `radius`.
+    Disc,
+    /// A rectangle, `2 half_length x width` or `half_extents`.
+    Rectangle,
+    /// A convex polygon in the body frame.
+    Polygon,
+}
+
+/// The hull: a convex shape in the body frame (x starboard, y forward).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hull {
+    /// Which shape.
+    pub shape: HullShape,
+    /// Disc radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Rectangle `[across, along]` half extents; default `[width / 2, half_length]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_extents: Option<[f64; 2]>,
+    /// Polygon vertices in the body frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<[f64; 2]>>,
+}
+
+/// Shape names of obstacles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstacleShape {
+    /// `center`, `radius`.
+    Circle,
+    /// `center`, `half_extents`, `angle`.
+    Rectangle,
+    /// `points`, convex, world frame.
+    Polygon,
+}
+
+/// An obstacle, static or moving.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    /// Which shape.
+    pub shape: ObstacleShape,
+    /// Centre (circle, rectangle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f64; 2]>,
+    /// Radius (circle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Half extents across and along `angle` (rectangle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_extents: Option<[f64; 2]>,
+    /// Rotation like a heading (rectangle), radians.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle: Option<f64>,
+    /// Vertices in the world frame at t = 0 (polygon).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<[f64; 2]>>,
+    /// Constant velocity: position = initial + velocity * t.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 2]>,
+    /// Timed path `[[t, x, y], ...]` of the centre (piecewise linear, held at its ends).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<Vec<[f64; 3]>>,
+}
+
+/// An obstacle resolved for queries: its collider in a local frame and its motion.
+#[derive(Debug, Clone)]
+pub struct ResolvedObstacle {
+    /// Parry shape in the local frame.
+    pub collider: Collider,
+    /// Shape description in the local frame.
+    pub shape: Shape,
+    /// Pose of the local frame at t = 0.
+    pub pose0: Pose,
+    /// Velocity of the local frame, if moving at constant velocity.
+    pub velocity: Option<[f64; 2]>,
+    /// Timed path of the local frame origin, if given.
+    pub path: Option<Vec<[f64; 3]>>,
+    /// Bounding radius about the local origin.
+    pub radius: f64,
+}
+
+impl ResolvedObstacle {
+    /// Pose of the obstacle at time `t`.
+    pub fn pose_at(&self, t: f64) -> Pose {
+        if let Some(v) = self.velocity {
+            return Pose {
+                x: self.pose0.x + v[0] * t,
+                y: self.pose0.y + v[1] * t,
+                theta: self.pose0.theta,
+            };
+        }
+        if let Some(path) = &self.path {
+            let (x, y) = interpolate_path(path, t);
+            // the path moves the reference point: the polygon centroid or the centre
+            return Pose {
+                x,
+                y,
+                theta: self.pose0.theta,
+            };
+        }
+        self.pose0
+    }
+
+    /// Whether the obstacle moves.
+    pub fn is_moving(&self) -> bool {
+        self.velocity.is_some() || self.path.is_some()
+    }
+}
+
+fn interpolate_path(path: &[[f64; 3]], t: f64) -> (f64, f64) {
+    let first = path[0];
+    if t <= first[0] {
+        return (first[1], first[2]);
+    }
+    for w in path.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if t <= b[0] {
+            let span = b[0] - a[0];
+            let s = if span > 0.0 { (t - a[0]) / span } else { 1.0 };
+            return (a[1] + s * (b[1] - a[1]), a[2] + s * (b[2] - a[2]));
+        }
+    }
+    let last = path[path.len() - 1];
+    (last[1], last[2])
+}
+
+fn check_point(field: &str, p: [f64; 2]) -> Result<(), PlanError> {
+    check_finite(&format!("{field}[0]"), p[0])?;
+    check_finite(&format!("{field}[1]"), p[1])?;
+    Ok(())
+}
+
+fn need<T: Clone>(field: &str, v: &Option<T>, shape: &str) -> Result<T, PlanError> {
+    v.clone()
+        .ok_or_else(|| PlanError::invalid(field, "missing", &format!("required for shape {shape}")))
+}
+
+fn forbid<T>(field: &str, v: &Option<T>, shape: &str) -> Result<(), PlanError> {
+    if v.is_some() {
+        Err(PlanError::invalid(
+            field,
+            "given",
+            &format!("not a parameter of shape {shape}"),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+fn geometry_error(field: &str, e: crate::geometry::GeometryError) -> PlanError {
+    PlanError::invalid(field, "shape", &e.to_string())
+}
+
+impl Hull {
+    /// The hull shape in the body frame, validated.
+    pub fn resolve(&self, boat: &BoatParams) -> Result<Shape, PlanError> {
+        let shape = match self.shape {
+            HullShape::Disc => {
+                forbid("hull.half_extents", &self.half_extents, "disc")?;
+                forbid("hull.points", &self.points, "disc")?;
+                let r = need("hull.radius", &self.radius, "disc")?;
+                check_positive("hull.radius", r)?;
+                Shape::Disc { radius: r }
+            }
+            HullShape::Rectangle => {
+                forbid("hull.radius", &self.radius, "rectangle")?;
+                forbid("hull.points", &self.points, "rectangle")?;
+                let he = self
+                    .half_extents
+                    .unwrap_or([boat.width / 2.0, boat.half_length]);
+                check_positive("hull.half_extents[0]", he[0])?;
+                check_positive("hull.half_extents[1]", he[1])?;
+                Shape::Rectangle { half_extents: he }
+            }
+            HullShape::Polygon => {
+                forbid("hull.radius", &self.radius, "polygon")?;
+                forbid("hull.half_extents", &self.half_extents, "polygon")?;
+                let pts = need("hull.points", &self.points, "polygon")?;
+                for (i, p) in pts.iter().enumerate() {
+                    check_point(&format!("hull.points[{i}]"), *p)?;
+                }
+                Shape::Polygon { points: pts }
+            }
+        };
+        Collider::new(&shape).map_err(|e| geometry_error("hull", e))?;
+        Ok(shape)
+    }
+}
+
+impl Obstacle {
+    /// Validate and resolve into a collider in a local frame with its motion.
+    pub fn resolve(&self, index: usize) -> Result<ResolvedObstacle, PlanError> {
+        let f = |name: &str| format!("obstacles[{index}].{name}");
+        let (shape, pose0) = match self.shape {
+            ObstacleShape::Circle => {
+                forbid(&f("half_extents"), &self.half_extents, "circle")?;
+                forbid(&f("points"), &self.points, "circle")?;
+                forbid(&f("angle"), &self.angle, "circle")?;
+                let c = need(&f("center"), &self.center, "circle")?;
+                check_point(&f("center"), c)?;
+                let r = need(&f("radius"), &self.radius, "circle")?;
+                check_positive(&f("radius"), r)?;
+                (
+                    Shape::Disc { radius: r },
+                    Pose {
+                        x: c[0],
+                        y: c[1],
+                        theta: 0.0,
+                    },
+                )
+            }
+            ObstacleShape::Rectangle => {
+                forbid(&f("radius"), &self.radius, "rectangle")?;
+                forbid(&f("points"), &self.points, "rectangle")?;
+                let c = need(&f("center"), &self.center, "rectangle")?;
+                check_point(&f("center"), c)?;
+                let he = need(&f("half_extents"), &self.half_extents, "rectangle")?;
+                check_positive(&format!("{}[0]", f("half_extents")), he[0])?;
+                check_positive(&format!("{}[1]", f("half_extents")), he[1])?;
+                let angle = self.angle.unwrap_or(0.0);
+                check_finite(&f("angle"), angle)?;
+                (
+                    Shape::Rectangle { half_extents: he },
+                    Pose {
+                        x: c[0],
+                        y: c[1],
+                        theta: angle,
+                    },
+                )
+            }
+            ObstacleShape::Polygon => {
+                forbid(&f("radius"), &self.radius, "polygon")?;
+                forbid(&f("half_extents"), &self.half_extents, "polygon")?;
+                forbid(&f("center"), &self.center, "polygon")?;
+                forbid(&f("angle"), &self.angle, "polygon")?;
+                let pts = need(&f("points"), &self.points, "polygon")?;
+                for (i, p) in pts.iter().enumerate() {
+                    check_point(&format!("{}[{i}]", f("points")), *p)?;
+                }
+                // local frame at the vertex centroid, so that a `path` moves the centroid
+                let n = pts.len().max(1) as f64;
+                let cx = pts.iter().map(|p| p[0]).sum::<f64>() / n;
+                let cy = pts.iter().map(|p| p[1]).sum::<f64>() / n;
+                let local = pts.iter().map(|p| [p[0] - cx, p[1] - cy]).collect();
+                (
+                    Shape::Polygon { points: local },
+                    Pose {
+                        x: cx,
+                        y: cy,
+                        theta: 0.0,
+                    },
+                )
+            }
+        };
+        if self.velocity.is_some() && self.path.is_some() {
+            return Err(PlanError::invalid(
+                &f("path"),
+                "given",
+                "give either velocity or path, not both",
+            ));
+        }
+        if let Some(v) = self.velocity {
+            check_point(&f("velocity"), v)?;
+        }
+        if let Some(path) = &self.path {
+            if path.is_empty() {
+                return Err(PlanError::invalid(
+                    &f("path"),
+                    "[]",
+                    "needs at least one [t, x, y] entry",
+                ));
+            }
+            for (i, p) in path.iter().enumerate() {
+                for (j, v) in p.iter().enumerate() {
+                    check_finite(&format!("{}[{i}][{j}]", f("path")), *v)?;
+                }
+                if i > 0 && p[0] < path[i - 1][0] {
+                    return Err(PlanError::invalid(
+                        &format!("{}[{i}][0]", f("path")),
+                        p[0],
+                        "path times must not decrease",
+                    ));
+                }
+            }
+        }
+        let collider = Collider::new(&shape).map_err(|e| geometry_error(&f("points"), e))?;
+        let radius = collider.local_aabb_radius();
+        let mut resolved = ResolvedObstacle {
+            collider,
+            shape,
+            pose0,
+            velocity: self.velocity,
+            path: self.path.clone(),
+            radius,
+        };
+        if let Some(path) = &resolved.path {
+            // a path gives the reference point's position directly
+            let (x, y) = interpolate_path(path, 0.0);
+            resolved.pose0.x = x;
+            resolved.pose0.y = y;
+        }
+        Ok(resolved)
+    }
+}
+
+/// A validated scenario with everything resolved for the solver.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// The scenario as given.
+    pub scenario: Scenario,
+    /// Hull shape in the body frame.
+    pub hull_shape: Shape,
+    /// Hull collider.
+    pub hull: Collider,
+    /// Bounding radius of the hull about the centre of mass.
+    pub hull_radius: f64,
+    /// Obstacles ready for queries.
+    pub obstacles: Vec<ResolvedObstacle>,
+    /// Start state.
+    pub start: State,
+}
+
+impl Problem {
+    /// Number of steps N.
+    pub fn steps(&self) -> usize {
+        self.scenario.horizon.steps
+    }
+
+    /// Step length.
+    pub fn dt(&self) -> f64 {
+        self.scenario.horizon.dt
+    }
+}
+
+/// Largest number of steps accepted (the subproblem grows linearly with N).
+pub const MAX_STEPS: usize = 20_000;
+
+impl Scenario {
+    /// Parse JSON text strictly (unknown keys are errors) and validate.
+    pub fn from_json(text: &str) -> Result<Scenario, PlanError> {
+        let s: Scenario =
+            serde_json::from_str(text).map_err(|e| PlanError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Read, parse and validate a scenario file.
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Scenario, PlanError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| PlanError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Scenario::from_json(&text)
+    }
+
+    /// JSON text of the scenario.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Check every field; see [`Scenario::resolve`].
+    pub fn validate(&self) -> Result<(), PlanError> {
+        self.resolve().map(|_| ())
+    }
+
+    /// Check every field and resolve the shapes for the solver.
+    pub fn resolve(&self) -> Result<Problem, PlanError> {
+        self.boat.validate().map_err(|e| e.within("boat"))?;
+        self.current.validate()?;
+        for (i, v) in self.start.iter().enumerate() {
+            check_finite(&format!("start[{i}]"), *v)?;
+        }
+        for (i, v) in self.goal.iter().enumerate() {
+            if let Some(v) = v {
+                check_finite(&format!("goal[{i}]"), *v)?;
+            }
+        }
+        for (i, v) in self.goal_tolerance.iter().enumerate() {
+            check_nonnegative(&format!("goal_tolerance[{i}]"), *v)?;
+        }
+        let h = &self.horizon;
+        if h.steps == 0 || h.steps > MAX_STEPS {
+            return Err(PlanError::invalid(
+                "horizon.steps",
+                h.steps,
+                &format!("must be in 1..={MAX_STEPS}"),
+            ));
+        }
+        check_positive("horizon.dt", h.dt)?;
+        if h.free_time.is_some() {
+            return Err(PlanError::invalid(
+                "horizon.free_time",
+                "given",
+                "free final time is not supported yet; fix dt",
+            ));
+        }
+        check_positive("limits.thrust", self.limits.thrust)?;
+        check_positive("limits.thrust_angle", self.limits.thrust_angle)?;
+        if self.limits.thrust_angle > PI {
+            return Err(PlanError::invalid(
+                "limits.thrust_angle",
+                self.limits.thrust_angle,
+                "must be <= pi",
+            ));
+        }
+        check_nonnegative("clearance", self.clearance)?;
+        check_nonnegative("costs.fuel", self.costs.fuel)?;
+        check_nonnegative("costs.distance", self.costs.distance)?;
+        check_nonnegative("costs.time", self.costs.time)?;
+        if self.costs.time > 0.0 {
+            return Err(PlanError::invalid(
+                "costs.time",
+                self.costs.time,
+                "a time cost needs horizon.free_time, which is not supported yet",
+            ));
+        }
+        self.solver.validate()?;
+        let hull_shape = match &self.hull {
+            Some(h) => h.resolve(&self.boat)?,
+            None => Shape::Disc {
+                radius: self.boat.width / 2.0,
+            },
+        };
+        let hull = Collider::new(&hull_shape).map_err(|e| geometry_error("hull", e))?;
+        let hull_radius = hull.local_aabb_radius();
+        let obstacles = self
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| o.resolve(i))
+            .collect::<Result<Vec<_>, _>>()?;
+        // A goal inside an obstacle can never be reached: say so up front.
+        if let (Some(gx), Some(gy)) = (self.goal[0], self.goal[1]) {
+            let t_end = h.steps as f64 * h.dt;
+            let probe = Collider::new(&Shape::Disc { radius: 1e-3 })
+                .map_err(|e| geometry_error("goal", e))?;
+            for (i, o) in obstacles.iter().enumerate() {
+                let c = crate::geometry::signed_distance(
+                    &probe,
+                    Pose {
+                        x: gx,
+                        y: gy,
+                        theta: 0.0,
+                    },
+                    &o.collider,
+                    o.pose_at(t_end),
+                );
+                if c.distance < 0.0 {
+                    return Err(PlanError::invalid(
+                        "goal",
+                        format!("[{gx}, {gy}]"),
+                        &format!("lies inside obstacles[{i}] at the final time {t_end} s"),
+                    ));
+                }
+            }
+        }
+        Ok(Problem {
+            scenario: self.clone(),
+            hull_shape,
+            hull,
+            hull_radius,
+            obstacles,
+            start: State::from(self.start),
+        })
+    }
+}

@@ -1,0 +1,1009 @@
+//! The sequential convex programming loop (penalized trust region).
+//!
+//! Each iteration linearizes the transcription defects and the clearances
+//! around the reference trajectory and solves one convex QP with Clarabel:
+//! the l1-penalized virtual controls on every defect and the penalized slacks
+//! on the goal and the clearances make every subproblem feasible (SCvx, Mao,
+//! Szmuk and Acikmese 2018; PTR, Malyuta et al. 2022, Sec. 4). A soft
+//! quadratic trust region keeps the step where the linearization holds; its
+//! weight adapts to the ratio of actual to predicted decrease of the
+//! penalized merit. On costed problems the per-knot Hessian of the
+//! Lagrangian of the dynamics (from Clarabel's duals, clipped to be positive
+//! semidefinite) gives the subproblem the curvature that a linear model lacks.
+//!
+//! All variables are scaled (positions by a length of the problem, thrust by
+//! its limit, ...), so that the trust weight and the penalties mean the same
+//! on every scenario.
+
+use std::time::Instant;
+
+use boat_dynamics::{
+    discrete::euler_step_jacobians, model::dynamics_and_jacobians, Control, State, NU, NX,
+};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::{SMatrix, SymmetricEigen};
+
+use crate::error::PlanError;
+use crate::geometry::{signed_distance, Pose};
+use crate::guess::{self, Guess};
+use crate::result::{IterationRecord, SolveResult, SolveStatus, Violation, ViolationKind};
+use crate::scenario::{Problem, Scenario};
+use crate::settings::{InitialGuess, SolverSettings, Transcription};
+use crate::sparse::{Pattern, Triplets};
+use crate::verify::{evaluate, pose_of, Evaluation};
+
+/// Smallest and largest trust weights.
+const TRUST_MIN: f64 = 1e-6;
+const TRUST_MAX: f64 = 1e9;
+/// The goal and clearance slacks cost this fraction of the dynamics penalty, so
+/// that a minimum-violation point blames the goal or an obstacle, which a user
+/// can relax, before the physics.
+const SOFT_FRACTION: f64 = 0.1;
+
+/// Scale of each state and input component.
+#[derive(Debug, Clone, Copy)]
+struct Scaling {
+    sx: [f64; NX],
+    su: [f64; NU],
+}
+
+impl Scaling {
+    fn new(p: &Problem) -> Scaling {
+        let s = p.start;
+        let gx = p.scenario.goal[0].unwrap_or(s[0]);
+        let gy = p.scenario.goal[1].unwrap_or(s[1]);
+        let dist = ((gx - s[0]).powi(2) + (gy - s[1]).powi(2)).sqrt();
+        let t = p.steps() as f64 * p.dt();
+        let len = (dist / 10.0).max(1.0);
+        let vel = (dist / t).max(0.5);
+        Scaling {
+            sx: [len, len, 1.0, vel, vel, 0.1],
+            su: [p.scenario.limits.thrust, 1.0],
+        }
+    }
+}
+
+/// Where each variable lives in the QP vector.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    n: usize,
+    u0: usize,
+    vp0: usize,
+    vn0: usize,
+    g0: usize,
+    s0: usize,
+    t0: usize,
+    nvar: usize,
+}
+
+impl Layout {
+    fn new(n: usize, nobs: usize, fuel: bool) -> Layout {
+        let u0 = NX * (n + 1);
+        let vp0 = u0 + NU * n;
+        let vn0 = vp0 + NX * n;
+        let g0 = vn0 + NX * n;
+        let s0 = g0 + 2 * NX;
+        let t0 = s0 + nobs;
+        let nvar = t0 + if fuel { n } else { 0 };
+        Layout {
+            n,
+            u0,
+            vp0,
+            vn0,
+            g0,
+            s0,
+            t0,
+            nvar,
+        }
+    }
+    fn x(&self, k: usize, i: usize) -> usize {
+        k * NX + i
+    }
+    fn u(&self, k: usize, i: usize) -> usize {
+        self.u0 + k * NU + i
+    }
+}
+
+/// A linearized clearance constraint: obstacle `obstacle` against the hull at
+/// knot `knot` (`s = 0`) or at `s` of the way to knot `knot + 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ClearanceRow {
+    obstacle: usize,
+    knot: usize,
+    s: f64,
+}
+
+/// The Clarabel solver with the structure it was built for.
+struct QpCache {
+    p_pat: Pattern,
+    a_pat: Pattern,
+    cones: Vec<SupportedConeT<f64>>,
+    solver: DefaultSolver<f64>,
+}
+
+/// The subproblem data of one iteration.
+struct Qp {
+    p: Triplets,
+    q: Vec<f64>,
+    a: Triplets,
+    b: Vec<f64>,
+    nzero: usize,
+    nrows: usize,
+    layout: Layout,
+    /// Hessian blocks per knot (scaled variables), for the predicted decrease.
+    hess: Vec<SMatrix<f64, 8, 8>>,
+}
+
+/// Settings of the solve with everything derived from the scenario.
+struct Ctx<'a> {
+    p: &'a Problem,
+    set: &'a SolverSettings,
+    sc: Scaling,
+    target: f64,
+    margin: f64,
+    costed: bool,
+}
+
+/// Plan a trajectory for `scenario` with its own solver settings and initial guess.
+pub fn solve(scenario: &Scenario) -> Result<SolveResult, PlanError> {
+    solve_with_guess(scenario, None)
+}
+
+/// Plan from a user-given initial trajectory (a warm start), or from the
+/// scenario's chosen guess when `guess` is `None`.
+pub fn solve_with_guess(
+    scenario: &Scenario,
+    guess: Option<Guess>,
+) -> Result<SolveResult, PlanError> {
+    let started = Instant::now();
+    let problem = scenario.resolve()?;
+    let n = problem.steps();
+    if let Some(g) = &guess {
+        if g.states.len() != n + 1 {
+            return Err(PlanError::invalid(
+                "initial_guess.states",
+                format!("{} rows", g.states.len()),
+                &format!("expected N + 1 = {} rows", n + 1),
+            ));
+        }
+        if g.inputs.len() != n {
+            return Err(PlanError::invalid(
+                "initial_guess.inputs",
+                format!("{} rows", g.inputs.len()),
+                &format!("expected N = {n} rows"),
+            ));
+        }
+        for (k, x) in g.states.iter().enumerate() {
+            for (i, v) in x.iter().enumerate() {
+                boat_dynamics::check_finite(&format!("initial_guess.states[{k}][{i}]"), *v)?;
+            }
+        }
+        for (k, u) in g.inputs.iter().enumerate() {
+            for (i, v) in u.iter().enumerate() {
+                boat_dynamics::check_finite(&format!("initial_guess.inputs[{k}][{i}]"), *v)?;
+            }
+        }
+    }
+    let set = &scenario.solver;
+    let mut history = Vec::new();
+    let init = match guess {
+        Some(g) => g,
+        None => match set.initial_guess {
+            InitialGuess::StraightLine => guess::straight_line(&problem),
+            InitialGuess::ObstacleAware => guess::obstacle_aware(&problem),
+            InitialGuess::TwoPhase => {
+                // Phase 1 (paper Sec. IV-A): the same problem in still water.
+                let mut still = scenario.clone();
+                still.current = boat_dynamics::CurrentField::None;
+                still.solver.initial_guess = InitialGuess::StraightLine;
+                still.solver.time_limit = set.time_limit / 2.0;
+                let r = solve_with_guess(&still, None)?;
+                history.extend(r.history.iter().cloned());
+                Guess {
+                    states: r.states.iter().map(|s| State::from(*s)).collect(),
+                    inputs: r.inputs.iter().map(|u| Control::from(*u)).collect(),
+                }
+            }
+        },
+    };
+    Ok(run(&problem, set, init, started, history))
+}
+
+fn merit(ctx: &Ctx, e: &Evaluation, lambda: f64) -> f64 {
+    let sx = ctx.sc.sx;
+    let mut dyn_pen = 0.0;
+    for d in &e.defects {
+        for i in 0..NX {
+            dyn_pen += d[i].abs() / sx[i];
+        }
+    }
+    let mut goal_pen = 0.0;
+    for i in 0..NX {
+        goal_pen += e.goal_excess[i] / sx[i];
+    }
+    let obs_pen: f64 = e
+        .clearances
+        .iter()
+        .map(|c| (ctx.target - c.distance).max(0.0))
+        .sum::<f64>()
+        / sx[0];
+    e.cost + lambda * dyn_pen + SOFT_FRACTION * lambda * (goal_pen + obs_pen)
+}
+
+fn feasible(ctx: &Ctx, e: &Evaluation) -> bool {
+    let tol = ctx.set.feasibility_tolerance;
+    e.max_defect <= tol
+        && e.goal_violation() <= tol
+        && e.clearance_violation(ctx.p.scenario.clearance) <= tol
+        && e.limit_excess <= tol
+}
+
+fn eval(ctx: &Ctx, states: &[State], inputs: &[Control]) -> Evaluation {
+    evaluate(
+        ctx.p,
+        states,
+        inputs,
+        ctx.set.transcription,
+        ctx.margin,
+        ctx.set.check_between_knots && !ctx.p.obstacles.is_empty(),
+    )
+}
+
+/// Second derivatives of `f_i` over `(x, u)` by central differences of the
+/// analytic Jacobians, combined with weights `w_i`: `sum_i w_i d2 f_i`.
+fn weighted_hessian(
+    p: &Problem,
+    x: &State,
+    u: &Control,
+    t: f64,
+    w: &[f64; NX],
+) -> SMatrix<f64, 8, 8> {
+    let sc = &p.scenario;
+    let mut h = SMatrix::<f64, 8, 8>::zeros();
+    for j in 0..8 {
+        let step = if j < NX {
+            1e-6 * x[j].abs().max(1.0)
+        } else if j == NX {
+            1e-6 * u[0].abs().max(1e3)
+        } else {
+            1e-6
+        };
+        let (mut xp, mut xm, mut up, mut um) = (*x, *x, *u, *u);
+        if j < NX {
+            xp[j] += step;
+            xm[j] -= step;
+        } else {
+            up[j - NX] += step;
+            um[j - NX] -= step;
+        }
+        let (_, ap, bp) = dynamics_and_jacobians(&sc.boat, &sc.current, &xp, &up, t);
+        let (_, am, bm) = dynamics_and_jacobians(&sc.boat, &sc.current, &xm, &um, t);
+        for i in 0..NX {
+            if w[i] == 0.0 {
+                continue;
+            }
+            for c in 0..8 {
+                let d = if c < NX {
+                    ap[(i, c)] - am[(i, c)]
+                } else {
+                    bp[(i, c - NX)] - bm[(i, c - NX)]
+                };
+                h[(c, j)] += w[i] * d / (2.0 * step);
+            }
+        }
+    }
+    (h + h.transpose()) * 0.5
+}
+
+fn clip_psd(h: SMatrix<f64, 8, 8>) -> SMatrix<f64, 8, 8> {
+    let eig = SymmetricEigen::new(h);
+    let mut d = eig.eigenvalues;
+    for v in d.iter_mut() {
+        *v = v.max(0.0);
+    }
+    eig.eigenvectors * SMatrix::<f64, 8, 8>::from_diagonal(&d) * eig.eigenvectors.transpose()
+}
+
+/// Build the QP linearized at `(xs, us)`.
+#[allow(clippy::too_many_arguments)]
+fn build_qp(
+    ctx: &Ctx,
+    xs: &[State],
+    us: &[Control],
+    rows: &[ClearanceRow],
+    trust: f64,
+    lambda: f64,
+    duals: Option<&[f64]>,
+) -> Qp {
+    let p = ctx.p;
+    let scen = &p.scenario;
+    let n = p.steps();
+    let dt = p.dt();
+    let (sx, su) = (ctx.sc.sx, ctx.sc.su);
+    let fuel = scen.costs.fuel > 0.0;
+    let lay = Layout::new(n, rows.len(), fuel);
+    let mut a = Triplets::with_capacity(n * 80 + rows.len() * 8);
+    let mut b = Vec::with_capacity(n * 30);
+    let mut row = 0usize;
+    // start
+    for i in 0..NX {
+        a.push(row, lay.x(0, i), 1.0);
+        b.push(p.start[i] / sx[i]);
+        row += 1;
+    }
+    // dynamics: E x[k+1] + F x[k] + G u[k] - vp + vn = r
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let (e_m, f_m, g_m, r) = match ctx.set.transcription {
+            Transcription::ForwardEuler => {
+                let (xn, ad, bd) =
+                    euler_step_jacobians(&scen.boat, &scen.current, &xs[k], &us[k], t, dt);
+                // x[k+1] = xn + Ad (x - xk) + Bd (u - uk)
+                let r = xn - ad * xs[k] - bd * us[k];
+                (None, -ad, -bd, r)
+            }
+            Transcription::BackwardEuler => {
+                let (f, am, bm) =
+                    dynamics_and_jacobians(&scen.boat, &scen.current, &xs[k + 1], &us[k], t + dt);
+                let e = SMatrix::<f64, 6, 6>::identity() - am * dt;
+                let r = f * dt - am * xs[k + 1] * dt - bm * us[k] * dt;
+                (Some(e), -SMatrix::<f64, 6, 6>::identity(), -bm * dt, r)
+            }
+        };
+        for i in 0..NX {
+            match &e_m {
+                None => a.push(row, lay.x(k + 1, i), 1.0),
+                Some(e) => {
+                    for j in 0..NX {
+                        a.push(row, lay.x(k + 1, j), e[(i, j)] * sx[j] / sx[i]);
+                    }
+                }
+            }
+            match ctx.set.transcription {
+                Transcription::ForwardEuler => {
+                    for j in 0..NX {
+                        a.push(row, lay.x(k, j), f_m[(i, j)] * sx[j] / sx[i]);
+                    }
+                }
+                Transcription::BackwardEuler => a.push(row, lay.x(k, i), -1.0),
+            }
+            for m in 0..NU {
+                a.push(row, lay.u(k, m), g_m[(i, m)] * su[m] / sx[i]);
+            }
+            a.push(row, lay.vp0 + k * NX + i, -1.0);
+            a.push(row, lay.vn0 + k * NX + i, 1.0);
+            b.push(r[i] / sx[i]);
+            row += 1;
+        }
+    }
+    let nzero = row;
+    // input bounds
+    let lim = [scen.limits.thrust / su[0], scen.limits.thrust_angle / su[1]];
+    for k in 0..n {
+        for m in 0..NU {
+            a.push(row, lay.u(k, m), 1.0);
+            b.push(lim[m]);
+            row += 1;
+            a.push(row, lay.u(k, m), -1.0);
+            b.push(lim[m]);
+            row += 1;
+        }
+    }
+    // virtual controls and goal slacks >= 0
+    for v in lay.vp0..lay.s0 {
+        a.push(row, v, -1.0);
+        b.push(0.0);
+        row += 1;
+    }
+    // goal within tolerance, softly
+    for i in 0..NX {
+        if let Some(g) = scen.goal[i] {
+            let tol = scen.goal_tolerance[i];
+            a.push(row, lay.x(n, i), 1.0);
+            a.push(row, lay.g0 + i, -1.0);
+            b.push((g + tol) / sx[i]);
+            row += 1;
+            a.push(row, lay.x(n, i), -1.0);
+            a.push(row, lay.g0 + NX + i, -1.0);
+            b.push(-(g - tol) / sx[i]);
+            row += 1;
+        }
+    }
+    // clearances: d + grad . (pose - pose_ref) + len * slack >= target
+    for (r, c) in rows.iter().enumerate() {
+        let o = &p.obstacles[c.obstacle];
+        let k = c.knot;
+        let (pa, pb) = (
+            pose_of(&xs[k]),
+            if c.s > 0.0 {
+                pose_of(&xs[k + 1])
+            } else {
+                pose_of(&xs[k])
+            },
+        );
+        let pose = Pose {
+            x: pa.x + c.s * (pb.x - pa.x),
+            y: pa.y + c.s * (pb.y - pa.y),
+            theta: pa.theta + c.s * (pb.theta - pa.theta),
+        };
+        let t = (k as f64 + c.s) * dt;
+        let cl = signed_distance(&p.hull, pose, &o.collider, o.pose_at(t));
+        let g = cl.gradient;
+        let pref = [pose.x, pose.y, pose.theta];
+        let mut rhs = cl.distance - ctx.target;
+        for (knot, wgt) in [(k, 1.0 - c.s), (k + 1, c.s)] {
+            if wgt == 0.0 && knot != k {
+                continue;
+            }
+            for i in 0..3 {
+                a.push(row, lay.x(knot.min(n), i), -g[i] * wgt * sx[i]);
+            }
+        }
+        for i in 0..3 {
+            rhs -= g[i] * pref[i];
+        }
+        a.push(row, lay.s0 + r, -sx[0]);
+        b.push(rhs);
+        row += 1;
+        a.push(row, lay.s0 + r, -1.0);
+        b.push(0.0);
+        row += 1;
+    }
+    // fuel epigraph: |u0| <= t
+    if fuel {
+        for k in 0..n {
+            a.push(row, lay.u(k, 0), 1.0);
+            a.push(row, lay.t0 + k, -1.0);
+            b.push(0.0);
+            row += 1;
+            a.push(row, lay.u(k, 0), -1.0);
+            a.push(row, lay.t0 + k, -1.0);
+            b.push(0.0);
+            row += 1;
+        }
+    }
+    let nrows = row;
+
+    // objective
+    let mut q = vec![0.0; lay.nvar];
+    let mut pm = Triplets::with_capacity(lay.nvar + n * 36);
+    for v in lay.vp0..lay.g0 {
+        q[v] = lambda;
+    }
+    for i in 0..NX {
+        if scen.goal[i].is_some() {
+            q[lay.g0 + i] = SOFT_FRACTION * lambda;
+            q[lay.g0 + NX + i] = SOFT_FRACTION * lambda;
+        }
+    }
+    for r in 0..rows.len() {
+        q[lay.s0 + r] = SOFT_FRACTION * lambda;
+    }
+    if fuel {
+        for k in 0..n {
+            q[lay.t0 + k] = scen.costs.fuel * dt * su[0];
+        }
+    }
+    let dist_w = 2.0 * scen.costs.distance * dt;
+    let mut hess = Vec::new();
+    let second = duals.is_some() && ctx.set.second_order && ctx.costed;
+    for k in 0..=n {
+        for i in 0..NX {
+            let mut d = 2.0 * trust;
+            if k < n && (i == 3 || i == 4) {
+                d += dist_w * sx[i] * sx[i];
+            }
+            let v = lay.x(k, i);
+            pm.push(v, v, d);
+            q[v] -= 2.0 * trust * xs[k][i] / sx[i];
+        }
+        if k < n {
+            for m in 0..NU {
+                let v = lay.u(k, m);
+                pm.push(v, v, 2.0 * trust);
+                q[v] -= 2.0 * trust * us[k][m] / su[m];
+            }
+        }
+    }
+    if ctx.set.second_order && ctx.costed {
+        // H_k = sum_i z_ki d2 c_ki with c = x[k+1]/s - (x[k] + dt f)/s, in scaled variables
+        let scale8: [f64; 8] = [sx[0], sx[1], sx[2], sx[3], sx[4], sx[5], su[0], su[1]];
+        for k in 0..n {
+            let mut h = SMatrix::<f64, 8, 8>::zeros();
+            if let (true, Some(z)) = (second, duals) {
+                let mut w = [0.0; NX];
+                for i in 0..NX {
+                    w[i] = -z[NX + k * NX + i] * dt / sx[i];
+                }
+                let raw = weighted_hessian(p, &xs[k], &us[k], k as f64 * dt, &w);
+                let mut scaled = raw;
+                for r in 0..8 {
+                    for c in 0..8 {
+                        scaled[(r, c)] *= scale8[r] * scale8[c];
+                    }
+                }
+                h = clip_psd(scaled);
+            }
+            let idx = |j: usize| {
+                if j < NX {
+                    lay.x(k, j)
+                } else {
+                    lay.u(k, j - NX)
+                }
+            };
+            let mut zbar = [0.0; 8];
+            for j in 0..8 {
+                zbar[j] = if j < NX {
+                    xs[k][j] / sx[j]
+                } else {
+                    us[k][j - NX] / su[j - NX]
+                };
+            }
+            for c in 0..8 {
+                for r in 0..=c {
+                    pm.push(idx(r), idx(c), h[(r, c)]);
+                }
+                let hz: f64 = (0..8).map(|j| h[(c, j)] * zbar[j]).sum();
+                q[idx(c)] -= hz;
+            }
+            hess.push(h);
+        }
+    }
+    Qp {
+        p: pm,
+        q,
+        a,
+        b,
+        nzero,
+        nrows,
+        layout: lay,
+        hess,
+    }
+}
+
+/// Solve the QP, reusing the previous Clarabel solver when the structure is unchanged.
+fn solve_qp(
+    qp: &Qp,
+    cache: &mut Option<QpCache>,
+    time_left: f64,
+) -> Result<(SolverStatus, Vec<f64>, Vec<f64>, f64), String> {
+    let nvar = qp.layout.nvar;
+    let m = qp.nrows;
+    let reuse = cache
+        .as_ref()
+        .is_some_and(|c| c.p_pat.matches(nvar, nvar, &qp.p) && c.a_pat.matches(m, nvar, &qp.a));
+    let t0 = Instant::now();
+    if reuse {
+        let c = cache.as_mut().ok_or("cache vanished")?;
+        let pv = c.p_pat.values(&qp.p);
+        let av = c.a_pat.values(&qp.a);
+        c.solver
+            .update_data(&pv, &qp.q, &av, &qp.b)
+            .map_err(|e| format!("clarabel update: {e:?}"))?;
+        let mut s = c.solver.settings().clone();
+        s.time_limit = time_left.max(1e-3);
+        c.solver
+            .update_settings(s)
+            .map_err(|e| format!("clarabel settings: {e:?}"))?;
+    } else {
+        let p_pat = Pattern::new(nvar, nvar, &qp.p);
+        let a_pat = Pattern::new(m, nvar, &qp.a);
+        let pm: CscMatrix<f64> = p_pat.matrix(&qp.p);
+        let am: CscMatrix<f64> = a_pat.matrix(&qp.a);
+        let cones = vec![
+            SupportedConeT::ZeroConeT(qp.nzero),
+            SupportedConeT::NonnegativeConeT(m - qp.nzero),
+        ];
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .input_sparse_dropzeros(false)
+            .time_limit(time_left.max(1e-3))
+            .max_iter(200)
+            .build()
+            .map_err(|e| format!("clarabel settings: {e:?}"))?;
+        let solver = DefaultSolver::new(&pm, &qp.q, &am, &qp.b, &cones, settings)
+            .map_err(|e| format!("clarabel setup: {e:?}"))?;
+        *cache = Some(QpCache {
+            p_pat,
+            a_pat,
+            cones,
+            solver,
+        });
+    }
+    let c = cache.as_mut().ok_or("cache vanished")?;
+    let _ = &c.cones;
+    c.solver.solve();
+    let sol = &c.solver.solution;
+    Ok((
+        sol.status,
+        sol.x.clone(),
+        sol.z.clone(),
+        t0.elapsed().as_secs_f64(),
+    ))
+}
+
+/// Choose the clearance rows: every knot (and swept segment) sample within the margin.
+fn clearance_rows(ctx: &Ctx, e: &Evaluation) -> Vec<ClearanceRow> {
+    let _ = ctx;
+    e.clearances
+        .iter()
+        .map(|c| ClearanceRow {
+            obstacle: c.obstacle,
+            knot: c.knot,
+            s: c.s,
+        })
+        .collect()
+}
+
+fn to_arrays(xs: &[State], us: &[Control]) -> (Vec<[f64; 6]>, Vec<[f64; 2]>) {
+    (
+        xs.iter()
+            .map(|x| [x[0], x[1], x[2], x[3], x[4], x[5]])
+            .collect(),
+        us.iter().map(|u| [u[0], u[1]]).collect(),
+    )
+}
+
+const NAMES: [&str; 6] = ["x", "y", "theta", "vx", "vy", "omega"];
+const UNITS: [&str; 6] = ["m", "m", "rad", "m/s", "m/s", "rad/s"];
+
+/// Which constraints the trajectory violates, grouped for a person.
+fn diagnose(ctx: &Ctx, e: &Evaluation) -> Vec<Violation> {
+    let p = ctx.p;
+    let sc = &p.scenario;
+    let tol = ctx.set.feasibility_tolerance;
+    let n = p.steps();
+    let mut out = Vec::new();
+    for i in 0..NX {
+        if e.goal_excess[i] > tol {
+            out.push(Violation {
+                kind: ViolationKind::Goal,
+                index: i,
+                knots: [n, n],
+                size: e.goal_excess[i],
+                message: format!(
+                    "goal {} = {} missed by {:.4} {} beyond its tolerance {}",
+                    NAMES[i],
+                    sc.goal[i].unwrap_or(f64::NAN),
+                    e.goal_excess[i],
+                    UNITS[i],
+                    sc.goal_tolerance[i]
+                ),
+            });
+        }
+    }
+    for (j, _) in p.obstacles.iter().enumerate() {
+        let bad: Vec<_> = e
+            .clearances
+            .iter()
+            .filter(|c| c.obstacle == j && c.distance < sc.clearance - tol)
+            .collect();
+        if let (Some(first), Some(last)) = (
+            bad.iter().map(|c| c.knot).min(),
+            bad.iter().map(|c| c.knot).max(),
+        ) {
+            let worst = bad
+                .iter()
+                .map(|c| sc.clearance - c.distance)
+                .fold(0.0, f64::max);
+            out.push(Violation {
+                kind: ViolationKind::Obstacle,
+                index: j,
+                knots: [first, last],
+                size: worst,
+                message: format!(
+                    "obstacles[{j}] is {worst:.4} m inside the required clearance at knots {first}..{last}"
+                ),
+            });
+        }
+    }
+    for i in 0..NX {
+        let bad: Vec<usize> = (0..e.defects.len())
+            .filter(|&k| e.defects[k][i].abs() > tol)
+            .collect();
+        if let (Some(&first), Some(&last)) = (bad.first(), bad.last()) {
+            let worst = bad
+                .iter()
+                .map(|&k| e.defects[k][i].abs())
+                .fold(0.0, f64::max);
+            out.push(Violation {
+                kind: ViolationKind::Dynamics,
+                index: i,
+                knots: [first, last + 1],
+                size: worst,
+                message: format!(
+                    "the dynamics of {} cannot be met at knots {first}..{} (defect up to {worst:.3e} {})",
+                    NAMES[i],
+                    last + 1,
+                    UNITS[i]
+                ),
+            });
+        }
+    }
+    if e.limit_excess > tol {
+        out.push(Violation {
+            kind: ViolationKind::Limit,
+            index: 0,
+            knots: [e.limit_knot, e.limit_knot],
+            size: e.limit_excess,
+            message: format!(
+                "an input bound is exceeded by {:.3e} at knot {}",
+                e.limit_excess, e.limit_knot
+            ),
+        });
+    }
+    out
+}
+
+#[allow(clippy::too_many_lines)]
+fn run(
+    p: &Problem,
+    set: &SolverSettings,
+    init: Guess,
+    started: Instant,
+    mut history: Vec<IterationRecord>,
+) -> SolveResult {
+    let sc = &p.scenario;
+    let n = p.steps();
+    let costed = sc.costs.any();
+    let ctx = Ctx {
+        p,
+        set,
+        sc: Scaling::new(p),
+        target: sc.clearance + 2.0 * set.feasibility_tolerance,
+        margin: sc.clearance + 2.0 * p.hull_radius + 5.0,
+        costed,
+    };
+    let mut xs = init.states;
+    let mut us = init.inputs;
+    xs[0] = p.start;
+    let mut trust = set.trust_weight;
+    let lambda = set.penalty;
+    let mut e_ref = eval(&ctx, &xs, &us);
+    let mut cache: Option<QpCache> = None;
+    let mut duals: Option<Vec<f64>> = None;
+    let mut status = SolveStatus::MaxIterations;
+    let mut message = String::new();
+    let mut iterations = 0;
+    let mut failures = 0;
+    let mut stationary = 0;
+    let mut costs_seen: Vec<f64> = Vec::new();
+    let mut best_violation = f64::INFINITY;
+    let mut since_best = 0;
+    let mut rows = clearance_rows(&ctx, &e_ref);
+    for it in 1..=set.max_iterations {
+        let elapsed = started.elapsed().as_secs_f64();
+        if elapsed >= set.time_limit {
+            status = SolveStatus::TimeLimit;
+            message = format!(
+                "time limit of {} s reached after {} iterations",
+                set.time_limit, iterations
+            );
+            break;
+        }
+        iterations = it;
+        let qp = build_qp(&ctx, &xs, &us, &rows, trust, lambda, duals.as_deref());
+        let solved = solve_qp(&qp, &mut cache, set.time_limit - elapsed);
+        let (qstatus, zsol, zdual, qtime) = match solved {
+            Ok(v) => v,
+            Err(msg) => {
+                status = SolveStatus::NumericalError;
+                message = msg;
+                break;
+            }
+        };
+        let ok = matches!(qstatus, SolverStatus::Solved | SolverStatus::AlmostSolved);
+        if !ok {
+            failures += 1;
+            history.push(IterationRecord {
+                iteration: it,
+                cost: e_ref.cost,
+                defect: e_ref.max_defect,
+                violation: e_ref
+                    .goal_violation()
+                    .max(e_ref.clearance_violation(sc.clearance)),
+                trust_weight: trust,
+                penalty: lambda,
+                ratio: f64::NAN,
+                accepted: false,
+                subproblem_status: format!("{qstatus:?}"),
+                subproblem_time: qtime,
+            });
+            if matches!(qstatus, SolverStatus::MaxTime) {
+                status = SolveStatus::TimeLimit;
+                message = format!(
+                    "time limit of {} s reached inside a subproblem",
+                    set.time_limit
+                );
+                break;
+            }
+            if failures >= 5 {
+                status = SolveStatus::NumericalError;
+                message =
+                    format!("the convex subproblem failed {failures} times in a row ({qstatus:?})");
+                break;
+            }
+            trust = (trust * 10.0).min(TRUST_MAX);
+            cache = None;
+            continue;
+        }
+        failures = 0;
+        let lay = qp.layout;
+        let mut xn = xs.clone();
+        let mut un = us.clone();
+        for k in 0..=n {
+            for i in 0..NX {
+                xn[k][i] = zsol[lay.x(k, i)] * ctx.sc.sx[i];
+            }
+        }
+        for k in 0..n {
+            for m in 0..NU {
+                un[k][m] = zsol[lay.u(k, m)] * ctx.sc.su[m];
+            }
+            // the bounds are hard: remove the interior-point solver's last digits of excess
+            un[k][0] = un[k][0].clamp(-sc.limits.thrust, sc.limits.thrust);
+            un[k][1] = un[k][1].clamp(-sc.limits.thrust_angle, sc.limits.thrust_angle);
+        }
+        xn[0] = p.start;
+        let e_new = eval(&ctx, &xn, &un);
+        // model value of the candidate: exact convex cost + penalties + curvature
+        let pen: f64 = zsol[lay.vp0..lay.g0]
+            .iter()
+            .map(|v| v.max(0.0))
+            .sum::<f64>()
+            * lambda;
+        let soft: f64 = (0..2 * NX)
+            .filter(|&i| sc.goal[i % NX].is_some())
+            .map(|i| zsol[lay.g0 + i].max(0.0))
+            .sum::<f64>()
+            + zsol[lay.s0..lay.t0].iter().map(|v| v.max(0.0)).sum::<f64>();
+        let mut curv = 0.0;
+        for (k, h) in qp.hess.iter().enumerate() {
+            let mut d = nalgebra::SVector::<f64, 8>::zeros();
+            for j in 0..NX {
+                d[j] = (xn[k][j] - xs[k][j]) / ctx.sc.sx[j];
+            }
+            for m in 0..NU {
+                d[NX + m] = (un[k][m] - us[k][m]) / ctx.sc.su[m];
+            }
+            curv += 0.5 * (d.transpose() * h * d)[(0, 0)];
+        }
+        let model = e_new.cost + pen + SOFT_FRACTION * lambda * soft + curv;
+        let m_ref = merit(&ctx, &e_ref, lambda);
+        let m_new = merit(&ctx, &e_new, lambda);
+        let predicted = m_ref - model;
+        let actual = m_ref - m_new;
+        let ratio = if predicted > 0.0 {
+            actual / predicted
+        } else {
+            f64::NAN
+        };
+        let tiny = 1e-9 * (1.0 + m_ref.abs());
+        let accepted = actual > -tiny && (ratio > 1e-4 || predicted <= tiny);
+        let violation_new = e_new
+            .goal_violation()
+            .max(e_new.clearance_violation(sc.clearance));
+        history.push(IterationRecord {
+            iteration: it,
+            cost: e_new.cost,
+            defect: e_new.max_defect,
+            violation: violation_new,
+            trust_weight: trust,
+            penalty: lambda,
+            ratio,
+            accepted,
+            subproblem_status: format!("{qstatus:?}"),
+            subproblem_time: qtime,
+        });
+        if set.verbose {
+            eprintln!(
+                "iter {it:3}  cost {:11.5e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  ratio {:8.3}  {}  qp {:.1} ms",
+                e_new.cost,
+                e_new.max_defect,
+                violation_new,
+                trust,
+                ratio,
+                if accepted { "accept" } else { "reject" },
+                qtime * 1e3
+            );
+        }
+        if accepted {
+            let prev_cost = e_ref.cost;
+            xs = xn;
+            us = un;
+            e_ref = e_new;
+            duals = Some(zdual);
+            rows = clearance_rows(&ctx, &e_ref);
+            costs_seen.push(e_ref.cost);
+            let _ = prev_cost;
+        }
+        // trust-region update from the ratio (SCvx's rule on a soft trust weight)
+        if !accepted || ratio < 0.25 {
+            trust = (trust * 4.0).min(TRUST_MAX);
+        } else if ratio > 0.75 {
+            trust = (trust / 3.0).max(TRUST_MIN);
+        }
+        // termination
+        let feas = feasible(&ctx, &e_ref);
+        let viol = e_ref
+            .max_defect
+            .max(e_ref.goal_violation())
+            .max(e_ref.clearance_violation(sc.clearance));
+        if viol < 0.99 * best_violation {
+            best_violation = viol;
+            since_best = 0;
+        } else {
+            since_best += 1;
+        }
+        let small_step = predicted.abs() <= 1e-7 * (1.0 + m_ref.abs());
+        stationary = if small_step { stationary + 1 } else { 0 };
+        if feas {
+            if !costed {
+                status = SolveStatus::Converged;
+                message = format!("converged in {it} iterations");
+                break;
+            }
+            let k = costs_seen.len();
+            let settled = k >= 3 && {
+                let c = &costs_seen[k - 3..];
+                let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                (hi - lo) <= set.optimality_tolerance * (1.0 + lo.abs())
+            };
+            if (accepted && settled) || stationary >= 2 {
+                status = SolveStatus::Converged;
+                message = format!("converged in {it} iterations");
+                break;
+            }
+        } else if stationary >= 3 || since_best >= 25 {
+            status = SolveStatus::Infeasible;
+            message =
+                "no feasible trajectory near the minimum-violation point the penalty found".into();
+            break;
+        }
+    }
+    if status == SolveStatus::MaxIterations {
+        message = format!("iteration limit of {} reached", set.max_iterations);
+    }
+    let success = status == SolveStatus::Converged && feasible(&ctx, &e_ref);
+    if status == SolveStatus::Converged && !success {
+        status = SolveStatus::NumericalError;
+        message = "the solver stopped on a trajectory that does not verify".into();
+    }
+    let diagnosis = if success {
+        Vec::new()
+    } else {
+        diagnose(&ctx, &e_ref)
+    };
+    if status == SolveStatus::Infeasible && !diagnosis.is_empty() {
+        let worst: Vec<&str> = diagnosis
+            .iter()
+            .map(|v| v.message.as_str())
+            .take(3)
+            .collect();
+        message = format!("infeasible: {}", worst.join("; "));
+    }
+    let (states, inputs) = to_arrays(&xs, &us);
+    SolveResult {
+        name: sc.name.clone(),
+        status,
+        success,
+        message,
+        dt: p.dt(),
+        times: (0..=n).map(|k| k as f64 * p.dt()).collect(),
+        states,
+        inputs,
+        iterations,
+        solve_time: started.elapsed().as_secs_f64(),
+        cost: e_ref.cost,
+        max_defect: e_ref.max_defect,
+        min_clearance: e_ref.min_clearance,
+        min_swept_clearance: e_ref.min_swept_clearance,
+        diagnosis,
+        history,
+    }
+}

@@ -1,0 +1,95 @@
+//! Solver settings: a plain struct with documented fields, defaults and `validate()`.
+
+use boat_dynamics::{check_positive, ModelError};
+use serde::{Deserialize, Serialize};
+
+use crate::error::PlanError;
+
+/// How the discrete dynamics are transcribed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Transcription {
+    /// `x[k+1] = x[k] + dt f(x[k], u[k], t_k)`: the paper's choice.
+    #[default]
+    ForwardEuler,
+    /// `x[k+1] = x[k] + dt f(x[k+1], u[k], t_{k+1})`.
+    BackwardEuler,
+}
+
+/// Which initial trajectory the SCP starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialGuess {
+    /// The paper's straight line with its thrust-angle heuristic.
+    StraightLine,
+    /// The paper's two-phase solve: first without current, then with it.
+    TwoPhase,
+    /// A shortest path around the inflated static obstacles, timed along the horizon.
+    #[default]
+    ObstacleAware,
+}
+
+/// Settings of the SCP solver. Every field has a default; unknown keys are errors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverSettings {
+    /// Largest number of SCP iterations, >= 1.
+    pub max_iterations: usize,
+    /// Wall-clock limit of one solve in seconds, > 0.
+    pub time_limit: f64,
+    /// The initial trajectory.
+    pub initial_guess: InitialGuess,
+    /// The discrete dynamics.
+    pub transcription: Transcription,
+    /// Largest accepted absolute defect, goal and clearance violation, > 0.
+    pub feasibility_tolerance: f64,
+    /// Relative cost change below which a feasible costed iterate is stationary, > 0.
+    pub optimality_tolerance: f64,
+    /// Initial weight of the quadratic trust-region term (scaled variables), > 0.
+    pub trust_weight: f64,
+    /// Weight of the l1 penalty on dynamics defects (scaled), > 0.
+    pub penalty: f64,
+    /// Use the Hessian of the Lagrangian of the dynamics in the subproblem
+    /// (only for costed problems, where it speeds convergence).
+    pub second_order: bool,
+    /// Check the motion between knots for collisions, not only the knots.
+    pub check_between_knots: bool,
+    /// Print each iteration to standard error.
+    pub verbose: bool,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            max_iterations: 200,
+            time_limit: 30.0,
+            initial_guess: InitialGuess::default(),
+            transcription: Transcription::default(),
+            feasibility_tolerance: 1e-7,
+            optimality_tolerance: 1e-4,
+            trust_weight: 1.0,
+            penalty: 1e3,
+            second_order: true,
+            check_between_knots: true,
+            verbose: false,
+        }
+    }
+}
+
+impl SolverSettings {
+    /// Check ranges, naming the field (`solver.*`) and the value.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let r = (|| {
+            if self.max_iterations == 0 {
+                return Err(ModelError::invalid("max_iterations", 0, "must be >= 1"));
+            }
+            check_positive("time_limit", self.time_limit)?;
+            check_positive("feasibility_tolerance", self.feasibility_tolerance)?;
+            check_positive("optimality_tolerance", self.optimality_tolerance)?;
+            check_positive("trust_weight", self.trust_weight)?;
+            check_positive("penalty", self.penalty)?;
+            Ok(())
+        })();
+        r.map_err(|e| PlanError::Scenario(e.within("solver")))
+    }
+}

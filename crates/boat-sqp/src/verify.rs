@@ -1,0 +1,224 @@
+//! Independent evaluation of a trajectory against every constraint of a problem.
+//!
+//! This is what the solver reports (`max_defect`, `min_clearance`, the
+//! diagnosis) and what its merit function measures: residuals recomputed
+//! from the returned states and inputs with the nonlinear model, never the
+//! subproblem's own figures.
+
+use boat_dynamics::{
+    discrete::{backward_euler_residual, euler_step},
+    Control, State,
+};
+
+use crate::geometry::{signed_distance, swept_clearance, Pose};
+use crate::scenario::Problem;
+use crate::settings::Transcription;
+
+/// Pose of the hull at a state.
+pub fn pose_of(x: &State) -> Pose {
+    Pose {
+        x: x[0],
+        y: x[1],
+        theta: x[2],
+    }
+}
+
+/// Whether the bounding circles of the hull at `p` and obstacle `j` at time `t`
+/// are closer than `margin`: the broad phase.
+pub fn near(problem: &Problem, j: usize, p: &Pose, t: f64, margin: f64) -> bool {
+    let o = &problem.obstacles[j];
+    let q = o.pose_at(t);
+    let d = ((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt();
+    d - problem.hull_radius - o.radius < margin
+}
+
+/// One hull-obstacle clearance at a knot or between knots.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClearanceSample {
+    /// Obstacle index.
+    pub obstacle: usize,
+    /// Knot (or segment start).
+    pub knot: usize,
+    /// Position within the segment `knot -> knot + 1` (0 at knots).
+    pub s: f64,
+    /// Signed distance, metres.
+    pub distance: f64,
+}
+
+/// Everything measured about a trajectory.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// Transcription residual of each step.
+    pub defects: Vec<State>,
+    /// Largest absolute defect.
+    pub max_defect: f64,
+    /// `max(0, |x_N[i] - goal[i]| - tol[i])` per component.
+    pub goal_excess: [f64; 6],
+    /// Largest excess over the input bounds.
+    pub limit_excess: f64,
+    /// Knot where the input bound is exceeded most.
+    pub limit_knot: usize,
+    /// Clearance samples closer than the broad-phase margin (knots, and segments if asked).
+    pub clearances: Vec<ClearanceSample>,
+    /// Smallest knot clearance (`None` without obstacles).
+    pub min_clearance: Option<f64>,
+    /// Smallest clearance over the motion between knots, if checked.
+    pub min_swept_clearance: Option<f64>,
+    /// Cost of the scenario's cost terms.
+    pub cost: f64,
+}
+
+impl Evaluation {
+    /// Largest violation of the clearance margin (0 when all clear).
+    pub fn clearance_violation(&self, margin: f64) -> f64 {
+        self.clearances
+            .iter()
+            .map(|c| (margin - c.distance).max(0.0))
+            .fold(0.0, f64::max)
+    }
+
+    /// Largest goal excess.
+    pub fn goal_violation(&self) -> f64 {
+        self.goal_excess.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+/// Cost terms: `fuel * sum dt |F| + distance * sum dt (vx^2 + vy^2)` over `k = 0..N-1`.
+pub fn cost(problem: &Problem, states: &[State], inputs: &[Control]) -> f64 {
+    let c = &problem.scenario.costs;
+    let dt = problem.dt();
+    let mut j = 0.0;
+    if c.fuel > 0.0 {
+        j += c.fuel * dt * inputs.iter().map(|u| u[0].abs()).sum::<f64>();
+    }
+    if c.distance > 0.0 {
+        j += c.distance
+            * dt
+            * states[..inputs.len()]
+                .iter()
+                .map(|x| x[3] * x[3] + x[4] * x[4])
+                .sum::<f64>();
+    }
+    j
+}
+
+/// Evaluate a trajectory (`N + 1` states, `N` inputs) against the problem.
+/// `margin` is the broad-phase distance within which clearances are kept;
+/// `swept` also checks the motion between knots.
+pub fn evaluate(
+    problem: &Problem,
+    states: &[State],
+    inputs: &[Control],
+    transcription: Transcription,
+    margin: f64,
+    swept: bool,
+) -> Evaluation {
+    let sc = &problem.scenario;
+    let dt = problem.dt();
+    let n = inputs.len();
+    let mut defects = Vec::with_capacity(n);
+    let mut max_defect: f64 = 0.0;
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let d = match transcription {
+            Transcription::ForwardEuler => {
+                states[k + 1] - euler_step(&sc.boat, &sc.current, &states[k], &inputs[k], t, dt)
+            }
+            Transcription::BackwardEuler => backward_euler_residual(
+                &sc.boat,
+                &sc.current,
+                &states[k],
+                &states[k + 1],
+                &inputs[k],
+                t,
+                dt,
+            ),
+        };
+        max_defect = max_defect.max(d.amax());
+        defects.push(d);
+    }
+    if (states[0] - problem.start).amax() > max_defect {
+        max_defect = (states[0] - problem.start).amax();
+    }
+    let mut goal_excess = [0.0; 6];
+    let last = states[n];
+    for i in 0..6 {
+        if let Some(g) = sc.goal[i] {
+            goal_excess[i] = ((last[i] - g).abs() - sc.goal_tolerance[i]).max(0.0);
+        }
+    }
+    let mut limit_excess: f64 = 0.0;
+    let mut limit_knot = 0;
+    for (k, u) in inputs.iter().enumerate() {
+        let e = (u[0].abs() - sc.limits.thrust)
+            .max(u[1].abs() - sc.limits.thrust_angle)
+            .max(0.0);
+        if e > limit_excess {
+            limit_excess = e;
+            limit_knot = k;
+        }
+    }
+    let mut clearances = Vec::new();
+    let mut min_clearance: Option<f64> = None;
+    let mut min_swept: Option<f64> = None;
+    for (j, o) in problem.obstacles.iter().enumerate() {
+        for (k, x) in states.iter().enumerate() {
+            let t = k as f64 * dt;
+            let p = pose_of(x);
+            let q = o.pose_at(t);
+            let lower =
+                ((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt() - problem.hull_radius - o.radius;
+            let d = if lower < margin || min_clearance.is_none_or(|m| lower < m) {
+                signed_distance(&problem.hull, p, &o.collider, q).distance
+            } else {
+                lower
+            };
+            min_clearance = Some(min_clearance.map_or(d, |m: f64| m.min(d)));
+            if lower < margin {
+                clearances.push(ClearanceSample {
+                    obstacle: j,
+                    knot: k,
+                    s: 0.0,
+                    distance: d,
+                });
+            }
+            if swept && k < n {
+                let p1 = pose_of(&states[k + 1]);
+                let q1 = o.pose_at(t + dt);
+                let reach = ((p1.x - p.x).powi(2) + (p1.y - p.y).powi(2)).sqrt()
+                    + ((q1.x - q.x).powi(2) + (q1.y - q.y).powi(2)).sqrt()
+                    + (p1.theta - p.theta).abs() * problem.hull_radius;
+                if lower < margin + reach {
+                    let (dmin, s, _) = swept_clearance(&problem.hull, p, p1, &o.collider, q, q1);
+                    min_swept = Some(min_swept.map_or(dmin, |m: f64| m.min(dmin)));
+                    if s > 1e-9 && s < 1.0 - 1e-9 {
+                        clearances.push(ClearanceSample {
+                            obstacle: j,
+                            knot: k,
+                            s,
+                            distance: dmin,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    if swept {
+        if let (Some(a), Some(b)) = (min_swept, min_clearance) {
+            min_swept = Some(a.min(b));
+        } else if min_swept.is_none() {
+            min_swept = min_clearance;
+        }
+    }
+    Evaluation {
+        defects,
+        max_defect,
+        goal_excess,
+        limit_excess,
+        limit_knot,
+        clearances,
+        min_clearance,
+        min_swept_clearance: min_swept,
+        cost: cost(problem, states, inputs),
+    }
+}

@@ -1,0 +1,58 @@
+//! Solve scenario files and print one line each: `cargo run --release --example solve -- FILE...`.
+//! With `-o DIR`, also write each result as `DIR/NAME.result.json`.
+
+use boatsqp::sqp::{solve, Scenario};
+
+fn main() {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut out_dir = None;
+    if let Some(i) = args.iter().position(|a| a == "-o") {
+        if i + 1 < args.len() {
+            out_dir = Some(args.remove(i + 1));
+        }
+        args.remove(i);
+    }
+    let verbose = args.iter().any(|a| a == "-v");
+    args.retain(|a| a != "-v");
+    let mut failed = false;
+    for path in &args {
+        let mut sc = match Scenario::from_file(path) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("{path}: {e}");
+                failed = true;
+                continue;
+            }
+        };
+        sc.solver.verbose = verbose;
+        match solve(&sc) {
+            Ok(r) => {
+                println!(
+                    "{:28} {:15} iters {:3}  time {:8.3} s  cost {:10.4}  defect {:9.2e}  clearance {:>9}  {}",
+                    r.name,
+                    r.status.as_str(),
+                    r.iterations,
+                    r.solve_time,
+                    r.cost,
+                    r.max_defect,
+                    r.min_clearance.map_or("-".into(), |c| format!("{c:.3}")),
+                    r.message
+                );
+                if let Some(dir) = &out_dir {
+                    let _ = std::fs::create_dir_all(dir);
+                    let file = format!("{dir}/{}.result.json", r.name);
+                    if let Err(e) = std::fs::write(&file, r.to_json()) {
+                        eprintln!("{file}: {e}");
+                    }
+                }
+            }
+            Err(e) => {
+                eprintln!("{path}: {e}");
+                failed = true;
+            }
+        }
+    }
+    if failed {
+        std::process::exit(1);
+    }
+}
