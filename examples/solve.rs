@@ -25,6 +25,13 @@ fn main() {
             }
         };
         sc.solver.verbose = verbose;
+        if std::env::var("BOAT_SO").is_ok() {
+            sc.solver.second_order = false;
+        }
+        if let Ok(g) = std::env::var("BOAT_GUESS") {
+            sc.solver.initial_guess =
+                serde_json::from_str(&format!("\"{g}\"")).expect("guess kind");
+        }
         match solve(&sc) {
             Ok(r) => {
                 println!(

@@ -194,18 +194,29 @@ fn build_grid(
     }
 }
 
-/// A coordinate along one grid axis: inside a cell at a fraction kept away
-/// from the cell edges, or beyond either end of the grid.
-fn axis_coord(
-    origin: f64,
-    d: f64,
-    n: usize,
+/// Where a point lies along one grid axis.
+struct AxisPlace {
+    /// Beyond the grid (else inside a cell).
     outside: bool,
+    /// Beyond the last sample (else before the first).
     beyond_max: bool,
+    /// Distance beyond the grid.
     off: f64,
+    /// Cell index (taken modulo the cell count) and fraction within it.
     cell: usize,
     frac: f64,
-) -> f64 {
+}
+
+/// A coordinate along one grid axis: inside a cell at a fraction kept away
+/// from the cell edges, or beyond either end of the grid.
+fn axis_coord(origin: f64, d: f64, n: usize, at: AxisPlace) -> f64 {
+    let AxisPlace {
+        outside,
+        beyond_max,
+        off,
+        cell,
+        frac,
+    } = at;
     if !outside {
         origin + ((cell % (n - 1)) as f64 + frac) * d
     } else if beyond_max {
@@ -241,8 +252,30 @@ fn grid_case(interpolation: Interpolation) -> impl Strategy<Value = Case> {
                 (ci, fx, cj, fy),
             )| {
                 let g = build_grid(interpolation, [nx, ny], [dx, dy], [ox, oy], &c);
-                let x = axis_coord(ox, dx, nx, mode & 1 == 1, bx, offx, ci, fx);
-                let y = axis_coord(oy, dy, ny, mode & 2 == 2, by, offy, cj, fy);
+                let x = axis_coord(
+                    ox,
+                    dx,
+                    nx,
+                    AxisPlace {
+                        outside: mode & 1 == 1,
+                        beyond_max: bx,
+                        off: offx,
+                        cell: ci,
+                        frac: fx,
+                    },
+                );
+                let y = axis_coord(
+                    oy,
+                    dy,
+                    ny,
+                    AxisPlace {
+                        outside: mode & 2 == 2,
+                        beyond_max: by,
+                        off: offy,
+                        cell: cj,
+                        frac: fy,
+                    },
+                );
                 (CurrentField::Grid(g), [x, y])
             },
         )

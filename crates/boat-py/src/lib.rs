@@ -1,1 +1,306 @@
+//! The Python module `boatsqp._boatsqp`: a thin skin over `boat-dynamics`
+//! and `boat-sqp`.
+//!
+//! The one idea: Python never re-types a Rust struct. Scenarios, boats,
+//! currents and settings cross as dicts in the file format through the
+//! crates' own strict serde parsing ([`convert`]); trajectories cross as
+//! numpy arrays. Every solve and simulation runs with the GIL released and
+//! behind `catch_unwind`, so a Rust panic reaches Python as a `SolverError`
+//! ([`errors`]). The pure-Python package beside it (`python/boatsqp`) adds
+//! the plots and the command line.
 
+mod classes;
+mod convert;
+mod errors;
+
+use boat_dynamics::simulate::{simulate as rollout, Integrator};
+use boat_dynamics::{dynamics as model_dynamics, dynamics_and_jacobians, Control, State};
+use boat_sqp::{Guess, Scenario};
+use numpy::ndarray::{Array2, ArrayD, Zip};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArrayDyn};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+use crate::classes::{PyPlan, PyScenario};
+use crate::convert::{
+    apply_settings, boat_arg, current_arg, matrix, rows_to_numpy, scenario_from_dict,
+    scenario_from_file, vector, ArrayArg,
+};
+use crate::errors::{detached, model_error, plan_error, ScenarioError, SolverError};
+
+/// Default Dormand-Prince tolerances of `simulate(method="dopri5")`: well
+/// below the forward-Euler defects the planner works with (1e-7), still
+/// only tens of steps per 0.5 s interval for the boat's time scales.
+const DOPRI5_RTOL: f64 = 1e-9;
+const DOPRI5_ATOL: f64 = 1e-9;
+
+/// The scenario argument of `solve`: a Scenario, a dict, or a path.
+fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    if let Ok(s) = obj.cast::<PyScenario>() {
+        return Ok(s.get().inner.clone());
+    }
+    if obj.is_instance_of::<PyDict>() {
+        return scenario_from_dict(obj);
+    }
+    if obj.is_instance_of::<PyString>() || obj.hasattr("__fspath__")? {
+        let path: std::path::PathBuf = obj.extract()?;
+        return scenario_from_file(obj.py(), &path);
+    }
+    Err(PyTypeError::new_err(format!(
+        "scenario must be a Scenario, a dict or a path, not {}",
+        obj.get_type().name()?
+    )))
+}
+
+/// A warm start: an earlier Result or a `(states, inputs)` pair.
+fn guess_arg(obj: &Bound<'_, PyAny>, steps: usize) -> PyResult<Guess> {
+    let (states, inputs) = if let Ok(r) = obj.cast::<PyPlan>() {
+        let r = &r.get().inner;
+        let py = obj.py();
+        (
+            rows_to_numpy(py, &r.states).into_any(),
+            rows_to_numpy(py, &r.inputs).into_any(),
+        )
+    } else if let Ok((s, u)) = obj.extract::<(Bound<'_, PyAny>, Bound<'_, PyAny>)>() {
+        (s, u)
+    } else {
+        return Err(PyTypeError::new_err(format!(
+            "initial_guess must be a guess kind (str), a (states, inputs) pair or a Result, not {}",
+            obj.get_type().name()?
+        )));
+    };
+    let states: ArrayArg<'_> = states.extract()?;
+    let inputs: ArrayArg<'_> = inputs.extract()?;
+    Ok(Guess {
+        states: matrix::<6>(&states, "initial_guess states", Some(steps + 1))?
+            .into_iter()
+            .map(State::from)
+            .collect(),
+        inputs: matrix::<2>(&inputs, "initial_guess inputs", Some(steps))?
+            .into_iter()
+            .map(Control::from)
+            .collect(),
+    })
+}
+
+/// Plan a trajectory.
+///
+/// ``scenario`` is a Scenario, a dict in the scenario format, or a path to a
+/// scenario file. Keyword ``settings`` override the scenario's solver settings
+/// (``max_iterations=50``, ``verbose=True``, ...); an unknown one raises
+/// ScenarioError naming it. ``initial_guess`` is a guess kind
+/// (``"straight_line"``, ``"two_phase"``, ``"obstacle_aware"``), a
+/// ``(states, inputs)`` pair of arrays of shapes (N + 1, 6) and (N, 2), or an
+/// earlier Result, for a warm start. The GIL is released while solving.
+///
+/// Returns a Result whether or not a solution was found: check ``success``.
+#[pyfunction]
+#[pyo3(signature = (scenario, *, initial_guess=None, **settings))]
+fn solve(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    initial_guess: Option<&Bound<'_, PyAny>>,
+    settings: Option<&Bound<'_, PyDict>>,
+) -> PyResult<PyPlan> {
+    let mut sc = scenario_arg(scenario)?;
+    let mut overrides = Vec::new();
+    if let Some(d) = settings {
+        for (k, v) in d.iter() {
+            overrides.push((k.extract::<String>()?, v));
+        }
+    }
+    let mut guess = None;
+    match initial_guess {
+        Some(g) if g.is_instance_of::<PyString>() => {
+            overrides.push(("initial_guess".to_string(), g.clone()));
+        }
+        Some(g) if !g.is_none() => guess = Some(guess_arg(g, sc.horizon.steps)?),
+        _ => {}
+    }
+    apply_settings(py, &mut sc.solver, &overrides)?;
+    let result = detached(py, move || boat_sqp::solve_with_guess(&sc, guess))?;
+    result
+        .map(|inner| PyPlan { inner })
+        .map_err(|e| plan_error(py, e))
+}
+
+/// ``dx/dt = f(x, u, t)`` of MODEL.md, shape (6,).
+///
+/// ``state`` is ``[x, y, theta, vx, vy, omega]``, ``control`` ``[F, delta]``;
+/// ``boat`` and ``current`` are dicts in the scenario format (default:
+/// Table I and still water).
+#[pyfunction]
+#[pyo3(signature = (state, control, boat=None, current=None, t=0.0))]
+fn dynamics<'py>(
+    py: Python<'py>,
+    state: ArrayArg<'py>,
+    control: ArrayArg<'py>,
+    boat: Option<&Bound<'py, PyAny>>,
+    current: Option<&Bound<'py, PyAny>>,
+    t: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let x = State::from(vector::<6>(&state, "state")?);
+    let u = Control::from(vector::<2>(&control, "control")?);
+    let p = boat_arg(py, boat)?;
+    let cf = current_arg(py, current)?;
+    let f = model_dynamics(&p, &cf, &x, &u, t);
+    Ok(f.iter().copied().collect::<Vec<f64>>().into_pyarray(py))
+}
+
+/// The Jacobians ``A = df/dx`` (6, 6) and ``B = df/du`` (6, 2) of ``dynamics``.
+#[pyfunction]
+#[pyo3(signature = (state, control, boat=None, current=None, t=0.0))]
+#[allow(clippy::type_complexity)]
+fn jacobians<'py>(
+    py: Python<'py>,
+    state: ArrayArg<'py>,
+    control: ArrayArg<'py>,
+    boat: Option<&Bound<'py, PyAny>>,
+    current: Option<&Bound<'py, PyAny>>,
+    t: f64,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    let x = State::from(vector::<6>(&state, "state")?);
+    let u = Control::from(vector::<2>(&control, "control")?);
+    let p = boat_arg(py, boat)?;
+    let cf = current_arg(py, current)?;
+    let (_, a, b) = dynamics_and_jacobians(&p, &cf, &x, &u, t);
+    let a = Array2::from_shape_fn((6, 6), |(i, j)| a[(i, j)]);
+    let b = Array2::from_shape_fn((6, 2), |(i, j)| b[(i, j)]);
+    Ok((a.into_pyarray(py), b.into_pyarray(py)))
+}
+
+/// Roll ``inputs`` (N, 2) forward from ``start`` (6,) with steps of ``dt``,
+/// inputs held over each step. Returns ``(times, states)`` of shapes (N + 1,)
+/// and (N + 1, 6).
+///
+/// ``method`` is ``"rk4"`` (fixed step, ``substeps`` per input step, default
+/// 10) or ``"dopri5"`` (adaptive Dormand-Prince 5(4), ``rtol`` and ``atol``,
+/// default 1e-9 each). The GIL is released while integrating.
+#[pyfunction]
+#[pyo3(signature = (start, inputs, dt, boat=None, current=None, method="rk4", *, substeps=None, rtol=None, atol=None))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn simulate<'py>(
+    py: Python<'py>,
+    start: ArrayArg<'py>,
+    inputs: ArrayArg<'py>,
+    dt: f64,
+    boat: Option<&Bound<'py, PyAny>>,
+    current: Option<&Bound<'py, PyAny>>,
+    method: &str,
+    substeps: Option<usize>,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    let integrator = match method {
+        "rk4" => {
+            if rtol.is_some() || atol.is_some() {
+                return Err(PyValueError::new_err(
+                    "rtol and atol apply to method=\"dopri5\", not \"rk4\"",
+                ));
+            }
+            let Integrator::Rk4 { substeps: default } = Integrator::default() else {
+                unreachable!("the default integrator is RK4")
+            };
+            Integrator::Rk4 {
+                substeps: substeps.unwrap_or(default),
+            }
+        }
+        "dopri5" => {
+            if substeps.is_some() {
+                return Err(PyValueError::new_err(
+                    "substeps applies to method=\"rk4\", not \"dopri5\"",
+                ));
+            }
+            Integrator::Dopri5 {
+                rtol: rtol.unwrap_or(DOPRI5_RTOL),
+                atol: atol.unwrap_or(DOPRI5_ATOL),
+            }
+        }
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "method must be \"rk4\" or \"dopri5\", not {other:?}"
+            )))
+        }
+    };
+    let x0 = State::from(vector::<6>(&start, "start")?);
+    let us: Vec<Control> = matrix::<2>(&inputs, "inputs", None)?
+        .into_iter()
+        .map(Control::from)
+        .collect();
+    let p = boat_arg(py, boat)?;
+    let cf = current_arg(py, current)?;
+    let traj = detached(py, move || rollout(&p, &cf, &x0, &us, dt, integrator))?
+        .map_err(|e| model_error(py, &e))?;
+    let states: Vec<[f64; 6]> = traj.states.iter().map(|s| (*s).into()).collect();
+    Ok((traj.times.into_pyarray(py), rows_to_numpy(py, &states)))
+}
+
+/// The water's velocity ``(cx, cy)`` at points ``(x, y)`` and time ``t``.
+///
+/// ``current`` is a dict in the scenario format (None: still water); ``x``
+/// and ``y`` are numbers or arrays, broadcast against each other. Returns two
+/// arrays of the broadcast shape (0-d for scalar input).
+#[pyfunction]
+#[pyo3(signature = (current, x, y, t=0.0))]
+#[allow(clippy::type_complexity)]
+fn current_at<'py>(
+    py: Python<'py>,
+    current: Option<&Bound<'py, PyAny>>,
+    x: ArrayArg<'py>,
+    y: ArrayArg<'py>,
+    t: f64,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    let cf = current_arg(py, current)?;
+    let both = py
+        .import("numpy")?
+        .call_method1("broadcast_arrays", (&**x, &**y))
+        .map_err(|e| {
+            PyValueError::new_err(format!(
+                "x and y do not broadcast: shapes {} and {} ({})",
+                convert::shape_text(x.as_array().shape()),
+                convert::shape_text(y.as_array().shape()),
+                e.value(py)
+            ))
+        })?;
+    let xb: PyReadonlyArrayDyn<'py, f64> = both.get_item(0)?.extract()?;
+    let yb: PyReadonlyArrayDyn<'py, f64> = both.get_item(1)?.extract()?;
+    let v: ArrayD<(f64, f64)> =
+        Zip::from(&xb.as_array())
+            .and(&yb.as_array())
+            .map_collect(|&px, &py_| {
+                let c = cf.velocity(px, py_, t);
+                (c.x, c.y)
+            });
+    Ok((
+        v.mapv(|c| c.0).into_pyarray(py),
+        v.mapv(|c| c.1).into_pyarray(py),
+    ))
+}
+
+/// Raise a Rust panic behind the same guard as ``solve`` and ``simulate``
+/// (for the tests: it must arrive as SolverError).
+#[pyfunction]
+fn _panic(py: Python<'_>, message: String) -> PyResult<()> {
+    detached(py, move || -> () { panic!("{message}") })
+}
+
+#[pymodule]
+fn _boatsqp(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    let scenario_error = py.get_type::<ScenarioError>();
+    scenario_error.setattr("field", py.None())?;
+    scenario_error.setattr("value", py.None())?;
+    m.add("ScenarioError", scenario_error)?;
+    m.add("SolverError", py.get_type::<SolverError>())?;
+    m.add_class::<PyScenario>()?;
+    m.add_class::<PyPlan>()?;
+    m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics, m)?)?;
+    m.add_function(wrap_pyfunction!(jacobians, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(current_at, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic, m)?)?;
+    Ok(())
+}

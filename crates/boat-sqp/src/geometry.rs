@@ -339,7 +339,7 @@ fn prepare_polygon(points: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, GeometryError> 
         }
     }
     let scale = norm(sub(hi, lo));
-    if !(scale > 0.0) || area.abs() <= REL_TOL * scale * scale {
+    if area.abs() <= REL_TOL * scale * scale {
         return Err(GeometryError::Degenerate { area });
     }
     // (original index, point), counter-clockwise.

@@ -41,7 +41,13 @@ const TRUST_MAX: f64 = 1e9;
 /// The goal and clearance slacks cost this fraction of the dynamics penalty, so
 /// that a minimum-violation point blames the goal or an obstacle, which a user
 /// can relax, before the physics.
-const SOFT_FRACTION: f64 = 0.1;
+/// Goal and clearance slacks cost this fraction of the dynamics penalty while
+/// looking for a solution ...
+const SOFT_SOLVE: f64 = 0.5;
+/// ... and this one when diagnosing an infeasible problem, so that the
+/// minimum-violation point blames the goal or an obstacle, which a user can
+/// relax, before the physics.
+const SOFT_DIAGNOSE: f64 = 0.1;
 
 /// Scale of each state and input component.
 #[derive(Debug, Clone, Copy)]
@@ -188,12 +194,15 @@ pub fn solve_with_guess(
         }
     }
     let set = &scenario.solver;
+    if guess.is_none() && set.initial_guess == InitialGuess::Auto {
+        return solve_auto(scenario, started);
+    }
     let mut history = Vec::new();
     let init = match guess {
         Some(g) => g,
         None => match set.initial_guess {
             InitialGuess::StraightLine => guess::straight_line(&problem),
-            InitialGuess::ObstacleAware => guess::obstacle_aware(&problem),
+            InitialGuess::ObstacleAware | InitialGuess::Auto => guess::obstacle_aware(&problem),
             InitialGuess::TwoPhase => {
                 // Phase 1 (paper Sec. IV-A): the same problem in still water.
                 let mut still = scenario.clone();
@@ -212,7 +221,48 @@ pub fn solve_with_guess(
     Ok(run(&problem, set, init, started, history))
 }
 
-fn merit(ctx: &Ctx, e: &Evaluation, lambda: f64) -> f64 {
+/// The `auto` strategy: several starts in turn within one time limit.
+fn solve_auto(scenario: &Scenario, started: Instant) -> Result<SolveResult, PlanError> {
+    let costed = scenario.costs.any();
+    let kinds = [
+        InitialGuess::ObstacleAware,
+        InitialGuess::StraightLine,
+        InitialGuess::TwoPhase,
+    ];
+    let mut best: Option<SolveResult> = None;
+    let mut iterations = 0;
+    for (i, kind) in kinds.iter().enumerate() {
+        let left = scenario.solver.time_limit - started.elapsed().as_secs_f64();
+        if left <= 0.0 {
+            break;
+        }
+        let mut sc = scenario.clone();
+        sc.solver.initial_guess = *kind;
+        sc.solver.time_limit = left;
+        let r = solve_with_guess(&sc, None)?;
+        iterations += r.iterations;
+        let better = match &best {
+            None => true,
+            Some(b) => {
+                (r.success && !b.success)
+                    || (r.success == b.success && r.success && r.cost < b.cost)
+            }
+        };
+        if better {
+            best = Some(r);
+        }
+        let done = best.as_ref().is_some_and(|b| b.success) && (!costed || i >= 1);
+        if done {
+            break;
+        }
+    }
+    let mut r = best.ok_or_else(|| PlanError::Internal("no start was tried".into()))?;
+    r.iterations = iterations;
+    r.solve_time = started.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+fn merit(ctx: &Ctx, e: &Evaluation, lambda: f64, soft: f64, with_cost: bool) -> f64 {
     let sx = ctx.sc.sx;
     let mut dyn_pen = 0.0;
     for d in &e.defects {
@@ -230,7 +280,8 @@ fn merit(ctx: &Ctx, e: &Evaluation, lambda: f64) -> f64 {
         .map(|c| (ctx.target - c.distance).max(0.0))
         .sum::<f64>()
         / sx[0];
-    e.cost + lambda * dyn_pen + SOFT_FRACTION * lambda * (goal_pen + obs_pen)
+    let cost = if with_cost { e.cost } else { 0.0 };
+    cost + lambda * dyn_pen + soft * lambda * (goal_pen + obs_pen)
 }
 
 fn feasible(ctx: &Ctx, e: &Evaluation) -> bool {
@@ -316,6 +367,8 @@ fn build_qp(
     rows: &[ClearanceRow],
     trust: f64,
     lambda: f64,
+    soft: f64,
+    with_cost: bool,
     duals: Option<&[f64]>,
 ) -> Qp {
     let p = ctx.p;
@@ -323,7 +376,7 @@ fn build_qp(
     let n = p.steps();
     let dt = p.dt();
     let (sx, su) = (ctx.sc.sx, ctx.sc.su);
-    let fuel = scen.costs.fuel > 0.0;
+    let fuel = with_cost && scen.costs.fuel > 0.0;
     let lay = Layout::new(n, rows.len(), fuel);
     let mut a = Triplets::with_capacity(n * 80 + rows.len() * 8);
     let mut b = Vec::with_capacity(n * 30);
@@ -475,21 +528,25 @@ fn build_qp(
     }
     for i in 0..NX {
         if scen.goal[i].is_some() {
-            q[lay.g0 + i] = SOFT_FRACTION * lambda;
-            q[lay.g0 + NX + i] = SOFT_FRACTION * lambda;
+            q[lay.g0 + i] = soft * lambda;
+            q[lay.g0 + NX + i] = soft * lambda;
         }
     }
     for r in 0..rows.len() {
-        q[lay.s0 + r] = SOFT_FRACTION * lambda;
+        q[lay.s0 + r] = soft * lambda;
     }
     if fuel {
         for k in 0..n {
             q[lay.t0 + k] = scen.costs.fuel * dt * su[0];
         }
     }
-    let dist_w = 2.0 * scen.costs.distance * dt;
+    let dist_w = if with_cost {
+        2.0 * scen.costs.distance * dt
+    } else {
+        0.0
+    };
     let mut hess = Vec::new();
-    let second = duals.is_some() && ctx.set.second_order && ctx.costed;
+    let second = duals.is_some() && ctx.set.second_order && ctx.costed && with_cost;
     for k in 0..=n {
         for i in 0..NX {
             let mut d = 2.0 * trust;
@@ -508,7 +565,7 @@ fn build_qp(
             }
         }
     }
-    if ctx.set.second_order && ctx.costed {
+    if ctx.set.second_order && ctx.costed && with_cost {
         // H_k = sum_i z_ki d2 c_ki with c = x[k+1]/s - (x[k] + dt f)/s, in scaled variables
         let scale8: [f64; 8] = [sx[0], sx[1], sx[2], sx[3], sx[4], sx[5], su[0], su[1]];
         for k in 0..n {
@@ -739,6 +796,192 @@ fn diagnose(ctx: &Ctx, e: &Evaluation) -> Vec<Violation> {
     out
 }
 
+/// Where the solve stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    /// Penalized trust region with fixed weights, every step taken (PTR):
+    /// drives the violations to zero fast.
+    Feasibility,
+    /// From a feasible point, steps accepted by the merit ratio with the
+    /// Lagrangian's curvature: lowers the cost while staying feasible.
+    Optimality,
+    /// The feasibility phase stalled: find the minimum-violation point with
+    /// the goal and clearances cheaper to violate than the dynamics.
+    Diagnosis,
+}
+
+/// The reference trajectory and what is known about it.
+struct Iterate {
+    xs: Vec<State>,
+    us: Vec<Control>,
+    eval: Evaluation,
+}
+
+/// Outcome of one subproblem.
+struct Step {
+    cand: Iterate,
+    predicted: f64,
+    actual: f64,
+    ratio: f64,
+    duals: Vec<f64>,
+    qstatus: SolverStatus,
+    qtime: f64,
+}
+
+/// Largest violation of any constraint.
+fn violation(ctx: &Ctx, e: &Evaluation) -> f64 {
+    e.max_defect
+        .max(e.goal_violation())
+        .max(e.clearance_violation(ctx.p.scenario.clearance))
+        .max(e.limit_excess)
+}
+
+/// Largest dual of the dynamics rows.
+fn max_dynamics_dual(z: &[f64], n: usize) -> f64 {
+    z[NX..NX + NX * n].iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// The candidate a QP solution describes, with its model value.
+fn candidate(
+    ctx: &Ctx,
+    cur: &Iterate,
+    qp: &Qp,
+    zsol: &[f64],
+    lambda: f64,
+    soft: f64,
+    with_cost: bool,
+) -> (Iterate, f64) {
+    let p = ctx.p;
+    let sc = &p.scenario;
+    let n = p.steps();
+    let lay = qp.layout;
+    let mut xn = cur.xs.clone();
+    let mut un = cur.us.clone();
+    for k in 0..=n {
+        for i in 0..NX {
+            xn[k][i] = zsol[lay.x(k, i)] * ctx.sc.sx[i];
+        }
+    }
+    for k in 0..n {
+        for m in 0..NU {
+            un[k][m] = zsol[lay.u(k, m)] * ctx.sc.su[m];
+        }
+        // the bounds are hard: drop the interior-point solver's last digits of excess
+        un[k][0] = un[k][0].clamp(-sc.limits.thrust, sc.limits.thrust);
+        un[k][1] = un[k][1].clamp(-sc.limits.thrust_angle, sc.limits.thrust_angle);
+    }
+    xn[0] = p.start;
+    let e_new = eval(ctx, &xn, &un);
+    // model value: the exact convex cost, the penalties and the curvature
+    let pen: f64 = zsol[lay.vp0..lay.g0]
+        .iter()
+        .map(|v| v.max(0.0))
+        .sum::<f64>()
+        * lambda;
+    let slack: f64 = (0..2 * NX)
+        .filter(|&i| sc.goal[i % NX].is_some())
+        .map(|i| zsol[lay.g0 + i].max(0.0))
+        .sum::<f64>()
+        + zsol[lay.s0..lay.t0].iter().map(|v| v.max(0.0)).sum::<f64>();
+    let mut curv = 0.0;
+    for (k, h) in qp.hess.iter().enumerate() {
+        let mut d = nalgebra::SVector::<f64, 8>::zeros();
+        for j in 0..NX {
+            d[j] = (xn[k][j] - cur.xs[k][j]) / ctx.sc.sx[j];
+        }
+        for m in 0..NU {
+            d[NX + m] = (un[k][m] - cur.us[k][m]) / ctx.sc.su[m];
+        }
+        curv += 0.5 * (d.transpose() * h * d)[(0, 0)];
+    }
+    let cost = if with_cost { e_new.cost } else { 0.0 };
+    let model = cost + pen + soft * lambda * slack + curv;
+    (
+        Iterate {
+            xs: xn,
+            us: un,
+            eval: e_new,
+        },
+        model,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn step(
+    ctx: &Ctx,
+    cur: &Iterate,
+    rows: &[ClearanceRow],
+    trust: f64,
+    lambda: f64,
+    soft: f64,
+    with_cost: bool,
+    duals: Option<&[f64]>,
+    cache: &mut Option<QpCache>,
+    time_left: f64,
+) -> Result<Result<Step, (SolverStatus, f64)>, String> {
+    let n = ctx.p.steps();
+    let mut qp = build_qp(
+        ctx, &cur.xs, &cur.us, rows, trust, lambda, soft, with_cost, duals,
+    );
+    let (qstatus, zsol, zdual, mut qtime) = solve_qp(&qp, cache, time_left)?;
+    if !matches!(qstatus, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+        return Ok(Err((qstatus, qtime)));
+    }
+    let (mut cand, model) = candidate(ctx, cur, &qp, &zsol, lambda, soft, with_cost);
+    let m_ref = merit(ctx, &cur.eval, lambda, soft, with_cost);
+    let mut m_new = merit(ctx, &cand.eval, lambda, soft, with_cost);
+    let predicted = m_ref - model;
+    // Second-order correction (Nocedal & Wright, Sec. 18.3): the merit sees
+    // the defects' curvature that the linear model misses (the Maratos
+    // effect), so steps along the dynamics are cut short. Re-solve with the
+    // candidate's nonlinear defects moved into the right-hand side; only `b`
+    // changes, so Clarabel keeps its structure.
+    if with_cost && predicted > 0.0 && (m_ref - m_new) < 0.75 * predicted {
+        let sx = ctx.sc.sx;
+        for k in 0..n {
+            let d = cand.eval.defects[k];
+            for i in 0..NX {
+                qp.b[NX + k * NX + i] -= d[i] / sx[i];
+            }
+        }
+        let (s2, z2, _, t2) = solve_qp(&qp, cache, time_left)?;
+        qtime += t2;
+        if matches!(s2, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+            let (c2, _) = candidate(ctx, cur, &qp, &z2, lambda, soft, with_cost);
+            let m2 = merit(ctx, &c2.eval, lambda, soft, with_cost);
+            if m2 < m_new {
+                cand = c2;
+                m_new = m2;
+            }
+        }
+    }
+    let actual = m_ref - m_new;
+    let ratio = if predicted > 0.0 {
+        actual / predicted
+    } else {
+        f64::NAN
+    };
+    Ok(Ok(Step {
+        cand,
+        predicted,
+        actual,
+        ratio,
+        duals: zdual,
+        qstatus,
+        qtime,
+    }))
+}
+
+/// Whether the last `k` costs agree to the relative tolerance.
+fn settled(costs: &[f64], k: usize, tol: f64) -> bool {
+    costs.len() >= k && {
+        let c = &costs[costs.len() - k..];
+        let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        hi - lo <= tol * (1.0 + lo.abs())
+    }
+}
+
 #[allow(clippy::too_many_lines)]
 fn run(
     p: &Problem,
@@ -759,217 +1002,245 @@ fn run(
         costed,
     };
     let mut xs = init.states;
-    let mut us = init.inputs;
     xs[0] = p.start;
+    let e0 = eval(&ctx, &xs, &init.inputs);
+    let mut cur = Iterate {
+        xs,
+        us: init.inputs,
+        eval: e0,
+    };
+    let mut phase = Phase::Feasibility;
+    let mut phase_iters = 0;
     let mut trust = set.trust_weight;
-    let lambda = set.penalty;
-    let mut e_ref = eval(&ctx, &xs, &us);
+    let mut lambda = set.penalty;
     let mut cache: Option<QpCache> = None;
     let mut duals: Option<Vec<f64>> = None;
     let mut status = SolveStatus::MaxIterations;
     let mut message = String::new();
     let mut iterations = 0;
     let mut failures = 0;
-    let mut stationary = 0;
     let mut costs_seen: Vec<f64> = Vec::new();
     let mut best_violation = f64::INFINITY;
     let mut since_best = 0;
-    let mut rows = clearance_rows(&ctx, &e_ref);
+    let mut viol_seen: Vec<f64> = Vec::new();
+    let mut best_feasible: Option<Iterate> = None;
+    let mut rows = clearance_rows(&ctx, &cur.eval);
     for it in 1..=set.max_iterations {
         let elapsed = started.elapsed().as_secs_f64();
         if elapsed >= set.time_limit {
             status = SolveStatus::TimeLimit;
             message = format!(
-                "time limit of {} s reached after {} iterations",
-                set.time_limit, iterations
+                "time limit of {} s reached after {iterations} iterations",
+                set.time_limit
             );
             break;
         }
         iterations = it;
-        let qp = build_qp(&ctx, &xs, &us, &rows, trust, lambda, duals.as_deref());
-        let solved = solve_qp(&qp, &mut cache, set.time_limit - elapsed);
-        let (qstatus, zsol, zdual, qtime) = match solved {
-            Ok(v) => v,
+        phase_iters += 1;
+        let soft = if phase == Phase::Diagnosis {
+            SOFT_DIAGNOSE
+        } else {
+            SOFT_SOLVE
+        };
+        let with_cost = phase == Phase::Optimality;
+        let use_duals = if with_cost { duals.as_deref() } else { None };
+        let outcome = match step(
+            &ctx,
+            &cur,
+            &rows,
+            trust,
+            lambda,
+            soft,
+            with_cost,
+            use_duals,
+            &mut cache,
+            set.time_limit - elapsed,
+        ) {
+            Ok(o) => o,
             Err(msg) => {
                 status = SolveStatus::NumericalError;
                 message = msg;
                 break;
             }
         };
-        let ok = matches!(qstatus, SolverStatus::Solved | SolverStatus::AlmostSolved);
-        if !ok {
-            failures += 1;
-            history.push(IterationRecord {
-                iteration: it,
-                cost: e_ref.cost,
-                defect: e_ref.max_defect,
-                violation: e_ref
-                    .goal_violation()
-                    .max(e_ref.clearance_violation(sc.clearance)),
-                trust_weight: trust,
-                penalty: lambda,
-                ratio: f64::NAN,
-                accepted: false,
-                subproblem_status: format!("{qstatus:?}"),
-                subproblem_time: qtime,
-            });
-            if matches!(qstatus, SolverStatus::MaxTime) {
-                status = SolveStatus::TimeLimit;
-                message = format!(
-                    "time limit of {} s reached inside a subproblem",
-                    set.time_limit
-                );
-                break;
+        let st = match outcome {
+            Ok(st) => st,
+            Err((qstatus, qtime)) => {
+                failures += 1;
+                history.push(IterationRecord {
+                    iteration: it,
+                    cost: cur.eval.cost,
+                    defect: cur.eval.max_defect,
+                    violation: violation(&ctx, &cur.eval),
+                    trust_weight: trust,
+                    penalty: lambda,
+                    ratio: f64::NAN,
+                    accepted: false,
+                    subproblem_status: format!("{qstatus:?}"),
+                    subproblem_time: qtime,
+                });
+                if matches!(qstatus, SolverStatus::MaxTime) {
+                    status = SolveStatus::TimeLimit;
+                    message = format!(
+                        "time limit of {} s reached inside a subproblem",
+                        set.time_limit
+                    );
+                    break;
+                }
+                if failures >= 5 {
+                    status = SolveStatus::NumericalError;
+                    message = format!(
+                        "the convex subproblem failed {failures} times in a row ({qstatus:?})"
+                    );
+                    break;
+                }
+                trust = (trust * 10.0).min(TRUST_MAX);
+                cache = None;
+                continue;
             }
-            if failures >= 5 {
-                status = SolveStatus::NumericalError;
-                message =
-                    format!("the convex subproblem failed {failures} times in a row ({qstatus:?})");
-                break;
-            }
-            trust = (trust * 10.0).min(TRUST_MAX);
-            cache = None;
-            continue;
-        }
-        failures = 0;
-        let lay = qp.layout;
-        let mut xn = xs.clone();
-        let mut un = us.clone();
-        for k in 0..=n {
-            for i in 0..NX {
-                xn[k][i] = zsol[lay.x(k, i)] * ctx.sc.sx[i];
-            }
-        }
-        for k in 0..n {
-            for m in 0..NU {
-                un[k][m] = zsol[lay.u(k, m)] * ctx.sc.su[m];
-            }
-            // the bounds are hard: remove the interior-point solver's last digits of excess
-            un[k][0] = un[k][0].clamp(-sc.limits.thrust, sc.limits.thrust);
-            un[k][1] = un[k][1].clamp(-sc.limits.thrust_angle, sc.limits.thrust_angle);
-        }
-        xn[0] = p.start;
-        let e_new = eval(&ctx, &xn, &un);
-        // model value of the candidate: exact convex cost + penalties + curvature
-        let pen: f64 = zsol[lay.vp0..lay.g0]
-            .iter()
-            .map(|v| v.max(0.0))
-            .sum::<f64>()
-            * lambda;
-        let soft: f64 = (0..2 * NX)
-            .filter(|&i| sc.goal[i % NX].is_some())
-            .map(|i| zsol[lay.g0 + i].max(0.0))
-            .sum::<f64>()
-            + zsol[lay.s0..lay.t0].iter().map(|v| v.max(0.0)).sum::<f64>();
-        let mut curv = 0.0;
-        for (k, h) in qp.hess.iter().enumerate() {
-            let mut d = nalgebra::SVector::<f64, 8>::zeros();
-            for j in 0..NX {
-                d[j] = (xn[k][j] - xs[k][j]) / ctx.sc.sx[j];
-            }
-            for m in 0..NU {
-                d[NX + m] = (un[k][m] - us[k][m]) / ctx.sc.su[m];
-            }
-            curv += 0.5 * (d.transpose() * h * d)[(0, 0)];
-        }
-        let model = e_new.cost + pen + SOFT_FRACTION * lambda * soft + curv;
-        let m_ref = merit(&ctx, &e_ref, lambda);
-        let m_new = merit(&ctx, &e_new, lambda);
-        let predicted = m_ref - model;
-        let actual = m_ref - m_new;
-        let ratio = if predicted > 0.0 {
-            actual / predicted
-        } else {
-            f64::NAN
         };
-        let tiny = 1e-9 * (1.0 + m_ref.abs());
-        let accepted = actual > -tiny && (ratio > 1e-4 || predicted <= tiny);
-        let violation_new = e_new
-            .goal_violation()
-            .max(e_new.clearance_violation(sc.clearance));
+        failures = 0;
+        let tiny = 1e-9 * (1.0 + merit(&ctx, &cur.eval, lambda, soft, with_cost).abs());
+        let accepted = match phase {
+            Phase::Feasibility | Phase::Diagnosis => true,
+            Phase::Optimality => st.actual > -tiny && (st.ratio > 1e-4 || st.predicted <= tiny),
+        };
+        let viol_new = violation(&ctx, &st.cand.eval);
         history.push(IterationRecord {
             iteration: it,
-            cost: e_new.cost,
-            defect: e_new.max_defect,
-            violation: violation_new,
+            cost: st.cand.eval.cost,
+            defect: st.cand.eval.max_defect,
+            violation: viol_new,
             trust_weight: trust,
             penalty: lambda,
-            ratio,
+            ratio: st.ratio,
             accepted,
-            subproblem_status: format!("{qstatus:?}"),
-            subproblem_time: qtime,
+            subproblem_status: format!("{:?}", st.qstatus),
+            subproblem_time: st.qtime,
         });
         if set.verbose {
             eprintln!(
-                "iter {it:3}  cost {:11.5e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  ratio {:8.3}  {}  qp {:.1} ms",
-                e_new.cost,
-                e_new.max_defect,
-                violation_new,
+                "iter {it:3} {:11} cost {:12.6e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  penalty {:9.2e}  ratio {:8.3}  {}  qp {:.1} ms",
+                format!("{phase:?}").to_lowercase(),
+                st.cand.eval.cost,
+                st.cand.eval.max_defect,
+                viol_new,
                 trust,
-                ratio,
+                lambda,
+                st.ratio,
                 if accepted { "accept" } else { "reject" },
-                qtime * 1e3
+                st.qtime * 1e3
             );
         }
+        let predicted = st.predicted;
+        let ratio = st.ratio;
+        let m_ref = merit(&ctx, &cur.eval, lambda, soft, with_cost);
+        let zmax = max_dynamics_dual(&st.duals, n);
         if accepted {
-            let prev_cost = e_ref.cost;
-            xs = xn;
-            us = un;
-            e_ref = e_new;
-            duals = Some(zdual);
-            rows = clearance_rows(&ctx, &e_ref);
-            costs_seen.push(e_ref.cost);
-            let _ = prev_cost;
+            cur = st.cand;
+            duals = Some(st.duals);
+            rows = clearance_rows(&ctx, &cur.eval);
+            costs_seen.push(cur.eval.cost);
         }
-        // trust-region update from the ratio (SCvx's rule on a soft trust weight)
-        if !accepted || ratio < 0.25 {
-            trust = (trust * 4.0).min(TRUST_MAX);
-        } else if ratio > 0.75 {
-            trust = (trust / 3.0).max(TRUST_MIN);
+        let feas = feasible(&ctx, &cur.eval);
+        if feas
+            && best_feasible
+                .as_ref()
+                .is_none_or(|b| cur.eval.cost < b.eval.cost)
+        {
+            best_feasible = Some(Iterate {
+                xs: cur.xs.clone(),
+                us: cur.us.clone(),
+                eval: cur.eval.clone(),
+            });
         }
-        // termination
-        let feas = feasible(&ctx, &e_ref);
-        let viol = e_ref
-            .max_defect
-            .max(e_ref.goal_violation())
-            .max(e_ref.clearance_violation(sc.clearance));
+        let viol = violation(&ctx, &cur.eval);
+        viol_seen.push(viol);
         if viol < 0.99 * best_violation {
             best_violation = viol;
             since_best = 0;
         } else {
             since_best += 1;
         }
-        let small_step = predicted.abs() <= 1e-7 * (1.0 + m_ref.abs());
-        stationary = if small_step { stationary + 1 } else { 0 };
-        if feas {
-            if !costed {
-                status = SolveStatus::Converged;
-                message = format!("converged in {it} iterations");
-                break;
+        match phase {
+            Phase::Feasibility | Phase::Diagnosis => {
+                if feas {
+                    if !costed {
+                        status = SolveStatus::Converged;
+                        message = format!("converged in {it} iterations");
+                        break;
+                    }
+                    // the first costed subproblem gives the multipliers that the
+                    // penalty is then tied to
+                    lambda = set.penalty;
+                    duals = None;
+                    phase = Phase::Optimality;
+                    phase_iters = 0;
+                    costs_seen.clear();
+                    continue;
+                }
+                let stalled = since_best >= 10 || phase_iters >= 80;
+                if phase == Phase::Feasibility && stalled {
+                    phase = Phase::Diagnosis;
+                    phase_iters = 0;
+                    since_best = 0;
+                    best_violation = f64::INFINITY;
+                } else if phase == Phase::Diagnosis
+                    && phase_iters >= 8
+                    && (settled(&viol_seen, 5, 1e-3) || since_best >= 10 || phase_iters >= 60)
+                {
+                    status = SolveStatus::Infeasible;
+                    message = "infeasible".into();
+                    break;
+                }
             }
-            let k = costs_seen.len();
-            let settled = k >= 3 && {
-                let c = &costs_seen[k - 3..];
-                let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
-                let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                (hi - lo) <= set.optimality_tolerance * (1.0 + lo.abs())
-            };
-            if (accepted && settled) || stationary >= 2 {
-                status = SolveStatus::Converged;
-                message = format!("converged in {it} iterations");
-                break;
+            Phase::Optimality => {
+                if !accepted || ratio < 0.1 {
+                    trust = (trust * 4.0).min(TRUST_MAX);
+                } else if ratio > 0.5 {
+                    trust = (trust / 2.0).max(TRUST_MIN);
+                }
+                // exact penalty: a few times the largest multiplier suffices; a
+                // penalty far above it pins the trust region (the merit then
+                // sees the constraints' curvature but the model does not)
+                if phase_iters == 1 {
+                    lambda = (3.0 * zmax).clamp(set.penalty * 1e-4, set.penalty);
+                } else if 2.0 * zmax > lambda {
+                    lambda = (3.0 * zmax).min(set.penalty);
+                }
+                let stationary = predicted.abs() <= 1e-9 * (1.0 + m_ref.abs());
+                if feas
+                    && ((accepted && settled(&costs_seen, 3, set.optimality_tolerance))
+                        || stationary)
+                {
+                    status = SolveStatus::Converged;
+                    message = format!("converged in {it} iterations");
+                    break;
+                }
+                if trust >= TRUST_MAX {
+                    status = if best_feasible.is_some() {
+                        SolveStatus::Converged
+                    } else {
+                        SolveStatus::NumericalError
+                    };
+                    message = format!(
+                        "no further progress after {it} iterations (trust region collapsed)"
+                    );
+                    break;
+                }
             }
-        } else if stationary >= 3 || since_best >= 25 {
-            status = SolveStatus::Infeasible;
-            message =
-                "no feasible trajectory near the minimum-violation point the penalty found".into();
-            break;
         }
     }
     if status == SolveStatus::MaxIterations {
         message = format!("iteration limit of {} reached", set.max_iterations);
     }
-    let success = status == SolveStatus::Converged && feasible(&ctx, &e_ref);
+    // on a costed problem, the cheapest feasible iterate seen is the answer
+    if let Some(b) = best_feasible {
+        if !feasible(&ctx, &cur.eval) || b.eval.cost < cur.eval.cost {
+            cur = b;
+        }
+    }
+    let success = feasible(&ctx, &cur.eval);
     if status == SolveStatus::Converged && !success {
         status = SolveStatus::NumericalError;
         message = "the solver stopped on a trajectory that does not verify".into();
@@ -977,17 +1248,19 @@ fn run(
     let diagnosis = if success {
         Vec::new()
     } else {
-        diagnose(&ctx, &e_ref)
+        diagnose(&ctx, &cur.eval)
     };
-    if status == SolveStatus::Infeasible && !diagnosis.is_empty() {
+    if !success && !diagnosis.is_empty() {
         let worst: Vec<&str> = diagnosis
             .iter()
             .map(|v| v.message.as_str())
             .take(3)
             .collect();
-        message = format!("infeasible: {}", worst.join("; "));
+        message = format!("{message}: {}", worst.join("; "));
+    } else if success && status != SolveStatus::Converged {
+        message = format!("{message}; the returned trajectory is feasible but not proven optimal");
     }
-    let (states, inputs) = to_arrays(&xs, &us);
+    let (states, inputs) = to_arrays(&cur.xs, &cur.us);
     SolveResult {
         name: sc.name.clone(),
         status,
@@ -999,10 +1272,10 @@ fn run(
         inputs,
         iterations,
         solve_time: started.elapsed().as_secs_f64(),
-        cost: e_ref.cost,
-        max_defect: e_ref.max_defect,
-        min_clearance: e_ref.min_clearance,
-        min_swept_clearance: e_ref.min_swept_clearance,
+        cost: cur.eval.cost,
+        max_defect: cur.eval.max_defect,
+        min_clearance: cur.eval.min_clearance,
+        min_swept_clearance: cur.eval.min_swept_clearance,
         diagnosis,
         history,
     }

@@ -25,8 +25,13 @@ pub enum InitialGuess {
     /// The paper's two-phase solve: first without current, then with it.
     TwoPhase,
     /// A shortest path around the inflated static obstacles, timed along the horizon.
-    #[default]
     ObstacleAware,
+    /// Start from the obstacle-aware guess; if that solve fails, from the
+    /// straight line, then two-phase. On costed problems both the
+    /// obstacle-aware and the straight-line starts are solved and the cheaper
+    /// feasible plan is kept (costed plans land in different local minima).
+    #[default]
+    Auto,
 }
 
 /// Settings of the SCP solver. Every field has a default; unknown keys are errors.

@@ -1,0 +1,330 @@
+//! Python values to and from the crates' types.
+//!
+//! One path for every structured value, so that Python never re-types a Rust
+//! struct: a dict goes through `json.dumps` into the crate's own serde
+//! parsing (strict, unknown keys are errors), and a Rust value comes back
+//! through `serde_json` and `json.loads`. Numbers in bulk go through numpy.
+
+use boat_dynamics::{BoatParams, CurrentField, ModelError};
+use boat_sqp::{PlanError, Scenario, SolverSettings};
+use numpy::ndarray::Array2;
+use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayLikeDyn};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyFloat, PyList, PyString, PyTuple};
+use serde::{de::DeserializeOwned, Serialize};
+
+use crate::errors::{model_error, plan_error, ScenarioError, SolverError};
+
+/// An array argument: anything `numpy.asarray(x, dtype=float)` accepts.
+pub(crate) type ArrayArg<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+
+/// `json.dumps`' fallback for what it cannot serialize: numpy arrays and scalars.
+#[pyfunction]
+fn json_default<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    if obj.hasattr("tolist")? {
+        return obj.call_method0("tolist");
+    }
+    Err(PyTypeError::new_err(format!(
+        "Object of type {} is not JSON serializable",
+        obj.get_type().name()?
+    )))
+}
+
+/// The first non-finite float inside `obj`, with its path (`start[2]`, `boat.mass`).
+fn find_nonfinite(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Option<(String, f64)>> {
+    if let Ok(d) = obj.cast::<PyDict>() {
+        for (k, v) in d.iter() {
+            let key = k.str()?.to_string();
+            let p = if path.is_empty() {
+                key
+            } else {
+                format!("{path}.{key}")
+            };
+            if let Some(hit) = find_nonfinite(&v, &p)? {
+                return Ok(Some(hit));
+            }
+        }
+    } else if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        for (i, v) in obj.try_iter()?.enumerate() {
+            if let Some(hit) = find_nonfinite(&v?, &format!("{path}[{i}]"))? {
+                return Ok(Some(hit));
+            }
+        }
+    } else if let Ok(f) = obj.cast::<PyFloat>() {
+        let v = f.value();
+        if !v.is_finite() {
+            return Ok(Some((path.to_string(), v)));
+        }
+    } else if obj.hasattr("tolist")? && !obj.is_instance_of::<PyString>() {
+        let plain = obj.call_method0("tolist")?;
+        if !plain.is(obj) {
+            return find_nonfinite(&plain, path);
+        }
+    }
+    Ok(None)
+}
+
+/// JSON text of a Python value; `what` names it in errors (`boat`, `solver.penalty`).
+///
+/// JSON has no NaN or infinity, so a non-finite number is reported here,
+/// with its path, as the crates would report it.
+pub(crate) fn json_text(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<String> {
+    let py = obj.py();
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("allow_nan", false)?;
+    kwargs.set_item("default", wrap_pyfunction!(json_default, py)?)?;
+    match py
+        .import("json")?
+        .call_method("dumps", (obj,), Some(&kwargs))
+    {
+        Ok(text) => text.extract(),
+        Err(err) => {
+            if let Some((path, value)) = find_nonfinite(obj, what)? {
+                let field = if path.is_empty() {
+                    "value".into()
+                } else {
+                    path
+                };
+                return Err(model_error(
+                    py,
+                    &ModelError::invalid(&field, value, "must be finite"),
+                ));
+            }
+            let name = if what.is_empty() { "scenario" } else { what };
+            Err(ScenarioError::new_err(format!("{name}: {}", err.value(py))))
+        }
+    }
+}
+
+/// Python value of a serde value, through JSON.
+pub(crate) fn to_py<'py>(py: Python<'py>, value: &impl Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value).map_err(|e| SolverError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// Parse JSON text strictly, naming the path of a bad value
+/// (`horizon.dt: invalid type: string "fast", expected f64`).
+pub(crate) fn parse<T: DeserializeOwned>(text: &str) -> Result<T, String> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner().to_string();
+        if path.is_empty() || path == "." {
+            inner
+        } else {
+            format!("{path}: {inner}")
+        }
+    })
+}
+
+/// serde_json ends its messages with the position, which means nothing for
+/// text that `json.dumps` made from a dict: drop it there.
+fn without_position(msg: &str) -> &str {
+    match msg.rfind(" at line ") {
+        Some(i) if msg[i..].contains(" column ") => &msg[..i],
+        _ => msg,
+    }
+}
+
+/// Add the path of the bad value to a parse error of `Scenario::from_json`.
+fn with_path(err: PlanError, text: &str, from_dict: bool) -> PlanError {
+    match err {
+        PlanError::Parse(msg) => {
+            let msg = parse::<Scenario>(text).err().unwrap_or(msg);
+            PlanError::Parse(if from_dict {
+                without_position(&msg).to_string()
+            } else {
+                msg
+            })
+        }
+        other => other,
+    }
+}
+
+/// A scenario from JSON text (the file format), validated.
+pub(crate) fn scenario_from_json(
+    py: Python<'_>,
+    text: &str,
+    from_dict: bool,
+) -> PyResult<Scenario> {
+    Scenario::from_json(text).map_err(|e| plan_error(py, with_path(e, text, from_dict)))
+}
+
+/// A scenario from a dict in the file format, validated.
+pub(crate) fn scenario_from_dict(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    if !obj.is_instance_of::<PyDict>() {
+        return Err(PyTypeError::new_err(format!(
+            "a scenario dict is expected, not {}",
+            obj.get_type().name()?
+        )));
+    }
+    scenario_from_json(obj.py(), &json_text(obj, "")?, true)
+}
+
+/// A scenario from a file, validated.
+pub(crate) fn scenario_from_file(py: Python<'_>, path: &std::path::Path) -> PyResult<Scenario> {
+    Scenario::from_file(path).map_err(|e| {
+        let e = match std::fs::read_to_string(path) {
+            Ok(text) => with_path(e, &text, false),
+            Err(_) => e,
+        };
+        plan_error(py, e)
+    })
+}
+
+/// A serde struct from an optional dict argument (`boat=`, `current=`), `None` giving the default.
+fn struct_arg<T: DeserializeOwned + Default>(
+    obj: Option<&Bound<'_, PyAny>>,
+    what: &str,
+) -> PyResult<T> {
+    match obj {
+        None => Ok(T::default()),
+        Some(o) if o.is_none() => Ok(T::default()),
+        Some(o) => {
+            if !o.is_instance_of::<PyDict>() {
+                return Err(PyTypeError::new_err(format!(
+                    "{what} must be a dict in the scenario format, not {}",
+                    o.get_type().name()?
+                )));
+            }
+            parse(&json_text(o, what)?).map_err(|msg| {
+                ScenarioError::new_err(format!("cannot parse {what}: {}", without_position(&msg)))
+            })
+        }
+    }
+}
+
+/// Boat parameters from a dict (missing keys take Table I values), validated.
+pub(crate) fn boat_arg(py: Python<'_>, obj: Option<&Bound<'_, PyAny>>) -> PyResult<BoatParams> {
+    let boat: BoatParams = struct_arg(obj, "boat")?;
+    boat.validate()
+        .map_err(|e| model_error(py, &e.within("boat")))?;
+    Ok(boat)
+}
+
+/// A current field from a dict (`{"kind": ...}`), `None` being still water, validated.
+pub(crate) fn current_arg(
+    py: Python<'_>,
+    obj: Option<&Bound<'_, PyAny>>,
+) -> PyResult<CurrentField> {
+    let current: CurrentField = struct_arg(obj, "current")?;
+    current.validate().map_err(|e| model_error(py, &e))?;
+    Ok(current)
+}
+
+/// Overlay keyword settings on a scenario's solver settings. Each key is
+/// checked on its own so that an error names it; the crate's serde parsing
+/// rejects unknown keys and wrong types, `validate()` the ranges.
+pub(crate) fn apply_settings(
+    py: Python<'_>,
+    settings: &mut SolverSettings,
+    overrides: &[(String, Bound<'_, PyAny>)],
+) -> PyResult<()> {
+    if overrides.is_empty() {
+        return Ok(());
+    }
+    let mut merged = match serde_json::to_value(&*settings) {
+        Ok(serde_json::Value::Object(m)) => m,
+        _ => {
+            return Err(SolverError::new_err(
+                "solver settings do not serialize to an object",
+            ))
+        }
+    };
+    for (key, value) in overrides {
+        let text = json_text(value, &format!("solver.{key}"))?;
+        let parsed: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| SolverError::new_err(e.to_string()))?;
+        let mut probe = serde_json::Map::new();
+        probe.insert(key.clone(), parsed.clone());
+        if let Err(e) = serde_json::from_value::<SolverSettings>(serde_json::Value::Object(probe)) {
+            let err = ScenarioError::new_err(format!("invalid setting {key} = {text}: {e}"));
+            let exc = err.value(py);
+            exc.setattr("field", format!("solver.{key}"))?;
+            exc.setattr("value", text)?;
+            return Err(err);
+        }
+        merged.insert(key.clone(), parsed);
+    }
+    *settings = serde_json::from_value(serde_json::Value::Object(merged))
+        .map_err(|e| ScenarioError::new_err(format!("invalid settings: {e}")))?;
+    settings.validate().map_err(|e| plan_error(py, e))
+}
+
+/// `(6,)` or `(151, 6)`, as Python prints a shape.
+pub(crate) fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+fn shape_error(name: &str, expected: &str, actual: &[usize]) -> PyErr {
+    PyValueError::new_err(format!(
+        "{name}: expected an array of shape {expected}, got shape {}",
+        shape_text(actual)
+    ))
+}
+
+/// A vector of exactly `N` numbers.
+pub(crate) fn vector<const N: usize>(a: &ArrayArg<'_>, name: &str) -> PyResult<[f64; N]> {
+    let v = a.as_array();
+    if v.shape() != [N] {
+        return Err(shape_error(name, &format!("({N},)"), v.shape()));
+    }
+    let mut out = [0.0; N];
+    for (o, x) in out.iter_mut().zip(v.iter()) {
+        *o = *x;
+    }
+    Ok(out)
+}
+
+/// Rows of `C` numbers, `rows` of them when given (an empty sequence is zero rows).
+pub(crate) fn matrix<const C: usize>(
+    a: &ArrayArg<'_>,
+    name: &str,
+    rows: Option<usize>,
+) -> PyResult<Vec<[f64; C]>> {
+    let v = a.as_array();
+    let shape = v.shape();
+    let empty = shape == [0] && rows.is_none_or(|r| r == 0);
+    if empty {
+        return Ok(Vec::new());
+    }
+    let ok = shape.len() == 2 && shape[1] == C && rows.is_none_or(|r| shape[0] == r);
+    if !ok {
+        let expected = match rows {
+            Some(r) => format!("({r}, {C})"),
+            None => format!("(N, {C})"),
+        };
+        return Err(shape_error(name, &expected, shape));
+    }
+    Ok(v.outer_iter()
+        .map(|row| {
+            let mut out = [0.0; C];
+            for (o, x) in out.iter_mut().zip(row.iter()) {
+                *o = *x;
+            }
+            out
+        })
+        .collect())
+}
+
+/// A `(rows, C)` numpy array.
+pub(crate) fn rows_to_numpy<'py, const C: usize>(
+    py: Python<'py>,
+    rows: &[[f64; C]],
+) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    Array2::from_shape_vec((rows.len(), C), flat)
+        .expect("rows of C numbers fill a (rows, C) array")
+        .into_pyarray(py)
+}
