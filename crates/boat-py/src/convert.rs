@@ -103,17 +103,25 @@ pub(crate) fn to_py<'py>(py: Python<'py>, value: &impl Serialize) -> PyResult<Bo
     py.import("json")?.call_method1("loads", (text,))
 }
 
-/// Parse JSON text strictly, naming the path of a bad value
-/// (`horizon.dt: invalid type: string "fast", expected f64`).
-pub(crate) fn parse<T: DeserializeOwned>(text: &str) -> Result<T, String> {
+/// Parse JSON text strictly; on failure, the path of the bad value
+/// (`horizon.dt`, empty at the top level) and serde's message.
+fn parse_at<T: DeserializeOwned>(text: &str) -> Result<T, (String, String)> {
     let de = &mut serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
-        let inner = e.into_inner().to_string();
-        if path.is_empty() || path == "." {
-            inner
+        let path = if path == "." { String::new() } else { path };
+        (path, e.into_inner().to_string())
+    })
+}
+
+/// Parse JSON text strictly, naming the path of a bad value
+/// (`horizon.dt: invalid type: string "fast", expected f64`).
+pub(crate) fn parse<T: DeserializeOwned>(text: &str) -> Result<T, String> {
+    parse_at(text).map_err(|(path, msg)| {
+        if path.is_empty() {
+            msg
         } else {
-            format!("{path}: {inner}")
+            format!("{path}: {msg}")
         }
     })
 }
@@ -127,19 +135,28 @@ fn without_position(msg: &str) -> &str {
     }
 }
 
-/// Add the path of the bad value to a parse error of `Scenario::from_json`.
-fn with_path(err: PlanError, text: &str, from_dict: bool) -> PlanError {
-    match err {
-        PlanError::Parse(msg) => {
-            let msg = parse::<Scenario>(text).err().unwrap_or(msg);
-            PlanError::Parse(if from_dict {
-                without_position(&msg).to_string()
-            } else {
-                msg
-            })
-        }
-        other => other,
+/// The exception for an error of `Scenario::from_json`/`from_file`: a parse
+/// error is re-parsed to name the path of the bad value (set as `field`).
+fn scenario_error(py: Python<'_>, err: PlanError, text: Option<&str>, from_dict: bool) -> PyErr {
+    let PlanError::Parse(fallback) = err else {
+        return plan_error(py, err);
+    };
+    let (path, msg) = match text.map(parse_at::<Scenario>) {
+        Some(Err(detail)) => detail,
+        _ => (String::new(), fallback),
+    };
+    let msg = if from_dict {
+        without_position(&msg)
+    } else {
+        &msg
+    };
+    if path.is_empty() {
+        return ScenarioError::new_err(format!("cannot parse scenario: {msg}"));
     }
+    let e = ScenarioError::new_err(format!("cannot parse scenario: {path}: {msg}"));
+    // A fresh exception instance takes attributes; the message names the path anyway.
+    let _ = e.value(py).setattr("field", path);
+    e
 }
 
 /// A scenario from JSON text (the file format), validated.
@@ -148,7 +165,7 @@ pub(crate) fn scenario_from_json(
     text: &str,
     from_dict: bool,
 ) -> PyResult<Scenario> {
-    Scenario::from_json(text).map_err(|e| plan_error(py, with_path(e, text, from_dict)))
+    Scenario::from_json(text).map_err(|e| scenario_error(py, e, Some(text), from_dict))
 }
 
 /// A scenario from a dict in the file format, validated.
@@ -165,11 +182,8 @@ pub(crate) fn scenario_from_dict(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
 /// A scenario from a file, validated.
 pub(crate) fn scenario_from_file(py: Python<'_>, path: &std::path::Path) -> PyResult<Scenario> {
     Scenario::from_file(path).map_err(|e| {
-        let e = match std::fs::read_to_string(path) {
-            Ok(text) => with_path(e, &text, false),
-            Err(_) => e,
-        };
-        plan_error(py, e)
+        let text = std::fs::read_to_string(path).ok();
+        scenario_error(py, e, text.as_deref(), false)
     })
 }
 

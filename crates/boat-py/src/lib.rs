@@ -301,6 +301,7 @@ fn _boatsqp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(jacobians, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(current_at, m)?)?;
-    m.add_function(wrap_pyfunction!(_panic, m)?)?;
+    // a test hook, kept out of `__all__`
+    m.setattr("_panic", wrap_pyfunction!(_panic, m)?)?;
     Ok(())
 }

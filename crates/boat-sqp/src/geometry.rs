@@ -27,7 +27,19 @@
 //! no contact or a non-finite / non-unit answer (degenerate configurations),
 //! an exact in-house computation for convex polygons and discs takes over, so
 //! [`signed_distance`] always returns a finite clearance with a unit normal
-//! for finite poses.
+//! for finite poses (in tests this happens only for polygon pairs within
+//! about 1e-8 m of touching, where parry's EPA gives up).
+//!
+//! # Notes for the planner
+//! - While the shapes are apart the distance is C1 in translation and the
+//!   normal turns continuously. Once they overlap, the normal is the direction
+//!   of least penetration: it jumps when the deepest-escape face changes
+//!   (e.g. a disc obstacle crossing the diagonal of a rectangle hull's
+//!   corner), so a linearized constraint may switch faces between iterations.
+//! - Rotating a disc hull never changes the distance: its theta gradient is 0.
+//! - For a constraint `distance >= margin` linearize as
+//!   `distance + gradient . (pose - pose_0) >= margin`; for a swept minimum
+//!   at `s`, split the gradient over the two knots (see [`swept_clearance`]).
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -553,8 +565,8 @@ fn exact_signed_distance(
 /// (one point, or a polygon of at least 3 vertices).
 fn exact_core_distance(a: &[[f64; 2]], b: &[[f64; 2]], hull_pose: Pose) -> Raw {
     // Separating axis over outward edge normals (of A, and the reversed ones of B).
-    let mut best: Option<(f64, [f64; 2], bool, usize)> = None;
-    let mut consider = |u: [f64; 2], from_a: bool, edge: usize| {
+    let mut best: Option<(f64, [f64; 2], bool)> = None;
+    let mut consider = |u: [f64; 2], from_a: bool| {
         let max_a = a
             .iter()
             .map(|p| dot(u, *p))
@@ -562,7 +574,7 @@ fn exact_core_distance(a: &[[f64; 2]], b: &[[f64; 2]], hull_pose: Pose) -> Raw {
         let min_b = b.iter().map(|p| dot(u, *p)).fold(f64::INFINITY, f64::min);
         let sep = min_b - max_a;
         if best.is_none_or(|(s, ..)| sep > s) {
-            best = Some((sep, u, from_a, edge));
+            best = Some((sep, u, from_a));
         }
     };
     for (poly, from_a) in [(a, true), (b, false)] {
@@ -575,11 +587,11 @@ fn exact_core_distance(a: &[[f64; 2]], b: &[[f64; 2]], hull_pose: Pose) -> Raw {
             if l > 0.0 {
                 let out = [e[1] / l, -e[0] / l];
                 let u = if from_a { out } else { [-out[0], -out[1]] };
-                consider(u, from_a, i);
+                consider(u, from_a);
             }
         }
     }
-    if let Some((sep, u, from_a, _)) = best {
+    if let Some((sep, u, from_a)) = best {
         if sep <= 0.0 {
             // Overlapping (or touching) cores: the best axis is the penetration direction.
             return if from_a {

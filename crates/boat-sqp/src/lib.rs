@@ -22,5 +22,5 @@ pub use error::PlanError;
 pub use guess::Guess;
 pub use result::{IterationRecord, SolveResult, SolveStatus, Violation, ViolationKind};
 pub use scenario::{Problem, Scenario};
-pub use scp::{solve, solve_with_guess};
+pub use scp::{first_subproblem, solve, solve_with_guess};
 pub use settings::{InitialGuess, SolverSettings, Transcription};

@@ -75,7 +75,6 @@ impl Scaling {
 /// Where each variable lives in the QP vector.
 #[derive(Debug, Clone, Copy)]
 struct Layout {
-    n: usize,
     u0: usize,
     vp0: usize,
     vn0: usize,
@@ -95,7 +94,6 @@ impl Layout {
         let t0 = s0 + nobs;
         let nvar = t0 + if fuel { n } else { 0 };
         Layout {
-            n,
             u0,
             vp0,
             vn0,
@@ -219,6 +217,47 @@ pub fn solve_with_guess(
         },
     };
     Ok(run(&problem, set, init, started, history))
+}
+
+/// Build and solve the first subproblem of `scenario` from its initial guess
+/// once, returning Clarabel's status: what one SCP iteration costs, for benchmarks.
+pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
+    let problem = scenario.resolve()?;
+    let set = &scenario.solver;
+    let init = guess::obstacle_aware(&problem);
+    let ctx = Ctx {
+        p: &problem,
+        set,
+        sc: Scaling::new(&problem),
+        target: scenario.clearance + 2.0 * set.feasibility_tolerance,
+        margin: scenario.clearance + 3.0,
+        costed: scenario.costs.any(),
+    };
+    let e = eval(&ctx, &init.states, &init.inputs);
+    let cur = Iterate {
+        xs: init.states,
+        us: init.inputs,
+        eval: e,
+    };
+    let rows = clearance_rows(&ctx, &cur.eval);
+    let mut cache = None;
+    match step(
+        &ctx,
+        &cur,
+        &rows,
+        set.trust_weight,
+        set.penalty,
+        SOFT_SOLVE,
+        false,
+        None,
+        &mut cache,
+        set.time_limit,
+    )
+    .map_err(PlanError::Internal)?
+    {
+        Ok(st) => Ok(format!("{:?}", st.qstatus)),
+        Err((status, _)) => Ok(format!("{status:?}")),
+    }
 }
 
 /// The `auto` strategy: several starts in turn within one time limit.
@@ -998,7 +1037,8 @@ fn run(
         set,
         sc: Scaling::new(p),
         target: sc.clearance + 2.0 * set.feasibility_tolerance,
-        margin: sc.clearance + 2.0 * p.hull_radius + 5.0,
+        // broad phase on top of the bounding circles: a few metres beyond the clearance
+        margin: sc.clearance + 3.0,
         costed,
     };
     let mut xs = init.states;

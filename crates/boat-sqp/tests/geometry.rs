@@ -278,8 +278,11 @@ fn overlapping_centres_are_well_defined() {
         }
     }
     // Disc on disc, exactly concentric: depth = sum of radii.
-    let c = signed_distance(&disc(1.0), p(0.0, 0.0, 0.0), &disc(2.0), p(0.0, 0.0, 0.0));
+    let c = signed_distance(&disc(1.0), p(0.0, 0.0, 0.4), &disc(2.0), p(0.0, 0.0, 0.0));
     assert_abs_diff_eq!(c.distance, -3.0, epsilon = 1e-12);
+    // ...with the normal along the hull's body +x axis.
+    assert_abs_diff_eq!(c.normal[0], 0.4f64.cos(), epsilon = 1e-12);
+    assert_abs_diff_eq!(c.normal[1], -(0.4f64.sin()), epsilon = 1e-12);
     // Disc centred on a rectangle: escapes through the nearer (long) face.
     let c = signed_distance(
         &disc(1.0),

@@ -1,0 +1,407 @@
+"""Pictures of plans: the plan over the current, time series, and a GIF.
+
+Figures are built on matplotlib's Agg canvas without pyplot, so they work
+headless and never change the caller's backend; save them with
+``ax.figure.savefig(path)`` / ``fig.savefig(path)``.
+
+Conventions (MODEL.md): the body frame has x to starboard and y forward; the
+heading ``theta`` is measured from +y toward +x (clockwise seen from above),
+so a body point ``b`` is at ``p + R b`` in the world with
+``R = [[cos th, sin th], [-sin th, cos th]]``. An obstacle rectangle's
+``angle`` turns it like a heading.
+
+``result`` may be a :class:`boatsqp.Result`, a dict in the result format (or
+the trajectory file of ``python -m boatsqp simulate``), or a
+``(times, states[, inputs])`` tuple.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Any, Optional, Sequence, Tuple, Union
+
+import numpy as np
+from matplotlib import animation
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon
+from numpy.typing import NDArray
+
+from ._boatsqp import Result, Scenario, current_at
+
+__all__ = ["plot_plan", "plot_timeseries", "animate"]
+
+Array = NDArray[np.float64]
+ScenarioLike = Union[Scenario, dict, str, "os.PathLike[str]"]
+TIME_CMAP = "viridis"
+OBSTACLE_FACE = "#8c8c8c"
+CURRENT_COLOR = "#6baed6"
+
+
+# ---------------------------------------------------------------- geometry
+
+
+def rotation(theta: float) -> Array:
+    """``R`` of the module docstring: body frame to world frame for heading ``theta``."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, s], [-s, c]])
+
+
+def to_world(body: Array, x: float, y: float, theta: float) -> Array:
+    """Body-frame points (K, 2) to world points for the pose ``(x, y, theta)``."""
+    return np.asarray(body) @ rotation(theta).T + np.array([x, y])
+
+
+def _circle(radius: float, n: int = 48) -> Array:
+    a = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    return radius * np.column_stack([np.cos(a), np.sin(a)])
+
+
+def hull_outline(scenario: Scenario) -> Array:
+    """The hull in the body frame as a closed-ring polygon (K, 2), default a disc of radius width/2."""
+    hull = scenario.hull
+    boat = scenario.boat
+    if hull is None:
+        return _circle(boat["width"] / 2.0)
+    shape = hull["shape"]
+    if shape == "disc":
+        return _circle(float(hull["radius"]))
+    if shape == "rectangle":
+        a, b = hull.get("half_extents") or (boat["width"] / 2.0, boat["half_length"])
+        return np.array([[-a, -b], [a, -b], [a, b], [-a, b]], dtype=float)
+    return np.asarray(hull["points"], dtype=float)
+
+
+def _reference_point(obstacle: dict[str, Any]) -> Array:
+    """The point an obstacle's motion moves: the centre, or a polygon's vertex centroid."""
+    if obstacle["shape"] == "polygon":
+        return np.asarray(obstacle["points"], dtype=float).mean(axis=0)
+    return np.asarray(obstacle["center"], dtype=float)
+
+
+def obstacle_position(obstacle: dict[str, Any], t: float) -> Array:
+    """Where the reference point of an obstacle is at time ``t`` (SCENARIO.md motion)."""
+    if obstacle.get("velocity") is not None:
+        return _reference_point(obstacle) + t * np.asarray(obstacle["velocity"], dtype=float)
+    if obstacle.get("path"):
+        path = np.asarray(obstacle["path"], dtype=float)
+        # piecewise linear, held at its ends: exactly np.interp's behaviour
+        return np.array([np.interp(t, path[:, 0], path[:, 1]), np.interp(t, path[:, 0], path[:, 2])])
+    return _reference_point(obstacle)
+
+
+def is_moving(obstacle: dict[str, Any]) -> bool:
+    """Whether an obstacle has a velocity or a path."""
+    return obstacle.get("velocity") is not None or bool(obstacle.get("path"))
+
+
+def obstacle_outline(obstacle: dict[str, Any], t: float = 0.0) -> Array:
+    """World-frame outline (K, 2) of an obstacle at time ``t``."""
+    p = obstacle_position(obstacle, t)
+    shape = obstacle["shape"]
+    if shape == "circle":
+        return _circle(float(obstacle["radius"]), 64) + p
+    if shape == "rectangle":
+        a, b = obstacle["half_extents"]
+        corners = np.array([[-a, -b], [a, -b], [a, b], [-a, b]], dtype=float)
+        return to_world(corners, p[0], p[1], float(obstacle.get("angle") or 0.0))
+    points = np.asarray(obstacle["points"], dtype=float)
+    return points - points.mean(axis=0) + p
+
+
+# ---------------------------------------------------------------- inputs
+
+
+def as_scenario(scenario: ScenarioLike) -> Scenario:
+    """A Scenario from a Scenario, a dict in the file format, or a path."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, dict):
+        return Scenario.from_dict(scenario)
+    return Scenario.from_file(os.fspath(scenario))
+
+
+@dataclass
+class Trajectory:
+    """What the pictures need of a result or a rollout."""
+
+    times: Array
+    states: Array
+    inputs: Optional[Array] = None
+    title: str = ""
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def as_trajectory(result: Any, scenario: Optional[Scenario] = None) -> Trajectory:
+    """A :class:`Trajectory` from a Result, a result or trajectory dict, or a tuple."""
+    if isinstance(result, Result):
+        d: dict[str, Any] = {
+            "times": result.times,
+            "states": result.states,
+            "inputs": result.inputs,
+            "status": result.status,
+            "cost": result.cost,
+            "iterations": result.iterations,
+            "name": result.name,
+        }
+    elif isinstance(result, dict):
+        d = dict(result)
+    elif isinstance(result, (tuple, list)) and len(result) in (2, 3):
+        d = {"times": result[0], "states": result[1]}
+        if len(result) == 3:
+            d["inputs"] = result[2]
+    else:
+        raise TypeError(
+            f"result must be a Result, a result dict or a (times, states[, inputs]) tuple, not {type(result).__name__}"
+        )
+    states = np.asarray(d["states"], dtype=float)
+    if states.ndim != 2 or states.shape[1] != 6:
+        raise ValueError(f"states: expected an array of shape (N + 1, 6), got shape {states.shape}")
+    if d.get("times") is not None:
+        times = np.asarray(d["times"], dtype=float)
+    else:
+        dt = float(d.get("dt") or (scenario.dt if scenario is not None else 1.0))
+        times = dt * np.arange(len(states))
+    if times.shape != (len(states),):
+        raise ValueError(f"times: expected an array of shape ({len(states)},), got shape {times.shape}")
+    inputs = d.get("inputs")
+    inputs_arr = None if inputs is None else np.asarray(inputs, dtype=float).reshape(-1, 2)
+    name = d.get("name") or (scenario.name if scenario is not None else "")
+    if "status" in d:
+        title = f"{name}: {d['status']}"
+        if d.get("cost") is not None:
+            title += f", cost {float(d['cost']):.4g}"
+        if d.get("iterations") is not None:
+            title += f", {int(d['iterations'])} iterations"
+    else:
+        method = d.get("method")
+        title = f"{name}: rollout" + (f" ({method})" if method else "")
+    return Trajectory(times, states, inputs_arr, title, d)
+
+
+# ---------------------------------------------------------------- plan
+
+
+def _new_axes(figsize: Tuple[float, float]) -> Axes:
+    fig = Figure(figsize=figsize, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig.add_subplot()
+
+
+def _bounds(sc: Scenario, traj: Trajectory, times: Sequence[float]) -> Tuple[float, float, float, float]:
+    pts = [traj.states[:, :2], sc.start[None, :2]]
+    g = sc.goal
+    if g[0] is not None and g[1] is not None:
+        pts.append(np.array([[g[0], g[1]]]))
+    for o in sc.obstacles:
+        for t in times if is_moving(o) else [0.0]:
+            pts.append(obstacle_outline(o, t))
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    pad = 0.08 * max(hi[0] - lo[0], hi[1] - lo[1], 10.0) + 3.0
+    return lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad
+
+
+def _quiver(ax: Axes, sc: Scenario, box: Tuple[float, float, float, float], t: float, n: int = 22) -> None:
+    current = sc.current
+    if current.get("kind", "none") == "none":
+        return
+    x0, x1, y0, y1 = box
+    spacing = max(x1 - x0, y1 - y0) / n
+    xs = np.arange(x0 + spacing / 2, x1, spacing)
+    ys = np.arange(y0 + spacing / 2, y1, spacing)
+    gx, gy = np.meshgrid(xs, ys)
+    cx, cy = current_at(current, gx, gy, t)
+    speed = np.hypot(cx, cy)
+    vmax = float(speed.max())
+    if vmax <= 0.0:
+        return
+    # the fastest arrow spans 0.9 grid cells
+    ax.quiver(gx, gy, cx, cy, color=CURRENT_COLOR, angles="xy", scale_units="xy",
+              scale=vmax / (0.9 * spacing), width=0.0025, zorder=0,
+              label=f"current (up to {vmax:.2g} m/s)")
+
+
+def _draw_hull(ax: Axes, body: Array, state: Array, color: Any, alpha: float = 1.0, zorder: int = 4) -> Tuple[Polygon, Any]:
+    x, y, th = float(state[0]), float(state[1]), float(state[2])
+    outline = to_world(body, x, y, th)
+    patch = Polygon(outline, closed=True, facecolor="none", edgecolor=color, lw=1.4, alpha=alpha, zorder=zorder)
+    ax.add_patch(patch)
+    bow = to_world(np.array([[0.0, 0.0], [0.0, float(body[:, 1].max())]]), x, y, th)
+    (line,) = ax.plot(bow[:, 0], bow[:, 1], color=color, lw=1.4, alpha=alpha, zorder=zorder)
+    return patch, line
+
+
+def plot_plan(scenario: ScenarioLike, result: Any, ax: Optional[Axes] = None, *,
+              snapshots: int = 12, quiver: bool = True) -> Axes:
+    """The plan seen from above.
+
+    The current as a quiver underneath; static obstacles in grey; moving
+    obstacles drawn at the snapshot times, fading with time, their edges
+    coloured by time like the hull outlines; the hull with a line to its bow
+    at ``snapshots`` evenly spaced knots; the path; start and goal (with the
+    goal heading, when fixed). Equal axis scale. Returns the axes.
+    """
+    sc = as_scenario(scenario)
+    traj = as_trajectory(result, sc)
+    if ax is None:
+        ax = _new_axes((8.0, 7.0))
+    n = len(traj.states) - 1
+    knots = np.unique(np.linspace(0, n, max(2, snapshots)).round().astype(int))
+    t_end = float(traj.times[-1]) if n > 0 else 1.0
+    norm = Normalize(0.0, t_end if t_end > 0 else 1.0)
+    cmap = ScalarMappable(norm=norm, cmap=TIME_CMAP)
+    snap_times = [float(traj.times[k]) for k in knots]
+    box = _bounds(sc, traj, snap_times)
+
+    if quiver:
+        _quiver(ax, sc, box, 0.0)
+
+    labelled_static = labelled_moving = False
+    for o in sc.obstacles:
+        if not is_moving(o):
+            ax.add_patch(Polygon(obstacle_outline(o), closed=True, facecolor=OBSTACLE_FACE,
+                                 edgecolor="#505050", lw=1.0, zorder=2,
+                                 label=None if labelled_static else "obstacle"))
+            labelled_static = True
+            continue
+        fine = np.linspace(0.0, t_end, 100)
+        centre = np.array([obstacle_position(o, t) for t in fine])
+        ax.plot(centre[:, 0], centre[:, 1], ls=":", color="#505050", lw=1.0, zorder=2)
+        for i, t in enumerate(snap_times):
+            fade = 0.55 * (1.0 - t / norm.vmax) + 0.08
+            ax.add_patch(Polygon(obstacle_outline(o, t), closed=True, facecolor=OBSTACLE_FACE,
+                                 alpha=fade, edgecolor=cmap.to_rgba(t), lw=1.2, zorder=2,
+                                 label=None if (labelled_moving or i > 0) else "moving obstacle"))
+        labelled_moving = True
+
+    ax.plot(traj.states[:, 0], traj.states[:, 1], color="#08306b", lw=1.2, zorder=3, label="path")
+    body = hull_outline(sc)
+    for k in knots:
+        _draw_hull(ax, body, traj.states[k], cmap.to_rgba(float(traj.times[k])))
+
+    ax.plot(*sc.start[:2], marker="o", ms=8, color="#2ca02c", zorder=6, ls="none", label="start")
+    g = sc.goal
+    if g[0] is not None and g[1] is not None:
+        ax.plot(g[0], g[1], marker="*", ms=14, color="#d62728", zorder=6, ls="none", label="goal")
+        if g[2] is not None:
+            arrow = to_world(np.array([[0.0, 0.0], [0.0, 2.0 * float(body[:, 1].max())]]), g[0], g[1], g[2])
+            ax.annotate("", xy=arrow[1], xytext=arrow[0], zorder=6,
+                        arrowprops={"arrowstyle": "->", "color": "#d62728", "lw": 1.5})
+
+    ax.set_xlim(box[0], box[1])
+    ax.set_ylim(box[2], box[3])
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x (m, east)")
+    ax.set_ylabel("y (m, north)")
+    ax.grid(True, alpha=0.25)
+    ax.set_title(traj.title)
+    ax.legend(loc="best", fontsize=8, framealpha=0.85)
+    ax.figure.colorbar(cmap, ax=ax, label="time (s)", shrink=0.8)
+    return ax
+
+
+# ---------------------------------------------------------------- time series
+
+_STATE_LABELS = ["x (m)", "y (m)", "theta (rad)", "vx (m/s)", "vy (m/s)", "omega (rad/s)"]
+
+
+def plot_timeseries(scenario: ScenarioLike, result: Any) -> Figure:
+    """States and inputs against time: the goal of each fixed component
+    (with its tolerance) at the final time, the input bounds dashed."""
+    sc = as_scenario(scenario)
+    traj = as_trajectory(result, sc)
+    fig = Figure(figsize=(10.0, 9.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(4, 2, sharex=True)
+    t = traj.times
+    goal, tol = sc.goal, sc.goal_tolerance
+    for i, label in enumerate(_STATE_LABELS):
+        ax = axes.flat[i]
+        ax.plot(t, traj.states[:, i], color="#08306b", lw=1.3)
+        if goal[i] is not None:
+            ax.errorbar([t[-1]], [goal[i]], yerr=[[tol[i]], [tol[i]]], fmt="*", color="#d62728",
+                        ms=10, capsize=4, label="goal")
+            ax.legend(loc="best", fontsize=8)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    limits = sc.limits
+    for j, (label, bound) in enumerate([("F (N)", limits["thrust"]), ("delta (rad)", limits["thrust_angle"])]):
+        ax = axes.flat[6 + j]
+        if traj.inputs is not None and len(traj.inputs):
+            ax.stairs(traj.inputs[:, j], t[: len(traj.inputs) + 1], color="#08306b", lw=1.3, baseline=None)
+        for b in (bound, -bound):
+            ax.axhline(b, ls="--", color="#d62728", lw=1.0)
+        ax.set_ylabel(label)
+        ax.set_xlabel("time (s)")
+        ax.grid(True, alpha=0.3)
+        ax.set_ylim(-1.15 * bound, 1.15 * bound)
+    fig.suptitle(traj.title)
+    return fig
+
+
+# ---------------------------------------------------------------- animation
+
+
+def animate(scenario: ScenarioLike, result: Any, path: Union[str, "os.PathLike[str]"], *,
+            fps: int = 12, max_frames: int = 160, dpi: int = 80) -> str:
+    """Write a GIF of the boat and the moving obstacles over the plan; returns the path.
+
+    One frame per knot (every few knots when there are more than
+    ``max_frames``), the path so far as a trail, the current underneath.
+    """
+    sc = as_scenario(scenario)
+    traj = as_trajectory(result, sc)
+    n = len(traj.states) - 1
+    frames = np.unique(np.linspace(0, n, min(n + 1, max_frames)).round().astype(int))
+    ax = _new_axes((6.4, 6.0))
+    fig = ax.figure
+    box = _bounds(sc, traj, [float(traj.times[k]) for k in frames])
+    _quiver(ax, sc, box, 0.0)
+    moving = []
+    for o in sc.obstacles:
+        patch = Polygon(obstacle_outline(o, 0.0), closed=True, facecolor=OBSTACLE_FACE,
+                        edgecolor="#505050", lw=1.0, zorder=2)
+        ax.add_patch(patch)
+        if is_moving(o):
+            moving.append((o, patch))
+    ax.plot(traj.states[:, 0], traj.states[:, 1], color="#08306b", lw=0.8, alpha=0.25, zorder=3)
+    (trail,) = ax.plot([], [], color="#08306b", lw=1.6, zorder=3)
+    body = hull_outline(sc)
+    hull, bow = _draw_hull(ax, body, traj.states[0], "#d95f02", zorder=5)
+    hull.set_facecolor((0.85, 0.37, 0.01, 0.35))
+    ax.plot(*sc.start[:2], marker="o", ms=7, color="#2ca02c", zorder=6, ls="none")
+    g = sc.goal
+    if g[0] is not None and g[1] is not None:
+        ax.plot(g[0], g[1], marker="*", ms=12, color="#d62728", zorder=6, ls="none")
+    clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=10,
+                    bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
+    ax.set_xlim(box[0], box[1])
+    ax.set_ylim(box[2], box[3])
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x (m, east)")
+    ax.set_ylabel("y (m, north)")
+    ax.grid(True, alpha=0.25)
+    ax.set_title(traj.title, fontsize=10)
+    tip = float(body[:, 1].max())
+
+    def draw(k: int) -> list[Any]:
+        s = traj.states[k]
+        t = float(traj.times[k])
+        hull.set_xy(to_world(body, s[0], s[1], s[2]))
+        b = to_world(np.array([[0.0, 0.0], [0.0, tip]]), s[0], s[1], s[2])
+        bow.set_data(b[:, 0], b[:, 1])
+        trail.set_data(traj.states[: k + 1, 0], traj.states[: k + 1, 1])
+        for o, patch in moving:
+            patch.set_xy(obstacle_outline(o, t))
+        clock.set_text(f"t = {t:5.1f} s")
+        return [hull, bow, trail, clock] + [p for _, p in moving]
+
+    anim = animation.FuncAnimation(fig, draw, frames=[int(k) for k in frames], blit=False)
+    out = os.fspath(path)
+    anim.save(out, writer=animation.PillowWriter(fps=fps), dpi=dpi)
+    return out

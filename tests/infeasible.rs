@@ -1,0 +1,65 @@
+//! Problems infeasible by construction return `infeasible` with the right diagnosis.
+
+mod common;
+
+use boatsqp::sqp::{solve, Scenario, SolveStatus, ViolationKind};
+
+fn base() -> Scenario {
+    Scenario::from_json(
+        r#"{"name": "t", "start": [0, 0, 0, 0, 0, 0], "goal": [0, 40, 0, 0, 0, 0],
+            "goal_tolerance": [0, 0, 0.1, 0.1, 0.1, 0.1],
+            "horizon": {"steps": 60, "dt": 0.5}}"#,
+    )
+    .expect("valid")
+}
+
+#[test]
+fn goal_out_of_reach_in_the_horizon() {
+    let mut sc = base();
+    // 400 m in 30 s needs 13 m/s; the boat's top speed is about 4 m/s
+    sc.goal[1] = Some(400.0);
+    let r = solve(&sc).expect("solve runs");
+    assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
+    assert!(!r.success);
+    let goal_y = r
+        .diagnosis
+        .iter()
+        .find(|v| v.kind == ViolationKind::Goal && v.index == 1)
+        .unwrap_or_else(|| panic!("no goal-y entry in {:?}", r.diagnosis));
+    // it falls short by hundreds of metres, not by a rounding error
+    assert!(goal_y.size > 100.0, "{goal_y:?}");
+    // reported in a time comparable to a solve: a bounded number of iterations
+    assert!(r.iterations < 200, "{} iterations", r.iterations);
+}
+
+#[test]
+fn goal_behind_a_closed_wall() {
+    let mut sc = base();
+    // a closed box of four walls around the goal (0, 40)
+    let wall = |c: [f64; 2], he: [f64; 2]| boatsqp::sqp::scenario::Obstacle {
+        shape: boatsqp::sqp::scenario::ObstacleShape::Rectangle,
+        center: Some(c),
+        radius: None,
+        half_extents: Some(he),
+        angle: Some(0.0),
+        points: None,
+        velocity: None,
+        path: None,
+    };
+    sc.obstacles = vec![
+        wall([0.0, 30.0], [12.0, 1.0]),
+        wall([0.0, 50.0], [12.0, 1.0]),
+        wall([-11.0, 40.0], [1.0, 10.0]),
+        wall([11.0, 40.0], [1.0, 10.0]),
+    ];
+    sc.validate().expect("the goal itself is free");
+    let r = solve(&sc).expect("solve runs");
+    assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
+    assert!(
+        r.diagnosis
+            .iter()
+            .any(|v| v.kind == ViolationKind::Goal || v.kind == ViolationKind::Obstacle),
+        "{:?}",
+        r.diagnosis
+    );
+}
