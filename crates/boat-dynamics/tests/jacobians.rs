@@ -118,10 +118,13 @@ fn vortex_case() -> impl Strategy<Value = Case> {
 }
 
 /// A river and a point at `q * half_width` across the channel, `s` along it.
-fn river_at(q: impl Strategy<Value = f64>) -> impl Strategy<Value = Case> {
+fn river_at(
+    q: impl Strategy<Value = f64>,
+    half_width: impl Strategy<Value = f64>,
+) -> impl Strategy<Value = Case> {
     (
         -3.0f64..3.0,
-        5.0f64..50.0,
+        half_width,
         -20.0f64..20.0,
         -20.0f64..20.0,
         -4.0f64..4.0,
@@ -148,11 +151,11 @@ fn river_at(q: impl Strategy<Value = f64>) -> impl Strategy<Value = Case> {
 }
 
 fn river_inside_case() -> impl Strategy<Value = Case> {
-    river_at(-0.97f64..0.97)
+    river_at(-0.97f64..0.97, 5.0f64..50.0)
 }
 
 fn river_outside_case() -> impl Strategy<Value = Case> {
-    river_at(prop_oneof![-3.0f64..-1.03, 1.03f64..3.0])
+    river_at(prop_oneof![-3.0f64..-1.03, 1.03f64..3.0], 5.0f64..50.0)
 }
 
 /// Smooth "random-ish" samples: sums of sines with random amplitudes and phases.
@@ -292,6 +295,37 @@ fn any_case() -> impl Strategy<Value = Case> {
         grid_case(Interpolation::Bicubic),
         grid_case(Interpolation::Bilinear),
     ]
+}
+
+/// For RK4, whose stages move up to ~8 m from the point: only currents that
+/// are smooth along the whole step (central differences straddling a river
+/// bank or a bilinear cell edge would be wrong, not the Jacobian).
+fn rk4_case() -> impl Strategy<Value = Case> {
+    prop_oneof![
+        none_case(),
+        uniform_case(),
+        whirlpool_case(),
+        vortex_case(),
+        river_at(-0.5f64..0.5, 20.0f64..50.0),
+        grid_interior_case(),
+    ]
+}
+
+/// A bicubic grid and a point at least two cells (>= 10 m) inside it.
+fn grid_interior_case() -> impl Strategy<Value = Case> {
+    (
+        (10usize..14, 10usize..14),
+        (5.0f64..20.0, 5.0f64..20.0),
+        (-50.0f64..50.0, -50.0f64..50.0),
+        prop::array::uniform6(-2.0f64..2.0),
+        (0usize..64, 0.0f64..1.0, 0usize..64, 0.0f64..1.0),
+    )
+        .prop_map(|((nx, ny), (dx, dy), (ox, oy), c, (ci, fx, cj, fy))| {
+            let g = build_grid(Interpolation::Bicubic, [nx, ny], [dx, dy], [ox, oy], &c);
+            let x = ox + ((2 + ci % (nx - 5)) as f64 + fx) * dx;
+            let y = oy + ((2 + cj % (ny - 5)) as f64 + fy) * dy;
+            (CurrentField::Grid(g), [x, y])
+        })
 }
 
 /// `(theta, vx, vy, omega, F, delta, t)` with nonzero velocities and turn rates.
@@ -510,7 +544,7 @@ proptest! {
     }
 
     #[test]
-    fn rk4_step_jacobians_match((cur, pos) in any_case(), m in motion(), dt in 0.01f64..1.0) {
+    fn rk4_step_jacobians_match((cur, pos) in rk4_case(), m in motion(), dt in 0.01f64..1.0) {
         let p = BoatParams::default();
         let (x, u, t) = state_input(pos, m);
         let (xn, jx, ju) = rk4_step_jacobians(&p, &cur, &x, &u, t, dt);

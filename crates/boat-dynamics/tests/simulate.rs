@@ -288,3 +288,34 @@ fn integrators_agree_with_thrust_and_turning() {
     let end = a.states.last().unwrap();
     assert!((end - start()).norm() > 1.0);
 }
+
+#[test]
+fn dopri5_controls_its_step_on_a_stiff_light_boat() {
+    // A 50 kg boat: drag time constants of a few milliseconds, far below the
+    // first trial step. Only real error control (rejecting and shrinking
+    // steps) matches a finely stepped RK4 here.
+    let p = BoatParams {
+        mass: 50.0,
+        ..BoatParams::default()
+    };
+    let cur = CurrentField::Uniform { vx: 0.5, vy: -0.3 };
+    let x0 = State::from([0.0, 0.0, 0.4, 3.0, -1.0, 0.5]);
+    let u = vec![Control::from([300.0, 0.3]); 4];
+    let fine = simulate(&p, &cur, &x0, &u, 0.5, Integrator::Rk4 { substeps: 1000 }).unwrap();
+    let dp = simulate(
+        &p,
+        &cur,
+        &x0,
+        &u,
+        0.5,
+        Integrator::Dopri5 {
+            rtol: 1e-9,
+            atol: 1e-9,
+        },
+    )
+    .unwrap();
+    for (a, b) in fine.states.iter().zip(&dp.states) {
+        assert!(b.iter().all(|v| v.is_finite()), "{b:?}");
+        approx::assert_abs_diff_eq!(*a, *b, epsilon = 1e-6);
+    }
+}

@@ -206,7 +206,8 @@ def _bounds(sc: Scenario, traj: Trajectory, times: Sequence[float]) -> Tuple[flo
     return lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad
 
 
-def _quiver(ax: Axes, sc: Scenario, box: Tuple[float, float, float, float], t: float, n: int = 22) -> None:
+def _quiver(ax: Axes, sc: Scenario, box: Tuple[float, float, float, float], t: float, n: int = 22,
+            width: float = 0.0025) -> None:
     current = sc.current
     if current.get("kind", "none") == "none":
         return
@@ -222,7 +223,7 @@ def _quiver(ax: Axes, sc: Scenario, box: Tuple[float, float, float, float], t: f
         return
     # the fastest arrow spans 0.9 grid cells
     ax.quiver(gx, gy, cx, cy, color=CURRENT_COLOR, angles="xy", scale_units="xy",
-              scale=vmax / (0.9 * spacing), width=0.0025, zorder=0,
+              scale=vmax / (0.9 * spacing), width=width, zorder=0,
               label=f"current (up to {vmax:.2g} m/s)")
 
 
@@ -232,7 +233,9 @@ def _draw_hull(ax: Axes, body: Array, state: Array, color: Any, alpha: float = 1
     patch = Polygon(outline, closed=True, facecolor="none", edgecolor=color, lw=1.4, alpha=alpha, zorder=zorder)
     ax.add_patch(patch)
     bow = to_world(np.array([[0.0, 0.0], [0.0, float(body[:, 1].max())]]), x, y, th)
-    (line,) = ax.plot(bow[:, 0], bow[:, 1], color=color, lw=1.4, alpha=alpha, zorder=zorder)
+    # a line from the centre of mass to the bow, ending in a dot at the bow
+    (line,) = ax.plot(bow[:, 0], bow[:, 1], color=color, lw=1.4, alpha=alpha, zorder=zorder,
+                      marker="o", markevery=[1], ms=3.5)
     return patch, line
 
 
@@ -361,7 +364,7 @@ def animate(scenario: ScenarioLike, result: Any, path: Union[str, "os.PathLike[s
     ax = _new_axes((6.4, 6.0))
     fig = ax.figure
     box = _bounds(sc, traj, [float(traj.times[k]) for k in frames])
-    _quiver(ax, sc, box, 0.0)
+    _quiver(ax, sc, box, 0.0, n=18, width=0.004)
     moving = []
     for o in sc.obstacles:
         patch = Polygon(obstacle_outline(o, 0.0), closed=True, facecolor=OBSTACLE_FACE,
@@ -372,8 +375,9 @@ def animate(scenario: ScenarioLike, result: Any, path: Union[str, "os.PathLike[s
     ax.plot(traj.states[:, 0], traj.states[:, 1], color="#08306b", lw=0.8, alpha=0.25, zorder=3)
     (trail,) = ax.plot([], [], color="#08306b", lw=1.6, zorder=3)
     body = hull_outline(sc)
-    hull, bow = _draw_hull(ax, body, traj.states[0], "#d95f02", zorder=5)
-    hull.set_facecolor((0.85, 0.37, 0.01, 0.35))
+    hull, bow = _draw_hull(ax, body, traj.states[0], "#7f2704", zorder=5)
+    hull.set_alpha(None)  # let the face keep its own transparency
+    hull.set_facecolor((0.99, 0.55, 0.24, 0.6))
     ax.plot(*sc.start[:2], marker="o", ms=7, color="#2ca02c", zorder=6, ls="none")
     g = sc.goal
     if g[0] is not None and g[1] is not None:

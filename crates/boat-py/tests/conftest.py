@@ -1,0 +1,103 @@
+"""Shared fixtures: the shipped scenarios, solved once per session, and a
+direct numpy transcription of MODEL.md to check the compiled model against."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Dict, Optional
+
+import numpy as np
+import pytest
+
+import boatsqp
+
+REPO = Path(__file__).resolve().parents[3]
+SCENARIO_FILES = sorted((REPO / "scenarios").glob("*.json"))
+
+# Table I of the seed paper (MODEL.md)
+TABLE_I = {
+    "mass": 15000.0, "half_length": 8.0, "width": 5.0, "draft": 2.0, "drag_arm": 7.0,
+    "c_front": 0.05, "c_side": 0.4, "water_density": 1000.0, "abs_smoothing": 0.1,
+}
+
+
+def current_np(current: Optional[Dict[str, Any]], x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+    """MODEL.md's analytic current fields, written out with numpy."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    kind = "none" if current is None else current["kind"]
+    if kind == "none":
+        return np.zeros_like(x + y), np.zeros_like(x + y)
+    if kind == "uniform":
+        return (np.full_like(x + y, current.get("vx", 0.0)), np.full_like(x + y, current.get("vy", 0.0)))
+    if kind in ("whirlpool", "vortex"):
+        x0, y0 = current.get("center", [0.0, 0.0])
+        s = current.get("scale", 1.0)
+        X, Y = x - x0, y - y0
+        r1 = np.sqrt(X**2 + Y**2) + 1.0
+        if kind == "whirlpool":
+            return s * -Y / r1, s * (-X - Y) / r1
+        return s * -Y / r1, s * X / r1
+    if kind == "river":
+        x0, y0 = current.get("center", [0.0, 0.0])
+        a = current.get("angle", 0.0)
+        along = np.array([np.sin(a), np.cos(a)])
+        across = np.array([np.cos(a), -np.sin(a)])
+        n = (x - x0) * across[0] + (y - y0) * across[1]
+        q = n / current["half_width"]
+        speed = np.where(np.abs(q) < 1.0, current["vmax"] * (1.0 - q**2), 0.0)
+        return speed * along[0], speed * along[1]
+    raise ValueError(kind)
+
+
+def f_np(state: Any, control: Any, boat: Optional[Dict[str, float]] = None,
+         current: Optional[Dict[str, Any]] = None) -> np.ndarray:
+    """dx/dt of MODEL.md, term by term."""
+    p = dict(TABLE_I, **(boat or {}))
+    x, y, th, vx, vy, om = np.asarray(state, dtype=float)
+    F, delta = np.asarray(control, dtype=float)
+    m, l, w, h, d = p["mass"], p["half_length"], p["width"], p["draft"], p["drag_arm"]
+    rho, eps = p["water_density"], p["abs_smoothing"]
+    c, s = np.cos(th), np.sin(th)
+    A_y = w * h * c**2 + 2 * l * h * s**2
+    A_x = w * h * s**2 + 2 * l * h * c**2
+    C_y = p["c_front"] * c**2 + p["c_side"] * s**2
+    C_x = p["c_front"] * s**2 + p["c_side"] * c**2
+    cx, cy = current_np(current, x, y)
+    rx, ry = vx - float(cx), vy - float(cy)
+    F_dx = -0.5 * rho * C_x * A_x * rx * np.sqrt(rx**2 + eps)
+    F_dy = -0.5 * rho * C_y * A_y * ry * np.sqrt(ry**2 + eps)
+    tau_w = -0.25 * rho * p["c_side"] * h * l**4 * om * np.sqrt(om**2 + eps)
+    inertia = m * ((2 * l) ** 2 + w**2) / 12.0
+    return np.array([
+        vx,
+        vy,
+        om,
+        (F * np.sin(th + delta) + F_dx) / m,
+        (F * np.cos(th + delta) + F_dy) / m,
+        (-F * l * np.sin(delta) + d * (F_dx * c - F_dy * s) + tau_w) / inertia,
+    ])
+
+
+@pytest.fixture(scope="session")
+def solved() -> Dict[str, tuple[boatsqp.Scenario, boatsqp.Result]]:
+    """Every shipped scenario with its result, solved once."""
+    out = {}
+    for path in SCENARIO_FILES:
+        sc = boatsqp.Scenario.from_file(path)
+        out[path.stem] = (sc, boatsqp.solve(sc))
+    return out
+
+
+@pytest.fixture
+def small_dict() -> Dict[str, Any]:
+    """A small scenario in the file format: a short move in a uniform current past one rock."""
+    return {
+        "name": "small",
+        "current": {"kind": "uniform", "vx": 0.2, "vy": 0.0},
+        "start": [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        "goal": [0.0, 20.0, 0.0, 0.0, 0.0, None],
+        "goal_tolerance": [0.0, 0.0, 0.1, 0.1, 0.1, 0.0],
+        "horizon": {"steps": 40, "dt": 0.5},
+        "obstacles": [{"shape": "circle", "center": [8.0, 10.0], "radius": 2.0}],
+    }
