@@ -4,6 +4,7 @@ use approx::assert_abs_diff_eq;
 use boat_dynamics::current::CurrentField;
 use nalgebra::{Matrix2, Vector2};
 use proptest::prelude::*;
+use proptest::test_runner::FileFailurePersistence;
 
 fn v(c: &CurrentField, x: f64, y: f64) -> Vector2<f64> {
     c.velocity(x, y, 3.0)
@@ -24,6 +25,12 @@ fn none_and_uniform() {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig {
+        failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
+            "proptest-regressions/current.txt",
+        ))),
+        ..ProptestConfig::default()
+    })]
     #[test]
     fn whirlpool_and_vortex_match_model_md(
         scale in -3.0f64..3.0,

@@ -5,6 +5,7 @@ use boat_dynamics::current::CurrentField;
 use boat_dynamics::{GridField, Interpolation};
 use nalgebra::{Matrix2, Vector2};
 use proptest::prelude::*;
+use proptest::test_runner::FileFailurePersistence;
 
 const NX: usize = 7;
 const NY: usize = 6;
@@ -152,6 +153,12 @@ fn bilinear_value_continuous_but_gradient_jumps() {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig {
+        failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
+            "proptest-regressions/grid.txt",
+        ))),
+        ..ProptestConfig::default()
+    })]
     /// Gradient continuity on random grids at a random point of a random interior edge.
     #[test]
     fn bicubic_gradient_continuity_random(

@@ -10,6 +10,7 @@ use boat_dynamics::{
 };
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
 use proptest::prelude::*;
+use proptest::test_runner::FileFailurePersistence;
 use proptest::test_runner::TestCaseError;
 
 /// Absolute part of the tolerance (on column-scaled entries).
@@ -417,6 +418,12 @@ fn reference_f(p: &BoatParams, cv: Vector2<f64>, x: &State, u: &Control) -> [f64
 
 // 256 cases per property (proptest's default; raise with PROPTEST_CASES).
 proptest! {
+    #![proptest_config(ProptestConfig {
+        failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
+            "proptest-regressions/jacobians.txt",
+        ))),
+        ..ProptestConfig::default()
+    })]
     #[test]
     fn model_jacobians_no_current((cur, pos) in none_case(), m in motion()) {
         check_model(&cur, pos, m)?;

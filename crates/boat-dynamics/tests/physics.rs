@@ -6,6 +6,7 @@ use boat_dynamics::current::CurrentField;
 use boat_dynamics::simulate::{simulate, Integrator, Trajectory};
 use boat_dynamics::{dynamics, BoatParams, Control, State};
 use proptest::prelude::*;
+use proptest::test_runner::FileFailurePersistence;
 
 fn drift(current: &CurrentField, start: State, seconds: f64) -> Trajectory {
     let dt = 0.5;
@@ -158,6 +159,12 @@ fn boat_pointing_downstream_stays() {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig {
+        failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
+            "proptest-regressions/physics.txt",
+        ))),
+        ..ProptestConfig::default()
+    })]
     /// Still water, no thrust. Per component, `dvx/dt = -kx(theta) vx sqrt(vx^2 + eps) / m`
     /// with `kx >= 0` (and likewise `vy`): the drag is written in world
     /// components, so `|vx|`, `|vy|` and the speed are non-increasing whatever

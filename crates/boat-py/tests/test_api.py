@@ -1,0 +1,319 @@
+"""The Python API: round trips, attributes, pickling, settings, warm starts,
+every error type, and the GIL being released while Rust works."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import pickle
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import boatsqp
+from conftest import SCENARIO_FILES
+
+RESULT_KEYS = {"name", "status", "success", "message", "dt", "states", "inputs", "iterations",
+               "solve_time", "cost", "max_defect", "min_clearance", "diagnosis"}
+
+
+def test_scenarios_are_shipped() -> None:
+    assert len(SCENARIO_FILES) >= 5
+
+
+# ---------------------------------------------------------------- round trips
+
+
+@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
+def test_scenario_round_trips(path: Path) -> None:
+    raw = json.loads(path.read_text())
+    sc = boatsqp.Scenario.from_file(path)
+    assert boatsqp.Scenario.from_file(str(path)) == sc
+    assert boatsqp.Scenario.from_dict(raw) == sc
+    assert boatsqp.Scenario.from_dict(sc.to_dict()) == sc
+    assert boatsqp.Scenario.from_json(sc.to_json()) == sc
+    assert json.loads(sc.to_json()) == sc.to_dict()
+    assert pickle.loads(pickle.dumps(sc)) == sc
+    assert copy.deepcopy(sc) == sc
+    # the attributes say what the file says
+    assert sc.name == raw.get("name", "")
+    np.testing.assert_array_equal(sc.start, raw["start"])
+    assert sc.goal == [None if g is None else float(g) for g in raw["goal"]]
+    assert sc.steps == raw["horizon"]["steps"]
+    assert sc.dt == raw["horizon"]["dt"]
+    assert sc.horizon["steps"] == sc.steps
+    assert sc.obstacles == raw.get("obstacles", [])
+    assert sc.hull == raw.get("hull")
+    assert sc.current == raw.get("current", {"kind": "none"})
+    for key, value in raw.get("boat", {}).items():
+        assert sc.boat[key] == value
+    assert sc.start.shape == (6,) and sc.goal_tolerance.shape == (6,)
+    assert set(sc.solver) >= {"max_iterations", "time_limit", "initial_guess", "verbose"}
+    assert sc.name in repr(sc)
+
+
+def test_defaults_fill_in(small_dict: dict) -> None:
+    sc = boatsqp.Scenario.from_dict(small_dict)
+    assert sc.boat["mass"] == 15000.0 and sc.boat["half_length"] == 8.0  # Table I
+    assert sc.limits == {"thrust": 10000.0, "thrust_angle": pytest.approx(2 * math.pi / 5)}
+    assert sc.hull is None
+    assert sc.clearance == 0.0
+    # a dict that changes after loading does not change the scenario
+    small_dict["start"][0] = 99.0
+    assert sc.start[0] == 0.0
+
+
+def test_scenario_is_immutable(small_dict: dict) -> None:
+    sc = boatsqp.Scenario.from_dict(small_dict)
+    with pytest.raises(AttributeError):
+        sc.name = "other"  # type: ignore[misc]
+    sc.start[0] = 5.0  # a copy: the scenario keeps its start
+    assert sc.start[0] == 0.0
+
+
+def test_numpy_values_are_accepted(small_dict: dict) -> None:
+    small_dict["start"] = np.zeros(6)
+    small_dict["horizon"]["steps"] = np.int64(40)
+    sc = boatsqp.Scenario.from_dict(small_dict)
+    assert sc.steps == 40
+
+
+def test_result_round_trips(small_dict: dict) -> None:
+    r = boatsqp.solve(small_dict)
+    d = r.to_dict()
+    assert RESULT_KEYS <= set(d)
+    assert d["success"] == r.success and d["status"] == r.status
+    assert boatsqp.Result.from_dict(d) == r
+    assert boatsqp.Result.from_json(r.to_json()) == r
+    assert pickle.loads(pickle.dumps(r)) == r
+    assert r.states.shape == (41, 6) and r.inputs.shape == (40, 2) and r.times.shape == (41,)
+    np.testing.assert_allclose(r.times, 0.5 * np.arange(41))
+    np.testing.assert_array_equal(r.states, np.asarray(d["states"]))
+    assert r.dt == 0.5 and r.name == "small"
+    assert r.status in {"converged", "infeasible", "max_iterations", "time_limit", "numerical_error"}
+    assert isinstance(r.history, list) and r.history and {"iteration", "cost", "defect"} <= set(r.history[0])
+    assert isinstance(r.diagnosis, list)
+    assert r.iterations >= 1 and r.solve_time >= 0.0
+    assert r.min_clearance is not None  # it has an obstacle
+    assert r.status in repr(r)
+
+
+def test_solve_takes_scenario_dict_or_path(tmp_path: Path, small_dict: dict) -> None:
+    sc = boatsqp.Scenario.from_dict(small_dict)
+    path = tmp_path / "small.json"
+    path.write_text(sc.to_json())
+    a = boatsqp.solve(sc)
+    b = boatsqp.solve(small_dict)
+    c = boatsqp.solve(str(path))
+    d = boatsqp.solve(path)
+    for other in (b, c, d):
+        assert other.status == a.status
+        np.testing.assert_allclose(other.states, a.states, atol=1e-9)
+
+
+# ---------------------------------------------------------------- settings and warm starts
+
+
+def test_settings_override_the_scenario(small_dict: dict) -> None:
+    r = boatsqp.solve(small_dict, max_iterations=2, initial_guess="straight_line")
+    assert r.iterations <= 2
+    assert len(r.history) <= 2
+
+
+def test_guess_kinds_are_used(small_dict: dict) -> None:
+    firsts = {}
+    for kind in ("straight_line", "two_phase", "obstacle_aware"):
+        r = boatsqp.solve(small_dict, initial_guess=kind, max_iterations=1)
+        firsts[kind] = r.states
+    assert not np.allclose(firsts["straight_line"], firsts["obstacle_aware"])
+
+
+def test_warm_start_from_result_and_arrays(small_dict: dict) -> None:
+    first = boatsqp.solve(small_dict)
+    again = boatsqp.solve(small_dict, initial_guess=first)
+    pair = boatsqp.solve(small_dict, initial_guess=(first.states.tolist(), first.inputs))
+    assert again.status == pair.status
+    np.testing.assert_allclose(again.states, pair.states, atol=1e-9)
+    if first.success:
+        # starting from a solution, the solver has (almost) nothing left to do
+        assert again.success
+        assert again.iterations <= max(3, first.iterations)
+        np.testing.assert_allclose(again.states[-1, :2], first.states[-1, :2], atol=1e-6)
+
+
+# ---------------------------------------------------------------- errors
+
+
+def test_exception_hierarchy() -> None:
+    assert issubclass(boatsqp.ScenarioError, ValueError)
+    assert issubclass(boatsqp.SolverError, RuntimeError)
+    assert not issubclass(boatsqp.ScenarioError, boatsqp.SolverError)
+
+
+@pytest.mark.parametrize(
+    "change, field, words",
+    [
+        (lambda d: d.update(foo=1), "foo", ["foo", "unknown field"]),
+        (lambda d: d.update(boat={"mas": 1.0}), "boat.mas", ["mas", "unknown field"]),
+        (lambda d: d["obstacles"][0].update(radius=-2.0), "obstacles[0].radius", ["obstacles[0].radius", "-2"]),
+        (lambda d: d.update(boat={"mass": -1.0}), "boat.mass", ["boat.mass", "-1"]),
+        (lambda d: d.update(boat={"mass": 0.0}), "boat.mass", ["boat.mass", "0"]),
+        (lambda d: d["start"].__setitem__(2, float("nan")), "start[2]", ["start[2]", "NaN"]),
+        (lambda d: d["boat"].update(mass=float("inf")) if "boat" in d else d.update(boat={"mass": float("inf")}),
+         "boat.mass", ["boat.mass", "inf"]),
+        (lambda d: d["horizon"].update(dt="fast"), "horizon.dt", ["horizon.dt", "fast"]),
+        (lambda d: d["horizon"].update(dt=-0.5), "horizon.dt", ["horizon.dt", "-0.5"]),
+        (lambda d: d["horizon"].update(steps=0), "horizon.steps", ["horizon.steps", "0"]),
+        (lambda d: d["goal_tolerance"].__setitem__(3, -0.1), "goal_tolerance[3]", ["goal_tolerance[3]", "-0.1"]),
+        (lambda d: d.update(current={"kind": "tornado"}), None, ["tornado"]),
+        (lambda d: d.update(goal=[8.0, 10.0, 0, 0, 0, 0]), "goal", ["goal", "obstacles[0]"]),
+        (lambda d: d.pop("start"), None, ["start"]),
+    ],
+)
+def test_bad_scenarios_name_the_field(small_dict: dict, change, field, words) -> None:
+    change(small_dict)
+    with pytest.raises(boatsqp.ScenarioError) as info:
+        boatsqp.Scenario.from_dict(small_dict)
+    message = str(info.value)
+    for w in words:
+        assert w in message, message
+    if field is not None:
+        assert info.value.field == field
+    # the same error through solve() and from a file
+    with pytest.raises(boatsqp.ScenarioError):
+        boatsqp.solve(small_dict)
+
+
+def test_bad_file_errors(tmp_path: Path, small_dict: dict) -> None:
+    with pytest.raises(boatsqp.ScenarioError, match="cannot read .*missing.json"):
+        boatsqp.Scenario.from_file(tmp_path / "missing.json")
+    with pytest.raises(boatsqp.ScenarioError, match="missing.json"):
+        boatsqp.solve(str(tmp_path / "missing.json"))
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"start": [0, 0, 0, 0, 0, 0], "goal": ')
+    with pytest.raises(boatsqp.ScenarioError, match="line 1"):
+        boatsqp.Scenario.from_file(broken)
+    typo = tmp_path / "typo.json"
+    small_dict["horizon"]["stpes"] = 3
+    typo.write_text(json.dumps(small_dict, indent=1))
+    with pytest.raises(boatsqp.ScenarioError, match="stpes") as info:
+        boatsqp.Scenario.from_file(typo)
+    assert info.value.field == "horizon.stpes"
+
+
+def test_bad_argument_types(small_dict: dict) -> None:
+    with pytest.raises(TypeError, match="Scenario, a dict or a path"):
+        boatsqp.solve(42)  # type: ignore[arg-type]
+    with pytest.raises(TypeError):
+        boatsqp.Scenario.from_dict("start")  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="initial_guess"):
+        boatsqp.solve(small_dict, initial_guess=3.0)  # type: ignore[arg-type]
+    with pytest.raises(boatsqp.ScenarioError, match="not JSON serializable"):
+        boatsqp.Scenario.from_dict({"start": {"a": object()}})
+
+
+def test_unknown_and_bad_settings(small_dict: dict) -> None:
+    with pytest.raises(boatsqp.ScenarioError, match="max_iter") as info:
+        boatsqp.solve(small_dict, max_iter=3)
+    assert info.value.field == "solver.max_iter"
+    with pytest.raises(boatsqp.ScenarioError, match="max_iterations"):
+        boatsqp.solve(small_dict, max_iterations=-1)
+    with pytest.raises(boatsqp.ScenarioError, match="solver.penalty"):
+        boatsqp.solve(small_dict, penalty=0.0)
+    with pytest.raises(boatsqp.ScenarioError, match="penalty"):
+        boatsqp.solve(small_dict, penalty=float("nan"))
+    with pytest.raises(boatsqp.ScenarioError, match="nope"):
+        boatsqp.solve(small_dict, initial_guess="nope")
+    small_dict["solver"] = {"max_iteratons": 4}
+    with pytest.raises(boatsqp.ScenarioError, match="max_iteratons"):
+        boatsqp.Scenario.from_dict(small_dict)
+
+
+def test_wrong_array_shapes(small_dict: dict) -> None:
+    with pytest.raises(ValueError, match=r"expected an array of shape \(6,\), got shape \(3,\)"):
+        boatsqp.dynamics([0, 0, 0], [0, 0])
+    with pytest.raises(ValueError, match=r"control: expected an array of shape \(2,\), got shape \(2, 1\)"):
+        boatsqp.jacobians(np.zeros(6), np.zeros((2, 1)))
+    with pytest.raises(ValueError, match=r"inputs: expected an array of shape \(N, 2\), got shape \(5, 3\)"):
+        boatsqp.simulate(np.zeros(6), np.zeros((5, 3)), 0.5)
+    with pytest.raises(ValueError, match=r"start: expected .*\(6,\), got shape \(6, 1\)"):
+        boatsqp.simulate(np.zeros((6, 1)), np.zeros((5, 2)), 0.5)
+    with pytest.raises(ValueError, match=r"states: expected an array of shape \(41, 6\), got shape \(40, 6\)"):
+        boatsqp.solve(small_dict, initial_guess=(np.zeros((40, 6)), np.zeros((40, 2))))
+    with pytest.raises(ValueError, match=r"inputs: expected an array of shape \(40, 2\), got shape \(41, 2\)"):
+        boatsqp.solve(small_dict, initial_guess=(np.zeros((41, 6)), np.zeros((41, 2))))
+    with pytest.raises(ValueError, match="broadcast"):
+        boatsqp.current_at(None, np.zeros(3), np.zeros(4))
+
+
+def test_bad_model_arguments() -> None:
+    x, u = np.zeros(6), np.zeros(2)
+    with pytest.raises(boatsqp.ScenarioError, match="boat.mass") as info:
+        boatsqp.dynamics(x, u, boat={"mass": -3.0})
+    assert info.value.field == "boat.mass" and info.value.value == "-3"
+    with pytest.raises(boatsqp.ScenarioError, match="mas"):
+        boatsqp.dynamics(x, u, boat={"mas": 3.0})
+    with pytest.raises(boatsqp.ScenarioError, match="current.half_width"):
+        boatsqp.dynamics(x, u, current={"kind": "river", "vmax": 1.0, "half_width": 0.0})
+    with pytest.raises(boatsqp.ScenarioError, match="dt"):
+        boatsqp.simulate(x, np.zeros((3, 2)), 0.0)
+    with pytest.raises(boatsqp.ScenarioError, match=r"inputs\[1\]\[0\]"):
+        boatsqp.simulate(x, [[0, 0], [float("nan"), 0]], 0.5)
+    with pytest.raises(boatsqp.ScenarioError, match="substeps"):
+        boatsqp.simulate(x, np.zeros((3, 2)), 0.5, substeps=0)
+    with pytest.raises(ValueError, match="method"):
+        boatsqp.simulate(x, np.zeros((3, 2)), 0.5, method="euler")
+    with pytest.raises(ValueError, match="substeps"):
+        boatsqp.simulate(x, np.zeros((3, 2)), 0.5, method="dopri5", substeps=4)
+    with pytest.raises(ValueError, match="rtol"):
+        boatsqp.simulate(x, np.zeros((3, 2)), 0.5, rtol=1e-6)
+    with pytest.raises(TypeError, match="boat"):
+        boatsqp.dynamics(x, u, boat=[1.0])  # type: ignore[arg-type]
+
+
+def test_rust_panic_becomes_solver_error() -> None:
+    with pytest.raises(boatsqp.SolverError, match="panicked: the message"):
+        boatsqp._boatsqp._panic("the message")
+    # and the interpreter carries on
+    assert boatsqp.dynamics(np.zeros(6), np.zeros(2)).shape == (6,)
+
+
+# ---------------------------------------------------------------- the GIL
+
+
+def _largest_pause_while(work) -> tuple[float, float]:
+    """Run ``work`` in a thread; return its duration and the longest the main
+    thread was kept from running meanwhile."""
+    done = threading.Event()
+
+    def run() -> None:
+        work()
+        done.set()
+
+    thread = threading.Thread(target=run)
+    start = time.perf_counter()
+    thread.start()
+    last, pause = time.perf_counter(), 0.0
+    while not done.is_set():
+        now = time.perf_counter()
+        pause = max(pause, now - last)
+        last = now
+        time.sleep(0.001)
+    thread.join()
+    return time.perf_counter() - start, pause
+
+
+def test_gil_is_released_while_solving_and_simulating() -> None:
+    sc = boatsqp.Scenario.from_file(SCENARIO_FILES[0])
+    duration, pause = _largest_pause_while(lambda: [boatsqp.solve(sc, max_iterations=8) for _ in range(2)])
+    assert duration > 0.1, "too short to tell"
+    assert pause < 0.5 * duration, (duration, pause)
+    inputs = np.zeros((20000, 2))
+    duration, pause = _largest_pause_while(
+        lambda: boatsqp.simulate(np.zeros(6), inputs, 0.5, current={"kind": "whirlpool"}, substeps=40))
+    assert duration > 0.1, "too short to tell"
+    assert pause < 0.5 * duration, (duration, pause)
