@@ -48,7 +48,8 @@ def test_scenario_round_trips(path: Path) -> None:
     assert sc.horizon["steps"] == sc.steps
     assert sc.obstacles == raw.get("obstacles", [])
     assert sc.hull == raw.get("hull")
-    assert sc.current == raw.get("current", {"kind": "none"})
+    for key, value in raw.get("current", {"kind": "none"}).items():
+        assert sc.current[key] == value
     for key, value in raw.get("boat", {}).items():
         assert sc.boat[key] == value
     assert sc.start.shape == (6,) and sc.goal_tolerance.shape == (6,)

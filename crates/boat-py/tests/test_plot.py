@@ -1,0 +1,120 @@
+"""Pictures: written, loadable, not blank; and the geometry they draw follows MODEL.md."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import boatsqp
+from boatsqp import plot
+from conftest import SCENARIO_FILES
+
+
+def assert_picture(path: Path, min_colours: int = 20) -> np.ndarray:
+    with Image.open(path) as im:
+        im.load()
+        rgb = np.asarray(im.convert("RGB"), dtype=float)
+    assert rgb.shape[0] > 100 and rgb.shape[1] > 100
+    assert rgb.std() > 10.0, "blank picture"
+    colours = np.unique(rgb.reshape(-1, 3), axis=0)
+    assert len(colours) >= min_colours
+    return rgb
+
+
+def test_body_frame_convention_matches_the_model() -> None:
+    # body +y (the bow) points along the heading; MODEL.md's thrust at delta = 0 accelerates along it
+    for theta in (0.0, 0.7, np.pi / 2, -2.0):
+        bow = plot.to_world(np.array([[0.0, 1.0]]), 0.0, 0.0, theta)[0]
+        f = boatsqp.dynamics([0, 0, theta, 0, 0, 0], [10000.0, 0.0])
+        np.testing.assert_allclose(bow, f[3:5] / np.hypot(*f[3:5]), atol=1e-12)
+    # heading pi/2 points east; starboard of a north-pointing boat is east
+    np.testing.assert_allclose(plot.to_world(np.array([[0.0, 1.0]]), 0, 0, np.pi / 2), [[1.0, 0.0]], atol=1e-12)
+    np.testing.assert_allclose(plot.to_world(np.array([[1.0, 0.0]]), 2, 3, 0.0), [[3.0, 3.0]], atol=1e-12)
+
+
+def test_obstacle_motion_follows_scenario_md() -> None:
+    moving = {"shape": "circle", "center": [1.0, 2.0], "radius": 1.0, "velocity": [0.5, -1.0]}
+    np.testing.assert_allclose(plot.obstacle_position(moving, 4.0), [3.0, -2.0])
+    timed = {"shape": "rectangle", "center": [0, 0], "half_extents": [1, 2], "angle": 0.0,
+             "path": [[2.0, 0.0, 0.0], [4.0, 10.0, 0.0]]}
+    np.testing.assert_allclose(plot.obstacle_position(timed, 0.0), [0.0, 0.0])  # held before
+    np.testing.assert_allclose(plot.obstacle_position(timed, 3.0), [5.0, 0.0])
+    np.testing.assert_allclose(plot.obstacle_position(timed, 9.0), [10.0, 0.0])  # held after
+    poly = {"shape": "polygon", "points": [[0, 0], [2, 0], [2, 2], [0, 2]], "velocity": [1.0, 0.0]}
+    np.testing.assert_allclose(plot.obstacle_outline(poly, 1.0).mean(axis=0), [2.0, 1.0])
+    # a rectangle turned by pi/2 lies along x: half_extents [a, b] = across, along the heading
+    rect = {"shape": "rectangle", "center": [0, 0], "half_extents": [1.0, 5.0], "angle": np.pi / 2}
+    out = plot.obstacle_outline(rect)
+    np.testing.assert_allclose(np.ptp(out, axis=0), [10.0, 2.0], atol=1e-12)
+
+
+def test_hull_outlines() -> None:
+    sc = boatsqp.Scenario.from_dict({"start": [0] * 6, "goal": [1, 1, 0, 0, 0, 0], "horizon": {"steps": 2, "dt": 1},
+                                     "hull": {"shape": "rectangle"}})
+    np.testing.assert_allclose(np.ptp(plot.hull_outline(sc), axis=0), [5.0, 16.0])  # width x 2 half_length
+    sc = boatsqp.Scenario.from_dict({"start": [0] * 6, "goal": [1, 1, 0, 0, 0, 0], "horizon": {"steps": 2, "dt": 1}})
+    np.testing.assert_allclose(np.hypot(*plot.hull_outline(sc).T), 2.5)  # default disc of radius width/2
+
+
+@pytest.fixture(scope="module")
+def plan(request) -> tuple[boatsqp.Scenario, boatsqp.Result]:
+    # a scenario with a current and a moving obstacle, when one ships; else the first
+    def moving(p: Path) -> bool:
+        sc = boatsqp.Scenario.from_file(p)
+        return any(plot.is_moving(o) for o in sc.obstacles) and sc.current["kind"] != "none"
+
+    path = next((p for p in SCENARIO_FILES if moving(p)), SCENARIO_FILES[0])
+    sc = boatsqp.Scenario.from_file(path)
+    return sc, boatsqp.solve(sc)
+
+
+def test_plot_plan_png(tmp_path: Path, plan) -> None:
+    sc, r = plan
+    ax = plot.plot_plan(sc, r)
+    assert ax.get_aspect() == 1.0  # equal axis scale
+    assert r.status in ax.get_title()
+    out = tmp_path / "plan.png"
+    ax.figure.savefig(out)
+    assert_picture(out)
+    # also from a dict, a path, and a (times, states) tuple, onto given axes
+    from matplotlib.figure import Figure
+
+    fig = Figure()
+    axes = fig.subplots(1, 2)
+    plot.plot_plan(sc.to_dict(), r.to_dict(), ax=axes[0])
+    plot.plot_plan(SCENARIO_FILES[0], (r.times, r.states), ax=axes[1], quiver=False)
+    fig.savefig(tmp_path / "two.png")
+    assert_picture(tmp_path / "two.png")
+
+
+def test_plot_timeseries_png(tmp_path: Path, plan) -> None:
+    sc, r = plan
+    fig = plot.plot_timeseries(sc, r)
+    assert len(fig.axes) == 8
+    out = tmp_path / "series.png"
+    fig.savefig(out)
+    assert_picture(out)
+
+
+def test_animate_gif(tmp_path: Path, plan) -> None:
+    sc, r = plan
+    out = plot.animate(sc, r, tmp_path / "plan.gif", max_frames=12)
+    with Image.open(out) as im:
+        assert im.format == "GIF" and im.n_frames == 12
+        frames = []
+        for i in (0, im.n_frames - 1):
+            im.seek(i)
+            frames.append(np.asarray(im.convert("RGB"), dtype=float))
+    assert frames[0].std() > 10.0
+    assert np.abs(frames[0] - frames[1]).max() > 0, "the boat does not move"
+
+
+def test_plot_rejects_bad_trajectories(plan) -> None:
+    sc, _ = plan
+    with pytest.raises(ValueError, match="states"):
+        plot.plot_plan(sc, (np.zeros(3), np.zeros((3, 4))))
+    with pytest.raises(TypeError):
+        plot.plot_plan(sc, 42)

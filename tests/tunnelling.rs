@@ -1,0 +1,75 @@
+//! A thin wall and a coarse dt: a knot-only clearance check lets the hull jump
+//! the wall between two knots; the planner's between-knot check must not.
+
+mod common;
+
+use boatsqp::sqp::{solve, Scenario};
+
+fn wall_scenario(check_between_knots: bool, guess: &str) -> Scenario {
+    let text = format!(
+        r#"{{"name": "thin_wall",
+            "start": [0, -20, 0, 0, 0, 0], "goal": [0, 20, 0, 0, 0, 0],
+            "goal_tolerance": [0, 0, 0.1, 0.3, 0.3, 0.1],
+            "horizon": {{"steps": 40, "dt": 2.0}},
+            "obstacles": [
+              {{"shape": "rectangle", "center": [-5, 0], "half_extents": [25, 0.1], "angle": 0}}
+            ],
+            "solver": {{"check_between_knots": {check_between_knots}, "initial_guess": "{guess}", "time_limit": 600}}}}"#
+    );
+    Scenario::from_json(&text).expect("valid")
+}
+
+#[test]
+fn between_knot_check_prevents_tunnelling() {
+    let sc = wall_scenario(true, "auto");
+    let r = solve(&sc).expect("solve runs");
+    common::assert_verified(&sc, &r);
+    let c = common::check(&sc, &r);
+    assert!(
+        c.min_margin_between >= -1e-3,
+        "passes through the wall: {}",
+        c.min_margin_between
+    );
+}
+
+#[test]
+fn knot_only_check_would_tunnel() {
+    // the same problem without the sweep, from the paper's straight line
+    // through the wall: its plan jumps the wall between two knots, which is
+    // why the sweep exists (if this ever stops tunnelling, the test above
+    // no longer proves anything and needs a thinner wall)
+    let sc = wall_scenario(false, "straight_line");
+    let r = solve(&sc).expect("solve runs");
+    let c = common::check(&sc, &r);
+    assert!(c.min_margin >= -1e-6, "knots clear");
+    assert!(
+        c.min_margin_between < 0.0,
+        "expected tunnelling, got {}",
+        c.min_margin_between
+    );
+}
+
+#[test]
+fn sweep_never_reports_a_tunnelling_success() {
+    // from the straight line through the wall with the sweep on, the SCP is
+    // stuck at the wall (a local method cannot hop it); it must say so
+    // rather than return the jump as a solution
+    let sc = wall_scenario(true, "straight_line");
+    let r = solve(&sc).expect("solve runs");
+    if r.success {
+        let c = common::check(&sc, &r);
+        assert!(
+            c.min_margin_between >= -1e-3,
+            "tunnelled: {}",
+            c.min_margin_between
+        );
+    } else {
+        assert!(
+            r.diagnosis
+                .iter()
+                .any(|v| v.kind == boatsqp::sqp::ViolationKind::Obstacle),
+            "{:?}",
+            r.diagnosis
+        );
+    }
+}
