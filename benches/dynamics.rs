@@ -38,7 +38,7 @@ fn grid() -> CurrentField {
 
 fn currents() -> Vec<(&'static str, CurrentField)> {
     vec![
-        ("none", CurrentField::None),
+        ("none", CurrentField::None {}),
         ("uniform", CurrentField::Uniform { vx: 0.3, vy: -1.0 }),
         (
             "whirlpool",

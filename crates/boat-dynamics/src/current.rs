@@ -15,13 +15,13 @@ fn one() -> f64 {
 }
 
 /// A water-current field, tagged by `kind` in scenario files.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 #[non_exhaustive]
 pub enum CurrentField {
-    /// Still water.
-    #[default]
-    None,
+    /// Still water. (A struct variant, so that unknown keys are rejected:
+    /// serde ignores them on unit variants of internally tagged enums.)
+    None {},
     /// The same velocity everywhere.
     Uniform {
         /// East component, m/s.
@@ -68,6 +68,13 @@ pub enum CurrentField {
     Grid(GridField),
 }
 
+impl Default for CurrentField {
+    /// Still water.
+    fn default() -> Self {
+        CurrentField::None {}
+    }
+}
+
 /// How a [`GridField`] interpolates between samples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -107,7 +114,7 @@ impl CurrentField {
     /// Reject non-finite or out-of-range parameters, naming the field (`current.*`).
     pub fn validate(&self) -> Result<(), ModelError> {
         let r = match self {
-            CurrentField::None => Ok(()),
+            CurrentField::None {} => Ok(()),
             CurrentField::Uniform { vx, vy } => {
                 check_finite("vx", *vx).and(check_finite("vy", *vy))
             }
@@ -139,7 +146,7 @@ impl CurrentField {
     /// Velocity and its Jacobian with respect to `(x, y)` at `(x, y, t)`.
     pub fn velocity_and_jacobian(&self, x: f64, y: f64, _t: f64) -> CurrentSample {
         match self {
-            CurrentField::None => (Vector2::zeros(), Matrix2::zeros()),
+            CurrentField::None {} => (Vector2::zeros(), Matrix2::zeros()),
             CurrentField::Uniform { vx, vy } => (Vector2::new(*vx, *vy), Matrix2::zeros()),
             CurrentField::Whirlpool { scale, center } => {
                 // g = (-Y, -X - Y), dg/dX = (0, -1), dg/dY = (-1, -1)
@@ -304,17 +311,34 @@ impl GridField {
             Interpolation::Bicubic => catmull_rom(ty),
             Interpolation::Bilinear => ([1.0 - ty, ty, 0.0, 0.0], [-1.0, 1.0, 0.0, 0.0]),
         };
-        let clamp = |base: usize, off: isize, n: usize| -> usize {
-            (base as isize + off).clamp(0, n as isize - 1) as usize
+        // Ghost samples beyond the edge are extrapolated linearly (2 p0 - p1),
+        // so that a linear field is reproduced in the outermost cells too.
+        let at = |jj: isize, ii: isize| -> Vector2<f64> {
+            let axis = |k: isize, n: usize| -> (usize, usize, f64) {
+                let last = n as isize - 1;
+                if k < 0 {
+                    (0, 1, -k as f64)
+                } else if k > last {
+                    (last as usize, (last - 1) as usize, (k - last) as f64)
+                } else {
+                    (k as usize, k as usize, 0.0)
+                }
+            };
+            let (j0, j1, wj) = axis(jj, ny);
+            let (i0, i1, wi) = axis(ii, nx);
+            let s = |j: usize, i: usize| Vector2::new(self.vx[j][i], self.vy[j][i]);
+            // bilinear-free linear extrapolation along each axis
+            let base = s(j0, i0);
+            base + (base - s(j0, i1)) * wi + (base - s(j1, i0)) * wj
         };
         let mut v = Vector2::zeros();
         let mut gx = Vector2::zeros();
         let mut gy = Vector2::zeros();
         for (b, &ob) in offsets.iter().enumerate() {
-            let jj = clamp(j, ob, ny);
+            let jj = j as isize + ob;
             for (a, &oa) in offsets.iter().enumerate() {
-                let ii = clamp(i, oa, nx);
-                let s = Vector2::new(self.vx[jj][ii], self.vy[jj][ii]);
+                let ii = i as isize + oa;
+                let s = at(jj, ii);
                 v += s * (wx[a] * wy[b]);
                 gx += s * (dwx[a] * wy[b]);
                 gy += s * (wx[a] * dwy[b]);

@@ -61,6 +61,16 @@ pub fn simulate(
             crate::check_finite(&format!("inputs[{k}][{i}]"), *v)?;
         }
     }
+    match integrator {
+        Integrator::Rk4 { substeps } if substeps == 0 => {
+            return Err(ModelError::invalid("substeps", substeps, "must be >= 1"));
+        }
+        Integrator::Dopri5 { rtol, atol } => {
+            check_positive("rtol", rtol)?;
+            check_positive("atol", atol)?;
+        }
+        Integrator::Rk4 { .. } => {}
+    }
     let mut times = Vec::with_capacity(inputs.len() + 1);
     let mut states = Vec::with_capacity(inputs.len() + 1);
     let mut x = *start;
@@ -70,9 +80,6 @@ pub fn simulate(
         let t0 = k as f64 * dt;
         x = match integrator {
             Integrator::Rk4 { substeps } => {
-                if substeps == 0 {
-                    return Err(ModelError::invalid("substeps", substeps, "must be >= 1"));
-                }
                 let h = dt / substeps as f64;
                 let mut y = x;
                 for i in 0..substeps {
@@ -81,8 +88,6 @@ pub fn simulate(
                 y
             }
             Integrator::Dopri5 { rtol, atol } => {
-                check_positive("rtol", rtol)?;
-                check_positive("atol", atol)?;
                 dopri5_interval(p, current, &x, u, t0, dt, rtol, atol)?
             }
         };
@@ -188,7 +193,13 @@ fn dopri5_interval(
         let mut err: f64 = 0.0;
         for i in 0..6 {
             let sc = atol + rtol * y[i].abs().max(y5[i].abs());
-            err = err.max(((y5[i] - y4[i]) / sc).abs());
+            let e = ((y5[i] - y4[i]) / sc).abs();
+            // f64::max would drop a NaN: a non-finite estimate rejects the step
+            err = if e.is_finite() {
+                err.max(e)
+            } else {
+                f64::INFINITY
+            };
         }
         if !err.is_finite() {
             h = h_step * 0.1;

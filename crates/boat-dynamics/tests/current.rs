@@ -12,7 +12,7 @@ fn v(c: &CurrentField, x: f64, y: f64) -> Vector2<f64> {
 
 #[test]
 fn none_and_uniform() {
-    let (vel, jac) = CurrentField::None.velocity_and_jacobian(12.0, -7.0, 1.0);
+    let (vel, jac) = CurrentField::None {}.velocity_and_jacobian(12.0, -7.0, 1.0);
     assert_abs_diff_eq!(vel, Vector2::zeros(), epsilon = 1e-300);
     assert_abs_diff_eq!(jac, Matrix2::zeros(), epsilon = 1e-300);
     let u = CurrentField::Uniform { vx: 0.4, vy: -1.3 };
@@ -21,7 +21,7 @@ fn none_and_uniform() {
         assert_abs_diff_eq!(vel, Vector2::new(0.4, -1.3), epsilon = 1e-15);
         assert_abs_diff_eq!(jac, Matrix2::zeros(), epsilon = 1e-300);
     }
-    assert_eq!(CurrentField::default(), CurrentField::None);
+    assert_eq!(CurrentField::default(), CurrentField::None {});
 }
 
 proptest! {

@@ -363,7 +363,6 @@ fn bicubic_reproduces_linear_field_in_interior_cells() {
 }
 
 #[test]
-#[ignore = "known deviation: bicubic ghost samples are clamped (edge value repeated), so a linear field is not reproduced in the outermost ring of cells; see report"]
 fn bicubic_reproduces_linear_field_in_boundary_cells() {
     let g = grid_from(Interpolation::Bicubic, |x, y, _, _| linear(x, y));
     check_reproduces(&g, ([0, NX - 1], [0, NY - 1]), |x, y| {

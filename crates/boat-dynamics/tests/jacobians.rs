@@ -88,7 +88,7 @@ fn check<const R: usize, const C: usize>(
 type Case = (CurrentField, [f64; 2]);
 
 fn none_case() -> impl Strategy<Value = Case> {
-    (-60.0f64..60.0, -60.0f64..60.0).prop_map(|(x, y)| (CurrentField::None, [x, y]))
+    (-60.0f64..60.0, -60.0f64..60.0).prop_map(|(x, y)| (CurrentField::None {}, [x, y]))
 }
 
 fn uniform_case() -> impl Strategy<Value = Case> {

@@ -180,7 +180,7 @@ proptest! {
         omega in -1.0f64..1.0,
     ) {
         let p = BoatParams::default();
-        let tr = drift(&CurrentField::None, State::from([3.0, -4.0, theta, vx, vy, omega]), 100.0);
+        let tr = drift(&CurrentField::None {}, State::from([3.0, -4.0, theta, vx, vy, omega]), 100.0);
         let speed = |x: &State| x[3].hypot(x[4]);
         for w in tr.states.windows(2) {
             let (a, b) = (&w[0], &w[1]);
@@ -202,7 +202,7 @@ proptest! {
 #[test]
 fn pure_spin_decays_monotonically_without_translation() {
     let tr = drift(
-        &CurrentField::None,
+        &CurrentField::None {},
         State::from([0.0, 0.0, 0.3, 0.0, 0.0, 0.8]),
         60.0,
     );
@@ -229,10 +229,10 @@ fn drag_torque_can_spin_up_a_sliding_boat() {
     // for vx, vy and the speed, not for omega.
     let p = BoatParams::default();
     let x = State::from([0.0, 0.0, 0.0, 2.0, 0.0, 0.0]);
-    let f = dynamics(&p, &CurrentField::None, &x, &Control::zeros(), 0.0);
+    let f = dynamics(&p, &CurrentField::None {}, &x, &Control::zeros(), 0.0);
     // Sliding to starboard (+x with bow north): drag at the bow points west,
     // turning the bow west (theta decreasing).
     assert!(f[5] < -1e-3, "domega/dt = {}", f[5]);
-    let tr = drift(&CurrentField::None, x, 10.0);
+    let tr = drift(&CurrentField::None {}, x, 10.0);
     assert!(tr.states.iter().any(|s| s[5].abs() > 1e-2));
 }

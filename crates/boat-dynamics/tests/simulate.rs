@@ -41,7 +41,7 @@ fn field(r: Result<Vec<State>, ModelError>) -> String {
 
 #[test]
 fn rejects_bad_dt() {
-    let (p, cur) = (BoatParams::default(), CurrentField::None);
+    let (p, cur) = (BoatParams::default(), CurrentField::None {});
     for dt in [0.0, -0.5, f64::NAN, f64::INFINITY] {
         for integ in [RK4, DOPRI] {
             assert_eq!(
@@ -55,7 +55,7 @@ fn rejects_bad_dt() {
 
 #[test]
 fn rejects_non_finite_start_naming_the_component() {
-    let (p, cur) = (BoatParams::default(), CurrentField::None);
+    let (p, cur) = (BoatParams::default(), CurrentField::None {});
     for i in 0..6 {
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             let mut x0 = start();
@@ -70,7 +70,7 @@ fn rejects_non_finite_start_naming_the_component() {
 
 #[test]
 fn rejects_non_finite_inputs_naming_the_entry() {
-    let (p, cur) = (BoatParams::default(), CurrentField::None);
+    let (p, cur) = (BoatParams::default(), CurrentField::None {});
     for k in 0..3 {
         for i in 0..2 {
             let mut u = inputs(3);
@@ -90,7 +90,7 @@ fn rejects_non_finite_inputs_naming_the_entry() {
 
 #[test]
 fn rejects_zero_substeps() {
-    let (p, cur) = (BoatParams::default(), CurrentField::None);
+    let (p, cur) = (BoatParams::default(), CurrentField::None {});
     let r = run(
         &p,
         &cur,
@@ -103,9 +103,8 @@ fn rejects_zero_substeps() {
 }
 
 #[test]
-#[ignore = "BUG: simulate checks substeps (and rtol/atol) only inside the loop over inputs, so an empty input sequence accepts substeps = 0; see report"]
 fn rejects_zero_substeps_even_without_inputs() {
-    let (p, cur) = (BoatParams::default(), CurrentField::None);
+    let (p, cur) = (BoatParams::default(), CurrentField::None {});
     let r = run(
         &p,
         &cur,
@@ -119,7 +118,7 @@ fn rejects_zero_substeps_even_without_inputs() {
 
 #[test]
 fn rejects_bad_dopri_tolerances() {
-    let (p, cur) = (BoatParams::default(), CurrentField::None);
+    let (p, cur) = (BoatParams::default(), CurrentField::None {});
     for bad in [0.0, -1e-6, f64::NAN] {
         let r = run(
             &p,
@@ -150,7 +149,7 @@ fn rejects_bad_dopri_tolerances() {
 
 #[test]
 fn rejects_invalid_boat_and_current_with_prefixed_names() {
-    let cur = CurrentField::None;
+    let cur = CurrentField::None {};
     let p = BoatParams {
         draft: -1.0,
         ..BoatParams::default()
@@ -179,7 +178,6 @@ fn rejects_invalid_boat_and_current_with_prefixed_names() {
 }
 
 #[test]
-#[ignore = "BUG: Dopri5 accepts steps whose error estimate is NaN (f64::max drops NaN in simulate.rs dopri5_interval), returning Ok with NaN states; see report"]
 fn dopri5_never_returns_non_finite_states() {
     // Loose (but valid) tolerances and long intervals let the state blow up;
     // the integrator must then reject steps or fail, not hand back NaN.

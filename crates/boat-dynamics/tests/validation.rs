@@ -105,7 +105,7 @@ fn with_grid(f: impl FnOnce(&mut GridField)) -> CurrentField {
 #[test]
 fn valid_currents_pass() {
     for c in [
-        CurrentField::None,
+        CurrentField::None {},
         CurrentField::Uniform { vx: 1.0, vy: -2.0 },
         CurrentField::Whirlpool {
             scale: -1.0,
@@ -306,7 +306,7 @@ fn parse(json: &str) -> Result<CurrentField, serde_json::Error> {
 
 #[test]
 fn analytic_currents_parse_with_defaults() {
-    assert_eq!(parse(r#"{"kind": "none"}"#).unwrap(), CurrentField::None);
+    assert_eq!(parse(r#"{"kind": "none"}"#).unwrap(), CurrentField::None {});
     assert_eq!(
         parse(r#"{"kind": "uniform", "vy": -1}"#).unwrap(),
         CurrentField::Uniform { vx: 0.0, vy: -1.0 }
@@ -363,7 +363,6 @@ fn misspelt_key_in_analytic_current_is_rejected() {
 }
 
 #[test]
-#[ignore = "serde limitation (serde-rs/serde#2123, #2294): deny_unknown_fields is not applied to unit variants of internally tagged enums, so {\"kind\": \"none\", \"vx\": 1} parses as None; see report"]
 fn stray_key_in_none_current_is_rejected() {
     let err = parse(r#"{"kind": "none", "vx": 1}"#).expect_err("stray key accepted for kind none");
     assert!(err.to_string().contains("vx"), "{err}");

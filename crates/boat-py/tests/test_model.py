@@ -130,10 +130,14 @@ def test_simulate_rk4_and_dopri5_agree() -> None:
 
 
 def test_simulate_sanity_of_model_md() -> None:
-    # no current, no thrust: every velocity decays monotonically
-    _, s = boatsqp.simulate([0, 0, 0.4, 1.5, -1.0, 0.2], np.zeros((60, 2)), 0.5)
-    for i in (3, 4, 5):
+    # no current, no thrust: each world-frame velocity component decays monotonically
+    # (the yaw rate need not: drag acting ahead of the centre of mass couples into it),
+    # and the boat slows down (quadratic drag: like 1/t, bow first slowest)
+    _, s = boatsqp.simulate([0, 0, 0.4, 1.5, -1.0, 0.2], np.zeros((400, 2)), 0.5)
+    for i in (3, 4):
         assert np.all(np.diff(np.abs(s[:, i])) <= 1e-12)
+    assert np.hypot(*s[-1, 3:5]) < 0.2 * np.hypot(*s[0, 3:5])
+    assert abs(s[-1, 5]) < 1e-3
     # at rest in a uniform current, the boat drifts with it (Fig. 3 of the paper)
     _, s = boatsqp.simulate(np.zeros(6), np.zeros((400, 2)), 0.5, current={"kind": "uniform", "vx": 0.5, "vy": 0.0})
     assert s[-1, 0] > 50 and abs(s[-1, 3] - 0.5) < 0.05

@@ -204,7 +204,7 @@ pub fn solve_with_guess(
             InitialGuess::TwoPhase => {
                 // Phase 1 (paper Sec. IV-A): the same problem in still water.
                 let mut still = scenario.clone();
-                still.current = boat_dynamics::CurrentField::None;
+                still.current = boat_dynamics::CurrentField::None {};
                 still.solver.initial_guess = InitialGuess::StraightLine;
                 still.solver.time_limit = set.time_limit / 2.0;
                 let r = solve_with_guess(&still, None)?;
