@@ -3,10 +3,10 @@
 //!
 //! The one idea: Python never re-types a Rust struct. Scenarios, boats,
 //! currents and settings cross as dicts in the file format through the
-//! crates' own strict serde parsing ([`convert`]); trajectories cross as
+//! crates' own strict serde parsing (`convert`); trajectories cross as
 //! numpy arrays. Every solve and simulation runs with the GIL released and
 //! behind `catch_unwind`, so a Rust panic reaches Python as a `SolverError`
-//! ([`errors`]). The pure-Python package beside it (`python/boatsqp`) adds
+//! (`errors`). The pure-Python package beside it (`python/boatsqp`) adds
 //! the plots and the command line.
 
 mod classes;

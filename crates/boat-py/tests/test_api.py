@@ -310,7 +310,7 @@ def _largest_pause_while(work) -> tuple[float, float]:
 
 def test_gil_is_released_while_solving_and_simulating() -> None:
     sc = boatsqp.Scenario.from_file(SCENARIO_FILES[0])
-    duration, pause = _largest_pause_while(lambda: [boatsqp.solve(sc, max_iterations=8) for _ in range(2)])
+    duration, pause = _largest_pause_while(lambda: boatsqp.solve(sc, max_iterations=20))
     assert duration > 0.1, "too short to tell"
     assert pause < 0.5 * duration, (duration, pause)
     inputs = np.zeros((20000, 2))

@@ -28,7 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any, Optional, Sequence
+from typing import Any, Optional, Sequence, cast
 
 import numpy as np
 
@@ -96,11 +96,13 @@ def _pictures(scenario: Scenario, trajectory: Any, args: argparse.Namespace) -> 
     import matplotlib
 
     matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
     from . import plot
 
     if args.plot:
         ax = plot.plot_plan(scenario, trajectory)
-        ax.figure.savefig(args.plot, dpi=110)
+        cast(Figure, ax.figure).savefig(args.plot, dpi=110)  # plot_plan made a Figure of its own
     if getattr(args, "timeseries", None):
         plot.plot_timeseries(scenario, trajectory).savefig(args.timeseries, dpi=100)
     if getattr(args, "animate", None):

@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import Any, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
-from matplotlib import animation
+from matplotlib import animation, colormaps
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.cm import ScalarMappable
@@ -36,7 +36,7 @@ from ._boatsqp import Result, Scenario, current_at
 __all__ = ["plot_plan", "plot_timeseries", "animate"]
 
 Array = NDArray[np.float64]
-ScenarioLike = Union[Scenario, dict, str, "os.PathLike[str]"]
+ScenarioLike = Union[Scenario, Dict[str, Any], str, "os.PathLike[str]"]
 TIME_CMAP = "viridis"
 OBSTACLE_FACE = "#8c8c8c"
 CURRENT_COLOR = "#6baed6"
@@ -53,12 +53,14 @@ def rotation(theta: float) -> Array:
 
 def to_world(body: Array, x: float, y: float, theta: float) -> Array:
     """Body-frame points (K, 2) to world points for the pose ``(x, y, theta)``."""
-    return np.asarray(body) @ rotation(theta).T + np.array([x, y])
+    world: Array = np.asarray(body, dtype=float) @ rotation(theta).T + np.array([x, y])
+    return world
 
 
 def _circle(radius: float, n: int = 48) -> Array:
     a = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    return radius * np.column_stack([np.cos(a), np.sin(a)])
+    ring: Array = radius * np.column_stack([np.cos(a), np.sin(a)])
+    return ring
 
 
 def hull_outline(scenario: Scenario) -> Array:
@@ -73,13 +75,15 @@ def hull_outline(scenario: Scenario) -> Array:
     if shape == "rectangle":
         a, b = hull.get("half_extents") or (boat["width"] / 2.0, boat["half_length"])
         return np.array([[-a, -b], [a, -b], [a, b], [-a, b]], dtype=float)
-    return np.asarray(hull["points"], dtype=float)
+    points: Array = np.asarray(hull["points"], dtype=float)
+    return points
 
 
 def _reference_point(obstacle: dict[str, Any]) -> Array:
     """The point an obstacle's motion moves: the centre, or a polygon's vertex centroid."""
     if obstacle["shape"] == "polygon":
-        return np.asarray(obstacle["points"], dtype=float).mean(axis=0)
+        centroid: Array = np.asarray(obstacle["points"], dtype=float).mean(axis=0)
+        return centroid
     return np.asarray(obstacle["center"], dtype=float)
 
 
@@ -110,7 +114,8 @@ def obstacle_outline(obstacle: dict[str, Any], t: float = 0.0) -> Array:
         corners = np.array([[-a, -b], [a, -b], [a, b], [-a, b]], dtype=float)
         return to_world(corners, p[0], p[1], float(obstacle.get("angle") or 0.0))
     points = np.asarray(obstacle["points"], dtype=float)
-    return points - points.mean(axis=0) + p
+    moved: Array = points - points.mean(axis=0) + p
+    return moved
 
 
 # ---------------------------------------------------------------- inputs
@@ -186,10 +191,17 @@ def as_trajectory(result: Any, scenario: Optional[Scenario] = None) -> Trajector
 # ---------------------------------------------------------------- plan
 
 
-def _new_axes(figsize: Tuple[float, float]) -> Axes:
+def _new_axes(box: Tuple[float, float, float, float], side: float, extra: float) -> Tuple[Figure, Axes]:
+    """A figure shaped like the plotted region: its longer side ``side``
+    inches, plus ``extra`` inches of width for labels and a colour bar."""
+    aspect = (box[1] - box[0]) / (box[3] - box[2])
+    if aspect >= 1.0:
+        figsize = (side + extra, min(side, side / aspect + 1.0))
+    else:
+        figsize = (side * aspect + extra, side)
     fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
-    return fig.add_subplot()
+    return fig, fig.add_subplot()
 
 
 def _bounds(sc: Scenario, traj: Trajectory, times: Sequence[float]) -> Tuple[float, float, float, float]:
@@ -203,7 +215,12 @@ def _bounds(sc: Scenario, traj: Trajectory, times: Sequence[float]) -> Tuple[flo
     allp = np.vstack(pts)
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     pad = 0.08 * max(hi[0] - lo[0], hi[1] - lo[1], 10.0) + 3.0
-    return lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad
+    lo, hi = lo - pad, hi + pad
+    # no sliver of a picture: each side at least half the other
+    span = hi - lo
+    grow = np.maximum(0.5 * span[::-1] - span, 0.0)
+    lo, hi = lo - grow / 2, hi + grow / 2
+    return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
 
 
 def _quiver(ax: Axes, sc: Scenario, box: Tuple[float, float, float, float], t: float, n: int = 22,
@@ -251,15 +268,20 @@ def plot_plan(scenario: ScenarioLike, result: Any, ax: Optional[Axes] = None, *,
     """
     sc = as_scenario(scenario)
     traj = as_trajectory(result, sc)
-    if ax is None:
-        ax = _new_axes((8.0, 7.0))
     n = len(traj.states) - 1
     knots = np.unique(np.linspace(0, n, max(2, snapshots)).round().astype(int))
     t_end = float(traj.times[-1]) if n > 0 else 1.0
     norm = Normalize(0.0, t_end if t_end > 0 else 1.0)
     cmap = ScalarMappable(norm=norm, cmap=TIME_CMAP)
+    colormap = colormaps[TIME_CMAP]
+
+    def colour(t: float) -> Any:
+        return colormap(float(norm(t)))
+
     snap_times = [float(traj.times[k]) for k in knots]
     box = _bounds(sc, traj, snap_times)
+    if ax is None:
+        _, ax = _new_axes(box, 7.0, 1.8)
 
     if quiver:
         _quiver(ax, sc, box, 0.0)
@@ -276,16 +298,16 @@ def plot_plan(scenario: ScenarioLike, result: Any, ax: Optional[Axes] = None, *,
         centre = np.array([obstacle_position(o, t) for t in fine])
         ax.plot(centre[:, 0], centre[:, 1], ls=":", color="#505050", lw=1.0, zorder=2)
         for i, t in enumerate(snap_times):
-            fade = 0.55 * (1.0 - t / norm.vmax) + 0.08
+            fade = 0.55 * (1.0 - t / (t_end if t_end > 0 else 1.0)) + 0.08
             ax.add_patch(Polygon(obstacle_outline(o, t), closed=True, facecolor=OBSTACLE_FACE,
-                                 alpha=fade, edgecolor=cmap.to_rgba(t), lw=1.2, zorder=2,
+                                 alpha=fade, edgecolor=colour(t), lw=1.2, zorder=2,
                                  label=None if (labelled_moving or i > 0) else "moving obstacle"))
         labelled_moving = True
 
     ax.plot(traj.states[:, 0], traj.states[:, 1], color="#08306b", lw=1.2, zorder=3, label="path")
     body = hull_outline(sc)
     for k in knots:
-        _draw_hull(ax, body, traj.states[k], cmap.to_rgba(float(traj.times[k])))
+        _draw_hull(ax, body, traj.states[k], colour(float(traj.times[k])))
 
     ax.plot(*sc.start[:2], marker="o", ms=8, color="#2ca02c", zorder=6, ls="none", label="start")
     g = sc.goal
@@ -361,9 +383,8 @@ def animate(scenario: ScenarioLike, result: Any, path: Union[str, "os.PathLike[s
     traj = as_trajectory(result, sc)
     n = len(traj.states) - 1
     frames = np.unique(np.linspace(0, n, min(n + 1, max_frames)).round().astype(int))
-    ax = _new_axes((6.4, 6.0))
-    fig = ax.figure
     box = _bounds(sc, traj, [float(traj.times[k]) for k in frames])
+    fig, ax = _new_axes(box, 6.0, 0.8)
     _quiver(ax, sc, box, 0.0, n=18, width=0.004)
     moving = []
     for o in sc.obstacles:
