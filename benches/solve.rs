@@ -32,6 +32,46 @@ fn subproblem(c: &mut Criterion) {
     g.finish();
 }
 
+/// One iteration with 0, 10, 100 and 1000 circular obstacles scattered over a
+/// 2 km square around reference_default's route: the broad phase should keep
+/// the cost near that of the obstacles close to the boat.
+fn obstacle_scaling(c: &mut Criterion) {
+    let base = scenarios()
+        .into_iter()
+        .find(|s| s.name == "reference_default");
+    let Some(base) = base else { return };
+    let mut g = c.benchmark_group("subproblem_obstacles");
+    g.measurement_time(Duration::from_secs(3));
+    for count in [0usize, 10, 100, 1000] {
+        let mut sc = base.clone();
+        let mut state: u64 = 12345;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        sc.obstacles.clear();
+        while sc.obstacles.len() < count {
+            let (x, y) = (next() * 2000.0 - 1000.0, next() * 2000.0 - 1000.0);
+            // keep the route's corridor clear so that every scene is the same problem
+            if x.abs() < 80.0 && y.abs() < 80.0 {
+                continue;
+            }
+            sc.obstacles.push(
+                serde_json::from_str(&format!(
+                    r#"{{"shape": "circle", "center": [{x}, {y}], "radius": 3}}"#
+                ))
+                .expect("obstacle"),
+            );
+        }
+        g.bench_function(format!("{count}"), |b| {
+            b.iter(|| first_subproblem(std::hint::black_box(&sc)))
+        });
+    }
+    g.finish();
+}
+
 fn full_solve(c: &mut Criterion) {
     let mut g = c.benchmark_group("solve");
     g.sample_size(10)
@@ -43,5 +83,5 @@ fn full_solve(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, subproblem, full_solve);
+criterion_group!(benches, subproblem, obstacle_scaling, full_solve);
 criterion_main!(benches);

@@ -71,8 +71,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// (pyo3 would raise its `PanicException`, a `BaseException` that escapes
 /// ordinary `except Exception` handlers).
 pub(crate) fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
-    let _ = py;
-    catch_unwind(AssertUnwindSafe(f))
+    py.detach(|| catch_unwind(AssertUnwindSafe(f)))
         .map_err(|payload| {
             SolverError::new_err(format!(
                 "the planner panicked: {}",

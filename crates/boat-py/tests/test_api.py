@@ -305,12 +305,16 @@ def _largest_pause_while(work) -> tuple[float, float]:
         last = now
         time.sleep(0.001)
     thread.join()
+    pause = max(pause, time.perf_counter() - last)  # the wait that ended the loop counts too
     return time.perf_counter() - start, pause
 
 
 def test_gil_is_released_while_solving_and_simulating() -> None:
-    sc = boatsqp.Scenario.from_file(SCENARIO_FILES[0])
-    duration, pause = _largest_pause_while(lambda: boatsqp.solve(sc, max_iterations=20))
+    # a big subproblem (6x the knots) for a few iterations: a solve long enough to tell
+    d = boatsqp.Scenario.from_file(SCENARIO_FILES[0]).to_dict()
+    d["horizon"] = {"steps": 6 * d["horizon"]["steps"], "dt": d["horizon"]["dt"] / 6}
+    duration, pause = _largest_pause_while(
+        lambda: boatsqp.solve(d, max_iterations=4, initial_guess="straight_line"))
     assert duration > 0.1, "too short to tell"
     assert pause < 0.5 * duration, (duration, pause)
     inputs = np.zeros((20000, 2))
