@@ -151,6 +151,21 @@ struct Ctx<'a> {
     costed: bool,
 }
 
+impl<'a> Ctx<'a> {
+    fn new(p: &'a Problem, set: &'a SolverSettings) -> Ctx<'a> {
+        let sc = &p.scenario;
+        Ctx {
+            p,
+            set,
+            sc: Scaling::new(p),
+            target: sc.clearance + 2.0 * set.feasibility_tolerance,
+            // broad phase on top of the bounding circles: a few metres beyond the clearance
+            margin: sc.clearance + 3.0,
+            costed: sc.costs.any(),
+        }
+    }
+}
+
 /// Plan a trajectory for `scenario` with its own solver settings and initial guess.
 pub fn solve(scenario: &Scenario) -> Result<SolveResult, PlanError> {
     solve_with_guess(scenario, None)
@@ -225,14 +240,7 @@ pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
     let problem = scenario.resolve()?;
     let set = &scenario.solver;
     let init = guess::obstacle_aware(&problem);
-    let ctx = Ctx {
-        p: &problem,
-        set,
-        sc: Scaling::new(&problem),
-        target: scenario.clearance + 2.0 * set.feasibility_tolerance,
-        margin: scenario.clearance + 3.0,
-        costed: scenario.costs.any(),
-    };
+    let ctx = Ctx::new(&problem, set);
     let e = eval(&ctx, &init.states, &init.inputs);
     let cur = Iterate {
         xs: init.states,
@@ -1032,15 +1040,7 @@ fn run(
     let sc = &p.scenario;
     let n = p.steps();
     let costed = sc.costs.any();
-    let ctx = Ctx {
-        p,
-        set,
-        sc: Scaling::new(p),
-        target: sc.clearance + 2.0 * set.feasibility_tolerance,
-        // broad phase on top of the bounding circles: a few metres beyond the clearance
-        margin: sc.clearance + 3.0,
-        costed,
-    };
+    let ctx = Ctx::new(p, set);
     let mut xs = init.states;
     xs[0] = p.start;
     let e0 = eval(&ctx, &xs, &init.inputs);
