@@ -14,7 +14,9 @@ mod convert;
 mod errors;
 
 use boat_dynamics::simulate::{simulate as rollout, Integrator};
-use boat_dynamics::{dynamics as model_dynamics, dynamics_and_jacobians, Control, State};
+use boat_dynamics::{
+    dynamics as model_dynamics, dynamics_and_jacobians, BoatParams, Control, CurrentField, State,
+};
 use boat_sqp::{Guess, Scenario};
 use numpy::ndarray::{Array2, ArrayD, Zip};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArrayDyn};
@@ -125,6 +127,22 @@ fn solve(
         .map_err(|e| plan_error(py, e))
 }
 
+/// The arguments `dynamics` and `jacobians` share, checked and converted.
+fn model_point<'py>(
+    py: Python<'py>,
+    state: &ArrayArg<'py>,
+    control: &ArrayArg<'py>,
+    boat: Option<&Bound<'py, PyAny>>,
+    current: Option<&Bound<'py, PyAny>>,
+) -> PyResult<(State, Control, BoatParams, CurrentField)> {
+    Ok((
+        State::from(vector::<6>(state, "state")?),
+        Control::from(vector::<2>(control, "control")?),
+        boat_arg(py, boat)?,
+        current_arg(py, current)?,
+    ))
+}
+
 /// ``dx/dt = f(x, u, t)`` of MODEL.md, shape (6,).
 ///
 /// ``state`` is ``[x, y, theta, vx, vy, omega]``, ``control`` ``[F, delta]``;
@@ -140,10 +158,7 @@ fn dynamics<'py>(
     current: Option<&Bound<'py, PyAny>>,
     t: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let x = State::from(vector::<6>(&state, "state")?);
-    let u = Control::from(vector::<2>(&control, "control")?);
-    let p = boat_arg(py, boat)?;
-    let cf = current_arg(py, current)?;
+    let (x, u, p, cf) = model_point(py, &state, &control, boat, current)?;
     let f = model_dynamics(&p, &cf, &x, &u, t);
     Ok(f.iter().copied().collect::<Vec<f64>>().into_pyarray(py))
 }
@@ -160,10 +175,7 @@ fn jacobians<'py>(
     current: Option<&Bound<'py, PyAny>>,
     t: f64,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
-    let x = State::from(vector::<6>(&state, "state")?);
-    let u = Control::from(vector::<2>(&control, "control")?);
-    let p = boat_arg(py, boat)?;
-    let cf = current_arg(py, current)?;
+    let (x, u, p, cf) = model_point(py, &state, &control, boat, current)?;
     let (_, a, b) = dynamics_and_jacobians(&p, &cf, &x, &u, t);
     let a = Array2::from_shape_fn((6, 6), |(i, j)| a[(i, j)]);
     let b = Array2::from_shape_fn((6, 2), |(i, j)| b[(i, j)]);

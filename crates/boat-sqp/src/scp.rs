@@ -49,6 +49,21 @@ const SOFT_SOLVE: f64 = 0.5;
 /// relax, before the physics.
 const SOFT_DIAGNOSE: f64 = 0.1;
 
+/// The weights of one subproblem and of the merit that judges its step.
+#[derive(Debug, Clone, Copy)]
+struct Weights<'d> {
+    /// Quadratic trust-region weight.
+    trust: f64,
+    /// l1 penalty on the dynamics defects.
+    lambda: f64,
+    /// Goal and clearance slacks cost `soft * lambda`.
+    soft: f64,
+    /// Whether the scenario's cost terms are in the objective.
+    with_cost: bool,
+    /// Dynamics multipliers for the Lagrangian's curvature, if used.
+    duals: Option<&'d [f64]>,
+}
+
 /// Scale of each state and input component.
 #[derive(Debug, Clone, Copy)]
 struct Scaling {
@@ -249,20 +264,14 @@ pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
     };
     let rows = clearance_rows(&ctx, &cur.eval);
     let mut cache = None;
-    match step(
-        &ctx,
-        &cur,
-        &rows,
-        set.trust_weight,
-        set.penalty,
-        SOFT_SOLVE,
-        false,
-        None,
-        &mut cache,
-        set.time_limit,
-    )
-    .map_err(PlanError::Internal)?
-    {
+    let w = Weights {
+        trust: set.trust_weight,
+        lambda: set.penalty,
+        soft: SOFT_SOLVE,
+        with_cost: false,
+        duals: None,
+    };
+    match step(&ctx, &cur, &rows, &w, &mut cache, set.time_limit).map_err(PlanError::Internal)? {
         Ok(st) => Ok(format!("{:?}", st.qstatus)),
         Err((status, _)) => Ok(format!("{status:?}")),
     }
@@ -309,7 +318,8 @@ fn solve_auto(scenario: &Scenario, started: Instant) -> Result<SolveResult, Plan
     Ok(r)
 }
 
-fn merit(ctx: &Ctx, e: &Evaluation, lambda: f64, soft: f64, with_cost: bool) -> f64 {
+fn merit(ctx: &Ctx, e: &Evaluation, w: &Weights) -> f64 {
+    let (lambda, soft) = (w.lambda, w.soft);
     let sx = ctx.sc.sx;
     let mut dyn_pen = 0.0;
     for d in &e.defects {
@@ -327,7 +337,7 @@ fn merit(ctx: &Ctx, e: &Evaluation, lambda: f64, soft: f64, with_cost: bool) -> 
         .map(|c| (ctx.target - c.distance).max(0.0))
         .sum::<f64>()
         / sx[0];
-    let cost = if with_cost { e.cost } else { 0.0 };
+    let cost = if w.with_cost { e.cost } else { 0.0 };
     cost + lambda * dyn_pen + soft * lambda * (goal_pen + obs_pen)
 }
 
@@ -406,18 +416,8 @@ fn clip_psd(h: SMatrix<f64, 8, 8>) -> SMatrix<f64, 8, 8> {
 }
 
 /// Build the QP linearized at `(xs, us)`.
-#[allow(clippy::too_many_arguments)]
-fn build_qp(
-    ctx: &Ctx,
-    xs: &[State],
-    us: &[Control],
-    rows: &[ClearanceRow],
-    trust: f64,
-    lambda: f64,
-    soft: f64,
-    with_cost: bool,
-    duals: Option<&[f64]>,
-) -> Qp {
+fn build_qp(ctx: &Ctx, xs: &[State], us: &[Control], rows: &[ClearanceRow], w: &Weights) -> Qp {
+    let (trust, lambda, soft, with_cost, duals) = (w.trust, w.lambda, w.soft, w.with_cost, w.duals);
     let p = ctx.p;
     let scen = &p.scenario;
     let n = p.steps();
@@ -889,15 +889,8 @@ fn max_dynamics_dual(z: &[f64], n: usize) -> f64 {
 }
 
 /// The candidate a QP solution describes, with its model value.
-fn candidate(
-    ctx: &Ctx,
-    cur: &Iterate,
-    qp: &Qp,
-    zsol: &[f64],
-    lambda: f64,
-    soft: f64,
-    with_cost: bool,
-) -> (Iterate, f64) {
+fn candidate(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64], w: &Weights) -> (Iterate, f64) {
+    let (lambda, soft, with_cost) = (w.lambda, w.soft, w.with_cost);
     let p = ctx.p;
     let sc = &p.scenario;
     let n = p.steps();
@@ -953,37 +946,30 @@ fn candidate(
     )
 }
 
-#[allow(clippy::too_many_arguments)]
 fn step(
     ctx: &Ctx,
     cur: &Iterate,
     rows: &[ClearanceRow],
-    trust: f64,
-    lambda: f64,
-    soft: f64,
-    with_cost: bool,
-    duals: Option<&[f64]>,
+    w: &Weights,
     cache: &mut Option<QpCache>,
     time_left: f64,
 ) -> Result<Result<Step, (SolverStatus, f64)>, String> {
     let n = ctx.p.steps();
-    let mut qp = build_qp(
-        ctx, &cur.xs, &cur.us, rows, trust, lambda, soft, with_cost, duals,
-    );
+    let mut qp = build_qp(ctx, &cur.xs, &cur.us, rows, w);
     let (qstatus, zsol, zdual, mut qtime) = solve_qp(&qp, cache, time_left)?;
     if !matches!(qstatus, SolverStatus::Solved | SolverStatus::AlmostSolved) {
         return Ok(Err((qstatus, qtime)));
     }
-    let (mut cand, model) = candidate(ctx, cur, &qp, &zsol, lambda, soft, with_cost);
-    let m_ref = merit(ctx, &cur.eval, lambda, soft, with_cost);
-    let mut m_new = merit(ctx, &cand.eval, lambda, soft, with_cost);
+    let (mut cand, model) = candidate(ctx, cur, &qp, &zsol, w);
+    let m_ref = merit(ctx, &cur.eval, w);
+    let mut m_new = merit(ctx, &cand.eval, w);
     let predicted = m_ref - model;
     // Second-order correction (Nocedal & Wright, Sec. 18.3): the merit sees
     // the defects' curvature that the linear model misses (the Maratos
     // effect), so steps along the dynamics are cut short. Re-solve with the
     // candidate's nonlinear defects moved into the right-hand side; only `b`
     // changes, so Clarabel keeps its structure.
-    if with_cost && predicted > 0.0 && (m_ref - m_new) < 0.75 * predicted {
+    if w.with_cost && predicted > 0.0 && (m_ref - m_new) < 0.75 * predicted {
         let sx = ctx.sc.sx;
         for k in 0..n {
             let d = cand.eval.defects[k];
@@ -994,8 +980,8 @@ fn step(
         let (s2, z2, _, t2) = solve_qp(&qp, cache, time_left)?;
         qtime += t2;
         if matches!(s2, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-            let (c2, _) = candidate(ctx, cur, &qp, &z2, lambda, soft, with_cost);
-            let m2 = merit(ctx, &c2.eval, lambda, soft, with_cost);
+            let (c2, _) = candidate(ctx, cur, &qp, &z2, w);
+            let m2 = merit(ctx, &c2.eval, w);
             if m2 < m_new {
                 cand = c2;
                 m_new = m2;
@@ -1083,19 +1069,14 @@ fn run(
             SOFT_SOLVE
         };
         let with_cost = phase == Phase::Optimality;
-        let use_duals = if with_cost { duals.as_deref() } else { None };
-        let outcome = match step(
-            &ctx,
-            &cur,
-            &rows,
+        let w = Weights {
             trust,
             lambda,
             soft,
             with_cost,
-            use_duals,
-            &mut cache,
-            set.time_limit - elapsed,
-        ) {
+            duals: if with_cost { duals.as_deref() } else { None },
+        };
+        let outcome = match step(&ctx, &cur, &rows, &w, &mut cache, set.time_limit - elapsed) {
             Ok(o) => o,
             Err(msg) => {
                 status = SolveStatus::NumericalError;
@@ -1140,7 +1121,7 @@ fn run(
             }
         };
         failures = 0;
-        let tiny = 1e-9 * (1.0 + merit(&ctx, &cur.eval, lambda, soft, with_cost).abs());
+        let tiny = 1e-9 * (1.0 + merit(&ctx, &cur.eval, &w).abs());
         let accepted = match phase {
             Phase::Feasibility | Phase::Diagnosis => true,
             Phase::Optimality => st.actual > -tiny && (st.ratio > 1e-4 || st.predicted <= tiny),
@@ -1174,7 +1155,7 @@ fn run(
         }
         let predicted = st.predicted;
         let ratio = st.ratio;
-        let m_ref = merit(&ctx, &cur.eval, lambda, soft, with_cost);
+        let m_ref = merit(&ctx, &cur.eval, &w);
         let zmax = max_dynamics_dual(&st.duals, n);
         if accepted {
             cur = st.cand;
