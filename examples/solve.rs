@@ -1,5 +1,6 @@
 //! Solve scenario files and print one line each: `cargo run --release --example solve -- FILE...`.
-//! With `-o DIR`, also write each result as `DIR/NAME.result.json`.
+//! With `-o DIR`, also write each result as `DIR/NAME.result.json`; `-v` prints
+//! every SCP iteration; `--guess KIND` overrides the initial guess.
 
 use boatsqp::sqp::{solve, Scenario};
 
@@ -9,6 +10,21 @@ fn main() {
     if let Some(i) = args.iter().position(|a| a == "-o") {
         if i + 1 < args.len() {
             out_dir = Some(args.remove(i + 1));
+        }
+        args.remove(i);
+    }
+    // --guess KIND overrides the scenario's initial guess (for comparing them)
+    let mut guess: Option<boatsqp::sqp::InitialGuess> = None;
+    if let Some(i) = args.iter().position(|a| a == "--guess") {
+        if i + 1 < args.len() {
+            let kind = args.remove(i + 1);
+            match serde_json::from_value(serde_json::Value::String(kind.clone())) {
+                Ok(g) => guess = Some(g),
+                Err(e) => {
+                    eprintln!("--guess {kind}: {e}");
+                    std::process::exit(2);
+                }
+            }
         }
         args.remove(i);
     }
@@ -25,12 +41,8 @@ fn main() {
             }
         };
         sc.solver.verbose = verbose;
-        if std::env::var("BOAT_SO").is_ok() {
-            sc.solver.second_order = false;
-        }
-        if let Ok(g) = std::env::var("BOAT_GUESS") {
-            sc.solver.initial_guess =
-                serde_json::from_str(&format!("\"{g}\"")).expect("guess kind");
+        if let Some(g) = guess {
+            sc.solver.initial_guess = g;
         }
         match solve(&sc) {
             Ok(r) => {

@@ -139,7 +139,6 @@ struct ClearanceRow {
 struct QpCache {
     p_pat: Pattern,
     a_pat: Pattern,
-    cones: Vec<SupportedConeT<f64>>,
     solver: DefaultSolver<f64>,
 }
 
@@ -262,7 +261,7 @@ pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
         us: init.inputs,
         eval: e,
     };
-    let rows = clearance_rows(&ctx, &cur.eval);
+    let rows = clearance_rows(&cur.eval);
     let mut cache = None;
     let w = Weights {
         trust: set.trust_weight,
@@ -714,12 +713,10 @@ fn solve_qp(
         *cache = Some(QpCache {
             p_pat,
             a_pat,
-            cones,
             solver,
         });
     }
     let c = cache.as_mut().ok_or("cache vanished")?;
-    let _ = &c.cones;
     c.solver.solve();
     let sol = &c.solver.solution;
     Ok((
@@ -731,8 +728,7 @@ fn solve_qp(
 }
 
 /// Choose the clearance rows: every knot (and swept segment) sample within the margin.
-fn clearance_rows(ctx: &Ctx, e: &Evaluation) -> Vec<ClearanceRow> {
-    let _ = ctx;
+fn clearance_rows(e: &Evaluation) -> Vec<ClearanceRow> {
     e.clearances
         .iter()
         .map(|c| ClearanceRow {
@@ -1050,7 +1046,7 @@ fn run(
     let mut since_best = 0;
     let mut viol_seen: Vec<f64> = Vec::new();
     let mut best_feasible: Option<Iterate> = None;
-    let mut rows = clearance_rows(&ctx, &cur.eval);
+    let mut rows = clearance_rows(&cur.eval);
     for it in 1..=set.max_iterations {
         let elapsed = started.elapsed().as_secs_f64();
         if elapsed >= set.time_limit {
@@ -1160,7 +1156,7 @@ fn run(
         if accepted {
             cur = st.cand;
             duals = Some(st.duals);
-            rows = clearance_rows(&ctx, &cur.eval);
+            rows = clearance_rows(&cur.eval);
             costs_seen.push(cur.eval.cost);
         }
         let feas = feasible(&ctx, &cur.eval);
