@@ -92,6 +92,9 @@ fn random_scenario(rng: &mut Rng, i: usize) -> Scenario {
 }
 
 fn line(r: &SolveResult, wall: f64) {
+    if std::env::var("BENCH_QUIET").is_ok() {
+        return;
+    }
     println!(
         "| {:24} | {:14} | {:7} | {:4} | {:8.3} | {:9.3} | {:9.1e} | {:>9} |",
         r.name,
@@ -114,6 +117,7 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|");
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let (mut shipped_ok, mut shipped_time) = (0usize, 0.0f64);
     let mut paths: Vec<_> = std::fs::read_dir(dir)
         .expect("scenarios/")
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -126,11 +130,16 @@ fn main() {
         let sc = Scenario::from_file(p).expect("shipped scenario loads");
         let t = Instant::now();
         let r = solve(&sc).expect("solve runs");
-        line(&r, t.elapsed().as_secs_f64());
+        let wall = t.elapsed().as_secs_f64();
+        shipped_time += wall;
+        shipped_ok += usize::from(r.success);
+        line(&r, wall);
     }
     let mut rng = Rng(seed.max(1));
     let mut ok = 0;
     let mut times = Vec::new();
+    let mut total = 0.0;
+    let (mut iters, mut cost_sum) = (0usize, 0.0f64);
     let mut statuses = std::collections::BTreeMap::new();
     for i in 0..count {
         let sc = random_scenario(&mut rng, i);
@@ -143,9 +152,15 @@ fn main() {
             ok += 1;
             times.push(wall);
         }
+        total += wall;
+        iters += r.iterations;
+        if r.success {
+            cost_sum += r.cost;
+        }
     }
     times.sort_by(|a, b| a.total_cmp(b));
     let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
     println!();
-    println!("random problems (seed {seed}): {ok}/{count} solved, median time of solved {median:.3} s, statuses {statuses:?}");
+    println!("shipped: {shipped_ok} solved, total time {shipped_time:.1} s");
+    println!("random problems (seed {seed}): {ok}/{count} solved, median time of solved {median:.3} s, total {total:.1} s, {iters} iterations, summed cost of solved {cost_sum:.2}, statuses {statuses:?}");
 }

@@ -33,6 +33,40 @@ fn wrap(a: f64) -> f64 {
     a - PI
 }
 
+/// The multiple of 2 pi to add to travel headings running from `first` to
+/// `last` so that turning from the start heading onto them and off them onto
+/// the goal heading (absolute, not wrapped) is least.
+fn branch_shift(p: &Problem, first: f64, last: f64) -> f64 {
+    let start = p.start[2];
+    let Some(goal) = p.scenario.goal[2] else {
+        return 0.0;
+    };
+    let turning = |k: f64| {
+        let sh = 2.0 * PI * k;
+        (first + sh - start).abs() + (goal - last - sh).abs()
+    };
+    let best = [-1.0, 0.0, 1.0]
+        .into_iter()
+        .min_by(|a, b| turning(*a).total_cmp(&turning(*b)))
+        .unwrap_or(0.0);
+    2.0 * PI * best
+}
+
+/// Knots needed to turn the heading by `angle` from rest and stop again,
+/// with the stern thrust's largest yaw moment (bang-bang), plus a margin.
+fn turn_knots(p: &Problem, angle: f64) -> usize {
+    let sc = &p.scenario;
+    let torque =
+        sc.limits.thrust * sc.boat.half_length * sc.limits.thrust_angle.min(PI / 2.0).sin();
+    let alpha = torque / sc.boat.inertia();
+    let t = 2.0 * (angle.abs() / alpha).sqrt() * 1.5;
+    // at least 10 knots, at most a third of the horizon (`clamp` would panic
+    // for N < 30, where the cap is below the floor)
+    ((t / p.dt()).ceil() as usize)
+        .max(10)
+        .min((p.steps() / 3).max(1))
+}
+
 /// Goal position, with free components taken from the start.
 fn goal_xy(p: &Problem) -> (f64, f64) {
     let g = &p.scenario.goal;
@@ -54,8 +88,8 @@ pub fn straight_line(p: &Problem) -> Guess {
     let g = goal_xy(p);
     let head = {
         let h = heading((s[0], s[1]), g);
-        // the branch nearest the start heading
-        s[2] + wrap(h - s[2])
+        let h = s[2] + wrap(h - s[2]);
+        h + branch_shift(p, h, h)
     };
     let t_total = n as f64 * dt;
     let (vx, vy) = ((g.0 - s[0]) / t_total, (g.1 - s[1]) / t_total);
@@ -378,19 +412,27 @@ pub fn timed_path(p: &Problem, path: &[(f64, f64)]) -> Guess {
         prev_head = h;
         states.push(State::from([pos.0, pos.1, h, 0.0, 0.0, 0.0]));
     }
-    // blend the heading from the start's and into the goal's over 10 knots
-    let blend = 10.min(n / 3).max(1);
+    // the branch of the travel headings that needs the least turning
+    let shift = branch_shift(p, states[0][2], states[n][2]);
+    for x in states.iter_mut() {
+        x[2] += shift;
+    }
+    // blend the heading from the start's and into the goal's, over as many
+    // knots as the stern thrust needs for the turn
+    let first = states[0][2];
+    let blend_in = turn_knots(p, first - p.start[2]);
     // the goal heading is absolute (no wrapping): the guess must end on it
     let goal_head = p.scenario.goal[2];
+    let blend_out = goal_head.map_or(1, |g| turn_knots(p, g - states[n][2]));
     for k in 0..=n {
         let mut th = states[k][2];
-        if k < blend {
-            let a = k as f64 / blend as f64;
+        if k < blend_in {
+            let a = k as f64 / blend_in as f64;
             th = p.start[2] + a * (th - p.start[2]);
         }
         if let Some(gh) = goal_head {
-            if k + blend > n {
-                let a = (k + blend - n) as f64 / blend as f64;
+            if k + blend_out > n {
+                let a = (k + blend_out - n) as f64 / blend_out as f64;
                 th = th + a * (gh - th);
             }
         }

@@ -1001,6 +1001,16 @@ fn step(
     }))
 }
 
+/// Whether the last `k` violations fell by less than the fraction `tol`.
+fn stagnant(v: &[f64], k: usize, tol: f64) -> bool {
+    v.len() >= k && {
+        let w = &v[v.len() - k..];
+        let hi = w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let lo = w.iter().copied().fold(f64::INFINITY, f64::min);
+        hi - lo <= tol * hi
+    }
+}
+
 /// Whether the last `k` costs agree to the relative tolerance.
 fn settled(costs: &[f64], k: usize, tol: f64) -> bool {
     costs.len() >= k && {
@@ -1009,6 +1019,65 @@ fn settled(costs: &[f64], k: usize, tol: f64) -> bool {
         let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         hi - lo <= tol * (1.0 + lo.abs())
     }
+}
+
+/// Largest violation from which [`restore`] is tried.
+const RESTORE_FROM: f64 = 1e-2;
+
+/// Feasibility restoration: from a nearly feasible costed iterate (the
+/// optimality phase's steps leave defects of 1e-6 .. 1e-3 along the
+/// constraints' curvature), a few cost-free PTR steps with a firm trust
+/// weight land on a feasible point next to it. Returns it, if found.
+fn restore(
+    ctx: &Ctx,
+    cur: &Iterate,
+    cache: &mut Option<QpCache>,
+    deadline: Instant,
+    history: &mut Vec<IterationRecord>,
+) -> Option<Iterate> {
+    let set = ctx.set;
+    let w = Weights {
+        trust: set.trust_weight * 10.0,
+        lambda: set.penalty,
+        soft: SOFT_SOLVE,
+        with_cost: false,
+        duals: None,
+    };
+    let mut it = Iterate {
+        xs: cur.xs.clone(),
+        us: cur.us.clone(),
+        eval: cur.eval.clone(),
+    };
+    for _ in 0..8 {
+        let left = deadline
+            .saturating_duration_since(Instant::now())
+            .as_secs_f64();
+        if left <= 0.0 {
+            return None;
+        }
+        let rows = clearance_rows(&it.eval);
+        let st = match step(ctx, &it, &rows, &w, cache, left) {
+            Ok(Ok(st)) => st,
+            _ => return None,
+        };
+        history.push(IterationRecord {
+            iteration: history.len() + 1,
+            cost: st.cand.eval.cost,
+            defect: st.cand.eval.max_defect,
+            violation: violation(ctx, &st.cand.eval),
+            trust_weight: w.trust,
+            penalty: w.lambda,
+            ratio: st.ratio,
+            accepted: true,
+            subproblem_status: format!("{:?} (restoration)", st.qstatus),
+            subproblem_time: st.qtime,
+        });
+        it = st.cand;
+        if feasible(ctx, &it.eval) {
+            return Some(it);
+        }
+    }
+    None
 }
 
 #[allow(clippy::too_many_lines)]
@@ -1047,6 +1116,7 @@ fn run(
     let mut viol_seen: Vec<f64> = Vec::new();
     let mut best_feasible: Option<Iterate> = None;
     let mut rows = clearance_rows(&cur.eval);
+    let deadline = started + std::time::Duration::from_secs_f64(set.time_limit.min(1e6));
     for it in 1..=set.max_iterations {
         let elapsed = started.elapsed().as_secs_f64();
         if elapsed >= set.time_limit {
@@ -1181,6 +1251,14 @@ fn run(
         }
         match phase {
             Phase::Feasibility | Phase::Diagnosis => {
+                // PTR takes every step; a step that raised the merit damps the
+                // next one (the fixed-weight loop can otherwise oscillate), and
+                // good steps return the weight to its base value
+                if ratio.is_nan() || ratio < 0.0 {
+                    trust = (trust * 2.0).min(set.trust_weight * 1e3);
+                } else if ratio > 0.5 {
+                    trust = (trust / 2.0).max(set.trust_weight);
+                }
                 if feas {
                     if !costed {
                         status = SolveStatus::Converged;
@@ -1190,6 +1268,7 @@ fn run(
                     // the first costed subproblem gives the multipliers that the
                     // penalty is then tied to
                     lambda = set.penalty;
+                    trust = set.trust_weight;
                     duals = None;
                     phase = Phase::Optimality;
                     phase_iters = 0;
@@ -1204,7 +1283,7 @@ fn run(
                     best_violation = f64::INFINITY;
                 } else if phase == Phase::Diagnosis
                     && phase_iters >= 8
-                    && (settled(&viol_seen, 5, 1e-3) || since_best >= 10 || phase_iters >= 60)
+                    && (stagnant(&viol_seen, 5, 1e-2) || since_best >= 10 || phase_iters >= 60)
                 {
                     status = SolveStatus::Infeasible;
                     message = "infeasible".into();
@@ -1226,13 +1305,22 @@ fn run(
                     lambda = (3.0 * zmax).min(set.penalty);
                 }
                 let stationary = predicted.abs() <= 1e-9 * (1.0 + m_ref.abs());
-                if feas
-                    && ((accepted && settled(&costs_seen, 3, set.optimality_tolerance))
-                        || stationary)
-                {
+                let done =
+                    (accepted && settled(&costs_seen, 3, set.optimality_tolerance)) || stationary;
+                if done && feas {
                     status = SolveStatus::Converged;
                     message = format!("converged in {it} iterations");
                     break;
+                }
+                if done && viol <= RESTORE_FROM {
+                    // stationary but a hair infeasible: restore next to it
+                    if let Some(r) = restore(&ctx, &cur, &mut cache, deadline, &mut history) {
+                        cur = r;
+                        status = SolveStatus::Converged;
+                        message =
+                            format!("converged in {it} iterations (with feasibility restoration)");
+                        break;
+                    }
                 }
                 if trust >= TRUST_MAX {
                     status = if best_feasible.is_some() {
@@ -1250,6 +1338,20 @@ fn run(
     }
     if status == SolveStatus::MaxIterations {
         message = format!("iteration limit of {} reached", set.max_iterations);
+    }
+    // stopped by a limit on a nearly feasible costed iterate cheaper than
+    // any feasible one seen: try to restore next to it
+    let cheaper = best_feasible
+        .as_ref()
+        .is_none_or(|b| cur.eval.cost < b.eval.cost);
+    if phase == Phase::Optimality
+        && !feasible(&ctx, &cur.eval)
+        && violation(&ctx, &cur.eval) <= RESTORE_FROM
+        && cheaper
+    {
+        if let Some(r) = restore(&ctx, &cur, &mut cache, deadline, &mut history) {
+            cur = r;
+        }
     }
     // on a costed problem, the cheapest feasible iterate seen is the answer
     if let Some(b) = best_feasible {
