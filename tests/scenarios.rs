@@ -61,13 +61,13 @@ fn harbor_polygons() {
 }
 
 #[test]
-fn distance_obstacles_solves_near_ipopt_cost() {
-    let sc = load("distance_obstacles");
+fn distance_obstacles_is_no_costlier_than_ipopt() {
+    let mut sc = load("distance_obstacles");
+    sc.solver.time_limit = 600.0;
     let r = solve(&sc).expect("solve runs");
     assert_verified(&sc, &r);
-    // CasADi + IPOPT with exact Hessians reaches 67.40 (issue 3); we hold
-    // ourselves to within 5 % of it until the optimality phase matches it.
-    assert!(r.cost <= 67.40 * 1.05, "cost {}", r.cost);
+    // CasADi + IPOPT with exact Hessians reaches 67.40 (issue 3): no worse
+    assert!(r.cost <= 67.40, "cost {}", r.cost);
 }
 
 /// Arrival broadside to a 1 m/s current at almost zero speed: the goal's
