@@ -1,6 +1,7 @@
 //! Solve scenario files and print one line each: `cargo run --release --example solve -- FILE...`.
 //! With `-o DIR`, also write each result as `DIR/NAME.result.json`; `-v` prints
-//! every SCP iteration; `--guess KIND` overrides the initial guess.
+//! every SCP iteration; `--guess KIND` overrides the initial guess; `--set KEY=VALUE` any solver
+//! setting (`--set transcription=backward_euler`).
 
 use boatsqp::sqp::{solve, Scenario};
 
@@ -28,6 +29,23 @@ fn main() {
         }
         args.remove(i);
     }
+    // --set KEY=VALUE sets any solver setting (VALUE as JSON, else as a string)
+    let mut sets: Vec<(String, serde_json::Value)> = Vec::new();
+    while let Some(i) = args.iter().position(|a| a == "--set") {
+        if i + 1 >= args.len() {
+            eprintln!("--set needs KEY=VALUE");
+            std::process::exit(2);
+        }
+        let kv = args.remove(i + 1);
+        args.remove(i);
+        let Some((k, v)) = kv.split_once('=') else {
+            eprintln!("--set {kv}: expected KEY=VALUE");
+            std::process::exit(2);
+        };
+        let v =
+            serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.to_string()));
+        sets.push((k.to_string(), v));
+    }
     let verbose = args.iter().any(|a| a == "-v");
     args.retain(|a| a != "-v");
     let mut failed = false;
@@ -43,6 +61,19 @@ fn main() {
         sc.solver.verbose = verbose;
         if let Some(g) = guess {
             sc.solver.initial_guess = g;
+        }
+        if !sets.is_empty() {
+            let mut v = serde_json::to_value(&sc.solver).expect("settings serialize");
+            for (k, val) in &sets {
+                v[k.as_str()] = val.clone();
+            }
+            sc.solver = match serde_json::from_value(v) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("--set: {e}");
+                    std::process::exit(2);
+                }
+            };
         }
         match solve(&sc) {
             Ok(r) => {
