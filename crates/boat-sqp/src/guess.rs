@@ -216,13 +216,34 @@ pub fn shortest_path(p: &Problem) -> Option<Vec<(f64, f64)>> {
         return None;
     }
     let inflate = half_width(&p.hull_shape) + p.scenario.clearance + 0.5;
+    // Search near the route: the box of start and goal widened by half their
+    // distance (at least 30 m), grown to hold the obstacles that reach into
+    // it so that the path can go round them; obstacles far away do not
+    // coarsen the grid.
+    let dist = ((g.0 - s.0).powi(2) + (g.1 - s.1).powi(2)).sqrt();
+    let widen = (0.5 * dist).max(30.0);
+    let (wx0, wx1) = (s.0.min(g.0) - widen, s.0.max(g.0) + widen);
+    let (wy0, wy1) = (s.1.min(g.1) - widen, s.1.max(g.1) + widen);
+    let overlaps = |o: &&crate::scenario::ResolvedObstacle, x0: f64, x1: f64, y0: f64, y1: f64| {
+        o.pose0.x + o.radius + inflate >= x0
+            && o.pose0.x - o.radius - inflate <= x1
+            && o.pose0.y + o.radius + inflate >= y0
+            && o.pose0.y - o.radius - inflate <= y1
+    };
+    let statics: Vec<_> = statics
+        .into_iter()
+        .filter(|o| overlaps(o, wx0, wx1, wy0, wy1))
+        .collect();
+    if statics.is_empty() {
+        return None;
+    }
     let (mut xmin, mut xmax) = (s.0.min(g.0), s.0.max(g.0));
     let (mut ymin, mut ymax) = (s.1.min(g.1), s.1.max(g.1));
     for o in &statics {
-        xmin = xmin.min(o.pose0.x - o.radius);
-        xmax = xmax.max(o.pose0.x + o.radius);
-        ymin = ymin.min(o.pose0.y - o.radius);
-        ymax = ymax.max(o.pose0.y + o.radius);
+        xmin = xmin.min((o.pose0.x - o.radius).max(wx0 - widen));
+        xmax = xmax.max((o.pose0.x + o.radius).min(wx1 + widen));
+        ymin = ymin.min((o.pose0.y - o.radius).max(wy0 - widen));
+        ymax = ymax.max((o.pose0.y + o.radius).min(wy1 + widen));
     }
     let pad = 20.0 + inflate;
     let (x0, y0) = (xmin - pad, ymin - pad);
