@@ -276,42 +276,65 @@ pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
     }
 }
 
-/// The `auto` strategy: several starts in turn within one time limit.
+/// The `auto` strategy: several starts within one time limit. Cost-free
+/// problems try the obstacle-aware guess, then the straight line, then the
+/// two-phase solve, stopping at the first solution. Costed problems solve
+/// from the obstacle-aware guess and the straight line side by side (rayon)
+/// and keep the cheaper verified plan: costed plans land in different local
+/// minima depending on the guess.
 fn solve_auto(scenario: &Scenario, started: Instant) -> Result<SolveResult, PlanError> {
-    let costed = scenario.costs.any();
-    let kinds = [
-        InitialGuess::ObstacleAware,
-        InitialGuess::StraightLine,
-        InitialGuess::TwoPhase,
-    ];
-    let mut best: Option<SolveResult> = None;
-    let mut iterations = 0;
-    for (i, kind) in kinds.iter().enumerate() {
-        let left = scenario.solver.time_limit - started.elapsed().as_secs_f64();
-        if left <= 0.0 {
-            break;
-        }
+    let from = |kind: InitialGuess| {
         let mut sc = scenario.clone();
-        sc.solver.initial_guess = *kind;
-        sc.solver.time_limit = left;
-        let r = solve_with_guess(&sc, None)?;
-        iterations += r.iterations;
-        let better = match &best {
-            None => true,
-            Some(b) => {
-                (r.success && !b.success)
-                    || (r.success == b.success && r.success && r.cost < b.cost)
-            }
-        };
-        if better {
-            best = Some(r);
+        sc.solver.initial_guess = kind;
+        sc.solver.time_limit = scenario.solver.time_limit - started.elapsed().as_secs_f64();
+        if sc.solver.time_limit <= 0.0 {
+            return Ok(None);
         }
-        let done = best.as_ref().is_some_and(|b| b.success) && (!costed || i >= 1);
-        if done {
+        solve_with_guess(&sc, None).map(Some)
+    };
+    let mut tried: Vec<SolveResult> = Vec::new();
+    let plan: &[&[InitialGuess]] = if scenario.costs.any() {
+        &[
+            &[InitialGuess::ObstacleAware, InitialGuess::StraightLine],
+            &[InitialGuess::TwoPhase],
+        ]
+    } else {
+        &[
+            &[InitialGuess::ObstacleAware],
+            &[InitialGuess::StraightLine],
+            &[InitialGuess::TwoPhase],
+        ]
+    };
+    for round in plan {
+        let results: Vec<Result<Option<SolveResult>, PlanError>> = match round {
+            [a, b] => {
+                let (ra, rb) = rayon::join(|| from(*a), || from(*b));
+                vec![ra, rb]
+            }
+            _ => round.iter().map(|k| from(*k)).collect(),
+        };
+        for r in results {
+            if let Some(r) = r? {
+                tried.push(r);
+            }
+        }
+        if tried.iter().any(|r| r.success) {
             break;
         }
     }
-    let mut r = best.ok_or_else(|| PlanError::Internal("no start was tried".into()))?;
+    let iterations = tried.iter().map(|r| r.iterations).sum();
+    // a verified plan first, the cheapest among them; else the first diagnosis
+    let best = tried
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.success)
+        .min_by(|(_, a), (_, b)| a.cost.total_cmp(&b.cost))
+        .map(|(i, _)| i)
+        .unwrap_or(0);
+    if tried.is_empty() {
+        return Err(PlanError::Internal("no start was tried".into()));
+    }
+    let mut r = tried.swap_remove(best);
     r.iterations = iterations;
     r.solve_time = started.elapsed().as_secs_f64();
     Ok(r)
