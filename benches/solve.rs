@@ -72,6 +72,43 @@ fn obstacle_scaling(c: &mut Criterion) {
     g.finish();
 }
 
+/// reference_default with N steps over the same 75 s horizon.
+fn with_steps(base: &Scenario, n: usize) -> Scenario {
+    let mut sc = base.clone();
+    sc.horizon.dt = base.horizon.steps as f64 * base.horizon.dt / n as f64;
+    sc.horizon.steps = n;
+    sc.solver.time_limit = 600.0;
+    sc
+}
+
+/// One iteration and the whole solve as N grows (issue 6: linear growth per iteration).
+fn scaling_n(c: &mut Criterion) {
+    let Some(base) = scenarios()
+        .into_iter()
+        .find(|s| s.name == "reference_default")
+    else {
+        return;
+    };
+    let mut g = c.benchmark_group("scaling_iteration");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    for n in [50usize, 100, 150, 300, 600] {
+        let sc = with_steps(&base, n);
+        g.bench_function(format!("{n}"), |b| {
+            b.iter(|| first_subproblem(std::hint::black_box(&sc)))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("scaling_solve");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    for n in [50usize, 100, 150, 300, 600] {
+        let sc = with_steps(&base, n);
+        g.bench_function(format!("{n}"), |b| {
+            b.iter(|| solve(std::hint::black_box(&sc)))
+        });
+    }
+    g.finish();
+}
+
 fn full_solve(c: &mut Criterion) {
     let mut g = c.benchmark_group("solve");
     g.sample_size(10)
@@ -83,5 +120,5 @@ fn full_solve(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, subproblem, obstacle_scaling, full_solve);
+criterion_group!(benches, subproblem, obstacle_scaling, scaling_n, full_solve);
 criterion_main!(benches);

@@ -1,0 +1,56 @@
+"""Plot the N-scaling benchmarks of `cargo bench --bench solve -- "^scaling"`.
+
+Reads criterion's estimates under target/criterion/scaling_{iteration,solve}/
+and writes benches/results/scaling.png with a least-squares line through the
+per-iteration times (the cost of one SCP iteration should grow linearly with N).
+
+    cargo bench --bench solve -- "^scaling"
+    .venv/bin/python benches/plot_scaling.py
+"""
+
+import json
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def estimates(group: str) -> tuple[np.ndarray, np.ndarray]:
+    ns, ts = [], []
+    for d in sorted((ROOT / "target" / "criterion" / group).iterdir()):
+        f = d / "new" / "estimates.json"
+        if d.name.isdigit() and f.exists():
+            ns.append(int(d.name))
+            ts.append(json.loads(f.read_text())["median"]["point_estimate"] / 1e6)
+    order = np.argsort(ns)
+    return np.array(ns)[order], np.array(ts)[order]
+
+
+def main() -> None:
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, group, title in zip(axes, ["scaling_iteration", "scaling_solve"], ["one SCP iteration", "whole solve"]):
+        n, t = estimates(group)
+        ax.plot(n, t, "o-", label="measured (median)")
+        if group == "scaling_iteration" and len(n) >= 2:
+            slope, icpt = np.polyfit(n, t, 1)
+            ax.plot(n, slope * n + icpt, "--", label=f"linear fit: {slope:.3f} ms per step")
+        ax.set_xlabel("N (steps over the same 75 s)")
+        ax.set_ylabel("time (ms)")
+        ax.set_title(f"{title}, reference_default")
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+        for x, y in zip(n, t):
+            ax.annotate(f"{y:.1f}", (x, y), textcoords="offset points", xytext=(4, -10), fontsize=8)
+    fig.tight_layout()
+    out = ROOT / "benches" / "results" / "scaling.png"
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
