@@ -109,7 +109,13 @@ fn parse_at<T: DeserializeOwned>(text: &str) -> Result<T, (String, String)> {
     let de = &mut serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
-        let path = if path == "." { String::new() } else { path };
+        // "." is the top level; "?" a position where no key had been read yet
+        // (text cut short): neither names a field
+        let path = if path == "." || path == "?" {
+            String::new()
+        } else {
+            path
+        };
         (path, e.into_inner().to_string())
     })
 }

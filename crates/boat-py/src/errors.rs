@@ -9,6 +9,10 @@
 //! boatsqp.ScenarioError` covers every bad input.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::Duration;
 
 use boat_dynamics::ModelError;
 use boat_sqp::PlanError;
@@ -59,7 +63,7 @@ pub(crate) fn plan_error(py: Python<'_>, e: PlanError) -> PyErr {
 }
 
 /// The panic payload as text (`panic!` gives `&str` or `String`).
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| (*s).to_string())
@@ -78,4 +82,106 @@ pub(crate) fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) ->
                 panic_message(&*payload)
             ))
         })
+}
+
+/// How often a waiting call lets Python run its signal handlers.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// Stack of the threads that solve: as large as a main thread's, so that a
+/// solve behaves the same wherever it runs.
+pub(crate) const SOLVE_STACK: usize = 8 << 20;
+
+/// Run `f` on a thread of its own while this one waits with the GIL released,
+/// waking every 50 ms to run Python's signal handlers: Ctrl-C raises
+/// `KeyboardInterrupt` at once instead of after the solve. A Rust panic in
+/// `f` becomes a [`SolverError`].
+///
+/// The solver has no cancellation flag yet, so an interrupted solve goes on
+/// in the background until it ends by itself (it is bounded by its
+/// `time_limit`) and its result is dropped. `cancel` is set when the wait is
+/// interrupted, for work that can stop early (`solve_many` starts no
+/// further scenario once it is set).
+pub(crate) fn interruptible<T, F>(
+    py: Python<'_>,
+    cancel: Option<Arc<AtomicBool>>,
+    f: F,
+) -> PyResult<T>
+where
+    T: Send + 'static,
+    F: FnOnce() -> T + Send + 'static,
+{
+    let (tx, rx) = mpsc::channel();
+    std::thread::Builder::new()
+        .name("boatsqp-solve".into())
+        .stack_size(SOLVE_STACK)
+        .spawn(move || {
+            // the receiver is gone only after an interrupt: nobody wants the result
+            let _ = tx.send(catch_unwind(AssertUnwindSafe(f)));
+        })
+        .map_err(|e| SolverError::new_err(format!("cannot start a solve thread: {e}")))?;
+    let mut rx = rx;
+    loop {
+        // the receiver is not Sync: move it into the detached wait and back
+        let (got, back) = py.detach(move || (rx.recv_timeout(SIGNAL_POLL), rx));
+        rx = back;
+        match got {
+            Ok(Ok(value)) => return Ok(value),
+            Ok(Err(payload)) => {
+                return Err(SolverError::new_err(format!(
+                    "the planner panicked: {}",
+                    panic_message(&*payload)
+                )))
+            }
+            Err(RecvTimeoutError::Timeout) => {
+                if let Err(interrupt) = py.check_signals() {
+                    if let Some(flag) = &cancel {
+                        flag.store(true, Ordering::Relaxed);
+                    }
+                    return Err(interrupt);
+                }
+            }
+            Err(RecvTimeoutError::Disconnected) => {
+                return Err(SolverError::new_err(
+                    "the solve thread ended without a result",
+                ))
+            }
+        }
+    }
+}
+
+/// Apply `f` to every item on a pool of `threads` threads (all cores when
+/// `None`), results in the order of the items; a panic in one item becomes
+/// `Err` with its message for that item only. With one thread everything
+/// runs in turn on that thread (nested `rayon::join`s included).
+pub(crate) fn run_batch<T, R, F>(
+    items: Vec<T>,
+    threads: Option<usize>,
+    f: F,
+) -> Result<Vec<Result<R, String>>, String>
+where
+    T: Send,
+    R: Send,
+    F: Fn(T) -> R + Sync + Send,
+{
+    use rayon::prelude::*;
+    let n = threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .stack_size(SOLVE_STACK)
+        .thread_name(|i| format!("boatsqp-{i}"))
+        .build()
+        .map_err(|e| format!("cannot start {n} solve threads: {e}"))?;
+    Ok(pool.install(|| {
+        items
+            .into_par_iter()
+            .map(|item| {
+                catch_unwind(AssertUnwindSafe(|| f(item)))
+                    .map_err(|payload| panic_message(&*payload))
+            })
+            .collect()
+    }))
 }

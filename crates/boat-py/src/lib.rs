@@ -6,7 +6,8 @@
 //! crates' own strict serde parsing (`convert`); trajectories cross as
 //! numpy arrays. Every solve and simulation runs with the GIL released and
 //! behind `catch_unwind`, so a Rust panic reaches Python as a `SolverError`
-//! (`errors`). The pure-Python package beside it (`python/boatsqp`) adds
+//! (`errors`); solves run on a thread of their own so that Ctrl-C interrupts
+//! the wait, and `solve_many` spreads a list over a rayon pool. The pure-Python package beside it (`python/boatsqp`) adds
 //! the plots and the command line.
 
 mod classes;
@@ -23,13 +24,17 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use crate::classes::{PyPlan, PyScenario};
 use crate::convert::{
     apply_settings, boat_arg, current_arg, matrix, rows_to_numpy, scenario_from_dict,
     scenario_from_file, vector, ArrayArg,
 };
-use crate::errors::{detached, model_error, plan_error, ScenarioError, SolverError};
+use crate::errors::{
+    detached, interruptible, model_error, plan_error, run_batch, ScenarioError, SolverError,
+};
 
 /// Default Dormand-Prince tolerances of `simulate(method="dopri5")`: well
 /// below the forward-Euler defects the planner works with (1e-7), still
@@ -94,7 +99,9 @@ fn guess_arg(obj: &Bound<'_, PyAny>, steps: usize) -> PyResult<Guess> {
 /// ScenarioError naming it. ``initial_guess`` is a guess kind
 /// (``"straight_line"``, ``"two_phase"``, ``"obstacle_aware"``), a
 /// ``(states, inputs)`` pair of arrays of shapes (N + 1, 6) and (N, 2), or an
-/// earlier Result, for a warm start. The GIL is released while solving.
+/// earlier Result, for a warm start. The GIL is released while solving, and
+/// Ctrl-C raises KeyboardInterrupt at once (the interrupted solve ends by
+/// itself in the background, within its ``time_limit``).
 ///
 /// Returns a Result whether or not a solution was found: check ``success``.
 #[pyfunction]
@@ -121,10 +128,114 @@ fn solve(
         _ => {}
     }
     apply_settings(py, &mut sc.solver, &overrides)?;
-    let result = detached(py, move || boat_sqp::solve_with_guess(&sc, guess))?;
+    let result = interruptible(py, None, move || boat_sqp::solve_with_guess(&sc, guess))?;
     result
         .map(|inner| PyPlan { inner })
         .map_err(|e| plan_error(py, e))
+}
+
+/// The same exception as `err` (a ScenarioError keeps its ``field`` and
+/// ``value``), its message prefixed with ``scenarios[i]: ``, ``index`` set
+/// to `i`, and `err` as its cause.
+fn at_index(py: Python<'_>, i: usize, err: PyErr) -> PyErr {
+    let old = err.value(py);
+    let text = format!("scenarios[{i}]: {old}");
+    let Ok(new) = err.get_type(py).call1((text,)) else {
+        return err;
+    };
+    for attr in ["field", "value"] {
+        if let Ok(v) = old.getattr(attr) {
+            // setting attributes on a fresh exception instance cannot fail in practice
+            let _ = new.setattr(attr, v);
+        }
+    }
+    let _ = new.setattr("index", i);
+    let new = PyErr::from_value(new);
+    new.set_cause(py, Some(err));
+    new
+}
+
+/// Plan many scenarios in parallel; results in the order given.
+///
+/// ``scenarios`` is a sequence of Scenarios, dicts or paths (as for
+/// ``solve``); keyword ``settings`` apply to every one (an initial guess
+/// only as a kind, e.g. ``initial_guess="straight_line"``). ``threads`` is
+/// the number of solve threads: None uses every core, 1 solves one after
+/// another. Each result is the one ``solve`` gives for that scenario (the
+/// same trajectory, bit for bit, unless a time limit cuts a solve short).
+///
+/// A scenario that is invalid raises ScenarioError naming its index
+/// (``scenarios[3]: invalid boat.mass = -1: ...``, attribute ``index``)
+/// before anything is solved; a failure inside the planner, a Rust panic
+/// included, raises SolverError naming the index. The GIL is released while
+/// solving, and Ctrl-C raises KeyboardInterrupt at once: no further scenario
+/// is started, and the solves under way end by themselves in the background,
+/// each within its ``time_limit``.
+#[pyfunction]
+#[pyo3(signature = (scenarios, threads=None, **settings))]
+fn solve_many(
+    py: Python<'_>,
+    scenarios: &Bound<'_, PyAny>,
+    threads: Option<usize>,
+    settings: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Vec<PyPlan>> {
+    if scenarios.is_instance_of::<PyDict>()
+        || scenarios.is_instance_of::<PyString>()
+        || scenarios.cast::<PyScenario>().is_ok()
+        || scenarios.hasattr("__fspath__")?
+    {
+        return Err(PyTypeError::new_err(format!(
+            "scenarios must be a sequence of scenarios (Scenario, dict or path), not one {}; \
+             use solve() for a single scenario",
+            scenarios.get_type().name()?
+        )));
+    }
+    if threads == Some(0) {
+        return Err(PyValueError::new_err(
+            "threads must be >= 1 (or None for every core)",
+        ));
+    }
+    let mut overrides = Vec::new();
+    if let Some(d) = settings {
+        for (k, v) in d.iter() {
+            overrides.push((k.extract::<String>()?, v));
+        }
+    }
+    let mut batch = Vec::new();
+    for (i, item) in scenarios.try_iter()?.enumerate() {
+        let item = item?;
+        let mut sc = scenario_arg(&item).map_err(|e| at_index(py, i, e))?;
+        // the settings are the same for all: an error there is not the scenario's
+        apply_settings(py, &mut sc.solver, &overrides)?;
+        batch.push(sc);
+    }
+    // after Ctrl-C, scenarios not yet started are skipped (`None`)
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&cancel);
+    let results = interruptible(py, Some(cancel), move || {
+        run_batch(batch, threads, move |sc: Scenario| {
+            (!flag.load(Ordering::Relaxed)).then(|| boat_sqp::solve(&sc))
+        })
+    })?
+    .map_err(SolverError::new_err)?;
+    results
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| match r {
+            Ok(Some(Ok(inner))) => Ok(PyPlan { inner }),
+            Ok(Some(Err(e))) => Err(at_index(py, i, plan_error(py, e))),
+            Ok(None) => Err(at_index(
+                py,
+                i,
+                SolverError::new_err("cancelled (the batch was interrupted)"),
+            )),
+            Err(panic) => Err(at_index(
+                py,
+                i,
+                SolverError::new_err(format!("the planner panicked: {panic}")),
+            )),
+        })
+        .collect()
 }
 
 /// The arguments `dynamics` and `jacobians` share, checked and converted.
@@ -290,11 +401,40 @@ fn current_at<'py>(
     ))
 }
 
-/// Raise a Rust panic behind the same guard as ``solve`` and ``simulate``
-/// (for the tests: it must arrive as SolverError).
+/// Raise a Rust panic behind the guard of ``solve`` (``guard="solve"``),
+/// ``simulate`` (``"simulate"``) or ``solve_many`` (``"solve_many"``: the
+/// third of four tasks panics). For the tests: it must arrive as SolverError.
 #[pyfunction]
-fn _panic(py: Python<'_>, message: String) -> PyResult<()> {
-    detached(py, move || -> () { panic!("{message}") })
+#[pyo3(signature = (message, guard="solve", threads=None))]
+fn _panic(py: Python<'_>, message: String, guard: &str, threads: Option<usize>) -> PyResult<()> {
+    match guard {
+        "solve" => interruptible(py, None, move || -> () { panic!("{message}") }),
+        "simulate" => detached(py, move || -> () { panic!("{message}") }),
+        "solve_many" => {
+            let results = interruptible(py, None, move || {
+                run_batch((0..4).collect(), threads, |i: usize| {
+                    if i == 2 {
+                        panic!("{message}")
+                    }
+                    i
+                })
+            })?
+            .map_err(SolverError::new_err)?;
+            for (i, r) in results.into_iter().enumerate() {
+                if let Err(panic) = r {
+                    return Err(at_index(
+                        py,
+                        i,
+                        SolverError::new_err(format!("the planner panicked: {panic}")),
+                    ));
+                }
+            }
+            Ok(())
+        }
+        other => Err(PyValueError::new_err(format!(
+            "guard must be \"solve\", \"simulate\" or \"solve_many\", not {other:?}"
+        ))),
+    }
 }
 
 #[pymodule]
@@ -309,6 +449,7 @@ fn _boatsqp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyScenario>()?;
     m.add_class::<PyPlan>()?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_many, m)?)?;
     m.add_function(wrap_pyfunction!(dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(jacobians, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;

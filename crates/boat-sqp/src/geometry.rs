@@ -445,8 +445,10 @@ mod convert {
 /// Always finite with a unit normal for finite poses, also when the shapes
 /// touch or overlap; when the normal is not unique it is picked
 /// deterministically (e.g. a disc centred exactly on a disc obstacle's
-/// centre: the hull's body +x axis, mapped to the world). Non-finite poses
-/// give a [`Clearance`] whose fields are all NaN (no panic).
+/// centre: the hull's body +x axis, mapped to the world). Shapes more than
+/// about 1e16 times their size apart are measured by their bounding circles,
+/// exact to rounding there (GJK's squared distances would overflow).
+/// Non-finite poses give a [`Clearance`] whose fields are all NaN (no panic).
 pub fn signed_distance(
     hull: &Collider,
     hull_pose: Pose,
@@ -455,6 +457,9 @@ pub fn signed_distance(
 ) -> Clearance {
     if !(hull_pose.is_finite() && obstacle_pose.is_finite()) {
         return Clearance::nan();
+    }
+    if let Some(far) = far_apart(hull, hull_pose, obstacle, obstacle_pose) {
+        return far.into_clearance(hull_pose);
     }
     let ph = convert::pose(&hull_pose);
     let po = convert::pose(&obstacle_pose);
@@ -485,6 +490,54 @@ pub fn signed_distance(
     let raw =
         raw.unwrap_or_else(|| exact_signed_distance(hull, hull_pose, obstacle, obstacle_pose));
     raw.into_clearance(hull_pose)
+}
+
+/// Shapes farther apart than this many times their size (plus one metre)
+/// are measured by their bounding circles: the shapes' extent is then below
+/// the rounding error of the distance itself.
+const FAR_APART: f64 = 1e16;
+
+/// The signed distance of shapes so far apart that their bounding circles
+/// give it to within rounding, or `None`. GJK squares distances: beyond
+/// about 1e154 m they overflow, and parry then reports a penetration of
+/// shapes that are light years apart.
+fn far_apart(
+    hull: &Collider,
+    hull_pose: Pose,
+    obstacle: &Collider,
+    obstacle_pose: Pose,
+) -> Option<Raw> {
+    let (dx, dy) = (obstacle_pose.x - hull_pose.x, obstacle_pose.y - hull_pose.y);
+    let centres = dx.hypot(dy);
+    let size = hull.bound + obstacle.bound;
+    if !(centres - size > FAR_APART * (1.0 + size)) {
+        return None;
+    }
+    // the unit normal without overflow, also when the difference is infinite
+    let big = dx.abs().max(dy.abs());
+    let (ux, uy) = if big.is_finite() {
+        (dx / big, dy / big)
+    } else {
+        (
+            if dx.is_infinite() { dx.signum() } else { 0.0 },
+            if dy.is_infinite() { dy.signum() } else { 0.0 },
+        )
+    };
+    let l = ux.hypot(uy);
+    let n = [ux / l, uy / l];
+    Some(Raw {
+        // finite like every other answer, even past f64::MAX
+        distance: (centres - size).min(f64::MAX),
+        point_hull: [
+            hull_pose.x + hull.bound * n[0],
+            hull_pose.y + hull.bound * n[1],
+        ],
+        point_obstacle: [
+            obstacle_pose.x - obstacle.bound * n[0],
+            obstacle_pose.y - obstacle.bound * n[1],
+        ],
+        normal: n,
+    })
 }
 
 /// A signed distance before the gradient is attached.

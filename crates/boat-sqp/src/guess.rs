@@ -181,8 +181,16 @@ impl Grid {
         self.blocked[j * self.nx + i]
     }
     fn segment_clear(&self, a: (f64, f64), b: (f64, f64)) -> bool {
-        let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
-        let m = (len / (0.5 * self.h)).ceil().max(1.0) as usize;
+        let len = (b.0 - a.0).hypot(b.1 - a.1);
+        // at most 1e5 samples: a segment between points near f64::MAX (whose
+        // length overflows, or is astronomically longer than a cell) must not
+        // loop for ever; the grid itself is at most 251 cells across
+        let m = (len / (0.5 * self.h)).ceil();
+        let m = if m.is_finite() {
+            m.clamp(1.0, 1e5)
+        } else {
+            1e5
+        } as usize;
         (0..=m).all(|i| {
             let s = i as f64 / m as f64;
             !self.is_blocked(a.0 + s * (b.0 - a.0), a.1 + s * (b.1 - a.1))

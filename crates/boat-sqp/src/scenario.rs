@@ -251,9 +251,27 @@ fn interpolate_path(path: &[[f64; 3]], t: f64) -> (f64, f64) {
     (last[1], last[2])
 }
 
+/// Largest coordinate accepted, metres. Beyond it f64 geometry loses the
+/// centimetres that clearances are measured in (parry's distances between
+/// shapes 1e300 apart come out as nonsense), and no harbour is that large.
+pub const MAX_COORDINATE: f64 = 1e7;
+
+/// A finite number of at most [`MAX_COORDINATE`] in magnitude.
+fn check_coordinate(field: &str, v: f64) -> Result<(), PlanError> {
+    check_finite(field, v)?;
+    if v.abs() > MAX_COORDINATE {
+        return Err(PlanError::invalid(
+            field,
+            v,
+            &format!("must be within +-{MAX_COORDINATE} m"),
+        ));
+    }
+    Ok(())
+}
+
 fn check_point(field: &str, p: [f64; 2]) -> Result<(), PlanError> {
-    check_finite(&format!("{field}[0]"), p[0])?;
-    check_finite(&format!("{field}[1]"), p[1])?;
+    check_coordinate(&format!("{field}[0]"), p[0])?;
+    check_coordinate(&format!("{field}[1]"), p[1])?;
     Ok(())
 }
 
@@ -274,8 +292,17 @@ fn forbid<T>(field: &str, v: &Option<T>, shape: &str) -> Result<(), PlanError> {
     }
 }
 
-fn geometry_error(field: &str, e: crate::geometry::GeometryError) -> PlanError {
-    PlanError::invalid(field, "shape", &e.to_string())
+fn geometry_error(field: &str, value: &str, e: crate::geometry::GeometryError) -> PlanError {
+    PlanError::invalid(field, value, &e.to_string())
+}
+
+/// Vertices as the file writes them (`[[0, 0], [6, 0], [3, 1]]`), for error messages.
+fn points_text(points: &[[f64; 2]]) -> String {
+    let inner: Vec<String> = points
+        .iter()
+        .map(|p| format!("[{}, {}]", p[0], p[1]))
+        .collect();
+    format!("[{}]", inner.join(", "))
 }
 
 impl Hull {
@@ -306,10 +333,13 @@ impl Hull {
                 for (i, p) in pts.iter().enumerate() {
                     check_point(&format!("hull.points[{i}]"), *p)?;
                 }
-                Shape::Polygon { points: pts }
+                let text = points_text(&pts);
+                let shape = Shape::Polygon { points: pts };
+                Collider::new(&shape).map_err(|e| geometry_error("hull.points", &text, e))?;
+                shape
             }
         };
-        Collider::new(&shape).map_err(|e| geometry_error("hull", e))?;
+        Collider::new(&shape).map_err(|e| geometry_error("hull", "shape", e))?;
         Ok(shape)
     }
 }
@@ -364,6 +394,12 @@ impl Obstacle {
                 for (i, p) in pts.iter().enumerate() {
                     check_point(&format!("{}[{i}]", f("points")), *p)?;
                 }
+                // checked as given, so that an error names the vertex in the
+                // user's coordinates, not in the centroid frame below
+                Collider::new(&Shape::Polygon {
+                    points: pts.clone(),
+                })
+                .map_err(|e| geometry_error(&f("points"), &points_text(&pts), e))?;
                 // local frame at the vertex centroid, so that a `path` moves the centroid
                 let n = pts.len().max(1) as f64;
                 let cx = pts.iter().map(|p| p[0]).sum::<f64>() / n;
@@ -398,9 +434,9 @@ impl Obstacle {
                 ));
             }
             for (i, p) in path.iter().enumerate() {
-                for (j, v) in p.iter().enumerate() {
-                    check_finite(&format!("{}[{i}][{j}]", f("path")), *v)?;
-                }
+                check_finite(&format!("{}[{i}][0]", f("path")), p[0])?;
+                check_coordinate(&format!("{}[{i}][1]", f("path")), p[1])?;
+                check_coordinate(&format!("{}[{i}][2]", f("path")), p[2])?;
                 if i > 0 && p[0] < path[i - 1][0] {
                     return Err(PlanError::invalid(
                         &format!("{}[{i}][0]", f("path")),
@@ -410,7 +446,8 @@ impl Obstacle {
                 }
             }
         }
-        let collider = Collider::new(&shape).map_err(|e| geometry_error(&f("points"), e))?;
+        let collider =
+            Collider::new(&shape).map_err(|e| geometry_error(&f("shape"), "shape", e))?;
         let radius = collider.local_aabb_radius();
         let mut resolved = ResolvedObstacle {
             collider,
@@ -464,9 +501,31 @@ pub const MAX_STEPS: usize = 20_000;
 
 impl Scenario {
     /// Parse JSON text strictly (unknown keys are errors) and validate.
+    ///
+    /// A parse error starts with the path of the bad value when there is one
+    /// (`horizon.dt: invalid type: string "fast", expected f64 at line 3
+    /// column 20`; `start: invalid length 5, ...`), and keeps serde_json's
+    /// position.
     pub fn from_json(text: &str) -> Result<Scenario, PlanError> {
-        let s: Scenario =
-            serde_json::from_str(text).map_err(|e| PlanError::Parse(e.to_string()))?;
+        let parse_error = |path: String, e: serde_json::Error| {
+            // serde_path_to_error writes "." for the top level and "?" where
+            // the text ended before a key was read
+            if path.is_empty() || path == "." || path == "?" {
+                PlanError::Parse(e.to_string())
+            } else if e.to_string().starts_with("trailing characters") {
+                // serde_json's word for an array longer than its fixed length
+                PlanError::Parse(format!("{path}: more elements than expected ({e})"))
+            } else {
+                PlanError::Parse(format!("{path}: {e}"))
+            }
+        };
+        let mut de = serde_json::Deserializer::from_str(text);
+        let s: Scenario = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let path = e.path().to_string();
+            parse_error(path, e.into_inner())
+        })?;
+        // like serde_json::from_str: nothing but whitespace may follow
+        de.end().map_err(|e| parse_error(String::new(), e))?;
         s.validate()?;
         Ok(s)
     }
@@ -496,11 +555,19 @@ impl Scenario {
         self.boat.validate().map_err(|e| e.within("boat"))?;
         self.current.validate()?;
         for (i, v) in self.start.iter().enumerate() {
-            check_finite(&format!("start[{i}]"), *v)?;
+            if i < 2 {
+                check_coordinate(&format!("start[{i}]"), *v)?;
+            } else {
+                check_finite(&format!("start[{i}]"), *v)?;
+            }
         }
         for (i, v) in self.goal.iter().enumerate() {
             if let Some(v) = v {
-                check_finite(&format!("goal[{i}]"), *v)?;
+                if i < 2 {
+                    check_coordinate(&format!("goal[{i}]"), *v)?;
+                } else {
+                    check_finite(&format!("goal[{i}]"), *v)?;
+                }
             }
         }
         for (i, v) in self.goal_tolerance.iter().enumerate() {
@@ -515,6 +582,14 @@ impl Scenario {
             ));
         }
         check_positive("horizon.dt", h.dt)?;
+        if !(h.steps as f64 * h.dt).is_finite() {
+            // the obstacles' motion and the final-time checks need a finite horizon
+            return Err(PlanError::invalid(
+                "horizon.dt",
+                h.dt,
+                &format!("steps * dt must be finite (steps = {})", h.steps),
+            ));
+        }
         if h.free_time.is_some() {
             return Err(PlanError::invalid(
                 "horizon.free_time",
@@ -549,7 +624,7 @@ impl Scenario {
                 radius: self.boat.width / 2.0,
             },
         };
-        let hull = Collider::new(&hull_shape).map_err(|e| geometry_error("hull", e))?;
+        let hull = Collider::new(&hull_shape).map_err(|e| geometry_error("hull", "shape", e))?;
         let hull_radius = hull.local_aabb_radius();
         let obstacles = self
             .obstacles
@@ -561,7 +636,7 @@ impl Scenario {
         if let (Some(gx), Some(gy)) = (self.goal[0], self.goal[1]) {
             let t_end = h.steps as f64 * h.dt;
             let probe = Collider::new(&Shape::Disc { radius: 1e-3 })
-                .map_err(|e| geometry_error("goal", e))?;
+                .map_err(|e| geometry_error("goal", "probe", e))?;
             for (i, o) in obstacles.iter().enumerate() {
                 let c = crate::geometry::signed_distance(
                     &probe,

@@ -332,7 +332,12 @@ fn solve_auto(scenario: &Scenario, started: Instant) -> Result<SolveResult, Plan
         .map(|(i, _)| i)
         .unwrap_or(0);
     if tried.is_empty() {
-        return Err(PlanError::Internal("no start was tried".into()));
+        // the limit was spent before the first start: report it as such, with
+        // the first guess as the (unverified) trajectory
+        let mut sc = scenario.clone();
+        sc.solver.initial_guess = InitialGuess::ObstacleAware;
+        sc.solver.time_limit = f64::MIN_POSITIVE;
+        tried.push(solve_with_guess(&sc, None)?);
     }
     let mut r = tried.swap_remove(best);
     r.iterations = iterations;

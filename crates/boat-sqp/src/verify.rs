@@ -83,6 +83,28 @@ impl Evaluation {
     }
 }
 
+/// Largest absolute component; infinite when any component is NaN, so that a
+/// trajectory that overflowed can never pass for feasible (`f64::max` and
+/// nalgebra's `amax` skip NaN).
+fn abs_max(v: &State) -> f64 {
+    v.iter().fold(0.0, |m: f64, c| {
+        if c.is_nan() {
+            f64::INFINITY
+        } else {
+            m.max(c.abs())
+        }
+    })
+}
+
+/// `max(0, e)`, infinite for NaN: an excess that cannot be computed is not met.
+fn excess(e: f64) -> f64 {
+    if e.is_nan() {
+        f64::INFINITY
+    } else {
+        e.max(0.0)
+    }
+}
+
 /// Cost terms: `fuel * sum dt |F| + distance * sum dt (vx^2 + vy^2)` over `k = 0..N-1`.
 pub fn cost(problem: &Problem, states: &[State], inputs: &[Control]) -> f64 {
     let c = &problem.scenario.costs;
@@ -134,25 +156,22 @@ pub fn evaluate(
                 dt,
             ),
         };
-        max_defect = max_defect.max(d.amax());
+        max_defect = max_defect.max(abs_max(&d));
         defects.push(d);
     }
-    if (states[0] - problem.start).amax() > max_defect {
-        max_defect = (states[0] - problem.start).amax();
-    }
+    max_defect = max_defect.max(abs_max(&(states[0] - problem.start)));
     let mut goal_excess = [0.0; 6];
     let last = states[n];
     for i in 0..6 {
         if let Some(g) = sc.goal[i] {
-            goal_excess[i] = ((last[i] - g).abs() - sc.goal_tolerance[i]).max(0.0);
+            goal_excess[i] = excess((last[i] - g).abs() - sc.goal_tolerance[i]);
         }
     }
     let mut limit_excess: f64 = 0.0;
     let mut limit_knot = 0;
     for (k, u) in inputs.iter().enumerate() {
-        let e = (u[0].abs() - sc.limits.thrust)
-            .max(u[1].abs() - sc.limits.thrust_angle)
-            .max(0.0);
+        let e =
+            excess(u[0].abs() - sc.limits.thrust).max(excess(u[1].abs() - sc.limits.thrust_angle));
         if e > limit_excess {
             limit_excess = e;
             limit_knot = k;

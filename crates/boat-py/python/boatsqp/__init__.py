@@ -16,7 +16,8 @@ Scenarios, boats, currents and settings are dicts in the file format of
 SCENARIO.md; trajectories are numpy arrays. Bad input raises
 :class:`ScenarioError` (a ``ValueError``) naming the field and the value,
 including a scenario file that cannot be read; a failure inside the planner
-raises :class:`SolverError` (a ``RuntimeError``). Pictures are in
+raises :class:`SolverError` (a ``RuntimeError``). :func:`solve_many` plans a
+list of scenarios in parallel; Ctrl-C interrupts a solve at once. Pictures are in
 :mod:`boatsqp.plot`, the command line in :mod:`boatsqp.cli`
 (``python -m boatsqp --help``).
 """
@@ -37,6 +38,7 @@ from ._boatsqp import (
     jacobians,
     simulate,
     solve,
+    solve_many,
 )
 
 __all__ = [
@@ -50,6 +52,7 @@ __all__ = [
     "jacobians",
     "simulate",
     "solve",
+    "solve_many",
 ]
 
 

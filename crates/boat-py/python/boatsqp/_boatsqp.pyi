@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from typing import Any, ClassVar, Optional, Tuple, Union, final
+from typing import Any, ClassVar, Iterable, Optional, Tuple, Union, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -15,6 +15,7 @@ __all__ = [
     "Scenario",
     "Result",
     "solve",
+    "solve_many",
     "dynamics",
     "jacobians",
     "simulate",
@@ -134,6 +135,11 @@ def solve(
     initial_guess: Union[str, Tuple[ArrayLike, ArrayLike], Result, None] = None,
     **settings: Any,
 ) -> Result: ...
+def solve_many(
+    scenarios: Iterable[Union[Scenario, dict[str, Any], _Path]],
+    threads: Optional[int] = None,
+    **settings: Any,
+) -> list[Result]: ...
 def dynamics(
     state: ArrayLike,
     control: ArrayLike,
@@ -166,4 +172,4 @@ def current_at(
     y: ArrayLike,
     t: float = 0.0,
 ) -> Tuple[_Array, _Array]: ...
-def _panic(message: str) -> None: ...
+def _panic(message: str, guard: str = "solve", threads: Optional[int] = None) -> None: ...

@@ -1,0 +1,107 @@
+"""Ctrl-C interrupts a long solve at once: SIGINT sent to a child process in
+the middle of ``solve`` and ``solve_many`` raises KeyboardInterrupt within a
+fraction of a second, not when the solve ends.
+
+The planner has no cancellation flag yet: the interrupted solve runs on in
+the background until its time limit (here the child exits right away, which
+ends it)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[3]
+
+CHILD = r"""
+import sys, time
+import boatsqp
+d = boatsqp.Scenario.from_file(sys.argv[1]).to_dict()
+# three times the knots: a solve of tens of seconds, bounded by the time limit
+d["horizon"] = {"steps": 3 * d["horizon"]["steps"], "dt": d["horizon"]["dt"] / 3}
+settings = dict(time_limit=60.0, max_iterations=100000)
+print("ready", flush=True)
+t0 = time.perf_counter()
+try:
+    if sys.argv[2] == "solve":
+        boatsqp.solve(d, **settings)
+    else:
+        boatsqp.solve_many([d, d, d], threads=2, **settings)
+    print("finished %.3f" % (time.perf_counter() - t0), flush=True)
+except KeyboardInterrupt:
+    print("interrupted %.3f" % (time.perf_counter() - t0), flush=True)
+"""
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a child is POSIX")
+@pytest.mark.parametrize("call", ["solve", "solve_many"])
+def test_sigint_interrupts_a_long_solve(call: str) -> None:
+    scenario = REPO / "scenarios" / "harbor_polygons.json"
+    child = subprocess.Popen([sys.executable, "-c", CHILD, str(scenario), call],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert child.stdout is not None
+        assert child.stdout.readline().strip() == "ready"
+        time.sleep(1.0)  # well inside the solve
+        sent = time.perf_counter()
+        os.kill(child.pid, signal.SIGINT)
+        out, err = child.communicate(timeout=30)
+        after = time.perf_counter() - sent
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert out.startswith("interrupted"), (out, err[-2000:])
+    assert child.returncode == 0, err[-2000:]
+    # from the signal to the child's exit (interpreter shutdown included)
+    assert after < 2.0, after
+    elapsed = float(out.split()[1])
+    assert elapsed < 1.0 + 2.0, elapsed
+
+
+CHILD_BATCH = r"""
+import sys, time
+import boatsqp
+d = boatsqp.Scenario.from_file(sys.argv[1]).to_dict()
+d["horizon"] = {"steps": 3 * d["horizon"]["steps"], "dt": d["horizon"]["dt"] / 3}
+print("ready", flush=True)
+t0 = time.perf_counter()
+try:
+    # five solves of 2 s each (each ends at its time limit), one at a time
+    boatsqp.solve_many([d] * 5, threads=1, time_limit=2.0, max_iterations=100000)
+    print("finished", flush=True)
+except KeyboardInterrupt:
+    pass
+# the solve under way ends by 2 s; none of the four others may start
+time.sleep(max(0.0, 3.0 - (time.perf_counter() - t0)))
+c0 = time.process_time()
+time.sleep(2.0)
+print("interrupted cpu %.3f" % (time.process_time() - c0), flush=True)
+"""
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a child is POSIX")
+def test_an_interrupted_batch_starts_no_further_scenario() -> None:
+    scenario = REPO / "scenarios" / "harbor_polygons.json"
+    child = subprocess.Popen([sys.executable, "-c", CHILD_BATCH, str(scenario)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert child.stdout is not None
+        assert child.stdout.readline().strip() == "ready"
+        time.sleep(0.5)
+        os.kill(child.pid, signal.SIGINT)
+        out, err = child.communicate(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert out.startswith("interrupted"), (out, err[-2000:])
+    # CPU time over 2 s of sleep from t = 3 s: idle (a started solve would burn ~2 s)
+    cpu = float(out.split()[2])
+    assert cpu < 0.5, cpu

@@ -1,0 +1,495 @@
+//! Limits and extremes: the time limit and the iteration limit are honoured,
+//! and extreme problems (a current the boat cannot beat, N = 1 and N = 2000,
+//! dt of 0.01 s and 10 s, an obstacle over the start, far from the origin,
+//! hundreds of obstacles) end cleanly: a verified success, a failure with a
+//! diagnosis, or an error; never a panic, a hang, or a success whose
+//! trajectory an independent check rejects.
+//!
+//! Time bounds here are correctness bounds (the solver stops when told),
+//! generous enough for a loaded 2-core machine, not speed claims.
+
+mod robustness_support;
+
+use std::time::{Duration, Instant};
+
+use boat_sqp::scenario::{Obstacle, ObstacleShape};
+use boat_sqp::{InitialGuess, PlanError, Scenario, SolveResult, SolveStatus, ViolationKind};
+use robustness_support::{assert_clean, shipped, watched_solve, Outcome};
+
+/// Solve under the watchdog; a panic or a hang fails the test naming the scenario.
+fn solve_watched(sc: &Scenario) -> (Result<SolveResult, PlanError>, f64) {
+    let wait = Duration::from_secs_f64(sc.solver.time_limit + 120.0);
+    match watched_solve(sc, wait) {
+        Outcome::Returned(r, secs) => (*r, secs),
+        Outcome::Panicked(msg) => panic!("solve panicked: {msg}\n{}", sc.to_json()),
+        Outcome::Hung => panic!("solve hung for {wait:?}\n{}", sc.to_json()),
+    }
+}
+
+/// Solve, expecting a result (not an error), and check that it is clean.
+fn solve_clean(sc: &Scenario) -> (SolveResult, f64) {
+    let (r, secs) = solve_watched(sc);
+    let r = r.unwrap_or_else(|e| panic!("solve failed: {e}\n{}", sc.to_json()));
+    assert_clean(sc, &r);
+    (r, secs)
+}
+
+fn straight(sc: &mut Scenario) {
+    sc.solver.initial_guess = InitialGuess::StraightLine;
+}
+
+fn circle(center: [f64; 2], radius: f64) -> Obstacle {
+    Obstacle {
+        shape: ObstacleShape::Circle,
+        center: Some(center),
+        radius: Some(radius),
+        half_extents: None,
+        angle: None,
+        points: None,
+        velocity: None,
+        path: None,
+    }
+}
+
+/// A short, cost-free move north that converges in a few iterations.
+fn short_move() -> Scenario {
+    Scenario::from_json(
+        r#"{"name": "short_move", "start": [0, 0, 0, 0, 0, 0], "goal": [0, 30, 0, 0, 0, 0],
+            "goal_tolerance": [0, 0, 0.1, 0.1, 0.1, 0.1],
+            "horizon": {"steps": 60, "dt": 0.5}}"#,
+    )
+    .expect("valid")
+}
+
+// ------------------------------------------------------------ limits
+
+#[test]
+fn time_limit_is_honoured() {
+    // harbor_polygons needs ~140 iterations (~7 s); give it 0.5 s
+    for guess in [
+        InitialGuess::Auto,
+        InitialGuess::StraightLine,
+        InitialGuess::ObstacleAware,
+        InitialGuess::TwoPhase,
+    ] {
+        let mut sc = shipped("harbor_polygons");
+        sc.solver.time_limit = 0.5;
+        sc.solver.max_iterations = 100_000;
+        sc.solver.initial_guess = guess;
+        let t0 = Instant::now();
+        let (r, _) = solve_clean(&sc);
+        let wall = t0.elapsed().as_secs_f64();
+        let slowest = r
+            .history
+            .iter()
+            .map(|h| h.subproblem_time)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "time_limit 0.5 s, {guess:?}: status {:?}, wall {wall:.3} s (overrun {:.3} s), \
+             solve_time {:.3} s, {} iterations, slowest subproblem {slowest:.3} s",
+            r.status,
+            wall - 0.5,
+            r.solve_time,
+            r.iterations
+        );
+        assert_eq!(r.status, SolveStatus::TimeLimit, "{guess:?}: {}", r.message);
+        assert!(wall < 0.5 + 2.0, "{guess:?}: {wall} s for a 0.5 s limit");
+        assert!(r.solve_time <= wall + 1e-3);
+        assert!(r.iterations >= 1, "{guess:?}: no iteration in 0.5 s");
+    }
+}
+
+/// A limit too small for even the first start: no panic, no hang, and no
+/// success.
+#[test]
+fn tiny_time_limit_ends_cleanly() {
+    let mut sc = shipped("harbor_polygons");
+    sc.solver.time_limit = 1e-6;
+    let t0 = Instant::now();
+    let (r, _) = solve_watched(&sc);
+    let wall = t0.elapsed().as_secs_f64();
+    assert!(wall < 2.0, "{wall} s for a 1 us limit");
+    match r {
+        Ok(r) => {
+            assert_clean(&sc, &r);
+            assert!(!r.success);
+        }
+        Err(e) => panic!("expected a time_limit result, got {e:?}"),
+    }
+}
+
+#[test]
+fn tiny_time_limit_returns_a_time_limit_result() {
+    let mut sc = shipped("harbor_polygons");
+    sc.solver.time_limit = 1e-6;
+    let (r, _) = solve_clean(&sc);
+    assert_eq!(r.status, SolveStatus::TimeLimit, "{}", r.message);
+    assert!(!r.success);
+    assert_eq!(r.states.len(), sc.horizon.steps + 1);
+}
+
+#[test]
+fn max_iterations_is_honoured_exactly() {
+    for (guess, limit) in [
+        (InitialGuess::StraightLine, 1),
+        (InitialGuess::StraightLine, 7),
+        (InitialGuess::ObstacleAware, 7),
+        (InitialGuess::ObstacleAware, 23),
+    ] {
+        let mut sc = shipped("harbor_polygons");
+        sc.solver.time_limit = 600.0;
+        sc.solver.max_iterations = limit;
+        sc.solver.initial_guess = guess;
+        let (r, _) = solve_clean(&sc);
+        assert_eq!(
+            r.status,
+            SolveStatus::MaxIterations,
+            "{guess:?}: {}",
+            r.message
+        );
+        assert_eq!(r.iterations, limit, "{guess:?}");
+        // feasibility-restoration steps are recorded too, marked as such
+        let scp_steps = r
+            .history
+            .iter()
+            .filter(|h| !h.subproblem_status.contains("restoration"))
+            .count();
+        assert_eq!(scp_steps, limit, "{guess:?}");
+        let restoration = r.history.len() - scp_steps;
+        if restoration > 0 {
+            eprintln!("{guess:?}, max_iterations {limit}: {restoration} restoration steps beyond the limit");
+        }
+        assert!(r.message.contains(&format!("{limit}")), "{}", r.message);
+    }
+    // two_phase solves the still-water problem first, with the same limit,
+    // and reports the iterations of the second solve (its history holds both)
+    let mut sc = shipped("harbor_polygons");
+    sc.solver.time_limit = 600.0;
+    sc.solver.max_iterations = 7;
+    sc.solver.initial_guess = InitialGuess::TwoPhase;
+    let (r, _) = solve_clean(&sc);
+    assert_eq!(r.status, SolveStatus::MaxIterations, "{}", r.message);
+    assert_eq!(r.iterations, 7);
+    eprintln!(
+        "two_phase, max_iterations 7: iterations {}, history {}",
+        r.iterations,
+        r.history.len()
+    );
+    // auto tries up to three starts, each with the limit
+    let mut sc = shipped("harbor_polygons");
+    sc.solver.time_limit = 600.0;
+    sc.solver.max_iterations = 7;
+    let (r, _) = solve_clean(&sc);
+    eprintln!(
+        "auto, max_iterations 7: status {:?}, iterations {}, history {}",
+        r.status,
+        r.iterations,
+        r.history.len()
+    );
+    assert!(r.iterations <= 3 * 7, "{} iterations", r.iterations);
+}
+
+#[test]
+fn a_converging_problem_stops_before_the_limit() {
+    let mut sc = short_move();
+    sc.solver.max_iterations = 200;
+    let (r, _) = solve_clean(&sc);
+    assert_eq!(r.status, SolveStatus::Converged, "{}", r.message);
+    assert!(r.iterations < 200);
+}
+
+// ------------------------------------------------------------ extremes
+
+#[test]
+fn current_stronger_than_the_boat() {
+    // Top speed bow first: 10 kN = 0.5 rho c_front (w h) v^2 gives 6.3 m/s
+    // through the water (Table I). Against 8 m/s the boat is swept back.
+    let mut sc = short_move();
+    sc.current = boat_dynamics::CurrentField::Uniform { vx: 0.0, vy: -8.0 };
+    sc.solver.time_limit = 60.0;
+    let (r, secs) = solve_clean(&sc);
+    eprintln!(
+        "8 m/s against: {:?} in {secs:.2} s, {} iterations: {}",
+        r.status, r.iterations, r.message
+    );
+    assert!(!r.success, "beat an 8 m/s current: {}", r.message);
+    assert!(
+        r.diagnosis
+            .iter()
+            .any(|v| v.kind == ViolationKind::Goal && v.index == 1),
+        "{:?}",
+        r.diagnosis
+    );
+    // 8 m/s across: holding the goal's x is out of reach too
+    let mut sc = short_move();
+    sc.current = boat_dynamics::CurrentField::Uniform { vx: 8.0, vy: 0.0 };
+    sc.solver.time_limit = 60.0;
+    let (r, _) = solve_clean(&sc);
+    assert!(
+        !r.success,
+        "held station in an 8 m/s cross current: {}",
+        r.message
+    );
+    // 5 m/s against is below the top speed: the boat makes 1.3 m/s over
+    // ground, enough for 30 m in 30 s; whatever the outcome, it is clean
+    let mut sc = short_move();
+    sc.current = boat_dynamics::CurrentField::Uniform { vx: 0.0, vy: -5.0 };
+    sc.solver.time_limit = 60.0;
+    let (r, _) = solve_clean(&sc);
+    eprintln!("5 m/s against: {:?}: {}", r.status, r.message);
+}
+
+#[test]
+fn one_step_horizon() {
+    // staying put at rest is one step of zero thrust
+    let mut sc = short_move();
+    sc.horizon.steps = 1;
+    sc.goal = [
+        Some(0.0),
+        Some(0.0),
+        Some(0.0),
+        Some(0.0),
+        Some(0.0),
+        Some(0.0),
+    ];
+    for guess in [
+        InitialGuess::Auto,
+        InitialGuess::StraightLine,
+        InitialGuess::ObstacleAware,
+        InitialGuess::TwoPhase,
+    ] {
+        sc.solver.initial_guess = guess;
+        let (r, _) = solve_clean(&sc);
+        assert!(r.success, "{guess:?}: {}", r.message);
+        assert_eq!(r.states.len(), 2);
+        assert_eq!(r.inputs.len(), 1);
+    }
+    // 30 m in one step of 0.5 s is out of reach
+    let mut sc = short_move();
+    sc.horizon.steps = 1;
+    let (r, _) = solve_clean(&sc);
+    assert!(!r.success, "{}", r.message);
+    assert!(r.diagnosis.iter().any(|v| v.kind == ViolationKind::Goal));
+}
+
+#[test]
+fn two_thousand_steps() {
+    let mut sc = shipped("reference_default");
+    // the same 75 s, in 2000 steps
+    sc.horizon.steps = 2000;
+    sc.horizon.dt = 75.0 / 2000.0;
+    sc.solver.max_iterations = 3;
+    sc.solver.time_limit = 5.0;
+    let (r, secs) = solve_clean(&sc);
+    eprintln!(
+        "N = 2000: {:?} in {secs:.2} s, {} iterations: {}",
+        r.status, r.iterations, r.message
+    );
+    assert_eq!(r.states.len(), 2001);
+    assert!(secs < 5.0 + 5.0, "{secs} s for a 5 s limit");
+}
+
+#[test]
+fn very_short_and_very_long_steps() {
+    // dt = 0.01 s: 1000 steps of 10 s in all for a 10 m move
+    let mut sc = short_move();
+    sc.goal[1] = Some(10.0);
+    sc.horizon.steps = 1000;
+    sc.horizon.dt = 0.01;
+    sc.solver.time_limit = 10.0;
+    let (r, secs) = solve_clean(&sc);
+    eprintln!("dt = 0.01: {:?} in {secs:.2} s: {}", r.status, r.message);
+    // dt = 10 s: forward Euler far beyond the drag's time scale
+    let mut sc = short_move();
+    sc.goal[1] = Some(100.0);
+    sc.horizon.steps = 15;
+    sc.horizon.dt = 10.0;
+    sc.solver.time_limit = 10.0;
+    let (r, secs) = solve_clean(&sc);
+    eprintln!("dt = 10: {:?} in {secs:.2} s: {}", r.status, r.message);
+    // both, with obstacles in the way
+    for (steps, dt) in [(1000, 0.01), (15, 10.0)] {
+        let mut sc = shipped("reference_default");
+        sc.horizon.steps = steps;
+        sc.horizon.dt = dt;
+        sc.solver.time_limit = 5.0;
+        let (r, secs) = solve_clean(&sc);
+        eprintln!(
+            "reference_default, N {steps}, dt {dt}: {:?} in {secs:.2} s: {}",
+            r.status, r.message
+        );
+        assert!(secs < 5.0 + 5.0);
+    }
+}
+
+#[test]
+fn obstacle_over_the_start() {
+    // the start (0, 0) lies inside a rock: knot 0 is fixed, so no plan is clear
+    let mut sc = short_move();
+    sc.obstacles = vec![circle([1.0, 0.0], 4.0)];
+    sc.solver.time_limit = 30.0;
+    let (r, _) = solve_clean(&sc);
+    assert!(!r.success, "{}", r.message);
+    let hit = r
+        .diagnosis
+        .iter()
+        .find(|v| v.kind == ViolationKind::Obstacle && v.index == 0)
+        .unwrap_or_else(|| panic!("no obstacle entry in {:?}", r.diagnosis));
+    assert_eq!(hit.knots[0], 0, "{hit:?}");
+    // a rock that only grazes the hull at the start: also reported, at knot 0
+    let mut sc = short_move();
+    sc.obstacles = vec![circle([4.0, 0.0], 2.0)];
+    sc.solver.time_limit = 30.0;
+    let (r, _) = solve_clean(&sc);
+    assert!(!r.success, "{}", r.message);
+    // and every guess kind ends cleanly
+    for guess in [
+        InitialGuess::StraightLine,
+        InitialGuess::ObstacleAware,
+        InitialGuess::TwoPhase,
+    ] {
+        sc.solver.initial_guess = guess;
+        let (r, _) = solve_clean(&sc);
+        assert!(!r.success, "{guess:?}: {}", r.message);
+    }
+}
+
+#[test]
+fn far_from_the_origin() {
+    // reference_default moved by a kilometre and by a thousand kilometres
+    let base = shipped("reference_default");
+    for shift in [1e3, 1e6] {
+        let mut sc = base.clone();
+        sc.start[0] += shift;
+        sc.start[1] -= shift;
+        for i in 0..2 {
+            let s = if i == 0 { shift } else { -shift };
+            sc.goal[i] = sc.goal[i].map(|g| g + s);
+        }
+        for o in &mut sc.obstacles {
+            let c = o.center.as_mut().unwrap();
+            c[0] += shift;
+            c[1] -= shift;
+        }
+        sc.solver.time_limit = 60.0;
+        let (r, _) = solve_clean(&sc);
+        eprintln!("shift {shift}: {:?}: {}", r.status, r.message);
+        assert!(r.success, "shift {shift}: {}", r.message);
+    }
+}
+
+#[test]
+fn hundreds_of_obstacles_respect_the_time_limit() {
+    let mut sc = shipped("reference_default");
+    // a field of rocks 2.7 m apart across the way from (5, 5) to (-30, -30):
+    // too tight for the 5 m hull, so the solve works until the limit stops it
+    sc.obstacles = (0..400)
+        .map(|i| {
+            let (a, b) = ((i % 20) as f64, (i / 20) as f64);
+            circle([-26.0 + 3.0 * a, -26.0 + 3.0 * b], 0.15)
+        })
+        .collect();
+    sc.validate().expect("valid");
+    sc.solver.time_limit = 1.0;
+    let t0 = Instant::now();
+    let (r, _) = solve_clean(&sc);
+    let wall = t0.elapsed().as_secs_f64();
+    eprintln!("400 obstacles, 1 s limit: {:?} in {wall:.2} s", r.status);
+    assert!(wall < 1.0 + 2.0, "{wall} s for a 1 s limit");
+}
+
+#[test]
+fn start_equals_goal() {
+    let mut sc = short_move();
+    sc.goal[1] = Some(0.0);
+    straight(&mut sc);
+    let (r, _) = solve_clean(&sc);
+    assert!(r.success, "{}", r.message);
+    assert_eq!(r.status, SolveStatus::Converged);
+}
+
+#[test]
+fn extreme_coordinates_are_rejected_and_the_guess_does_not_hang() {
+    // coordinates beyond scenario::MAX_COORDINATE are rejected, naming the field
+    let mut sc = short_move();
+    sc.start[0] = -1e308;
+    let msg = sc.validate().unwrap_err().to_string();
+    assert!(msg.contains("start[0]"), "{msg}");
+    // The guess itself, on a problem with start and goal near f64::MAX apart
+    // and a rock between them: its line-of-sight test once sampled the
+    // overflowing (infinite) segment length in half cells, a loop of 2^64 steps.
+    let mut sc = short_move();
+    sc.obstacles = vec![circle([0.0, 15.0], 5.0)];
+    let mut problem = sc.resolve().expect("valid");
+    problem.start[0] = -1e308;
+    problem.scenario.goal[0] = Some(1e308);
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let g = boat_sqp::guess::obstacle_aware(&problem);
+        let _ = tx.send(g.states.len());
+    });
+    let knots = rx
+        .recv_timeout(Duration::from_secs(30))
+        .expect("obstacle_aware returns within 30 s");
+    assert_eq!(knots, sc.horizon.steps + 1);
+    // a moving rock that the horizon carries beyond 1e300 m: a clean end
+    let mut sc = short_move();
+    let mut rock = circle([0.0, 15.0], 1.0);
+    rock.velocity = Some([1e7, 0.0]);
+    sc.obstacles = vec![rock];
+    sc.horizon.steps = 15;
+    sc.horizon.dt = 1e295;
+    sc.solver.max_iterations = 3;
+    sc.solver.time_limit = 2.0;
+    let (r, secs) = solve_clean(&sc);
+    assert!(!r.success, "{}", r.message);
+    assert!(secs < 2.0 + 10.0, "{secs} s");
+}
+
+#[test]
+fn far_away_shapes_are_far_away() {
+    use boat_sqp::geometry::{signed_distance, Collider, Pose, Shape};
+    // GJK squares distances: beyond ~1e154 m they overflowed, and parry
+    // reported a rectangle 1e300 m away as overlapping the hull by 2.5 m
+    let shapes = [
+        Shape::Disc { radius: 2.5 },
+        Shape::Rectangle {
+            half_extents: [0.2, 0.3],
+        },
+        Shape::Polygon {
+            points: vec![
+                [-2.5, -8.0],
+                [2.5, -8.0],
+                [2.5, 5.5],
+                [0.0, 8.0],
+                [-2.5, 5.5],
+            ],
+        },
+    ];
+    let colliders: Vec<Collider> = shapes.iter().map(|s| Collider::new(s).unwrap()).collect();
+    for h in &colliders {
+        for o in &colliders {
+            for sep in [1e3, 1e15, 1e17, 1e100, 1e155, 1e200, 1e300, 1e308] {
+                for (ux, uy) in [(0.0, 1.0), (1.0, 0.0), (-0.6, 0.8), (0.7071, -0.7071)] {
+                    let hp = Pose::new(15.0, -3.0, -1.44);
+                    let op = Pose::new(ux * sep, uy * sep, 0.3);
+                    let c = signed_distance(h, hp, o, op);
+                    assert!(
+                        c.distance.is_finite() && c.distance > 0.99 * sep - 20.0,
+                        "{h:?} vs {o:?} at {sep:e} along ({ux}, {uy}): {c:?}"
+                    );
+                    let n = c.normal[0].hypot(c.normal[1]);
+                    assert!((n - 1.0).abs() < 1e-9, "{c:?}");
+                    // the normal points from the hull toward the obstacle
+                    assert!(c.normal[0] * ux + c.normal[1] * uy > 0.99, "{c:?}");
+                }
+            }
+        }
+    }
+    // a rock 1e300 m away is now rejected up front (scenario::MAX_COORDINATE);
+    // one carried there by its velocity is measured correctly (see above)
+    let mut sc = short_move();
+    sc.obstacles = vec![circle([0.0, 1e300], 1.0)];
+    let msg = sc.validate().unwrap_err().to_string();
+    assert!(msg.contains("obstacles[0].center[1]"), "{msg}");
+}
