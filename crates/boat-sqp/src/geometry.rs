@@ -510,7 +510,9 @@ fn far_apart(
     let (dx, dy) = (obstacle_pose.x - hull_pose.x, obstacle_pose.y - hull_pose.y);
     let centres = dx.hypot(dy);
     let size = hull.bound + obstacle.bound;
-    if !(centres - size > FAR_APART * (1.0 + size)) {
+    // false for NaN too: then the ordinary query answers
+    let apart = centres - size > FAR_APART * (1.0 + size);
+    if !apart {
         return None;
     }
     // the unit normal without overflow, also when the difference is infinite

@@ -470,7 +470,7 @@ fn far_away_shapes_are_far_away() {
     for h in &colliders {
         for o in &colliders {
             for sep in [1e3, 1e15, 1e17, 1e100, 1e155, 1e200, 1e300, 1e308] {
-                for (ux, uy) in [(0.0, 1.0), (1.0, 0.0), (-0.6, 0.8), (0.7071, -0.7071)] {
+                for (ux, uy) in [(0.0, 1.0), (1.0, 0.0), (-0.6, 0.8), (0.8, -0.6)] {
                     let hp = Pose::new(15.0, -3.0, -1.44);
                     let op = Pose::new(ux * sep, uy * sep, 0.3);
                     let c = signed_distance(h, hp, o, op);
