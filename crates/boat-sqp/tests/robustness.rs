@@ -1099,6 +1099,12 @@ fn check_result(
                     r.iterations,
                     r.message.chars().take(120).collect::<String>()
                 );
+                if r.status == boat_sqp::SolveStatus::NumericalError {
+                    eprintln!(
+                        "numerical_error scenario: {}",
+                        serde_json::to_string(sc).unwrap_or_default()
+                    );
+                }
             }
             // a correctness bound on the time limit, not a speed claim
             prop_assert!(secs < limit + 10.0, "{secs} s for a {limit} s limit");
