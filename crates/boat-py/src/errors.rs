@@ -96,11 +96,9 @@ pub(crate) const SOLVE_STACK: usize = 8 << 20;
 /// `KeyboardInterrupt` at once instead of after the solve. A Rust panic in
 /// `f` becomes a [`SolverError`].
 ///
-/// The solver has no cancellation flag yet, so an interrupted solve goes on
-/// in the background until it ends by itself (it is bounded by its
-/// `time_limit`) and its result is dropped. `cancel` is set when the wait is
-/// interrupted, for work that can stop early (`solve_many` starts no
-/// further scenario once it is set).
+/// `cancel` is set when the wait is interrupted: the solves hold it as a
+/// [`boat_sqp::CancelToken`] and stop within one subproblem (`solve_many`
+/// also starts no further scenario); their results are dropped.
 pub(crate) fn interruptible<T, F>(
     py: Python<'_>,
     cancel: Option<Arc<AtomicBool>>,

@@ -24,7 +24,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use crate::classes::{PyPlan, PyScenario};
@@ -100,8 +100,8 @@ fn guess_arg(obj: &Bound<'_, PyAny>, steps: usize) -> PyResult<Guess> {
 /// (``"straight_line"``, ``"two_phase"``, ``"obstacle_aware"``), a
 /// ``(states, inputs)`` pair of arrays of shapes (N + 1, 6) and (N, 2), or an
 /// earlier Result, for a warm start. The GIL is released while solving, and
-/// Ctrl-C raises KeyboardInterrupt at once (the interrupted solve ends by
-/// itself in the background, within its ``time_limit``).
+/// Ctrl-C raises KeyboardInterrupt at once (the interrupted solve is
+/// cancelled and stops in the background within one subproblem).
 ///
 /// Returns a Result whether or not a solution was found: check ``success``.
 #[pyfunction]
@@ -128,7 +128,11 @@ fn solve(
         _ => {}
     }
     apply_settings(py, &mut sc.solver, &overrides)?;
-    let result = interruptible(py, None, move || boat_sqp::solve_with_guess(&sc, guess))?;
+    let cancel = Arc::new(AtomicBool::new(false));
+    let token = boat_sqp::CancelToken::from_flag(Arc::clone(&cancel));
+    let result = interruptible(py, Some(cancel), move || {
+        boat_sqp::solve_cancellable(&sc, guess, &token)
+    })?;
     result
         .map(|inner| PyPlan { inner })
         .map_err(|e| plan_error(py, e))
@@ -209,12 +213,13 @@ fn solve_many(
         apply_settings(py, &mut sc.solver, &overrides)?;
         batch.push(sc);
     }
-    // after Ctrl-C, scenarios not yet started are skipped (`None`)
+    // after Ctrl-C, running solves are cancelled and scenarios not yet
+    // started are skipped (`None`)
     let cancel = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&cancel);
+    let token = boat_sqp::CancelToken::from_flag(Arc::clone(&cancel));
     let results = interruptible(py, Some(cancel), move || {
         run_batch(batch, threads, move |sc: Scenario| {
-            (!flag.load(Ordering::Relaxed)).then(|| boat_sqp::solve(&sc))
+            (!token.is_cancelled()).then(|| boat_sqp::solve_cancellable(&sc, None, &token))
         })
     })?
     .map_err(SolverError::new_err)?;

@@ -95,7 +95,7 @@ def test_result_round_trips(small_dict: dict) -> None:
     np.testing.assert_allclose(r.times, 0.5 * np.arange(41))
     np.testing.assert_array_equal(r.states, np.asarray(d["states"]))
     assert r.dt == 0.5 and r.name == "small"
-    assert r.status in {"converged", "infeasible", "max_iterations", "time_limit", "numerical_error"}
+    assert r.status in {"converged", "infeasible", "max_iterations", "time_limit", "numerical_error", "cancelled"}
     assert isinstance(r.history, list) and r.history and {"iteration", "cost", "defect"} <= set(r.history[0])
     assert isinstance(r.diagnosis, list)
     assert r.iterations >= 1 and r.solve_time >= 0.0

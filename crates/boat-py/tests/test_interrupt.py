@@ -1,10 +1,8 @@
 """Ctrl-C interrupts a long solve at once: SIGINT sent to a child process in
 the middle of ``solve`` and ``solve_many`` raises KeyboardInterrupt within a
-fraction of a second, not when the solve ends.
-
-The planner has no cancellation flag yet: the interrupted solve runs on in
-the background until its time limit (here the child exits right away, which
-ends it)."""
+fraction of a second, not when the solve ends, and the interrupted solves
+are cancelled: the process goes idle instead of solving on in the
+background until the time limit."""
 
 from __future__ import annotations
 
@@ -70,16 +68,20 @@ import sys, time
 import boatsqp
 d = boatsqp.Scenario.from_file(sys.argv[1]).to_dict()
 d["horizon"] = {"steps": 3 * d["horizon"]["steps"], "dt": d["horizon"]["dt"] / 3}
+settings = dict(time_limit=60.0, max_iterations=100000)
 print("ready", flush=True)
-t0 = time.perf_counter()
 try:
-    # five solves of 2 s each (each ends at its time limit), one at a time
-    boatsqp.solve_many([d] * 5, threads=1, time_limit=2.0, max_iterations=100000)
+    if sys.argv[2] == "solve":
+        boatsqp.solve(d, **settings)
+    else:
+        # five long solves, two at a time
+        boatsqp.solve_many([d] * 5, threads=2, **settings)
     print("finished", flush=True)
 except KeyboardInterrupt:
     pass
-# the solve under way ends by 2 s; none of the four others may start
-time.sleep(max(0.0, 3.0 - (time.perf_counter() - t0)))
+# the solves under way are cancelled (each stops within one subproblem) and
+# none of the others may start: the process is idle from here on
+time.sleep(0.5)
 c0 = time.process_time()
 time.sleep(2.0)
 print("interrupted cpu %.3f" % (time.process_time() - c0), flush=True)
@@ -87,14 +89,15 @@ print("interrupted cpu %.3f" % (time.process_time() - c0), flush=True)
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a child is POSIX")
-def test_an_interrupted_batch_starts_no_further_scenario() -> None:
+@pytest.mark.parametrize("call", ["solve", "solve_many"])
+def test_an_interrupted_solve_is_cancelled(call: str) -> None:
     scenario = REPO / "scenarios" / "harbor_polygons.json"
-    child = subprocess.Popen([sys.executable, "-c", CHILD_BATCH, str(scenario)],
+    child = subprocess.Popen([sys.executable, "-c", CHILD_BATCH, str(scenario), call],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert child.stdout is not None
         assert child.stdout.readline().strip() == "ready"
-        time.sleep(0.5)
+        time.sleep(1.0)
         os.kill(child.pid, signal.SIGINT)
         out, err = child.communicate(timeout=60)
     finally:
@@ -102,6 +105,7 @@ def test_an_interrupted_batch_starts_no_further_scenario() -> None:
             child.kill()
             child.wait()
     assert out.startswith("interrupted"), (out, err[-2000:])
-    # CPU time over 2 s of sleep from t = 3 s: idle (a started solve would burn ~2 s)
+    # CPU time over 2 s of sleep: idle (a solve still running would burn
+    # about 2 s, and two of them about 4 s)
     cpu = float(out.split()[2])
     assert cpu < 0.5, cpu

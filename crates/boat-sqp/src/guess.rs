@@ -217,6 +217,13 @@ fn half_width(shape: &Shape) -> f64 {
 /// A shortest path around the inflated static obstacles (start to goal), or
 /// `None` when there are none in the way or no path exists.
 pub fn shortest_path(p: &Problem) -> Option<Vec<(f64, f64)>> {
+    shortest_path_until(p, &|| false)
+}
+
+/// [`shortest_path`] that gives up (returns `None`) as soon as `stop()` says
+/// so: the search on a fine grid around many obstacles must not outlast the
+/// solve's time limit.
+pub fn shortest_path_until(p: &Problem, stop: &dyn Fn() -> bool) -> Option<Vec<(f64, f64)>> {
     let s = (p.start[0], p.start[1]);
     let g = goal_xy(p);
     let statics: Vec<_> = p.obstacles.iter().filter(|o| !o.is_moving()).collect();
@@ -269,6 +276,9 @@ pub fn shortest_path(p: &Problem) -> Option<Vec<(f64, f64)>> {
     };
     let probe = Collider::new(&Shape::Disc { radius: inflate }).ok()?;
     for o in &statics {
+        if stop() {
+            return None;
+        }
         let (ilo, jlo) = grid.cell(
             o.pose0.x - o.radius - inflate,
             o.pose0.y - o.radius - inflate,
@@ -314,9 +324,14 @@ pub fn shortest_path(p: &Problem) -> Option<Vec<(f64, f64)>> {
         f: hdist(start),
         idx: start,
     });
+    let mut popped = 0usize;
     while let Some(Node { idx, .. }) = open.pop() {
         if idx == goal {
             break;
+        }
+        popped += 1;
+        if popped.is_multiple_of(4096) && stop() {
+            return None;
         }
         let (i, j) = ((idx % nx) as isize, (idx / nx) as isize);
         for (di, dj) in [
@@ -372,6 +387,9 @@ pub fn shortest_path(p: &Problem) -> Option<Vec<(f64, f64)>> {
     let mut out = vec![pts[0]];
     let mut i = 0;
     while i < last {
+        if stop() {
+            return None;
+        }
         let mut j = last;
         while j > i + 1 && !grid.segment_clear(pts[i], pts[j]) {
             j -= 1;
@@ -385,8 +403,14 @@ pub fn shortest_path(p: &Problem) -> Option<Vec<(f64, f64)>> {
 /// The obstacle-aware guess: the shortest path timed along the horizon, or
 /// the straight line with estimated inputs when nothing is in the way.
 pub fn obstacle_aware(p: &Problem) -> Guess {
+    obstacle_aware_until(p, &|| false)
+}
+
+/// [`obstacle_aware`] whose path search stops when `stop()` says so (then
+/// the straight line is timed instead).
+pub fn obstacle_aware_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
     let s = (p.start[0], p.start[1]);
-    let path = shortest_path(p).unwrap_or_else(|| vec![s, goal_xy(p)]);
+    let path = shortest_path_until(p, stop).unwrap_or_else(|| vec![s, goal_xy(p)]);
     timed_path(p, &path)
 }
 

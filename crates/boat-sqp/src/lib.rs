@@ -8,6 +8,7 @@
 //! solution is found, a diagnosis of what stays violated.
 #![warn(missing_docs)]
 
+pub mod budget;
 pub mod error;
 pub mod geometry;
 pub mod guess;
@@ -18,9 +19,10 @@ pub mod settings;
 pub mod sparse;
 pub mod verify;
 
+pub use budget::CancelToken;
 pub use error::PlanError;
 pub use guess::Guess;
 pub use result::{IterationRecord, SolveResult, SolveStatus, Violation, ViolationKind};
 pub use scenario::{Problem, Scenario};
-pub use scp::{first_subproblem, solve, solve_with_guess};
+pub use scp::{first_subproblem, solve, solve_cancellable, solve_with_guess};
 pub use settings::{InitialGuess, SolverSettings, Transcription};

@@ -17,6 +17,8 @@ pub enum SolveStatus {
     TimeLimit,
     /// A subproblem failed numerically and no progress was possible.
     NumericalError,
+    /// A [`CancelToken`](crate::CancelToken) stopped the solve.
+    Cancelled,
 }
 
 impl SolveStatus {
@@ -28,6 +30,7 @@ impl SolveStatus {
             SolveStatus::MaxIterations => "max_iterations",
             SolveStatus::TimeLimit => "time_limit",
             SolveStatus::NumericalError => "numerical_error",
+            SolveStatus::Cancelled => "cancelled",
         }
     }
 }

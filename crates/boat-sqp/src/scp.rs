@@ -26,6 +26,7 @@ use clarabel::solver::{
 };
 use nalgebra::{SMatrix, SymmetricEigen};
 
+use crate::budget::{Budget, CancelToken, Stop};
 use crate::error::PlanError;
 use crate::geometry::{signed_distance, Pose};
 use crate::guess::{self, Guess};
@@ -191,61 +192,119 @@ pub fn solve_with_guess(
     scenario: &Scenario,
     guess: Option<Guess>,
 ) -> Result<SolveResult, PlanError> {
+    solve_cancellable(scenario, guess, &CancelToken::new())
+}
+
+/// [`solve_with_guess`] that stops with a `cancelled` result, within one
+/// subproblem, once `cancel` is set from another thread.
+///
+/// `solver.time_limit` bounds the whole call, guess construction included,
+/// and `solver.max_iterations` bounds the number of convex subproblems over
+/// the whole call: every start of the `auto` guess, the still-water phase of
+/// `two_phase` and the feasibility-restoration steps all count.
+pub fn solve_cancellable(
+    scenario: &Scenario,
+    guess: Option<Guess>,
+    cancel: &CancelToken,
+) -> Result<SolveResult, PlanError> {
     let started = Instant::now();
+    scenario.solver.validate()?;
+    let budget = Budget::new(
+        started,
+        scenario.solver.time_limit,
+        scenario.solver.max_iterations,
+        cancel,
+    );
+    let mut r = solve_within(scenario, guess, started, budget)?;
+    r.solve_time = started.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+/// Check a user's initial trajectory against the horizon.
+fn check_guess(g: &Guess, n: usize) -> Result<(), PlanError> {
+    if g.states.len() != n + 1 {
+        return Err(PlanError::invalid(
+            "initial_guess.states",
+            format!("{} rows", g.states.len()),
+            &format!("expected N + 1 = {} rows", n + 1),
+        ));
+    }
+    if g.inputs.len() != n {
+        return Err(PlanError::invalid(
+            "initial_guess.inputs",
+            format!("{} rows", g.inputs.len()),
+            &format!("expected N = {n} rows"),
+        ));
+    }
+    for (k, x) in g.states.iter().enumerate() {
+        for (i, v) in x.iter().enumerate() {
+            boat_dynamics::check_finite(&format!("initial_guess.states[{k}][{i}]"), *v)?;
+        }
+    }
+    for (k, u) in g.inputs.iter().enumerate() {
+        for (i, v) in u.iter().enumerate() {
+            boat_dynamics::check_finite(&format!("initial_guess.inputs[{k}][{i}]"), *v)?;
+        }
+    }
+    Ok(())
+}
+
+/// One solve (or one start of `auto`, or one phase) within `budget`.
+fn solve_within(
+    scenario: &Scenario,
+    guess: Option<Guess>,
+    started: Instant,
+    budget: Budget,
+) -> Result<SolveResult, PlanError> {
     let problem = scenario.resolve()?;
-    let n = problem.steps();
     if let Some(g) = &guess {
-        if g.states.len() != n + 1 {
-            return Err(PlanError::invalid(
-                "initial_guess.states",
-                format!("{} rows", g.states.len()),
-                &format!("expected N + 1 = {} rows", n + 1),
-            ));
-        }
-        if g.inputs.len() != n {
-            return Err(PlanError::invalid(
-                "initial_guess.inputs",
-                format!("{} rows", g.inputs.len()),
-                &format!("expected N = {n} rows"),
-            ));
-        }
-        for (k, x) in g.states.iter().enumerate() {
-            for (i, v) in x.iter().enumerate() {
-                boat_dynamics::check_finite(&format!("initial_guess.states[{k}][{i}]"), *v)?;
-            }
-        }
-        for (k, u) in g.inputs.iter().enumerate() {
-            for (i, v) in u.iter().enumerate() {
-                boat_dynamics::check_finite(&format!("initial_guess.inputs[{k}][{i}]"), *v)?;
-            }
-        }
+        check_guess(g, problem.steps())?;
     }
     let set = &scenario.solver;
     if guess.is_none() && set.initial_guess == InitialGuess::Auto {
-        return solve_auto(scenario, started);
+        return solve_auto(scenario, started, budget);
     }
     let mut history = Vec::new();
+    let mut used = 0;
+    let stop = || budget.interrupted().is_some();
     let init = match guess {
         Some(g) => g,
         None => match set.initial_guess {
             InitialGuess::StraightLine => guess::straight_line(&problem),
-            InitialGuess::ObstacleAware | InitialGuess::Auto => guess::obstacle_aware(&problem),
-            InitialGuess::TwoPhase => {
-                // Phase 1 (paper Sec. IV-A): the same problem in still water.
+            InitialGuess::ObstacleAware | InitialGuess::Auto => {
+                guess::obstacle_aware_until(&problem, &stop)
+            }
+            // Phase 1 (paper Sec. IV-A): the same problem in still water,
+            // with half the time and half the iterations
+            InitialGuess::TwoPhase if budget.iterations >= 2 => {
                 let mut still = scenario.clone();
                 still.current = boat_dynamics::CurrentField::None {};
                 still.solver.initial_guess = InitialGuess::StraightLine;
-                still.solver.time_limit = set.time_limit / 2.0;
-                let r = solve_with_guess(&still, None)?;
+                let phase1 = budget
+                    .with_iterations(budget.iterations / 2)
+                    .with_time_fraction(0.5);
+                let r = solve_within(&still, None, started, phase1)?;
+                used = r.iterations;
                 history.extend(r.history.iter().cloned());
                 Guess {
                     states: r.states.iter().map(|s| State::from(*s)).collect(),
                     inputs: r.inputs.iter().map(|u| Control::from(*u)).collect(),
                 }
             }
+            InitialGuess::TwoPhase => guess::straight_line(&problem),
         },
     };
-    Ok(run(&problem, set, init, started, history))
+    let mut r = run(
+        &problem,
+        set,
+        init,
+        started,
+        budget.with_iterations(budget.iterations - used),
+        history,
+        used,
+    );
+    r.iterations += used;
+    Ok(r)
 }
 
 /// Build and solve the first subproblem of `scenario` from its initial guess
@@ -276,23 +335,40 @@ pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
     }
 }
 
-/// The `auto` strategy: several starts within one time limit. Cost-free
+/// The snake_case name of a guess, for messages.
+fn guess_name(kind: InitialGuess) -> &'static str {
+    match kind {
+        InitialGuess::StraightLine => "straight_line",
+        InitialGuess::TwoPhase => "two_phase",
+        InitialGuess::ObstacleAware => "obstacle_aware",
+        InitialGuess::Auto => "auto",
+    }
+}
+
+/// The `auto` strategy: several starts within one budget. Cost-free
 /// problems try the obstacle-aware guess, then the straight line, then the
-/// two-phase solve, stopping at the first solution. Costed problems solve
-/// from the obstacle-aware guess and the straight line side by side (rayon)
-/// and keep the cheaper verified plan: costed plans land in different local
-/// minima depending on the guess.
-fn solve_auto(scenario: &Scenario, started: Instant) -> Result<SolveResult, PlanError> {
-    let from = |kind: InitialGuess| {
-        let mut sc = scenario.clone();
-        sc.solver.initial_guess = kind;
-        sc.solver.time_limit = scenario.solver.time_limit - started.elapsed().as_secs_f64();
-        if sc.solver.time_limit <= 0.0 {
+/// two-phase solve, stopping at the first solution; each start may use what
+/// the earlier ones left. Costed problems solve from the obstacle-aware
+/// guess and the straight line side by side (rayon), each with half the
+/// iterations left (so that the result does not depend on which thread runs
+/// faster), and keep the cheaper verified plan: costed plans land in
+/// different local minima depending on the guess.
+fn solve_auto(
+    scenario: &Scenario,
+    started: Instant,
+    budget: Budget,
+) -> Result<SolveResult, PlanError> {
+    let from = |kind: InitialGuess, b: Budget| {
+        if b.stop(0).is_some() {
             return Ok(None);
         }
-        solve_with_guess(&sc, None).map(Some)
+        let mut sc = scenario.clone();
+        sc.solver.initial_guess = kind;
+        solve_within(&sc, None, started, b).map(Some)
     };
     let mut tried: Vec<SolveResult> = Vec::new();
+    let mut skipped: Vec<&str> = Vec::new();
+    let mut used = 0;
     let plan: &[&[InitialGuess]] = if scenario.costs.any() {
         &[
             &[InitialGuess::ObstacleAware, InitialGuess::StraightLine],
@@ -306,23 +382,35 @@ fn solve_auto(scenario: &Scenario, started: Instant) -> Result<SolveResult, Plan
         ]
     };
     for round in plan {
-        let results: Vec<Result<Option<SolveResult>, PlanError>> = match round {
+        let left = budget.iterations - used;
+        let results: Vec<(InitialGuess, Result<Option<SolveResult>, PlanError>)> = match round {
             [a, b] => {
-                let (ra, rb) = rayon::join(|| from(*a), || from(*b));
-                vec![ra, rb]
+                let (na, nb) = (left - left / 2, left / 2);
+                let (ra, rb) = rayon::join(
+                    || from(*a, budget.with_iterations(na)),
+                    || from(*b, budget.with_iterations(nb)),
+                );
+                vec![(*a, ra), (*b, rb)]
             }
-            _ => round.iter().map(|k| from(*k)).collect(),
+            _ => round
+                .iter()
+                .map(|k| (*k, from(*k, budget.with_iterations(left))))
+                .collect(),
         };
-        for r in results {
-            if let Some(r) = r? {
-                tried.push(r);
+        for (kind, r) in results {
+            match r? {
+                Some(r) => {
+                    used += r.iterations;
+                    tried.push(r);
+                }
+                None => skipped.push(guess_name(kind)),
             }
         }
         if tried.iter().any(|r| r.success) {
+            skipped.clear();
             break;
         }
     }
-    let iterations = tried.iter().map(|r| r.iterations).sum();
     // a verified plan first, the cheapest among them; else the first diagnosis
     let best = tried
         .iter()
@@ -332,16 +420,42 @@ fn solve_auto(scenario: &Scenario, started: Instant) -> Result<SolveResult, Plan
         .map(|(i, _)| i)
         .unwrap_or(0);
     if tried.is_empty() {
-        // the limit was spent before the first start: report it as such, with
-        // the first guess as the (unverified) trajectory
-        let mut sc = scenario.clone();
-        sc.solver.initial_guess = InitialGuess::ObstacleAware;
-        sc.solver.time_limit = f64::MIN_POSITIVE;
-        tried.push(solve_with_guess(&sc, None)?);
+        // the budget was spent before the first start: report why, with the
+        // straight line as the (unverified) trajectory
+        let problem = scenario.resolve()?;
+        let init = guess::straight_line(&problem);
+        tried.push(run(
+            &problem,
+            &scenario.solver,
+            init,
+            started,
+            budget.with_iterations(0),
+            Vec::new(),
+            0,
+        ));
     }
+    let starts = tried.len();
     let mut r = tried.swap_remove(best);
-    r.iterations = iterations;
-    r.solve_time = started.elapsed().as_secs_f64();
+    if starts > 1 {
+        r.message = format!(
+            "{} (this start; {used} iterations over {starts} starts)",
+            r.message
+        );
+    }
+    r.iterations = used;
+    if !skipped.is_empty() && !r.success {
+        let why = match budget.stop(used) {
+            Some(Stop::Cancelled) => "the solve was cancelled",
+            Some(Stop::TimeLimit) => "the time limit was spent",
+            _ => "the iteration limit was spent",
+        };
+        r.message = format!(
+            "{}; the {} start{} not tried: {why}",
+            r.message,
+            skipped.join(" and "),
+            if skipped.len() == 1 { " was" } else { "s were" }
+        );
+    }
     Ok(r)
 }
 
@@ -1060,7 +1174,8 @@ fn restore(
     ctx: &Ctx,
     cur: &Iterate,
     cache: &mut Option<QpCache>,
-    deadline: Instant,
+    budget: &Budget,
+    used: &mut usize,
     history: &mut Vec<IterationRecord>,
 ) -> Option<Iterate> {
     let set = ctx.set;
@@ -1077,14 +1192,12 @@ fn restore(
         eval: cur.eval.clone(),
     };
     for _ in 0..8 {
-        let left = deadline
-            .saturating_duration_since(Instant::now())
-            .as_secs_f64();
-        if left <= 0.0 {
+        if budget.stop(*used).is_some() {
             return None;
         }
+        *used += 1;
         let rows = clearance_rows(&it.eval);
-        let st = match step(ctx, &it, &rows, &w, cache, left) {
+        let st = match step(ctx, &it, &rows, &w, cache, budget.time_left()) {
             Ok(Ok(st)) => st,
             _ => return None,
         };
@@ -1114,7 +1227,9 @@ fn run(
     set: &SolverSettings,
     init: Guess,
     started: Instant,
+    budget: Budget,
     mut history: Vec<IterationRecord>,
+    prior: usize,
 ) -> SolveResult {
     let sc = &p.scenario;
     let n = p.steps();
@@ -1134,9 +1249,10 @@ fn run(
     let mut lambda = set.penalty;
     let mut cache: Option<QpCache> = None;
     let mut duals: Option<Vec<f64>> = None;
-    let mut status = SolveStatus::MaxIterations;
-    let mut message = String::new();
-    let mut iterations = 0;
+    let mut status: SolveStatus;
+    let mut message: String;
+    // subproblems solved by this run, restoration steps included
+    let mut used = 0;
     let mut failures = 0;
     let mut costs_seen: Vec<f64> = Vec::new();
     let mut best_violation = f64::INFINITY;
@@ -1144,18 +1260,31 @@ fn run(
     let mut viol_seen: Vec<f64> = Vec::new();
     let mut best_feasible: Option<Iterate> = None;
     let mut rows = clearance_rows(&cur.eval);
-    let deadline = started + std::time::Duration::from_secs_f64(set.time_limit.min(1e6));
-    for it in 1..=set.max_iterations {
-        let elapsed = started.elapsed().as_secs_f64();
-        if elapsed >= set.time_limit {
-            status = SolveStatus::TimeLimit;
-            message = format!(
-                "time limit of {} s reached after {iterations} iterations",
-                set.time_limit
-            );
-            break;
+    loop {
+        match budget.stop(used) {
+            Some(Stop::Cancelled) => {
+                status = SolveStatus::Cancelled;
+                message = format!("cancelled after {} iterations", prior + used);
+                break;
+            }
+            Some(Stop::TimeLimit) => {
+                status = SolveStatus::TimeLimit;
+                message = format!(
+                    "time limit of {} s reached after {} iterations",
+                    budget.time_limit,
+                    prior + used
+                );
+                break;
+            }
+            Some(Stop::Iterations) => {
+                status = SolveStatus::MaxIterations;
+                message = format!("iteration limit of {} reached", set.max_iterations);
+                break;
+            }
+            None => {}
         }
-        iterations = it;
+        used += 1;
+        let it = history.len() + 1;
         phase_iters += 1;
         let soft = if phase == Phase::Diagnosis {
             SOFT_DIAGNOSE
@@ -1170,7 +1299,7 @@ fn run(
             with_cost,
             duals: if with_cost { duals.as_deref() } else { None },
         };
-        let outcome = match step(&ctx, &cur, &rows, &w, &mut cache, set.time_limit - elapsed) {
+        let outcome = match step(&ctx, &cur, &rows, &w, &mut cache, budget.time_left()) {
             Ok(o) => o,
             Err(msg) => {
                 status = SolveStatus::NumericalError;
@@ -1198,7 +1327,7 @@ fn run(
                     status = SolveStatus::TimeLimit;
                     message = format!(
                         "time limit of {} s reached inside a subproblem",
-                        set.time_limit
+                        budget.time_limit
                     );
                     break;
                 }
@@ -1342,7 +1471,9 @@ fn run(
                 }
                 if done && viol <= RESTORE_FROM {
                     // stationary but a hair infeasible: restore next to it
-                    if let Some(r) = restore(&ctx, &cur, &mut cache, deadline, &mut history) {
+                    if let Some(r) =
+                        restore(&ctx, &cur, &mut cache, &budget, &mut used, &mut history)
+                    {
                         cur = r;
                         status = SolveStatus::Converged;
                         message =
@@ -1364,9 +1495,6 @@ fn run(
             }
         }
     }
-    if status == SolveStatus::MaxIterations {
-        message = format!("iteration limit of {} reached", set.max_iterations);
-    }
     // stopped by a limit on a nearly feasible costed iterate cheaper than
     // any feasible one seen: try to restore next to it
     let cheaper = best_feasible
@@ -1377,7 +1505,7 @@ fn run(
         && violation(&ctx, &cur.eval) <= RESTORE_FROM
         && cheaper
     {
-        if let Some(r) = restore(&ctx, &cur, &mut cache, deadline, &mut history) {
+        if let Some(r) = restore(&ctx, &cur, &mut cache, &budget, &mut used, &mut history) {
             cur = r;
         }
     }
@@ -1417,7 +1545,7 @@ fn run(
         times: (0..=n).map(|k| k as f64 * p.dt()).collect(),
         states,
         inputs,
-        iterations,
+        iterations: used,
         solve_time: started.elapsed().as_secs_f64(),
         cost: cur.eval.cost,
         max_defect: cur.eval.max_defect,

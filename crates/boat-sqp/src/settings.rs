@@ -38,9 +38,13 @@ pub enum InitialGuess {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
-    /// Largest number of SCP iterations, >= 1.
+    /// Largest number of convex subproblems over the whole solve, >= 1:
+    /// every start of the `auto` guess (its two costed starts, run side by
+    /// side, get half of what is left each), the still-water phase of
+    /// `two_phase` (half) and feasibility-restoration steps all count.
     pub max_iterations: usize,
-    /// Wall-clock limit of one solve in seconds, > 0.
+    /// Wall-clock limit of the whole solve in seconds, > 0, guess
+    /// construction included.
     pub time_limit: f64,
     /// The initial trajectory.
     pub initial_guess: InitialGuess,
@@ -66,7 +70,7 @@ pub struct SolverSettings {
 impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
-            max_iterations: 200,
+            max_iterations: 500,
             time_limit: 30.0,
             initial_guess: InitialGuess::default(),
             transcription: Transcription::default(),

@@ -1108,7 +1108,12 @@ fn check_result(
             }
             // a correctness bound on the time limit, not a speed claim
             prop_assert!(secs < limit + 10.0, "{secs} s for a {limit} s limit");
-            prop_assert!(r.iterations <= 4 * sc.solver.max_iterations);
+            prop_assert!(
+                r.iterations <= sc.solver.max_iterations,
+                "{} iterations for a limit of {}",
+                r.iterations,
+                sc.solver.max_iterations
+            );
             verdict(sc, &r).map_err(TestCaseError::fail)
         }
     }

@@ -128,6 +128,8 @@ fn tiny_time_limit_returns_a_time_limit_result() {
     assert_eq!(r.states.len(), sc.horizon.steps + 1);
 }
 
+/// `max_iterations` bounds the subproblems of the whole solve: restoration
+/// steps, the still-water phase of `two_phase` and every start of `auto`.
 #[test]
 fn max_iterations_is_honoured_exactly() {
     for (guess, limit) in [
@@ -135,6 +137,9 @@ fn max_iterations_is_honoured_exactly() {
         (InitialGuess::StraightLine, 7),
         (InitialGuess::ObstacleAware, 7),
         (InitialGuess::ObstacleAware, 23),
+        (InitialGuess::TwoPhase, 1),
+        (InitialGuess::TwoPhase, 7),
+        (InitialGuess::TwoPhase, 30),
     ] {
         let mut sc = shipped("harbor_polygons");
         sc.solver.time_limit = 600.0;
@@ -148,45 +153,139 @@ fn max_iterations_is_honoured_exactly() {
             r.message
         );
         assert_eq!(r.iterations, limit, "{guess:?}");
-        // feasibility-restoration steps are recorded too, marked as such
-        let scp_steps = r
-            .history
-            .iter()
-            .filter(|h| !h.subproblem_status.contains("restoration"))
-            .count();
-        assert_eq!(scp_steps, limit, "{guess:?}");
-        let restoration = r.history.len() - scp_steps;
-        if restoration > 0 {
-            eprintln!("{guess:?}, max_iterations {limit}: {restoration} restoration steps beyond the limit");
-        }
+        // every subproblem is in the history, restoration and phase 1 included
+        assert_eq!(r.history.len(), limit, "{guess:?}");
         assert!(r.message.contains(&format!("{limit}")), "{}", r.message);
     }
-    // two_phase solves the still-water problem first, with the same limit,
-    // and reports the iterations of the second solve (its history holds both)
+    // auto on a costed problem: its two first starts share the limit (4 + 3),
+    // and the two-phase start is reported as not tried
     let mut sc = shipped("harbor_polygons");
     sc.solver.time_limit = 600.0;
     sc.solver.max_iterations = 7;
-    sc.solver.initial_guess = InitialGuess::TwoPhase;
     let (r, _) = solve_clean(&sc);
+    assert_eq!(r.iterations, 7, "{}", r.message);
+    assert!(r.history.len() == 4 || r.history.len() == 3);
     assert_eq!(r.status, SolveStatus::MaxIterations, "{}", r.message);
-    assert_eq!(r.iterations, 7);
-    eprintln!(
-        "two_phase, max_iterations 7: iterations {}, history {}",
-        r.iterations,
-        r.history.len()
+    assert!(
+        r.message
+            .contains("the two_phase start was not tried: the iteration limit was spent"),
+        "{}",
+        r.message
     );
-    // auto tries up to three starts, each with the limit
-    let mut sc = shipped("harbor_polygons");
+    // auto on a cost-free problem that its first start cannot solve in 5
+    let mut sc = shipped("fig4_whirlpool");
     sc.solver.time_limit = 600.0;
-    sc.solver.max_iterations = 7;
+    sc.solver.max_iterations = 5;
     let (r, _) = solve_clean(&sc);
-    eprintln!(
-        "auto, max_iterations 7: status {:?}, iterations {}, history {}",
-        r.status,
-        r.iterations,
-        r.history.len()
+    assert_eq!(r.iterations, 5, "{}", r.message);
+    assert!(!r.success);
+    assert!(
+        r.message.contains(
+            "the straight_line and two_phase starts were not tried: the iteration limit was spent"
+        ),
+        "{}",
+        r.message
     );
-    assert!(r.iterations <= 3 * 7, "{} iterations", r.iterations);
+}
+
+/// A cancelled token stops the solve within one subproblem, whichever the guess.
+#[test]
+fn cancel_token_stops_a_solve() {
+    use boat_sqp::{solve_cancellable, CancelToken};
+    for guess in [
+        InitialGuess::Auto,
+        InitialGuess::ObstacleAware,
+        InitialGuess::TwoPhase,
+    ] {
+        // already cancelled: nothing is solved
+        let mut sc = shipped("harbor_polygons");
+        sc.solver.initial_guess = guess;
+        let token = CancelToken::new();
+        token.cancel();
+        let r = solve_cancellable(&sc, None, &token).expect("valid scenario");
+        assert_eq!(r.status, SolveStatus::Cancelled, "{guess:?}: {}", r.message);
+        assert_eq!(r.iterations, 0, "{guess:?}");
+        assert!(!r.success);
+        assert_eq!(r.states.len(), sc.horizon.steps + 1);
+        // cancelled from another thread while solving
+        sc.solver.time_limit = 600.0;
+        sc.solver.max_iterations = 100_000;
+        let token = CancelToken::new();
+        let remote = token.clone();
+        let solver = std::thread::spawn(move || {
+            let t0 = Instant::now();
+            let r = solve_cancellable(&sc, None, &remote);
+            (r, t0.elapsed().as_secs_f64())
+        });
+        std::thread::sleep(Duration::from_millis(300));
+        let t_cancel = Instant::now();
+        token.cancel();
+        let (r, _) = solver.join().expect("no panic");
+        let after = t_cancel.elapsed().as_secs_f64();
+        let r = r.expect("valid scenario");
+        let slowest = r
+            .history
+            .iter()
+            .map(|h| h.subproblem_time)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{guess:?}: cancelled after {} iterations, returned {after:.3} s after the flag (slowest subproblem {slowest:.3} s): {}",
+            r.iterations, r.message
+        );
+        // harbor_polygons takes seconds: the cancel came first
+        assert_eq!(r.status, SolveStatus::Cancelled, "{guess:?}: {}", r.message);
+        assert!(r.iterations >= 1, "{guess:?}");
+        assert!(r.message.contains("cancelled"), "{}", r.message);
+        // a correctness bound (the flag is honoured), not a speed claim
+        assert!(after < 5.0, "{guess:?}: {after} s after the flag");
+    }
+}
+
+/// The time limit bounds the construction of the obstacle-aware guess: a
+/// grid search around a thousand static obstacles in the way.
+#[test]
+fn time_limit_covers_the_guess() {
+    let mut sc = short_move();
+    sc.goal[1] = Some(400.0);
+    sc.horizon.steps = 100;
+    sc.horizon.dt = 4.0;
+    // large discs over the route's box (a fine grid, each disc covering
+    // thousands of cells), clear of the start and the goal
+    let mut state: u64 = 99;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    while sc.obstacles.len() < 6000 {
+        let (x, y) = (next() * 600.0 - 300.0, next() * 500.0 - 50.0);
+        let r = 20.0 + 60.0 * next();
+        if x.hypot(y) < r + 10.0 || x.hypot(y - 400.0) < r + 10.0 {
+            continue;
+        }
+        sc.obstacles.push(circle([x, y], r));
+    }
+    sc.validate().expect("valid");
+    let problem = sc.resolve().expect("valid");
+    let t0 = Instant::now();
+    let _ = boat_sqp::guess::obstacle_aware(&problem);
+    let unbounded = t0.elapsed().as_secs_f64();
+    sc.solver.time_limit = 0.01;
+    let (r, wall) = solve_clean(&sc);
+    eprintln!(
+        "obstacle-aware guess alone {unbounded:.3} s; a 0.01 s solve returned in {wall:.3} s: {}",
+        r.message
+    );
+    assert_eq!(r.status, SolveStatus::TimeLimit, "{}", r.message);
+    assert!(!r.success);
+    // the search was cut short: the limit, not the guess, set the wall time
+    // (a correctness bound with a wide margin, not a speed claim)
+    assert!(
+        unbounded > 0.5,
+        "the guess took {unbounded} s: too light a test"
+    );
+    assert!(wall < 0.25 * unbounded, "{wall} s for a 0.01 s limit");
 }
 
 #[test]
