@@ -1,8 +1,10 @@
-"""Plot the N-scaling benchmarks of `cargo bench --bench solve -- "^scaling"`.
+"""Plot the scaling benchmarks of `cargo bench --bench solve -- "^scaling"`.
 
 Reads criterion's estimates under target/criterion/scaling_{iteration,solve}/
-and writes benches/results/scaling.png with a least-squares line through the
-per-iteration times (the cost of one SCP iteration should grow linearly with N).
+(N = 50 .. 600) and scaling_obstacles_{iteration,solve}/ (0, 5, 20, 50
+obstacles near the route) and writes benches/results/scaling.png, with a
+least-squares line through the per-iteration times against N (the cost of
+one SCP iteration should grow linearly with N).
 
     cargo bench --bench solve -- "^scaling"
     .venv/bin/python benches/plot_scaling.py
@@ -32,8 +34,8 @@ def estimates(group: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def main() -> None:
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for ax, group, title in zip(axes, ["scaling_iteration", "scaling_solve"], ["one SCP iteration", "whole solve"]):
+    fig, grid = plt.subplots(2, 2, figsize=(10, 8))
+    for ax, group, title in zip(grid[0], ["scaling_iteration", "scaling_solve"], ["one SCP iteration", "whole solve"]):
         n, t = estimates(group)
         ax.plot(n, t, "o-", label="measured (median)")
         if group == "scaling_iteration" and len(n) >= 2:
@@ -42,6 +44,17 @@ def main() -> None:
         ax.set_xlabel("N (steps over the same 75 s)")
         ax.set_ylabel("time (ms)")
         ax.set_title(f"{title}, reference_default")
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+        for x, y in zip(n, t):
+            ax.annotate(f"{y:.1f}", (x, y), textcoords="offset points", xytext=(4, -10), fontsize=8)
+    for ax, group, title in zip(grid[1], ["scaling_obstacles_iteration", "scaling_obstacles_solve"],
+                                ["one SCP iteration", "whole solve"]):
+        n, t = estimates(group)
+        ax.plot(n, t, "o-", label="measured (median)")
+        ax.set_xlabel("circles near the route (N = 150)")
+        ax.set_ylabel("time (ms)")
+        ax.set_title(f"{title}, reference_default + obstacles")
         ax.grid(True, alpha=0.3)
         ax.legend()
         for x, y in zip(n, t):

@@ -1,5 +1,6 @@
-//! Criterion benchmarks of the planner: one SCP subproblem at N = 150 and the
-//! full solve of every shipped scenario. `cargo bench --bench solve`.
+//! Criterion benchmarks of the planner: one SCP subproblem at N = 150, one
+//! iteration and the whole solve as N grows and as obstacles are added, and
+//! the full solve of every shipped scenario. `cargo bench --bench solve`.
 
 use std::time::Duration;
 
@@ -109,6 +110,92 @@ fn scaling_n(c: &mut Criterion) {
     g.finish();
 }
 
+/// reference_default with `count` small circles (radius 1.5 m) scattered
+/// over the box of its route, each leaving the boat room to pass (9 m from
+/// the start and the goal, 8.5 m between centres): obstacles that the plan must deal with.
+fn with_obstacles(base: &Scenario, count: usize) -> Scenario {
+    let mut sc = base.clone();
+    sc.obstacles.clear();
+    sc.solver.time_limit = 600.0;
+    let mut state: u64 = 2026;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut centers: Vec<(f64, f64)> = Vec::new();
+    let far = |a: (f64, f64), b: (f64, f64), d: f64| (a.0 - b.0).hypot(a.1 - b.1) >= d;
+    // a bounded number of draws: the box holds about 60 such circles
+    for _ in 0..1_000_000 {
+        if centers.len() == count {
+            break;
+        }
+        let c = (next() * 80.0 - 55.0, next() * 80.0 - 55.0);
+        if far(c, (5.0, 5.0), 9.0)
+            && far(c, (-30.0, -30.0), 9.0)
+            && centers.iter().all(|&o| far(c, o, 8.5))
+        {
+            centers.push(c);
+        }
+    }
+    assert_eq!(
+        centers.len(),
+        count,
+        "the box is too small for {count} circles"
+    );
+    for (x, y) in centers {
+        sc.obstacles.push(
+            serde_json::from_str(&format!(
+                r#"{{"shape": "circle", "center": [{x}, {y}], "radius": 1.5}}"#
+            ))
+            .expect("obstacle"),
+        );
+    }
+    sc
+}
+
+/// One iteration and the whole solve as obstacles are added near the route.
+fn scaling_obstacles(c: &mut Criterion) {
+    let Some(base) = scenarios()
+        .into_iter()
+        .find(|s| s.name == "reference_default")
+    else {
+        return;
+    };
+    let scenes: Vec<(usize, Scenario)> = [0usize, 5, 20, 50]
+        .into_iter()
+        .map(|k| (k, with_obstacles(&base, k)))
+        .collect();
+    // what is being timed: say whether each scene solves
+    for (k, sc) in &scenes {
+        if let Ok(r) = solve(sc) {
+            eprintln!(
+                "scaling_obstacles/{k}: {} ({} iterations, success {})",
+                r.status.as_str(),
+                r.iterations,
+                r.success
+            );
+        }
+    }
+    let mut g = c.benchmark_group("scaling_obstacles_iteration");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    for (k, sc) in &scenes {
+        g.bench_function(format!("{k}"), |b| {
+            b.iter(|| first_subproblem(std::hint::black_box(sc)))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("scaling_obstacles_solve");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    for (k, sc) in &scenes {
+        g.bench_function(format!("{k}"), |b| {
+            b.iter(|| solve(std::hint::black_box(sc)))
+        });
+    }
+    g.finish();
+}
+
 fn full_solve(c: &mut Criterion) {
     let mut g = c.benchmark_group("solve");
     g.sample_size(10)
@@ -120,5 +207,12 @@ fn full_solve(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, subproblem, obstacle_scaling, scaling_n, full_solve);
+criterion_group!(
+    benches,
+    subproblem,
+    obstacle_scaling,
+    scaling_n,
+    scaling_obstacles,
+    full_solve
+);
 criterion_main!(benches);
