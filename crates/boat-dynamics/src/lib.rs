@@ -32,12 +32,24 @@ pub const NX: usize = 6;
 /// Number of input components `[F, delta]`.
 pub const NU: usize = 2;
 
+/// A number as an error message shows it: as written for ordinary
+/// magnitudes, in exponent form for tiny and huge ones (`1e-300`, not three
+/// hundred zeros).
+pub fn number(value: f64) -> String {
+    let a = value.abs();
+    if value.is_finite() && (a == 0.0 || (1e-4..1e15).contains(&a)) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
+}
+
 /// Check that a value is finite, naming the field when it is not.
 pub fn check_finite(field: &str, value: f64) -> Result<(), ModelError> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(ModelError::invalid(field, value, "must be finite"))
+        Err(ModelError::invalid(field, number(value), "must be finite"))
     }
 }
 
@@ -46,7 +58,11 @@ pub fn check_positive(field: &str, value: f64) -> Result<(), ModelError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(ModelError::invalid(field, value, "must be finite and > 0"))
+        Err(ModelError::invalid(
+            field,
+            number(value),
+            "must be finite and > 0",
+        ))
     }
 }
 
@@ -55,6 +71,10 @@ pub fn check_nonnegative(field: &str, value: f64) -> Result<(), ModelError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(ModelError::invalid(field, value, "must be finite and >= 0"))
+        Err(ModelError::invalid(
+            field,
+            number(value),
+            "must be finite and >= 0",
+        ))
     }
 }

@@ -265,6 +265,25 @@ fn error_display_carries_value_and_reason() {
     );
 }
 
+/// Tiny and huge values are shown in exponent form, ordinary ones as written.
+#[test]
+fn error_values_are_readable_numbers() {
+    assert_eq!(boat_dynamics::number(-1.0), "-1");
+    assert_eq!(boat_dynamics::number(0.0), "0");
+    assert_eq!(boat_dynamics::number(0.05), "0.05");
+    assert_eq!(boat_dynamics::number(15000.0), "15000");
+    assert_eq!(boat_dynamics::number(-1e-300), "-1e-300");
+    assert_eq!(boat_dynamics::number(2.5e300), "2.5e300");
+    assert_eq!(boat_dynamics::number(f64::NAN), "NaN");
+    assert_eq!(boat_dynamics::number(f64::NEG_INFINITY), "-inf");
+    let p = BoatParams {
+        mass: -1e-300,
+        ..BoatParams::default()
+    };
+    let msg = p.validate().unwrap_err().to_string();
+    assert_eq!(msg, "invalid mass = -1e-300: must be finite and > 0");
+}
+
 // ---------------------------------------------------------------------------
 // serde
 

@@ -88,7 +88,7 @@ pub(crate) fn json_text(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<String> 
                 };
                 return Err(model_error(
                     py,
-                    &ModelError::invalid(&field, value, "must be finite"),
+                    &ModelError::invalid(&field, boat_dynamics::number(value), "must be finite"),
                 ));
             }
             let name = if what.is_empty() { "scenario" } else { what };

@@ -7,7 +7,7 @@
 use std::f64::consts::PI;
 
 use boat_dynamics::{
-    check_finite, check_nonnegative, check_positive, BoatParams, CurrentField, State,
+    check_finite, check_nonnegative, check_positive, number, BoatParams, CurrentField, State,
 };
 use serde::{Deserialize, Serialize};
 
@@ -262,7 +262,7 @@ fn check_coordinate(field: &str, v: f64) -> Result<(), PlanError> {
     if v.abs() > MAX_COORDINATE {
         return Err(PlanError::invalid(
             field,
-            v,
+            number(v),
             &format!("must be within +-{MAX_COORDINATE} m"),
         ));
     }
@@ -440,7 +440,7 @@ impl Obstacle {
                 if i > 0 && p[0] < path[i - 1][0] {
                     return Err(PlanError::invalid(
                         &format!("{}[{i}][0]", f("path")),
-                        p[0],
+                        number(p[0]),
                         "path times must not decrease",
                     ));
                 }
@@ -586,7 +586,7 @@ impl Scenario {
             // the obstacles' motion and the final-time checks need a finite horizon
             return Err(PlanError::invalid(
                 "horizon.dt",
-                h.dt,
+                number(h.dt),
                 &format!("steps * dt must be finite (steps = {})", h.steps),
             ));
         }
@@ -602,7 +602,7 @@ impl Scenario {
         if self.limits.thrust_angle > PI {
             return Err(PlanError::invalid(
                 "limits.thrust_angle",
-                self.limits.thrust_angle,
+                number(self.limits.thrust_angle),
                 "must be <= pi",
             ));
         }
@@ -613,7 +613,7 @@ impl Scenario {
         if self.costs.time > 0.0 {
             return Err(PlanError::invalid(
                 "costs.time",
-                self.costs.time,
+                number(self.costs.time),
                 "a time cost needs horizon.free_time, which is not supported yet",
             ));
         }
