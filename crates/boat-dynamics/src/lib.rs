@@ -66,6 +66,27 @@ pub fn check_positive(field: &str, value: f64) -> Result<(), ModelError> {
     }
 }
 
+/// Check that a value is finite and within `lo ..= hi`, naming the field,
+/// the value and the range when it is not; `unit` follows the bounds in the
+/// message.
+pub fn check_range(
+    field: &str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> Result<(), ModelError> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(ModelError::invalid(
+            field,
+            number(value),
+            &format!("must be within [{}, {}]{unit}", number(lo), number(hi)),
+        ))
+    }
+}
+
 /// Check that a value is finite and not negative, naming the field when it is not.
 pub fn check_nonnegative(field: &str, value: f64) -> Result<(), ModelError> {
     if value.is_finite() && value >= 0.0 {

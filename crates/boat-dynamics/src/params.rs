@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{check_positive, ModelError};
+use crate::{check_positive, check_range, ModelError};
 
 /// Physical parameters of the boat. Every field missing from a scenario file
 /// takes its Table I default.
@@ -47,20 +47,24 @@ impl Default for BoatParams {
 }
 
 impl BoatParams {
-    /// Reject non-finite, zero or negative values, naming the field and the value.
+    /// Reject non-finite, zero or negative values, and values outside a
+    /// physical range wide enough for any boat (a 1 g toy to a 10 Mt
+    /// tanker, hulls of 1 mm to 10 km), naming the field and the value:
+    /// beyond it the model's numbers overflow or vanish in floating point.
     pub fn validate(&self) -> Result<(), ModelError> {
-        for (name, value) in [
-            ("mass", self.mass),
-            ("half_length", self.half_length),
-            ("width", self.width),
-            ("draft", self.draft),
-            ("drag_arm", self.drag_arm),
-            ("c_front", self.c_front),
-            ("c_side", self.c_side),
-            ("water_density", self.water_density),
-            ("abs_smoothing", self.abs_smoothing),
+        for (name, value, lo, hi, unit) in [
+            ("mass", self.mass, 1e-3, 1e10, " kg"),
+            ("half_length", self.half_length, 1e-3, 1e4, " m"),
+            ("width", self.width, 1e-3, 1e4, " m"),
+            ("draft", self.draft, 1e-3, 1e4, " m"),
+            ("drag_arm", self.drag_arm, 1e-3, 1e4, " m"),
+            ("c_front", self.c_front, 1e-6, 1e3, ""),
+            ("c_side", self.c_side, 1e-6, 1e3, ""),
+            ("water_density", self.water_density, 1e-3, 1e5, " kg/m^3"),
+            ("abs_smoothing", self.abs_smoothing, 1e-12, 1e6, " (m/s)^2"),
         ] {
             check_positive(name, value)?;
+            check_range(name, value, lo, hi, unit)?;
         }
         Ok(())
     }

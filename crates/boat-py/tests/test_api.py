@@ -169,6 +169,8 @@ def test_exception_hierarchy() -> None:
         (lambda d: d["horizon"].update(dt="fast"), "horizon.dt", ["horizon.dt", "fast"]),
         (lambda d: d["horizon"].update(dt=-0.5), "horizon.dt", ["horizon.dt", "-0.5"]),
         (lambda d: d["horizon"].update(steps=0), "horizon.steps", ["horizon.steps", "0"]),
+        (lambda d: d.update(boat={"draft": 1e300}), "boat.draft", ["boat.draft", "1e300", "must be within"]),
+        (lambda d: d["horizon"].update(dt=1e-300), "horizon.dt", ["horizon.dt", "1e-300", "86400"]),
         (lambda d: d["goal_tolerance"].__setitem__(3, -0.1), "goal_tolerance[3]", ["goal_tolerance[3]", "-0.1"]),
         (lambda d: d.update(current={"kind": "tornado"}), None, ["tornado"]),
         (lambda d: d.update(goal=[8.0, 10.0, 0, 0, 0, 0]), "goal", ["goal", "obstacles[0]"]),

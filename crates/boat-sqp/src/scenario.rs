@@ -7,7 +7,8 @@
 use std::f64::consts::PI;
 
 use boat_dynamics::{
-    check_finite, check_nonnegative, check_positive, number, BoatParams, CurrentField, State,
+    check_finite, check_nonnegative, check_positive, check_range, number, BoatParams, CurrentField,
+    State,
 };
 use serde::{Deserialize, Serialize};
 
@@ -255,6 +256,11 @@ fn interpolate_path(path: &[[f64; 3]], t: f64) -> (f64, f64) {
 /// centimetres that clearances are measured in (parry's distances between
 /// shapes 1e300 apart come out as nonsense), and no harbour is that large.
 pub const MAX_COORDINATE: f64 = 1e7;
+
+/// Longest time step in seconds (a day).
+pub const MAX_DT: f64 = 86_400.0;
+/// Longest horizon `steps * dt` in seconds (a year).
+pub const MAX_HORIZON: f64 = 3.2e7;
 
 /// A finite number of at most [`MAX_COORDINATE`] in magnitude.
 fn check_coordinate(field: &str, v: f64) -> Result<(), PlanError> {
@@ -582,12 +588,20 @@ impl Scenario {
             ));
         }
         check_positive("horizon.dt", h.dt)?;
-        if !(h.steps as f64 * h.dt).is_finite() {
-            // the obstacles' motion and the final-time checks need a finite horizon
+        // a step of a day at most, over a horizon of at most a year: beyond
+        // that the transcription's numbers (and the obstacles' motion) lose
+        // all meaning in floating point
+        check_range("horizon.dt", h.dt, 1e-6, MAX_DT, " s")?;
+        if h.steps as f64 * h.dt > MAX_HORIZON {
             return Err(PlanError::invalid(
                 "horizon.dt",
                 number(h.dt),
-                &format!("steps * dt must be finite (steps = {})", h.steps),
+                &format!(
+                    "steps * dt = {} s exceeds {} s (steps = {})",
+                    number(h.steps as f64 * h.dt),
+                    number(MAX_HORIZON),
+                    h.steps
+                ),
             ));
         }
         if h.free_time.is_some() {

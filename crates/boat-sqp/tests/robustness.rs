@@ -12,7 +12,7 @@ mod robustness_support;
 
 use std::time::Duration;
 
-use boat_dynamics::{CurrentField, GridField, Interpolation, ModelError};
+use boat_dynamics::{number, CurrentField, GridField, Interpolation, ModelError};
 use boat_sqp::scenario::{Hull, HullShape, Obstacle, ObstacleShape};
 use boat_sqp::{PlanError, Scenario, SolveResult};
 use proptest::prelude::*;
@@ -423,15 +423,58 @@ fn bad_dt_is_rejected() {
         sc.horizon.dt = v;
         assert_rejected(&sc, "horizon.dt", text);
     }
-    // finite, but not over the whole horizon
+    // finite, but beyond a day per step, or a year over the horizon
+    for (v, text) in [
+        (f64::MAX / 2.0, "8.988465674311579e307"),
+        (1e300, "1e300"),
+        (86_401.0, "86401"),
+        (1e-7, "1e-7"),
+    ] {
+        let mut sc = base();
+        sc.horizon.dt = v;
+        assert_rejected(&sc, "horizon.dt", text);
+    }
     let mut sc = base();
-    sc.horizon.dt = f64::MAX / 2.0;
-    assert_rejected(&sc, "horizon.dt", &(f64::MAX / 2.0).to_string());
+    sc.horizon.steps = 1000;
+    sc.horizon.dt = 40_000.0;
+    assert_rejected(&sc, "horizon.dt", "40000");
     assert_parse_error(
         &with_raw("/horizon/dt", r#""fast""#),
         &["horizon.dt", "fast"],
     );
     assert_parse_error(&with_raw("/horizon/dt", "null"), &["horizon.dt", "null"]);
+}
+
+/// Boat parameters beyond any boat's (where the model's numbers overflow or
+/// vanish) are errors naming the field, the value and the range; the ends
+/// of the range are allowed.
+#[test]
+fn boat_parameters_out_of_physical_range_are_rejected() {
+    for (name, lo, hi) in [
+        ("boat.mass", 1e-3, 1e10),
+        ("boat.half_length", 1e-3, 1e4),
+        ("boat.width", 1e-3, 1e4),
+        ("boat.draft", 1e-3, 1e4),
+        ("boat.drag_arm", 1e-3, 1e4),
+        ("boat.c_front", 1e-6, 1e3),
+        ("boat.c_side", 1e-6, 1e3),
+        ("boat.water_density", 1e-3, 1e5),
+        ("boat.abs_smoothing", 1e-12, 1e6),
+    ] {
+        for v in [lo, hi] {
+            let mut sc = base();
+            setter(name)(&mut sc, v);
+            sc.validate()
+                .unwrap_or_else(|e| panic!("{name} = {v} must be allowed: {e}"));
+        }
+        for (v, text) in [(1e300, "1e300".to_string()), (lo / 10.0, number(lo / 10.0))] {
+            let mut sc = base();
+            setter(name)(&mut sc, v);
+            assert_rejected(&sc, name, &text);
+            let msg = sc.validate().unwrap_err().to_string();
+            assert!(msg.contains("must be within ["), "{msg}");
+        }
+    }
 }
 
 #[test]
