@@ -77,6 +77,12 @@ fn infeasible_at_goal(name: &str) {
     let r = solve(&sc).expect("solve runs");
     assert!(!r.success, "{name} claimed success");
     assert_eq!(r.status, SolveStatus::Infeasible, "{name}: {}", r.message);
+    // the claim is as strong as the evidence: every start of `auto` was tried
+    assert!(
+        r.message.contains("each of 3 starts ended infeasible"),
+        "{name}: {}",
+        r.message
+    );
     assert!(
         r.diagnosis
             .iter()

@@ -435,12 +435,20 @@ fn solve_auto(
         ));
     }
     let starts = tried.len();
+    let all_infeasible = tried.iter().all(|r| r.status == SolveStatus::Infeasible);
     let mut r = tried.swap_remove(best);
     if starts > 1 {
-        r.message = format!(
-            "{} (this start; {used} iterations over {starts} starts)",
-            r.message
-        );
+        r.message = if all_infeasible {
+            format!(
+                "{} (each of {starts} starts ended infeasible; {used} iterations in all)",
+                r.message
+            )
+        } else {
+            format!(
+                "{} (this start; {used} iterations over {starts} starts)",
+                r.message
+            )
+        };
     }
     r.iterations = used;
     if !skipped.is_empty() && !r.success {
@@ -1443,7 +1451,12 @@ fn run(
                     && (stagnant(&viol_seen, 5, 1e-2) || since_best >= 10 || phase_iters >= 60)
                 {
                     status = SolveStatus::Infeasible;
-                    message = "infeasible".into();
+                    // SCP certifies only locally: no step from here lowers
+                    // the violation; `auto` tries other starts before it says so
+                    message = format!(
+                        "infeasible after {it} iterations (a local minimum of the \
+                         constraint violation)"
+                    );
                     break;
                 }
             }
