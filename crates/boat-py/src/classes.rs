@@ -230,7 +230,8 @@ impl PyPlan {
     }
 
     /// Why the solve ended: ``converged``, ``infeasible``, ``max_iterations``,
-    /// ``time_limit`` or ``numerical_error``.
+    /// ``time_limit``, ``numerical_error`` or ``cancelled`` (an interrupted
+    /// solve; Python raises KeyboardInterrupt instead of returning it).
     #[getter]
     fn status(&self) -> &'static str {
         self.inner.status.as_str()
