@@ -707,6 +707,10 @@ fn solve_qp(
         .as_ref()
         .is_some_and(|c| c.p_pat.matches(nvar, nvar, &qp.p) && c.a_pat.matches(m, nvar, &qp.a));
     let t0 = Instant::now();
+    // Far from the origin the scaled positions reach 1e5 and the solution
+    // needs every digit (shifted by 1e6 m, the defects stall at 1e-4 m
+    // without refinement).
+    let refine = qp.b.iter().fold(0.0f64, |m, v| m.max(v.abs())) > 1e4;
     if reuse {
         let c = cache.as_mut().ok_or("cache vanished")?;
         let pv = c.p_pat.values(&qp.p);
@@ -716,6 +720,7 @@ fn solve_qp(
             .map_err(|e| format!("clarabel update: {e:?}"))?;
         let mut s = c.solver.settings().clone();
         s.time_limit = time_left.max(1e-3);
+        s.iterative_refinement_enable = refine;
         c.solver
             .update_settings(s)
             .map_err(|e| format!("clarabel settings: {e:?}"))?;
@@ -734,6 +739,12 @@ fn solve_qp(
             .input_sparse_dropzeros(false)
             .time_limit(time_left.max(1e-3))
             .max_iter(200)
+            // Iterative refinement of every KKT solve (one extra triangular
+            // solve and one KKT product per solve) cost a third of the solve
+            // time; the interior-point iterations correct an inexact Newton
+            // step themselves, so it stays off unless a solve fails (below)
+            // or the data are large (above).
+            .iterative_refinement_enable(refine)
             .build()
             .map_err(|e| format!("clarabel settings: {e:?}"))?;
         let solver = DefaultSolver::new(&pm, &qp.q, &am, &qp.b, &cones, settings)
@@ -746,6 +757,23 @@ fn solve_qp(
     }
     let c = cache.as_mut().ok_or("cache vanished")?;
     c.solver.solve();
+    // without refinement a badly conditioned KKT system (coordinates far
+    // from the origin, say) can stall the interior-point method short of
+    // full accuracy: solve once more with it
+    if !c.solver.settings().iterative_refinement_enable
+        && !matches!(
+            c.solver.solution.status,
+            SolverStatus::Solved | SolverStatus::MaxTime | SolverStatus::CallbackTerminated
+        )
+    {
+        let mut s = c.solver.settings().clone();
+        s.iterative_refinement_enable = true;
+        s.time_limit = (time_left - t0.elapsed().as_secs_f64()).max(1e-3);
+        c.solver
+            .update_settings(s)
+            .map_err(|e| format!("clarabel settings: {e:?}"))?;
+        c.solver.solve();
+    }
     let sol = &c.solver.solution;
     Ok((
         sol.status,

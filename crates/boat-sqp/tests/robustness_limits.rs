@@ -65,7 +65,8 @@ fn short_move() -> Scenario {
 
 #[test]
 fn time_limit_is_honoured() {
-    // harbor_polygons needs ~140 iterations (~7 s); give it 0.5 s
+    // harbor_polygons needs ~140 iterations (~3 s); give it 0.25 s (from the
+    // straight line it gives up as infeasible after 27 iterations, ~0.4 s)
     for guess in [
         InitialGuess::Auto,
         InitialGuess::StraightLine,
@@ -73,7 +74,7 @@ fn time_limit_is_honoured() {
         InitialGuess::TwoPhase,
     ] {
         let mut sc = shipped("harbor_polygons");
-        sc.solver.time_limit = 0.5;
+        sc.solver.time_limit = 0.25;
         sc.solver.max_iterations = 100_000;
         sc.solver.initial_guess = guess;
         let t0 = Instant::now();
@@ -85,17 +86,17 @@ fn time_limit_is_honoured() {
             .map(|h| h.subproblem_time)
             .fold(0.0, f64::max);
         eprintln!(
-            "time_limit 0.5 s, {guess:?}: status {:?}, wall {wall:.3} s (overrun {:.3} s), \
+            "time_limit 0.25 s, {guess:?}: status {:?}, wall {wall:.3} s (overrun {:.3} s), \
              solve_time {:.3} s, {} iterations, slowest subproblem {slowest:.3} s",
             r.status,
-            wall - 0.5,
+            wall - 0.25,
             r.solve_time,
             r.iterations
         );
         assert_eq!(r.status, SolveStatus::TimeLimit, "{guess:?}: {}", r.message);
-        assert!(wall < 0.5 + 2.0, "{guess:?}: {wall} s for a 0.5 s limit");
+        assert!(wall < 0.25 + 2.0, "{guess:?}: {wall} s for a 0.25 s limit");
         assert!(r.solve_time <= wall + 1e-3);
-        assert!(r.iterations >= 1, "{guess:?}: no iteration in 0.5 s");
+        assert!(r.iterations >= 1, "{guess:?}: no iteration in 0.25 s");
     }
 }
 
