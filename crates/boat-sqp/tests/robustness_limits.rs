@@ -532,17 +532,27 @@ fn extreme_coordinates_are_rejected_and_the_guess_does_not_hang() {
         .recv_timeout(Duration::from_secs(30))
         .expect("obstacle_aware returns within 30 s");
     assert_eq!(knots, sc.horizon.steps + 1);
-    // a moving rock that the horizon carries beyond 1e300 m: a clean end
+    // a horizon that would carry a moving rock beyond 1e300 m is rejected ...
     let mut sc = short_move();
     let mut rock = circle([0.0, 15.0], 1.0);
     rock.velocity = Some([1e7, 0.0]);
     sc.obstacles = vec![rock];
     sc.horizon.steps = 15;
     sc.horizon.dt = 1e295;
+    match sc.validate() {
+        Err(PlanError::Scenario(e)) => assert_eq!(e.field(), "horizon.dt", "{e}"),
+        other => panic!("dt = 1e295 must be rejected: {other:?}"),
+    }
+    // ... and the longest allowed one carries it 1.3e13 m away: a clean end
+    // (solve_clean checks a success independently)
+    sc.horizon.dt = 86_400.0;
     sc.solver.max_iterations = 3;
     sc.solver.time_limit = 2.0;
     let (r, secs) = solve_clean(&sc);
-    assert!(!r.success, "{}", r.message);
+    eprintln!(
+        "dt = 86400 s, rock at 1e7 m/s: {:?}: {}",
+        r.status, r.message
+    );
     assert!(secs < 2.0 + 10.0, "{secs} s");
 }
 
