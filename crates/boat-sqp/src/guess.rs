@@ -330,7 +330,7 @@ pub fn shortest_path_until(p: &Problem, stop: &dyn Fn() -> bool) -> Option<Vec<(
             break;
         }
         popped += 1;
-        if popped.is_multiple_of(4096) && stop() {
+        if popped & 0xfff == 0 && stop() {
             return None;
         }
         let (i, j) = ((idx % nx) as isize, (idx / nx) as isize);

@@ -199,7 +199,7 @@ pub fn solve_with_guess(
 /// subproblem, once `cancel` is set from another thread.
 ///
 /// `solver.time_limit` bounds the whole call, guess construction included,
-/// and `solver.max_iterations` bounds the number of convex subproblems over
+/// and `solver.max_iterations` bounds the number of SCP iterations over
 /// the whole call: every start of the `auto` guess, the still-water phase of
 /// `two_phase` and the feasibility-restoration steps all count.
 pub fn solve_cancellable(
@@ -359,14 +359,15 @@ fn solve_auto(
     budget: Budget,
 ) -> Result<SolveResult, PlanError> {
     let from = |kind: InitialGuess, b: Budget| {
-        if b.stop(0).is_some() {
+        // two-phase needs one iteration per phase
+        if b.stop(0).is_some() || (kind == InitialGuess::TwoPhase && b.iterations < 2) {
             return Ok(None);
         }
         let mut sc = scenario.clone();
         sc.solver.initial_guess = kind;
         solve_within(&sc, None, started, b).map(Some)
     };
-    let mut tried: Vec<SolveResult> = Vec::new();
+    let mut tried: Vec<(InitialGuess, SolveResult)> = Vec::new();
     let mut skipped: Vec<&str> = Vec::new();
     let mut used = 0;
     let plan: &[&[InitialGuess]] = if scenario.costs.any() {
@@ -401,12 +402,12 @@ fn solve_auto(
             match r? {
                 Some(r) => {
                     used += r.iterations;
-                    tried.push(r);
+                    tried.push((kind, r));
                 }
                 None => skipped.push(guess_name(kind)),
             }
         }
-        if tried.iter().any(|r| r.success) {
+        if tried.iter().any(|(_, r)| r.success) {
             skipped.clear();
             break;
         }
@@ -415,8 +416,8 @@ fn solve_auto(
     let best = tried
         .iter()
         .enumerate()
-        .filter(|(_, r)| r.success)
-        .min_by(|(_, a), (_, b)| a.cost.total_cmp(&b.cost))
+        .filter(|(_, (_, r))| r.success)
+        .min_by(|(_, (_, a)), (_, (_, b))| a.cost.total_cmp(&b.cost))
         .map(|(i, _)| i)
         .unwrap_or(0);
     if tried.is_empty() {
@@ -424,7 +425,7 @@ fn solve_auto(
         // straight line as the (unverified) trajectory
         let problem = scenario.resolve()?;
         let init = guess::straight_line(&problem);
-        tried.push(run(
+        let r = run(
             &problem,
             &scenario.solver,
             init,
@@ -432,11 +433,26 @@ fn solve_auto(
             budget.with_iterations(0),
             Vec::new(),
             0,
-        ));
+        );
+        tried.push((InitialGuess::StraightLine, r));
     }
     let starts = tried.len();
-    let all_infeasible = tried.iter().all(|r| r.status == SolveStatus::Infeasible);
-    let mut r = tried.swap_remove(best);
+    let all_infeasible = tried
+        .iter()
+        .all(|(_, r)| r.status == SolveStatus::Infeasible);
+    let limited = |st: SolveStatus| {
+        matches!(
+            st,
+            SolveStatus::MaxIterations | SolveStatus::TimeLimit | SolveStatus::Cancelled
+        )
+    };
+    let cut: Vec<(&'static str, SolveStatus)> = tried
+        .iter()
+        .filter(|(_, r)| limited(r.status))
+        .map(|(k, r)| (guess_name(*k), r.status))
+        .collect();
+    let (_, mut r) = tried.swap_remove(best);
+    r.iterations = used;
     if starts > 1 {
         r.message = if all_infeasible {
             format!(
@@ -450,21 +466,51 @@ fn solve_auto(
             )
         };
     }
-    r.iterations = used;
-    if !skipped.is_empty() && !r.success {
-        let why = match budget.stop(used) {
-            Some(Stop::Cancelled) => "the solve was cancelled",
-            Some(Stop::TimeLimit) => "the time limit was spent",
-            _ => "the iteration limit was spent",
+    if r.success {
+        return Ok(r);
+    }
+    // Without a solution, a start that a limit cut short or left untried
+    // means that the search did not finish: the result says which limit,
+    // not the verdict of an earlier start.
+    let why = |st: SolveStatus| match st {
+        SolveStatus::Cancelled => "the solve was cancelled",
+        SolveStatus::TimeLimit => "the time limit was spent",
+        _ => "the iteration limit was spent",
+    };
+    if !skipped.is_empty() {
+        let status = match budget.stop(used) {
+            Some(Stop::Cancelled) => SolveStatus::Cancelled,
+            Some(Stop::TimeLimit) => SolveStatus::TimeLimit,
+            _ => SolveStatus::MaxIterations,
         };
+        r.status = status;
         r.message = format!(
-            "{}; the {} start{} not tried: {why}",
+            "{}; the {} not tried: {}",
             r.message,
-            skipped.join(" and "),
-            if skipped.len() == 1 { " was" } else { "s were" }
+            name_list(&skipped, "start was", "starts were"),
+            why(status)
         );
+    } else if let Some(&(name, status)) = cut.last() {
+        if r.status != status {
+            r.message = format!(
+                "{}; the {name} start was cut short: {}",
+                r.message,
+                why(status)
+            );
+        }
+        r.status = status;
     }
     Ok(r)
+}
+
+/// `a`, `a and b`, `a, b and c`, followed by the singular or plural noun.
+fn name_list(names: &[&str], one: &str, many: &str) -> String {
+    let list = match names {
+        [] => String::new(),
+        [a] => (*a).to_string(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    };
+    format!("{list} {}", if names.len() == 1 { one } else { many })
 }
 
 fn merit(ctx: &Ctx, e: &Evaluation, w: &Weights) -> f64 {
@@ -1151,7 +1197,7 @@ fn step(
                 qp.b[NX + k * NX + i] -= d[i] / sx[i];
             }
         }
-        let (s2, z2, _, t2) = solve_qp(&qp, cache, time_left)?;
+        let (s2, z2, _, t2) = solve_qp(&qp, cache, (time_left - qtime).max(1e-3))?;
         qtime += t2;
         if matches!(s2, SolverStatus::Solved | SolverStatus::AlmostSolved) {
             let (c2, _) = candidate(ctx, cur, &qp, &z2, w);
@@ -1201,6 +1247,8 @@ fn settled(costs: &[f64], k: usize, tol: f64) -> bool {
 
 /// Largest violation from which [`restore`] is tried.
 const RESTORE_FROM: f64 = 1e-2;
+/// Most iterations of one feasibility restoration.
+const RESTORE_STEPS: usize = 8;
 
 /// Feasibility restoration: from a nearly feasible costed iterate (the
 /// optimality phase's steps leave defects of 1e-6 .. 1e-3 along the
@@ -1227,7 +1275,7 @@ fn restore(
         us: cur.us.clone(),
         eval: cur.eval.clone(),
     };
-    for _ in 0..8 {
+    for _ in 0..RESTORE_STEPS {
         if budget.stop(*used).is_some() {
             return None;
         }
@@ -1297,7 +1345,18 @@ fn run(
     let mut best_feasible: Option<Iterate> = None;
     let mut rows = clearance_rows(&cur.eval);
     loop {
-        match budget.stop(used) {
+        // a nearly feasible costed iterate keeps a few iterations in hand
+        // for the feasibility restoration after the loop
+        let reserve = if phase == Phase::Optimality
+            && budget.iterations > 4 * RESTORE_STEPS
+            && !feasible(&ctx, &cur.eval)
+            && violation(&ctx, &cur.eval) <= RESTORE_FROM
+        {
+            RESTORE_STEPS
+        } else {
+            0
+        };
+        match budget.stop(used + reserve) {
             Some(Stop::Cancelled) => {
                 status = SolveStatus::Cancelled;
                 message = format!("cancelled after {} iterations", prior + used);
@@ -1314,7 +1373,20 @@ fn run(
             }
             Some(Stop::Iterations) => {
                 status = SolveStatus::MaxIterations;
-                message = format!("iteration limit of {} reached", set.max_iterations);
+                message = if prior + budget.iterations < set.max_iterations {
+                    format!(
+                        "this start's share ({}) of the iteration limit of {} spent",
+                        prior + budget.iterations,
+                        set.max_iterations
+                    )
+                } else {
+                    format!("iteration limit of {} reached", set.max_iterations)
+                };
+                if reserve > 0 {
+                    message = format!(
+                        "{message} (the last {RESTORE_STEPS} kept for a feasibility restoration)"
+                    );
+                }
                 break;
             }
             None => {}
@@ -1455,7 +1527,7 @@ fn run(
                 if feas {
                     if !costed {
                         status = SolveStatus::Converged;
-                        message = format!("converged in {it} iterations");
+                        message = format!("converged in {} iterations", prior + used);
                         break;
                     }
                     // the first costed subproblem gives the multipliers that the
@@ -1482,8 +1554,9 @@ fn run(
                     // SCP certifies only locally: no step from here lowers
                     // the violation; `auto` tries other starts before it says so
                     message = format!(
-                        "infeasible after {it} iterations (a local minimum of the \
-                         constraint violation)"
+                        "infeasible after {} iterations (a local minimum of the \
+                         constraint violation)",
+                        prior + used
                     );
                     break;
                 }
@@ -1507,7 +1580,7 @@ fn run(
                     (accepted && settled(&costs_seen, 3, set.optimality_tolerance)) || stationary;
                 if done && feas {
                     status = SolveStatus::Converged;
-                    message = format!("converged in {it} iterations");
+                    message = format!("converged in {} iterations", prior + used);
                     break;
                 }
                 if done && viol <= RESTORE_FROM {
@@ -1517,8 +1590,10 @@ fn run(
                     {
                         cur = r;
                         status = SolveStatus::Converged;
-                        message =
-                            format!("converged in {it} iterations (with feasibility restoration)");
+                        message = format!(
+                            "converged in {} iterations (with feasibility restoration)",
+                            prior + used
+                        );
                         break;
                     }
                 }
@@ -1529,15 +1604,18 @@ fn run(
                         SolveStatus::NumericalError
                     };
                     message = format!(
-                        "no further progress after {it} iterations (trust region collapsed)"
+                        "no further progress after {} iterations (trust region collapsed)",
+                        prior + used
                     );
                     break;
                 }
             }
         }
     }
-    // stopped by a limit on a nearly feasible costed iterate cheaper than
-    // any feasible one seen: try to restore next to it
+    // stopped on a nearly feasible costed iterate cheaper than any feasible
+    // one seen (by the iteration limit, which kept RESTORE_STEPS in hand, a
+    // collapsed trust region or failed subproblems; not after the time limit
+    // or a cancel): try to restore next to it
     let cheaper = best_feasible
         .as_ref()
         .is_none_or(|b| cur.eval.cost < b.eval.cost);

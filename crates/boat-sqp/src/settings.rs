@@ -38,7 +38,9 @@ pub enum InitialGuess {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
-    /// Largest number of convex subproblems over the whole solve, >= 1:
+    /// Largest number of SCP iterations over the whole solve, >= 1 (an
+    /// iteration solves one convex subproblem, or two with the second-order
+    /// correction):
     /// every start of the `auto` guess (its two costed starts, run side by
     /// side, get half of what is left each), the still-water phase of
     /// `two_phase` (half) and feasibility-restoration steps all count.

@@ -156,7 +156,12 @@ fn max_iterations_is_honoured_exactly() {
         assert_eq!(r.iterations, limit, "{guess:?}");
         // every subproblem is in the history, restoration and phase 1 included
         assert_eq!(r.history.len(), limit, "{guess:?}");
-        assert!(r.message.contains(&format!("{limit}")), "{}", r.message);
+        assert!(
+            r.message
+                .contains(&format!("iteration limit of {limit} reached")),
+            "{}",
+            r.message
+        );
     }
     // auto on a costed problem: its two first starts share the limit (4 + 3),
     // and the two-phase start is reported as not tried
@@ -165,7 +170,8 @@ fn max_iterations_is_honoured_exactly() {
     sc.solver.max_iterations = 7;
     let (r, _) = solve_clean(&sc);
     assert_eq!(r.iterations, 7, "{}", r.message);
-    assert!(r.history.len() == 4 || r.history.len() == 3);
+    // the returned start is the first (obstacle-aware), which had 7 - 7 / 2
+    assert_eq!(r.history.len(), 4, "{}", r.message);
     assert_eq!(r.status, SolveStatus::MaxIterations, "{}", r.message);
     assert!(
         r.message
@@ -187,6 +193,90 @@ fn max_iterations_is_honoured_exactly() {
         "{}",
         r.message
     );
+}
+
+/// Feasibility-restoration steps count against `max_iterations` and are in
+/// the history: harbor_polygons from the obstacle-aware guess converges
+/// with one restoration step.
+#[test]
+fn restoration_steps_count_against_the_limit() {
+    let mut sc = shipped("harbor_polygons");
+    sc.solver.time_limit = 600.0;
+    sc.solver.initial_guess = InitialGuess::ObstacleAware;
+    let (full, _) = solve_clean(&sc);
+    let restored = full
+        .history
+        .iter()
+        .filter(|h| h.subproblem_status.contains("restoration"))
+        .count();
+    assert!(full.success, "{}", full.message);
+    assert!(restored >= 1, "no restoration step: {}", full.message);
+    assert_eq!(full.iterations, full.history.len());
+    // with that many iterations or fewer, never more than the limit, each
+    // in the history; near the limit the loop keeps a few in hand for the
+    // restoration, which then still finds a feasible plan
+    for limit in [full.iterations, full.iterations - 1, full.iterations / 2] {
+        sc.solver.max_iterations = limit;
+        let (r, _) = solve_clean(&sc);
+        eprintln!(
+            "limit {limit}: {:?} success {} in {} iterations: {}",
+            r.status, r.success, r.iterations, r.message
+        );
+        assert!(r.iterations <= limit, "{} > {limit}", r.iterations);
+        assert_eq!(r.iterations, r.history.len());
+        if limit >= full.iterations - 1 {
+            assert!(r.success, "limit {limit}: {}", r.message);
+        }
+    }
+}
+
+/// Without a solution, a limit that cut the search short is the status, not
+/// the verdict of an earlier start: on fig4_whirlpool the obstacle-aware start
+/// ends infeasible, and a limit just above its iterations cuts the next one.
+#[test]
+fn auto_reports_the_limit_that_cut_its_starts_short() {
+    let mut sc = shipped("fig4_whirlpool");
+    sc.solver.time_limit = 600.0;
+    sc.solver.initial_guess = InitialGuess::ObstacleAware;
+    let (first, _) = solve_clean(&sc);
+    assert_eq!(first.status, SolveStatus::Infeasible, "{}", first.message);
+    sc.solver.initial_guess = InitialGuess::Auto;
+    sc.solver.max_iterations = first.iterations + 3;
+    let (r, _) = solve_clean(&sc);
+    assert!(!r.success, "{}", r.message);
+    assert_eq!(r.iterations, first.iterations + 3, "{}", r.message);
+    assert_eq!(r.status, SolveStatus::MaxIterations, "{}", r.message);
+    assert!(
+        r.message
+            .contains("the two_phase start was not tried: the iteration limit was spent"),
+        "{}",
+        r.message
+    );
+    // the first start's diagnosis is kept
+    assert_eq!(r.diagnosis, first.diagnosis);
+}
+
+/// Costed `auto` runs two starts side by side: one thread or two, the same
+/// result, bit for bit (each start has a fixed share of the iterations).
+#[test]
+fn costed_auto_is_the_same_on_one_thread_and_two() {
+    let mut sc = shipped("distance_obstacles");
+    sc.solver.time_limit = 600.0;
+    sc.solver.max_iterations = 60;
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool")
+            .install(|| solve_clean(&sc).0)
+    };
+    let (a, b) = (on(1), on(2));
+    assert_eq!(a.status, b.status);
+    assert_eq!(a.iterations, b.iterations);
+    assert_eq!(a.message, b.message);
+    assert_eq!(a.states, b.states);
+    assert_eq!(a.inputs, b.inputs);
+    assert_eq!(a.cost.to_bits(), b.cost.to_bits());
 }
 
 /// A cancelled token stops the solve within one subproblem, whichever the guess.
