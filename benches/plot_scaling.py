@@ -45,6 +45,7 @@ def main() -> None:
         ax.set_ylabel("time (ms)")
         ax.set_title(f"{title}, reference_default")
         ax.grid(True, alpha=0.3)
+        ax.set_ylim(bottom=0)
         ax.legend()
         for x, y in zip(n, t):
             ax.annotate(f"{y:.1f}", (x, y), textcoords="offset points", xytext=(4, -10), fontsize=8)
@@ -56,6 +57,7 @@ def main() -> None:
         ax.set_ylabel("time (ms)")
         ax.set_title(f"{title}, reference_default + obstacles")
         ax.grid(True, alpha=0.3)
+        ax.set_ylim(bottom=0)
         ax.legend()
         for x, y in zip(n, t):
             ax.annotate(f"{y:.1f}", (x, y), textcoords="offset points", xytext=(4, -10), fontsize=8)
