@@ -215,7 +215,15 @@ pub fn solve_cancellable(
         scenario.solver.max_iterations,
         cancel,
     );
+    let from_one_start = guess.is_some() || scenario.solver.initial_guess != InitialGuess::Auto;
     let mut r = solve_within(scenario, guess, started, budget)?;
+    if from_one_start && r.status == SolveStatus::Infeasible {
+        // the verdict of one start: say so, and what else there is
+        r.message = format!(
+            "{}; only this start was tried (initial_guess \"auto\" tries three)",
+            r.message
+        );
+    }
     r.solve_time = started.elapsed().as_secs_f64();
     Ok(r)
 }

@@ -230,6 +230,27 @@ fn restoration_steps_count_against_the_limit() {
     }
 }
 
+/// An infeasible verdict from one chosen start says that it is one start's:
+/// from the paper's straight line, fig4_uniform's heading turn stalls.
+#[test]
+fn a_single_start_verdict_says_so() {
+    let mut sc = shipped("fig4_uniform");
+    sc.solver.initial_guess = InitialGuess::StraightLine;
+    let (r, _) = solve_clean(&sc);
+    // (if the planner learns to make this turn, pick another stalling case)
+    assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
+    assert!(
+        r.message.contains("only this start was tried"),
+        "{}",
+        r.message
+    );
+    // auto solves it
+    sc.solver.initial_guess = InitialGuess::Auto;
+    let (r, _) = solve_clean(&sc);
+    assert!(r.success, "{}", r.message);
+    assert!(!r.message.contains("only this start"), "{}", r.message);
+}
+
 /// Without a solution, a limit that cut the search short is the status, not
 /// the verdict of an earlier start: on fig4_whirlpool the obstacle-aware start
 /// ends infeasible, and a limit just above its iterations cuts the next one.
