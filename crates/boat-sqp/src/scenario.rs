@@ -262,6 +262,36 @@ pub const MAX_DT: f64 = 86_400.0;
 /// Longest horizon `steps * dt` in seconds (a year).
 pub const MAX_HORIZON: f64 = 3.2e7;
 
+/// Largest speed in a start or goal state, m/s (three times the speed of
+/// sound: beyond any boat, and beyond it the drag overflows).
+pub const MAX_SPEED: f64 = 1e3;
+/// Largest turn rate in a start or goal state, rad/s.
+pub const MAX_TURN_RATE: f64 = 1e2;
+
+/// One component of a start or goal state: positions within
+/// [`MAX_COORDINATE`], a heading within it too (any number of turns),
+/// velocities within [`MAX_SPEED`] and [`MAX_TURN_RATE`].
+fn check_state_component(field: &str, i: usize, v: f64) -> Result<(), PlanError> {
+    match i {
+        0 | 1 => check_coordinate(field, v),
+        2 => Ok(check_range(
+            field,
+            v,
+            -MAX_COORDINATE,
+            MAX_COORDINATE,
+            " rad",
+        )?),
+        3 | 4 => Ok(check_range(field, v, -MAX_SPEED, MAX_SPEED, " m/s")?),
+        _ => Ok(check_range(
+            field,
+            v,
+            -MAX_TURN_RATE,
+            MAX_TURN_RATE,
+            " rad/s",
+        )?),
+    }
+}
+
 /// A finite number of at most [`MAX_COORDINATE`] in magnitude.
 fn check_coordinate(field: &str, v: f64) -> Result<(), PlanError> {
     check_finite(field, v)?;
@@ -561,19 +591,11 @@ impl Scenario {
         self.boat.validate().map_err(|e| e.within("boat"))?;
         self.current.validate()?;
         for (i, v) in self.start.iter().enumerate() {
-            if i < 2 {
-                check_coordinate(&format!("start[{i}]"), *v)?;
-            } else {
-                check_finite(&format!("start[{i}]"), *v)?;
-            }
+            check_state_component(&format!("start[{i}]"), i, *v)?;
         }
         for (i, v) in self.goal.iter().enumerate() {
             if let Some(v) = v {
-                if i < 2 {
-                    check_coordinate(&format!("goal[{i}]"), *v)?;
-                } else {
-                    check_finite(&format!("goal[{i}]"), *v)?;
-                }
+                check_state_component(&format!("goal[{i}]"), i, *v)?;
             }
         }
         for (i, v) in self.goal_tolerance.iter().enumerate() {

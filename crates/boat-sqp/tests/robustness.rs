@@ -477,6 +477,29 @@ fn boat_parameters_out_of_physical_range_are_rejected() {
     }
 }
 
+/// Start and goal velocities beyond any boat's are errors naming the
+/// component; the ends of the range are allowed.
+#[test]
+fn start_and_goal_velocities_out_of_range_are_rejected() {
+    for (i, hi) in [(3usize, 1e3), (4, 1e3), (5, 1e2)] {
+        for which in ["start", "goal"] {
+            let name = format!("{which}[{i}]");
+            let mut sc = base();
+            setter(&name)(&mut sc, hi);
+            setter(&name)(&mut sc, -hi);
+            if which == "start" {
+                sc.validate()
+                    .unwrap_or_else(|e| panic!("{name} = {} must be allowed: {e}", -hi));
+            }
+            for v in [1.7976931348623157e308, -1e6, 2.0 * hi] {
+                let mut sc = base();
+                setter(&name)(&mut sc, v);
+                assert_rejected(&sc, &name, &number(v));
+            }
+        }
+    }
+}
+
 #[test]
 fn goal_inside_an_obstacle_is_rejected() {
     // static obstacle 0 sits at (10, 30)
