@@ -33,34 +33,31 @@ def estimates(group: str) -> tuple[np.ndarray, np.ndarray]:
     return np.array(ns)[order], np.array(ts)[order]
 
 
+def panel(ax, group: str, title: str, xlabel: str, fit: bool) -> None:
+    """One group's medians against its parameter, labelled, optionally with a line fit."""
+    n, t = estimates(group)
+    ax.plot(n, t, "o-", label="measured (median)")
+    if fit and len(n) >= 2:
+        slope, icpt = np.polyfit(n, t, 1)
+        ax.plot(n, slope * n + icpt, "--", label=f"linear fit: {slope:.3f} ms per step")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("time (ms)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.set_ylim(bottom=0)
+    ax.legend()
+    for x, y in zip(n, t):
+        ax.annotate(f"{y:.1f}", (x, y), textcoords="offset points", xytext=(4, -10), fontsize=8)
+
+
 def main() -> None:
     fig, grid = plt.subplots(2, 2, figsize=(10, 8))
-    for ax, group, title in zip(grid[0], ["scaling_iteration", "scaling_solve"], ["one SCP iteration", "whole solve"]):
-        n, t = estimates(group)
-        ax.plot(n, t, "o-", label="measured (median)")
-        if group == "scaling_iteration" and len(n) >= 2:
-            slope, icpt = np.polyfit(n, t, 1)
-            ax.plot(n, slope * n + icpt, "--", label=f"linear fit: {slope:.3f} ms per step")
-        ax.set_xlabel("N (steps over the same 75 s)")
-        ax.set_ylabel("time (ms)")
-        ax.set_title(f"{title}, reference_default")
-        ax.grid(True, alpha=0.3)
-        ax.set_ylim(bottom=0)
-        ax.legend()
-        for x, y in zip(n, t):
-            ax.annotate(f"{y:.1f}", (x, y), textcoords="offset points", xytext=(4, -10), fontsize=8)
-    for ax, group, title in zip(grid[1], ["scaling_obstacles_iteration", "scaling_obstacles_solve"],
-                                ["one SCP iteration", "whole solve"]):
-        n, t = estimates(group)
-        ax.plot(n, t, "o-", label="measured (median)")
-        ax.set_xlabel("circles near the route (N = 150)")
-        ax.set_ylabel("time (ms)")
-        ax.set_title(f"{title}, reference_default + obstacles")
-        ax.grid(True, alpha=0.3)
-        ax.set_ylim(bottom=0)
-        ax.legend()
-        for x, y in zip(n, t):
-            ax.annotate(f"{y:.1f}", (x, y), textcoords="offset points", xytext=(4, -10), fontsize=8)
+    steps, circles = "N (steps over the same 75 s)", "circles near the route (N = 150)"
+    panel(grid[0][0], "scaling_iteration", "one SCP iteration, reference_default", steps, fit=True)
+    panel(grid[0][1], "scaling_solve", "whole solve, reference_default", steps, fit=False)
+    panel(grid[1][0], "scaling_obstacles_iteration", "one SCP iteration, reference_default + obstacles",
+          circles, fit=False)
+    panel(grid[1][1], "scaling_obstacles_solve", "whole solve, reference_default + obstacles", circles, fit=False)
     fig.tight_layout()
     out = ROOT / "benches" / "results" / "scaling.png"
     fig.savefig(out, dpi=110)

@@ -20,6 +20,18 @@ fn scenarios() -> Vec<Scenario> {
         .collect()
 }
 
+/// A reproducible stream of uniform numbers in [0, 1) (a 64-bit LCG): the
+/// benchmark scenes are the same on every machine.
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 fn subproblem(c: &mut Criterion) {
     let mut g = c.benchmark_group("subproblem_n150");
     g.measurement_time(Duration::from_secs(3));
@@ -45,13 +57,7 @@ fn obstacle_scaling(c: &mut Criterion) {
     g.measurement_time(Duration::from_secs(3));
     for count in [0usize, 10, 100, 1000] {
         let mut sc = base.clone();
-        let mut state: u64 = 12345;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(12345);
         sc.obstacles.clear();
         while sc.obstacles.len() < count {
             let (x, y) = (next() * 2000.0 - 1000.0, next() * 2000.0 - 1000.0);
@@ -117,13 +123,7 @@ fn with_obstacles(base: &Scenario, count: usize) -> Scenario {
     let mut sc = base.clone();
     sc.obstacles.clear();
     sc.solver.time_limit = 600.0;
-    let mut state: u64 = 2026;
-    let mut next = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = uniform(2026);
     let mut centers: Vec<(f64, f64)> = Vec::new();
     let far = |a: (f64, f64), b: (f64, f64), d: f64| (a.0 - b.0).hypot(a.1 - b.1) >= d;
     // a bounded number of draws: the box holds about 60 such circles
