@@ -3,8 +3,10 @@ direct numpy transcription of MODEL.md to check the compiled model against."""
 
 from __future__ import annotations
 
+import threading
+import time
 from pathlib import Path
-from typing import Any, Dict, Optional
+from typing import Any, Callable, Dict, Optional
 
 import numpy as np
 import pytest
@@ -77,6 +79,29 @@ def f_np(state: Any, control: Any, boat: Optional[Dict[str, float]] = None,
         (F * np.cos(th + delta) + F_dy) / m,
         (-F * l * np.sin(delta) + d * (F_dx * c - F_dy * s) + tau_w) / inertia,
     ])
+
+
+def largest_pause_while(work: Callable[[], object]) -> tuple[float, float]:
+    """Run ``work`` in a thread; return its duration and the longest the main
+    thread was kept from running meanwhile."""
+    done = threading.Event()
+
+    def run() -> None:
+        work()
+        done.set()
+
+    thread = threading.Thread(target=run)
+    start = time.perf_counter()
+    thread.start()
+    last, pause = time.perf_counter(), 0.0
+    while not done.is_set():
+        now = time.perf_counter()
+        pause = max(pause, now - last)
+        last = now
+        time.sleep(0.001)
+    thread.join()
+    pause = max(pause, time.perf_counter() - last)
+    return time.perf_counter() - start, pause
 
 
 @pytest.fixture(scope="session")

@@ -7,15 +7,13 @@ import copy
 import json
 import math
 import pickle
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import boatsqp
-from conftest import SCENARIO_FILES
+from conftest import SCENARIO_FILES, largest_pause_while
 
 RESULT_KEYS = {"name", "status", "success", "message", "dt", "states", "inputs", "iterations",
                "solve_time", "cost", "max_defect", "min_clearance", "diagnosis"}
@@ -288,39 +286,16 @@ def test_rust_panic_becomes_solver_error() -> None:
 # ---------------------------------------------------------------- the GIL
 
 
-def _largest_pause_while(work) -> tuple[float, float]:
-    """Run ``work`` in a thread; return its duration and the longest the main
-    thread was kept from running meanwhile."""
-    done = threading.Event()
-
-    def run() -> None:
-        work()
-        done.set()
-
-    thread = threading.Thread(target=run)
-    start = time.perf_counter()
-    thread.start()
-    last, pause = time.perf_counter(), 0.0
-    while not done.is_set():
-        now = time.perf_counter()
-        pause = max(pause, now - last)
-        last = now
-        time.sleep(0.001)
-    thread.join()
-    pause = max(pause, time.perf_counter() - last)  # the wait that ended the loop counts too
-    return time.perf_counter() - start, pause
-
-
 def test_gil_is_released_while_solving_and_simulating() -> None:
     # a big subproblem (6x the knots) for a few iterations: a solve long enough to tell
     d = boatsqp.Scenario.from_file(SCENARIO_FILES[0]).to_dict()
     d["horizon"] = {"steps": 6 * d["horizon"]["steps"], "dt": d["horizon"]["dt"] / 6}
-    duration, pause = _largest_pause_while(
+    duration, pause = largest_pause_while(
         lambda: boatsqp.solve(d, max_iterations=4, initial_guess="straight_line"))
     assert duration > 0.1, "too short to tell"
     assert pause < 0.5 * duration, (duration, pause)
     inputs = np.zeros((20000, 2))
-    duration, pause = _largest_pause_while(
+    duration, pause = largest_pause_while(
         lambda: boatsqp.simulate(np.zeros(6), inputs, 0.5, current={"kind": "whirlpool"}, substeps=40))
     assert duration > 0.1, "too short to tell"
     assert pause < 0.5 * duration, (duration, pause)

@@ -5,16 +5,15 @@ from __future__ import annotations
 
 import copy
 import pickle
-import threading
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pytest
 
 import boatsqp
-from conftest import SCENARIO_FILES
+from conftest import SCENARIO_FILES, largest_pause_while
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -157,33 +156,10 @@ def test_results_pickle(small_dict: dict) -> None:
     assert pickle.loads(pickle.dumps([sc, sc])) == [sc, sc]
 
 
-def _largest_pause_while(work: Callable[[], object]) -> tuple[float, float]:
-    """Run ``work`` in a thread; return its duration and the longest the main
-    thread was kept from running meanwhile."""
-    done = threading.Event()
-
-    def run() -> None:
-        work()
-        done.set()
-
-    thread = threading.Thread(target=run)
-    start = time.perf_counter()
-    thread.start()
-    last, pause = time.perf_counter(), 0.0
-    while not done.is_set():
-        now = time.perf_counter()
-        pause = max(pause, now - last)
-        last = now
-        time.sleep(0.001)
-    thread.join()
-    pause = max(pause, time.perf_counter() - last)
-    return time.perf_counter() - start, pause
-
-
 def test_gil_is_released_while_solving_many() -> None:
     d = boatsqp.Scenario.from_file(SCENARIO_FILES[0]).to_dict()
     d["horizon"] = {"steps": 6 * d["horizon"]["steps"], "dt": d["horizon"]["dt"] / 6}
-    duration, pause = _largest_pause_while(
+    duration, pause = largest_pause_while(
         lambda: boatsqp.solve_many([d, d], threads=2, max_iterations=4, initial_guess="straight_line"))
     assert duration > 0.1, "too short to tell"
     assert pause < 0.5 * duration, (duration, pause)

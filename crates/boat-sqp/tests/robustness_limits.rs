@@ -34,6 +34,15 @@ fn solve_clean(sc: &Scenario) -> (SolveResult, f64) {
     (r, secs)
 }
 
+/// A shipped scenario whose only bound is `max_iterations` (a 600 s time
+/// limit that these tests never reach), so that the outcome is deterministic.
+fn iteration_bound(name: &str, max_iterations: usize) -> Scenario {
+    let mut sc = shipped(name);
+    sc.solver.time_limit = 600.0;
+    sc.solver.max_iterations = max_iterations;
+    sc
+}
+
 fn straight(sc: &mut Scenario) {
     sc.solver.initial_guess = InitialGuess::StraightLine;
 }
@@ -142,9 +151,7 @@ fn max_iterations_is_honoured_exactly() {
         (InitialGuess::TwoPhase, 7),
         (InitialGuess::TwoPhase, 30),
     ] {
-        let mut sc = shipped("harbor_polygons");
-        sc.solver.time_limit = 600.0;
-        sc.solver.max_iterations = limit;
+        let mut sc = iteration_bound("harbor_polygons", limit);
         sc.solver.initial_guess = guess;
         let (r, _) = solve_clean(&sc);
         assert_eq!(
@@ -165,9 +172,7 @@ fn max_iterations_is_honoured_exactly() {
     }
     // auto on a costed problem: its two first starts share the limit (4 + 3),
     // and the two-phase start is reported as not tried
-    let mut sc = shipped("harbor_polygons");
-    sc.solver.time_limit = 600.0;
-    sc.solver.max_iterations = 7;
+    let mut sc = iteration_bound("harbor_polygons", 7);
     let (r, _) = solve_clean(&sc);
     assert_eq!(r.iterations, 7, "{}", r.message);
     // the returned start is the first (obstacle-aware), which had 7 - 7 / 2
@@ -180,9 +185,7 @@ fn max_iterations_is_honoured_exactly() {
         r.message
     );
     // auto on a cost-free problem that its first start cannot solve in 5
-    let mut sc = shipped("fig4_whirlpool");
-    sc.solver.time_limit = 600.0;
-    sc.solver.max_iterations = 5;
+    let mut sc = iteration_bound("fig4_whirlpool", 5);
     let (r, _) = solve_clean(&sc);
     assert_eq!(r.iterations, 5, "{}", r.message);
     assert!(!r.success);
@@ -281,9 +284,7 @@ fn auto_reports_the_limit_that_cut_its_starts_short() {
 /// result, bit for bit (each start has a fixed share of the iterations).
 #[test]
 fn costed_auto_is_the_same_on_one_thread_and_two() {
-    let mut sc = shipped("distance_obstacles");
-    sc.solver.time_limit = 600.0;
-    sc.solver.max_iterations = 60;
+    let mut sc = iteration_bound("distance_obstacles", 60);
     let on = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
