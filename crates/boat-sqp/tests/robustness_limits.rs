@@ -172,7 +172,7 @@ fn max_iterations_is_honoured_exactly() {
     }
     // auto on a costed problem: its two first starts share the limit (4 + 3),
     // and the two-phase start is reported as not tried
-    let mut sc = iteration_bound("harbor_polygons", 7);
+    let sc = iteration_bound("harbor_polygons", 7);
     let (r, _) = solve_clean(&sc);
     assert_eq!(r.iterations, 7, "{}", r.message);
     // the returned start is the first (obstacle-aware), which had 7 - 7 / 2
@@ -185,7 +185,7 @@ fn max_iterations_is_honoured_exactly() {
         r.message
     );
     // auto on a cost-free problem that its first start cannot solve in 5
-    let mut sc = iteration_bound("fig4_whirlpool", 5);
+    let sc = iteration_bound("fig4_whirlpool", 5);
     let (r, _) = solve_clean(&sc);
     assert_eq!(r.iterations, 5, "{}", r.message);
     assert!(!r.success);
@@ -284,7 +284,7 @@ fn auto_reports_the_limit_that_cut_its_starts_short() {
 /// result, bit for bit (each start has a fixed share of the iterations).
 #[test]
 fn costed_auto_is_the_same_on_one_thread_and_two() {
-    let mut sc = iteration_bound("distance_obstacles", 60);
+    let sc = iteration_bound("distance_obstacles", 60);
     let on = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
