@@ -13,83 +13,9 @@ use std::time::Instant;
 
 use boatsqp::sqp::{solve, Scenario, SolveResult};
 
-/// xorshift64*: a small deterministic generator, enough for test problems.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-}
-
-fn random_scenario(rng: &mut Rng, i: usize) -> Scenario {
-    let start = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
-    let mut goal = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
-    while ((goal[0] - start[0]).powi(2) + (goal[1] - start[1]).powi(2)).sqrt() < 30.0 {
-        goal = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
-    }
-    let current = match (rng.next() * 5.0) as usize {
-        0 => r#"{"kind": "none"}"#.to_string(),
-        1 => format!(
-            r#"{{"kind": "uniform", "vx": {}, "vy": {}}}"#,
-            rng.range(-0.6, 0.6),
-            rng.range(-0.6, 0.6)
-        ),
-        2 => format!(
-            r#"{{"kind": "whirlpool", "scale": {}}}"#,
-            rng.range(0.2, 0.8)
-        ),
-        3 => format!(r#"{{"kind": "vortex", "scale": {}}}"#, rng.range(0.2, 0.8)),
-        _ => format!(
-            r#"{{"kind": "river", "vmax": {}, "half_width": 150, "angle": {}}}"#,
-            rng.range(0.2, 0.8),
-            rng.range(-3.1, 3.1)
-        ),
-    };
-    let mut obstacles = Vec::new();
-    let nobs = (rng.next() * 5.0) as usize;
-    let mut tries = 0;
-    while obstacles.len() < nobs && tries < 100 {
-        tries += 1;
-        let s = rng.next();
-        let c = [
-            start[0] + s * (goal[0] - start[0]) + rng.range(-15.0, 15.0),
-            start[1] + s * (goal[1] - start[1]) + rng.range(-15.0, 15.0),
-        ];
-        let r = rng.range(2.0, 8.0);
-        let clear = |p: [f64; 2]| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() > r + 8.0;
-        if clear(start) && clear(goal) {
-            obstacles.push(format!(
-                r#"{{"shape": "circle", "center": [{}, {}], "radius": {}}}"#,
-                c[0], c[1], r
-            ));
-        }
-    }
-    let costs = match (rng.next() * 3.0) as usize {
-        0 => "{}",
-        1 => r#"{"fuel": 0.0001}"#,
-        _ => r#"{"distance": 1.0}"#,
-    };
-    let heading = rng.range(-3.1, 3.1);
-    let text = format!(
-        r#"{{"name": "random_{i}", "current": {current},
-            "start": [{}, {}, {heading}, 0, 0, 0], "goal": [{}, {}, null, 0, 0, 0],
-            "goal_tolerance": [0, 0, 0, 0.1, 0.1, 0.1],
-            "horizon": {{"steps": 150, "dt": 0.5}},
-            "obstacles": [{}], "costs": {costs}}}"#,
-        start[0],
-        start[1],
-        goal[0],
-        goal[1],
-        obstacles.join(",")
-    );
-    Scenario::from_json(&text).expect("generated scenario is valid")
-}
+#[path = "shared/random.rs"]
+mod random;
+use random::{random_scenario, Rng};
 
 fn line(r: &SolveResult, wall: f64) {
     if std::env::var("BENCH_QUIET").is_ok() {
