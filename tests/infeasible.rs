@@ -1,8 +1,11 @@
 //! Problems infeasible by construction return `infeasible` with the right diagnosis.
 
+#[path = "check/mod.rs"]
+mod check;
 mod common;
 
 use boatsqp::sqp::{solve, Scenario, SolveStatus, ViolationKind};
+use common::{assert_claims, json_of, report};
 
 fn base() -> Scenario {
     Scenario::from_json(
@@ -30,6 +33,14 @@ fn goal_out_of_reach_in_the_horizon() {
     assert!(goal_y.size > 100.0, "{goal_y:?}");
     // reported in a time comparable to a solve: a bounded number of iterations
     assert!(r.iterations < 200, "{} iterations", r.iterations);
+    // the checker agrees the goal is missed, and the result's own figures hold
+    let rep = report(&json_of(&sc), &r);
+    assert!(
+        rep.goal_excess[1].is_some_and(|e| e > 100.0),
+        "{}",
+        rep.summary()
+    );
+    assert_claims(&rep, &r);
 }
 
 #[test]
@@ -62,4 +73,11 @@ fn goal_behind_a_closed_wall() {
         "{:?}",
         r.diagnosis
     );
+    let rep = report(&json_of(&sc), &r);
+    assert!(
+        !rep.verdict(check::Tol::default()).ok(),
+        "the checker verifies a plan into a closed box: {}",
+        rep.summary()
+    );
+    assert_claims(&rep, &r);
 }

@@ -1,9 +1,12 @@
 //! A thin wall and a coarse dt: a knot-only clearance check lets the hull jump
 //! the wall between two knots; the planner's between-knot check must not.
 
+#[path = "check/mod.rs"]
+mod check;
 mod common;
 
 use boatsqp::sqp::{solve, Scenario};
+use common::{assert_verified, json_of, report};
 
 fn wall_scenario(check_between_knots: bool, guess: &str) -> Scenario {
     let text = format!(
@@ -23,13 +26,10 @@ fn wall_scenario(check_between_knots: bool, guess: &str) -> Scenario {
 fn between_knot_check_prevents_tunnelling() {
     let sc = wall_scenario(true, "auto");
     let r = solve(&sc).expect("solve runs");
-    common::assert_verified(&sc, &r);
-    let c = common::check(&sc, &r);
-    assert!(
-        c.min_margin_between >= -1e-3,
-        "passes through the wall: {}",
-        c.min_margin_between
-    );
+    let c = assert_verified(&json_of(&sc), &r);
+    // the verdict requires it (check_between_knots is on); said again here
+    let between = c.min_between.expect("an obstacle").margin;
+    assert!(between >= -1e-3, "passes through the wall: {between}");
 }
 
 #[test]
@@ -40,13 +40,13 @@ fn knot_only_check_would_tunnel() {
     // no longer proves anything and needs a thinner wall)
     let sc = wall_scenario(false, "straight_line");
     let r = solve(&sc).expect("solve runs");
-    let c = common::check(&sc, &r);
-    assert!(c.min_margin >= -1e-6, "knots clear");
-    assert!(
-        c.min_margin_between < 0.0,
-        "expected tunnelling, got {}",
-        c.min_margin_between
-    );
+    let c = report(&json_of(&sc), &r);
+    let knots = c.min_knot.expect("an obstacle").margin;
+    let between = c.min_between.expect("an obstacle").margin;
+    assert!(knots >= -1e-6, "knots clear");
+    assert!(between < 0.0, "expected tunnelling, got {between}");
+    // with the sweep off, the verdict does not hold the planner to it
+    assert!(!c.between_required);
 }
 
 #[test]
@@ -57,12 +57,7 @@ fn sweep_never_reports_a_tunnelling_success() {
     let sc = wall_scenario(true, "straight_line");
     let r = solve(&sc).expect("solve runs");
     if r.success {
-        let c = common::check(&sc, &r);
-        assert!(
-            c.min_margin_between >= -1e-3,
-            "tunnelled: {}",
-            c.min_margin_between
-        );
+        assert_verified(&json_of(&sc), &r);
     } else {
         assert!(
             r.diagnosis
