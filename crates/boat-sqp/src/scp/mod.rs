@@ -1,0 +1,216 @@
+//! The sequential convex programming planner (penalized trust region):
+//! the public entry points and one start.
+//!
+//! Each iteration linearizes the transcription defects and the clearances
+//! around the reference trajectory and solves one convex QP with Clarabel:
+//! the l1-penalized virtual controls on every defect and the penalized slacks
+//! on the goal and the clearances make every subproblem feasible (SCvx, Mao,
+//! Szmuk and Acikmese 2018; PTR, Malyuta et al. 2022, Sec. 4). A soft
+//! quadratic trust region keeps the step where the linearization holds; its
+//! weight adapts to the ratio of actual to predicted decrease of the
+//! penalized merit. On costed problems the per-knot Hessian of the
+//! Lagrangian of the dynamics (from Clarabel's duals, clipped to be positive
+//! semidefinite) gives the subproblem the curvature that a linear model lacks.
+//! All variables are scaled (positions by a length of the problem, thrust by
+//! its limit, ...), so that the trust weight and the penalties mean the same
+//! on every scenario.
+//!
+//! The parts, in the order one iteration passes through them:
+//! `solver` (the loop state and its steps) asks `step` for a step, which
+//! has `subproblem` assemble the QP (with `curvature` for the Hessian
+//! blocks and `context` for the scaling and layout), `qp` solve it and
+//! `merit` judge the candidate; `phases` accepts it and decides what
+//! comes next, `trust` moves the weights, `restore` regains feasibility
+//! near a costed optimum and `diagnose` explains a failure. `auto` runs
+//! several starts.
+//!
+//! Owns: the public entry points ([`solve`], [`solve_with_guess`],
+//! [`solve_cancellable`], [`first_subproblem`]) and one start (the user's
+//! guess, a constructed guess, or the two-phase solve).
+
+mod auto;
+mod context;
+mod curvature;
+mod diagnose;
+mod merit;
+mod phases;
+mod qp;
+mod restore;
+mod solver;
+mod step;
+mod subproblem;
+mod trust;
+
+use std::time::Instant;
+
+use boat_dynamics::{Control, State};
+
+use self::auto::solve_auto;
+use self::context::Ctx;
+use self::merit::Weights;
+use self::qp::QpSolver;
+use self::solver::run;
+use self::step::{take_step, Iterate, Outcome};
+use self::subproblem::clearance_rows;
+use crate::budget::{Budget, CancelToken};
+use crate::error::PlanError;
+use crate::guess::{self, Guess};
+use crate::result::{SolveResult, SolveStatus};
+use crate::scenario::Scenario;
+use crate::settings::InitialGuess;
+
+/// Plan a trajectory for `scenario` with its own solver settings and initial guess.
+pub fn solve(scenario: &Scenario) -> Result<SolveResult, PlanError> {
+    solve_with_guess(scenario, None)
+}
+
+/// Plan from a user-given initial trajectory (a warm start), or from the
+/// scenario's chosen guess when `guess` is `None`.
+pub fn solve_with_guess(
+    scenario: &Scenario,
+    guess: Option<Guess>,
+) -> Result<SolveResult, PlanError> {
+    solve_cancellable(scenario, guess, &CancelToken::new())
+}
+
+/// [`solve_with_guess`] that stops with a `cancelled` result, within one
+/// subproblem, once `cancel` is set from another thread.
+///
+/// `solver.time_limit` bounds the whole call, guess construction included,
+/// and `solver.max_iterations` bounds the number of SCP iterations over
+/// the whole call: every start of the `auto` guess, the still-water phase of
+/// `two_phase` and the feasibility-restoration steps all count.
+pub fn solve_cancellable(
+    scenario: &Scenario,
+    guess: Option<Guess>,
+    cancel: &CancelToken,
+) -> Result<SolveResult, PlanError> {
+    let started = Instant::now();
+    scenario.solver.validate()?;
+    let budget = Budget::new(
+        started,
+        scenario.solver.time_limit,
+        scenario.solver.max_iterations,
+        cancel,
+    );
+    let from_one_start = guess.is_some() || scenario.solver.initial_guess != InitialGuess::Auto;
+    let mut r = solve_within(scenario, guess, started, budget)?;
+    if from_one_start && r.status == SolveStatus::Infeasible {
+        // the verdict of one start: say so, and what else there is
+        r.message = format!(
+            "{}; only this start was tried (initial_guess \"auto\" tries three)",
+            r.message
+        );
+    }
+    r.solve_time = started.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+/// Check a user's initial trajectory against the horizon.
+fn check_guess(g: &Guess, n: usize) -> Result<(), PlanError> {
+    if g.states.len() != n + 1 {
+        return Err(PlanError::invalid(
+            "initial_guess.states",
+            format!("{} rows", g.states.len()),
+            &format!("expected N + 1 = {} rows", n + 1),
+        ));
+    }
+    if g.inputs.len() != n {
+        return Err(PlanError::invalid(
+            "initial_guess.inputs",
+            format!("{} rows", g.inputs.len()),
+            &format!("expected N = {n} rows"),
+        ));
+    }
+    for (k, x) in g.states.iter().enumerate() {
+        for (i, v) in x.iter().enumerate() {
+            boat_dynamics::check_finite(&format!("initial_guess.states[{k}][{i}]"), *v)?;
+        }
+    }
+    for (k, u) in g.inputs.iter().enumerate() {
+        for (i, v) in u.iter().enumerate() {
+            boat_dynamics::check_finite(&format!("initial_guess.inputs[{k}][{i}]"), *v)?;
+        }
+    }
+    Ok(())
+}
+
+/// One solve (or one start of `auto`, or one phase) within `budget`.
+pub(super) fn solve_within(
+    scenario: &Scenario,
+    guess: Option<Guess>,
+    started: Instant,
+    budget: Budget,
+) -> Result<SolveResult, PlanError> {
+    let problem = scenario.resolve()?;
+    if let Some(g) = &guess {
+        check_guess(g, problem.steps())?;
+    }
+    let set = &scenario.solver;
+    if guess.is_none() && set.initial_guess == InitialGuess::Auto {
+        return solve_auto(scenario, started, budget);
+    }
+    let mut history = Vec::new();
+    let mut used = 0;
+    let stop = || budget.interrupted().is_some();
+    let init = match guess {
+        Some(g) => g,
+        None => match set.initial_guess {
+            InitialGuess::StraightLine => guess::straight_line(&problem),
+            InitialGuess::ObstacleAware | InitialGuess::Auto => {
+                guess::obstacle_aware_until(&problem, &stop)
+            }
+            // Phase 1 (paper Sec. IV-A): the same problem in still water,
+            // with half the time and half the iterations
+            InitialGuess::TwoPhase if budget.iterations >= 2 => {
+                let mut still = scenario.clone();
+                still.current = boat_dynamics::CurrentField::None {};
+                still.solver.initial_guess = InitialGuess::StraightLine;
+                let phase1 = budget
+                    .with_iterations(budget.iterations / 2)
+                    .with_time_fraction(0.5);
+                let r = solve_within(&still, None, started, phase1)?;
+                used = r.iterations;
+                history.extend(r.history.iter().cloned());
+                Guess {
+                    states: r.states.iter().map(|s| State::from(*s)).collect(),
+                    inputs: r.inputs.iter().map(|u| Control::from(*u)).collect(),
+                }
+            }
+            InitialGuess::TwoPhase => guess::straight_line(&problem),
+        },
+    };
+    let mut r = run(
+        &problem,
+        set,
+        init,
+        started,
+        budget.with_iterations(budget.iterations - used),
+        history,
+        used,
+    );
+    r.iterations += used;
+    Ok(r)
+}
+
+/// Build and solve the first subproblem of `scenario` from its initial guess
+/// once, returning Clarabel's status: what one SCP iteration costs, for benchmarks.
+pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
+    let problem = scenario.resolve()?;
+    let set = &scenario.solver;
+    let init = guess::obstacle_aware(&problem);
+    let ctx = Ctx::new(&problem, set);
+    let eval = ctx.eval(&init.states, &init.inputs);
+    let cur = Iterate {
+        xs: init.states,
+        us: init.inputs,
+        eval,
+    };
+    let rows = clearance_rows(&cur.eval);
+    let w = Weights::feasibility(set.trust_weight, set.penalty);
+    let mut qp = QpSolver::default();
+    match take_step(&ctx, &cur, &rows, &w, &mut qp, set.time_limit).map_err(PlanError::Internal)? {
+        Outcome::Step(st) => Ok(format!("{:?}", st.qstatus)),
+        Outcome::Failed(status, _) => Ok(format!("{status:?}")),
+    }
+}

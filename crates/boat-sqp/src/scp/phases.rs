@@ -1,0 +1,146 @@
+//! The three phases of a run, what each accepts and when each ends.
+//!
+//! Owns: [`Phase`] (its slack price, whether the cost is in the objective,
+//! its acceptance rule) and [`Progress`] (the violations and costs seen, and
+//! the stall, stagnation and settling tests built on them). It decides
+//! nothing about trust or penalty weights and changes no iterate.
+
+use super::merit::{SOFT_DIAGNOSE, SOFT_SOLVE};
+use super::step::Step;
+
+/// Where the solve stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Phase {
+    /// Penalized trust region with fixed weights, every step taken (PTR):
+    /// drives the violations to zero fast.
+    Feasibility,
+    /// From a feasible point, steps accepted by the merit ratio with the
+    /// Lagrangian's curvature: lowers the cost while staying feasible.
+    Optimality,
+    /// The feasibility phase stalled: find the minimum-violation point with
+    /// the goal and clearances cheaper to violate than the dynamics.
+    Diagnosis,
+}
+
+impl Phase {
+    /// The price of goal and clearance slacks, as a fraction of the penalty.
+    pub fn soft(self) -> f64 {
+        if self == Phase::Diagnosis {
+            SOFT_DIAGNOSE
+        } else {
+            SOFT_SOLVE
+        }
+    }
+
+    /// Whether the scenario's cost is in the objective.
+    pub fn with_cost(self) -> bool {
+        self == Phase::Optimality
+    }
+
+    /// Whether `st` is taken. Feasibility and diagnosis take every step;
+    /// optimality one that does not raise the merit (beyond `tiny`) and
+    /// achieves a fraction of the predicted decrease, or where nothing was
+    /// predicted.
+    pub fn accepts(self, st: &Step, tiny: f64) -> bool {
+        match self {
+            Phase::Feasibility | Phase::Diagnosis => true,
+            Phase::Optimality => st.actual > -tiny && (st.ratio > 1e-4 || st.predicted <= tiny),
+        }
+    }
+
+    /// The snake_case name, for the verbose log.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Feasibility => "feasibility",
+            Phase::Optimality => "optimality",
+            Phase::Diagnosis => "diagnosis",
+        }
+    }
+}
+
+/// What the run has seen, for its exit tests.
+#[derive(Debug, Default)]
+pub(super) struct Progress {
+    /// Costs of the accepted iterates of the current optimality phase.
+    costs: Vec<f64>,
+    /// Largest violation after every iteration.
+    violations: Vec<f64>,
+    /// The lowest violation since the last reset.
+    best_violation: f64,
+    /// Iterations since the violation last fell by 1 %.
+    since_best: usize,
+}
+
+impl Progress {
+    /// Nothing seen yet.
+    pub fn new() -> Progress {
+        Progress {
+            best_violation: f64::INFINITY,
+            ..Progress::default()
+        }
+    }
+
+    /// An accepted iterate's cost.
+    pub fn accepted_cost(&mut self, cost: f64) {
+        self.costs.push(cost);
+    }
+
+    /// A new optimality phase counts its costs from here.
+    pub fn clear_costs(&mut self) {
+        self.costs.clear();
+    }
+
+    /// The violation after an iteration.
+    pub fn violation(&mut self, viol: f64) {
+        self.violations.push(viol);
+        if viol < 0.99 * self.best_violation {
+            self.best_violation = viol;
+            self.since_best = 0;
+        } else {
+            self.since_best += 1;
+        }
+    }
+
+    /// The diagnosis phase looks for its own minimum of the violation.
+    pub fn restart(&mut self) {
+        self.since_best = 0;
+        self.best_violation = f64::INFINITY;
+    }
+
+    /// Feasibility stalled after `iters` iterations of the phase: no 1 %
+    /// progress in 10 iterations, or 80 iterations.
+    pub fn stalled(&self, iters: usize) -> bool {
+        self.since_best >= 10 || iters >= 80
+    }
+
+    /// Diagnosis found its minimum-violation point after `iters` iterations
+    /// of the phase.
+    pub fn diagnosed(&self, iters: usize) -> bool {
+        iters >= 8 && (stagnant(&self.violations, 5, 1e-2) || self.since_best >= 10 || iters >= 60)
+    }
+
+    /// Whether the last three accepted costs agree to `tol`.
+    pub fn settled(&self, tol: f64) -> bool {
+        settled(&self.costs, 3, tol)
+    }
+}
+
+/// Whether the last `k` violations fell by less than the fraction `tol`.
+fn stagnant(v: &[f64], k: usize, tol: f64) -> bool {
+    v.len() >= k && {
+        let w = &v[v.len() - k..];
+        let hi = w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let lo = w.iter().copied().fold(f64::INFINITY, f64::min);
+        hi - lo <= tol * hi
+    }
+}
+
+/// Whether the last `k` costs agree to the relative tolerance.
+fn settled(costs: &[f64], k: usize, tol: f64) -> bool {
+    costs.len() >= k && {
+        let c = &costs[costs.len() - k..];
+        let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        hi - lo <= tol * (1.0 + lo.abs())
+    }
+}

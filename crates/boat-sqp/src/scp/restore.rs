@@ -1,0 +1,70 @@
+//! Feasibility restoration: from a nearly feasible costed iterate (the
+//! optimality phase's steps leave defects of 1e-6 .. 1e-3 along the
+//! constraints' curvature), a few cost-free PTR steps with a firm trust
+//! weight land on a feasible point next to it.
+//!
+//! Owns: [`restore`], when it is tried ([`RESTORE_FROM`]) and how many
+//! iterations it may take ([`RESTORE_STEPS`]). It records its steps in the
+//! history and counts them as used, and changes nothing else of the run.
+
+use crate::budget::Budget;
+use crate::result::IterationRecord;
+
+use super::context::Ctx;
+use super::merit::Weights;
+use super::qp::QpSolver;
+use super::step::{take_step, Iterate, Outcome};
+use super::subproblem::clearance_rows;
+
+/// Largest violation from which [`restore`] is tried.
+pub(super) const RESTORE_FROM: f64 = 1e-2;
+/// Most iterations of one feasibility restoration.
+pub(super) const RESTORE_STEPS: usize = 8;
+
+/// Whether `cur` is close enough to feasible to be restored.
+pub(super) fn restorable(ctx: &Ctx, cur: &Iterate) -> bool {
+    !ctx.feasible(&cur.eval) && ctx.violation(&cur.eval) <= RESTORE_FROM
+}
+
+/// Restore from `cur` within `budget` (after `used` subproblems): the
+/// feasible point found, if any.
+pub(super) fn restore(
+    ctx: &Ctx,
+    cur: &Iterate,
+    solver: &mut QpSolver,
+    budget: &Budget,
+    used: &mut usize,
+    history: &mut Vec<IterationRecord>,
+) -> Option<Iterate> {
+    let set = ctx.set;
+    let w = Weights::feasibility(set.trust_weight * 10.0, set.penalty);
+    let mut it = cur.clone();
+    for _ in 0..RESTORE_STEPS {
+        if budget.stop(*used).is_some() {
+            return None;
+        }
+        *used += 1;
+        let rows = clearance_rows(&it.eval);
+        let st = match take_step(ctx, &it, &rows, &w, solver, budget.time_left()) {
+            Ok(Outcome::Step(st)) => *st,
+            _ => return None,
+        };
+        history.push(IterationRecord {
+            iteration: history.len() + 1,
+            cost: st.cand.eval.cost,
+            defect: st.cand.eval.max_defect,
+            violation: ctx.violation(&st.cand.eval),
+            trust_weight: w.trust,
+            penalty: w.lambda,
+            ratio: st.ratio,
+            accepted: true,
+            subproblem_status: format!("{:?} (restoration)", st.qstatus),
+            subproblem_time: st.qtime,
+        });
+        it = st.cand;
+        if ctx.feasible(&it.eval) {
+            return Some(it);
+        }
+    }
+    None
+}

@@ -1,0 +1,512 @@
+//! One SCP run from one initial trajectory: the loop state in [`Run`] and
+//! the loop itself as a sequence of named steps.
+//!
+//! Each iteration: check the budget (keeping iterations in hand for a
+//! restoration), solve the subproblem at the reference ([`take_step`]),
+//! judge the step by the phase's rule, record it, take it, and let the
+//! phase decide what comes next (move the trust weight and penalty, change
+//! phase, or stop). After the loop, [`Run::finish`] restores a nearly
+//! feasible final iterate, picks the best feasible one seen and reports.
+//!
+//! Owns: the loop state and its transitions. The subproblem, the step, the
+//! merit, the weights' policies, the exit tests and the diagnosis live in
+//! their own files and are only called from here.
+
+use std::time::Instant;
+
+use clarabel::solver::SolverStatus;
+
+use super::context::Ctx;
+use super::diagnose::{diagnose, explain};
+use super::merit::Weights;
+use super::phases::{Phase, Progress};
+use super::qp::QpSolver;
+use super::restore::{restorable, restore, RESTORE_FROM, RESTORE_STEPS};
+use super::step::{take_step, Iterate, Outcome, Step};
+use super::subproblem::{clearance_rows, ClearanceRow};
+use super::trust::{max_dynamics_dual, Penalty, TrustRegion};
+use crate::budget::{Budget, Stop};
+use crate::guess::Guess;
+use crate::result::{IterationRecord, SolveResult, SolveStatus};
+use crate::scenario::Problem;
+use crate::settings::SolverSettings;
+
+/// Subproblems that may fail in a row before the run gives up.
+const MAX_FAILURES: usize = 5;
+
+/// Why the loop stopped.
+struct End {
+    status: SolveStatus,
+    message: String,
+}
+
+impl End {
+    fn new(status: SolveStatus, message: String) -> End {
+        End { status, message }
+    }
+}
+
+/// The facts of one solved subproblem that the phase decisions read.
+struct Review {
+    accepted: bool,
+    predicted: f64,
+    ratio: f64,
+    /// Merit of the reference under the step's weights.
+    m_ref: f64,
+    /// Largest dual of the dynamics rows.
+    zmax: f64,
+}
+
+/// The state of one run.
+struct Run<'a, 'c> {
+    ctx: Ctx<'a>,
+    budget: Budget<'c>,
+    /// Iterations spent before this run (an earlier phase of `two_phase`).
+    prior: usize,
+    /// The reference trajectory.
+    cur: Iterate,
+    /// Its clearance rows.
+    rows: Vec<ClearanceRow>,
+    phase: Phase,
+    /// Iterations of the current phase.
+    phase_iters: usize,
+    trust: TrustRegion,
+    penalty: Penalty,
+    /// Duals of the last accepted subproblem, for the curvature.
+    duals: Option<Vec<f64>>,
+    qp: QpSolver,
+    /// Subproblems solved by this run, restoration steps included.
+    used: usize,
+    /// Subproblems failed in a row.
+    failures: usize,
+    progress: Progress,
+    /// The cheapest feasible iterate seen.
+    best_feasible: Option<Iterate>,
+    history: Vec<IterationRecord>,
+}
+
+/// Run SCP on `p` from `init` within `budget`; `history` and `prior` carry
+/// an earlier phase's iterations.
+pub(super) fn run(
+    p: &Problem,
+    set: &SolverSettings,
+    init: Guess,
+    started: Instant,
+    budget: Budget,
+    history: Vec<IterationRecord>,
+    prior: usize,
+) -> SolveResult {
+    let mut r = Run::new(p, set, init, budget, history, prior);
+    let end = loop {
+        if let Some(end) = r.check_budget() {
+            break end;
+        }
+        if let Some(end) = r.iterate() {
+            break end;
+        }
+    };
+    r.finish(end, started)
+}
+
+/// The weights of the next subproblem in `phase`.
+fn weights<'d>(
+    phase: Phase,
+    trust: &TrustRegion,
+    penalty: &Penalty,
+    duals: Option<&'d [f64]>,
+) -> Weights<'d> {
+    let with_cost = phase.with_cost();
+    Weights {
+        trust: trust.weight,
+        lambda: penalty.lambda,
+        soft: phase.soft(),
+        with_cost,
+        duals: if with_cost { duals } else { None },
+    }
+}
+
+impl<'a, 'c> Run<'a, 'c> {
+    fn new(
+        p: &'a Problem,
+        set: &'a SolverSettings,
+        init: Guess,
+        budget: Budget<'c>,
+        history: Vec<IterationRecord>,
+        prior: usize,
+    ) -> Run<'a, 'c> {
+        let ctx = Ctx::new(p, set);
+        let cur = Iterate::new(&ctx, init.states, init.inputs);
+        let rows = clearance_rows(&cur.eval);
+        Run {
+            ctx,
+            budget,
+            prior,
+            cur,
+            rows,
+            phase: Phase::Feasibility,
+            phase_iters: 0,
+            trust: TrustRegion::new(set.trust_weight),
+            penalty: Penalty::new(set.penalty),
+            duals: None,
+            qp: QpSolver::default(),
+            used: 0,
+            failures: 0,
+            progress: Progress::new(),
+            best_feasible: None,
+            history,
+        }
+    }
+
+    /// Iterations spent so far, earlier phases included.
+    fn spent(&self) -> usize {
+        self.prior + self.used
+    }
+
+    /// Iterations kept in hand: a nearly feasible costed iterate keeps a few
+    /// for the feasibility restoration after the loop.
+    fn reserve(&self) -> usize {
+        if self.phase == Phase::Optimality
+            && self.budget.iterations > 4 * RESTORE_STEPS
+            && restorable(&self.ctx, &self.cur)
+        {
+            RESTORE_STEPS
+        } else {
+            0
+        }
+    }
+
+    /// Stop if the budget (less the reserve) is spent.
+    fn check_budget(&self) -> Option<End> {
+        let reserve = self.reserve();
+        let end = match self.budget.stop(self.used + reserve)? {
+            Stop::Cancelled => End::new(
+                SolveStatus::Cancelled,
+                format!("cancelled after {} iterations", self.spent()),
+            ),
+            Stop::TimeLimit => End::new(
+                SolveStatus::TimeLimit,
+                format!(
+                    "time limit of {} s reached after {} iterations",
+                    self.budget.time_limit,
+                    self.spent()
+                ),
+            ),
+            Stop::Iterations => End::new(SolveStatus::MaxIterations, self.limit_message(reserve)),
+        };
+        Some(end)
+    }
+
+    /// Which iteration limit was reached.
+    fn limit_message(&self, reserve: usize) -> String {
+        let max = self.ctx.set.max_iterations;
+        let share = self.prior + self.budget.iterations;
+        let message = if share < max {
+            format!("this start's share ({share}) of the iteration limit of {max} spent")
+        } else {
+            format!("iteration limit of {max} reached")
+        };
+        if reserve > 0 {
+            format!("{message} (the last {RESTORE_STEPS} kept for a feasibility restoration)")
+        } else {
+            message
+        }
+    }
+
+    /// One iteration: solve, judge, record, take, decide.
+    fn iterate(&mut self) -> Option<End> {
+        self.used += 1;
+        self.phase_iters += 1;
+        let it = self.history.len() + 1;
+        let w = weights(
+            self.phase,
+            &self.trust,
+            &self.penalty,
+            self.duals.as_deref(),
+        );
+        let m_ref = w.merit(&self.ctx, &self.cur.eval);
+        let time_left = self.budget.time_left();
+        let outcome = take_step(
+            &self.ctx,
+            &self.cur,
+            &self.rows,
+            &w,
+            &mut self.qp,
+            time_left,
+        );
+        let st = match outcome {
+            Err(msg) => return Some(End::new(SolveStatus::NumericalError, msg)),
+            Ok(Outcome::Failed(qstatus, qtime)) => return self.on_failure(it, qstatus, qtime),
+            Ok(Outcome::Step(st)) => *st,
+        };
+        self.failures = 0;
+        let tiny = 1e-9 * (1.0 + m_ref.abs());
+        let accepted = self.phase.accepts(&st, tiny);
+        self.record(it, &st, accepted);
+        let review = Review {
+            accepted,
+            predicted: st.predicted,
+            ratio: st.ratio,
+            m_ref,
+            zmax: max_dynamics_dual(&st.duals, self.ctx.p.steps()),
+        };
+        if accepted {
+            self.take(st);
+        }
+        let feas = self.ctx.feasible(&self.cur.eval);
+        self.remember(feas);
+        match self.phase {
+            Phase::Feasibility | Phase::Diagnosis => self.after_ptr_step(&review, feas),
+            Phase::Optimality => self.after_optimality_step(&review, feas),
+        }
+    }
+
+    /// Clarabel failed on the subproblem: record it, and retry with a
+    /// smaller region and a fresh solver, or stop.
+    fn on_failure(&mut self, it: usize, qstatus: SolverStatus, qtime: f64) -> Option<End> {
+        self.failures += 1;
+        self.history.push(IterationRecord {
+            iteration: it,
+            cost: self.cur.eval.cost,
+            defect: self.cur.eval.max_defect,
+            violation: self.ctx.violation(&self.cur.eval),
+            trust_weight: self.trust.weight,
+            penalty: self.penalty.lambda,
+            ratio: f64::NAN,
+            accepted: false,
+            subproblem_status: format!("{qstatus:?}"),
+            subproblem_time: qtime,
+        });
+        if matches!(qstatus, SolverStatus::MaxTime) {
+            let message = format!(
+                "time limit of {} s reached inside a subproblem",
+                self.budget.time_limit
+            );
+            return Some(End::new(SolveStatus::TimeLimit, message));
+        }
+        if self.failures >= MAX_FAILURES {
+            let message = format!(
+                "the convex subproblem failed {} times in a row ({qstatus:?})",
+                self.failures
+            );
+            return Some(End::new(SolveStatus::NumericalError, message));
+        }
+        self.trust.after_failure();
+        self.qp.reset();
+        None
+    }
+
+    /// Add the step to the history (and the verbose log).
+    fn record(&mut self, it: usize, st: &Step, accepted: bool) {
+        let viol = self.ctx.violation(&st.cand.eval);
+        self.history.push(IterationRecord {
+            iteration: it,
+            cost: st.cand.eval.cost,
+            defect: st.cand.eval.max_defect,
+            violation: viol,
+            trust_weight: self.trust.weight,
+            penalty: self.penalty.lambda,
+            ratio: st.ratio,
+            accepted,
+            subproblem_status: format!("{:?}", st.qstatus),
+            subproblem_time: st.qtime,
+        });
+        if self.ctx.set.verbose {
+            eprintln!(
+                "iter {it:3} {:11} cost {:12.6e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  penalty {:9.2e}  ratio {:8.3}  {}  qp {:.1} ms",
+                self.phase.name(),
+                st.cand.eval.cost,
+                st.cand.eval.max_defect,
+                viol,
+                self.trust.weight,
+                self.penalty.lambda,
+                st.ratio,
+                if accepted { "accept" } else { "reject" },
+                st.qtime * 1e3
+            );
+        }
+    }
+
+    /// The candidate becomes the reference.
+    fn take(&mut self, st: Step) {
+        self.cur = st.cand;
+        self.duals = Some(st.duals);
+        self.rows = clearance_rows(&self.cur.eval);
+        self.progress.accepted_cost(self.cur.eval.cost);
+    }
+
+    /// Keep the cheapest feasible iterate and the violation seen.
+    fn remember(&mut self, feas: bool) {
+        if feas
+            && self
+                .best_feasible
+                .as_ref()
+                .is_none_or(|b| self.cur.eval.cost < b.eval.cost)
+        {
+            self.best_feasible = Some(self.cur.clone());
+        }
+        self.progress.violation(self.ctx.violation(&self.cur.eval));
+    }
+
+    /// After a feasibility or diagnosis step: converge, move to the
+    /// optimality phase, to diagnosis, or declare the problem infeasible.
+    fn after_ptr_step(&mut self, rv: &Review, feas: bool) -> Option<End> {
+        self.trust.after_ptr_step(rv.ratio);
+        if feas {
+            if !self.ctx.costed {
+                return Some(self.converged(""));
+            }
+            // the first costed subproblem gives the multipliers that the
+            // penalty is then tied to
+            self.penalty.reset();
+            self.trust.reset();
+            self.duals = None;
+            self.enter(Phase::Optimality);
+            self.progress.clear_costs();
+            return None;
+        }
+        if self.phase == Phase::Feasibility && self.progress.stalled(self.phase_iters) {
+            self.enter(Phase::Diagnosis);
+            self.progress.restart();
+        } else if self.phase == Phase::Diagnosis && self.progress.diagnosed(self.phase_iters) {
+            // SCP certifies only locally: no step from here lowers the
+            // violation; `auto` tries other starts before it says so
+            let message = format!(
+                "infeasible after {} iterations (a local minimum of the constraint violation)",
+                self.spent()
+            );
+            return Some(End::new(SolveStatus::Infeasible, message));
+        }
+        None
+    }
+
+    /// After an optimality step: move the weights, and converge (restoring
+    /// feasibility if needed) or stop when the trust region collapsed.
+    fn after_optimality_step(&mut self, rv: &Review, feas: bool) -> Option<End> {
+        self.trust.after_optimality_step(rv.accepted, rv.ratio);
+        self.penalty.tie_to_duals(self.phase_iters == 1, rv.zmax);
+        let stationary = rv.predicted.abs() <= 1e-9 * (1.0 + rv.m_ref.abs());
+        let settled = rv.accepted && self.progress.settled(self.ctx.set.optimality_tolerance);
+        let done = settled || stationary;
+        if done && feas {
+            return Some(self.converged(""));
+        }
+        if done && self.ctx.violation(&self.cur.eval) <= RESTORE_FROM {
+            // stationary but a hair infeasible: restore next to it
+            if let Some(r) = self.restore() {
+                self.cur = r;
+                return Some(self.converged(" (with feasibility restoration)"));
+            }
+        }
+        if self.trust.collapsed() {
+            let status = if self.best_feasible.is_some() {
+                SolveStatus::Converged
+            } else {
+                SolveStatus::NumericalError
+            };
+            let message = format!(
+                "no further progress after {} iterations (trust region collapsed)",
+                self.spent()
+            );
+            return Some(End::new(status, message));
+        }
+        None
+    }
+
+    /// Start `phase`.
+    fn enter(&mut self, phase: Phase) {
+        self.phase = phase;
+        self.phase_iters = 0;
+    }
+
+    /// Converged now, with `note` after the iteration count.
+    fn converged(&self, note: &str) -> End {
+        let message = format!("converged in {} iterations{note}", self.spent());
+        End::new(SolveStatus::Converged, message)
+    }
+
+    /// A feasibility restoration from the reference.
+    fn restore(&mut self) -> Option<Iterate> {
+        restore(
+            &self.ctx,
+            &self.cur,
+            &mut self.qp,
+            &self.budget,
+            &mut self.used,
+            &mut self.history,
+        )
+    }
+
+    /// The answer: restore a nearly feasible final iterate cheaper than any
+    /// feasible one seen, else the cheapest feasible one; then verify,
+    /// diagnose and report.
+    fn finish(mut self, end: End, started: Instant) -> SolveResult {
+        self.settle_final_iterate();
+        let End {
+            mut status,
+            mut message,
+        } = end;
+        let success = self.ctx.feasible(&self.cur.eval);
+        if status == SolveStatus::Converged && !success {
+            status = SolveStatus::NumericalError;
+            message = "the solver stopped on a trajectory that does not verify".into();
+        }
+        let diagnosis = if success {
+            Vec::new()
+        } else {
+            diagnose(&self.ctx, &self.cur.eval)
+        };
+        if !success && !diagnosis.is_empty() {
+            message = explain(&message, &diagnosis);
+        } else if success && status != SolveStatus::Converged {
+            message =
+                format!("{message}; the returned trajectory is feasible but not proven optimal");
+        }
+        let (p, e) = (self.ctx.p, &self.cur.eval);
+        let n = p.steps();
+        SolveResult {
+            name: p.scenario.name.clone(),
+            status,
+            success,
+            message,
+            dt: p.dt(),
+            times: (0..=n).map(|k| k as f64 * p.dt()).collect(),
+            states: self
+                .cur
+                .xs
+                .iter()
+                .map(|x| [x[0], x[1], x[2], x[3], x[4], x[5]])
+                .collect(),
+            inputs: self.cur.us.iter().map(|u| [u[0], u[1]]).collect(),
+            iterations: self.used,
+            solve_time: started.elapsed().as_secs_f64(),
+            cost: e.cost,
+            max_defect: e.max_defect,
+            min_clearance: e.min_clearance,
+            min_swept_clearance: e.min_swept_clearance,
+            diagnosis,
+            history: self.history,
+        }
+    }
+
+    /// Stopped on a nearly feasible costed iterate cheaper than any feasible
+    /// one seen (by the iteration limit, which kept [`RESTORE_STEPS`] in
+    /// hand, a collapsed trust region or failed subproblems; not after the
+    /// time limit or a cancel): try to restore next to it. Then, on a
+    /// costed problem, the cheapest feasible iterate seen is the answer.
+    fn settle_final_iterate(&mut self) {
+        let cheaper = self
+            .best_feasible
+            .as_ref()
+            .is_none_or(|b| self.cur.eval.cost < b.eval.cost);
+        if self.phase == Phase::Optimality && restorable(&self.ctx, &self.cur) && cheaper {
+            if let Some(r) = self.restore() {
+                self.cur = r;
+            }
+        }
+        if let Some(b) = self.best_feasible.take() {
+            if !self.ctx.feasible(&self.cur.eval) || b.eval.cost < self.cur.eval.cost {
+                self.cur = b;
+            }
+        }
+    }
+}

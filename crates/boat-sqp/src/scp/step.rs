@@ -1,0 +1,203 @@
+//! One subproblem from reference to candidate: build it, solve it, read the
+//! candidate trajectory and its model value out of the solution, try a
+//! second-order correction, and measure the predicted and actual decrease of
+//! the merit.
+//!
+//! Owns: [`Iterate`] (a trajectory with its evaluation), [`Step`] and
+//! [`Outcome`], and [`take_step`]. It does not decide whether a step is
+//! accepted, nor change any weight: the phases and the trust policy do.
+
+use boat_dynamics::{Control, State, NU, NX};
+use clarabel::solver::SolverStatus;
+
+use super::context::Ctx;
+use super::merit::Weights;
+use super::qp::QpSolver;
+use super::subproblem::{ClearanceRow, Qp};
+use crate::verify::Evaluation;
+
+/// A trajectory and what is known about it.
+#[derive(Clone)]
+pub(super) struct Iterate {
+    pub xs: Vec<State>,
+    pub us: Vec<Control>,
+    pub eval: Evaluation,
+}
+
+impl Iterate {
+    /// The trajectory `(xs, us)` with its first knot on the start, evaluated.
+    pub fn new(ctx: &Ctx, mut xs: Vec<State>, us: Vec<Control>) -> Iterate {
+        xs[0] = ctx.p.start;
+        let eval = ctx.eval(&xs, &us);
+        Iterate { xs, us, eval }
+    }
+}
+
+/// A solved subproblem.
+pub(super) struct Step {
+    pub cand: Iterate,
+    pub predicted: f64,
+    pub actual: f64,
+    /// `actual / predicted`, NaN when nothing was predicted.
+    pub ratio: f64,
+    pub duals: Vec<f64>,
+    pub qstatus: SolverStatus,
+    pub qtime: f64,
+}
+
+/// What one subproblem gave.
+pub(super) enum Outcome {
+    /// A solution, as a candidate step.
+    Step(Box<Step>),
+    /// Clarabel did not solve it: its status and the time it spent.
+    Failed(SolverStatus, f64),
+}
+
+/// Solve the subproblem at `cur` with clearance `rows` and weights `w`.
+/// `Err` is a failure to set up or update Clarabel.
+pub(super) fn take_step(
+    ctx: &Ctx,
+    cur: &Iterate,
+    rows: &[ClearanceRow],
+    w: &Weights,
+    solver: &mut QpSolver,
+    time_left: f64,
+) -> Result<Outcome, String> {
+    let mut qp = Qp::build(ctx, &cur.xs, &cur.us, rows, w);
+    let sol = solver.solve(&qp, time_left)?;
+    if !sol.usable() {
+        return Ok(Outcome::Failed(sol.status, sol.time));
+    }
+    let mut qtime = sol.time;
+    let (mut cand, model) = candidate(ctx, cur, &qp, &sol.x, w);
+    let m_ref = w.merit(ctx, &cur.eval);
+    let mut m_new = w.merit(ctx, &cand.eval);
+    let predicted = m_ref - model;
+    if w.with_cost && predicted > 0.0 && (m_ref - m_new) < 0.75 * predicted {
+        let left = (time_left - qtime).max(1e-3);
+        let (c2, m2, t2) = second_order_correction(ctx, cur, &cand, &mut qp, w, solver, left)?;
+        qtime += t2;
+        if let Some(c2) = c2 {
+            if m2 < m_new {
+                cand = c2;
+                m_new = m2;
+            }
+        }
+    }
+    let actual = m_ref - m_new;
+    let ratio = if predicted > 0.0 {
+        actual / predicted
+    } else {
+        f64::NAN
+    };
+    Ok(Outcome::Step(Box::new(Step {
+        cand,
+        predicted,
+        actual,
+        ratio,
+        duals: sol.z,
+        qstatus: sol.status,
+        qtime,
+    })))
+}
+
+/// Second-order correction (Nocedal & Wright, Sec. 18.3): the merit sees
+/// the defects' curvature that the linear model misses (the Maratos
+/// effect), so steps along the dynamics are cut short. Re-solve with the
+/// candidate's nonlinear defects moved into the right-hand side; only `b`
+/// changes, so Clarabel keeps its structure. Returns the corrected
+/// candidate (if the re-solve worked), its merit and the time spent.
+fn second_order_correction(
+    ctx: &Ctx,
+    cur: &Iterate,
+    cand: &Iterate,
+    qp: &mut Qp,
+    w: &Weights,
+    solver: &mut QpSolver,
+    time_left: f64,
+) -> Result<(Option<Iterate>, f64, f64), String> {
+    let sx = ctx.sc.sx;
+    for k in 0..ctx.p.steps() {
+        let d = cand.eval.defects[k];
+        for i in 0..NX {
+            qp.b[NX + k * NX + i] -= d[i] / sx[i];
+        }
+    }
+    let sol = solver.solve(qp, time_left)?;
+    if !sol.usable() {
+        return Ok((None, f64::INFINITY, sol.time));
+    }
+    let (c2, _) = candidate(ctx, cur, qp, &sol.x, w);
+    let m2 = w.merit(ctx, &c2.eval);
+    Ok((Some(c2), m2, sol.time))
+}
+
+/// The candidate a QP solution describes, with its model value: the exact
+/// convex cost, the penalties and the curvature term.
+fn candidate(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64], w: &Weights) -> (Iterate, f64) {
+    let (xn, un) = unscale(ctx, cur, qp, zsol);
+    let e_new = ctx.eval(&xn, &un);
+    let (lay, sc) = (qp.layout, &ctx.p.scenario);
+    let pen: f64 = zsol[lay.vp0..lay.g0]
+        .iter()
+        .map(|v| v.max(0.0))
+        .sum::<f64>()
+        * w.lambda;
+    let slack: f64 = (0..2 * NX)
+        .filter(|&i| sc.goal[i % NX].is_some())
+        .map(|i| zsol[lay.g0 + i].max(0.0))
+        .sum::<f64>()
+        + zsol[lay.s0..lay.t0].iter().map(|v| v.max(0.0)).sum::<f64>();
+    let curv = curvature_term(ctx, cur, qp, &xn, &un);
+    let cost = if w.with_cost { e_new.cost } else { 0.0 };
+    let model = cost + pen + w.soft * w.lambda * slack + curv;
+    (
+        Iterate {
+            xs: xn,
+            us: un,
+            eval: e_new,
+        },
+        model,
+    )
+}
+
+/// The trajectory in a QP solution, in physical units, inputs clamped to
+/// their (hard) bounds and the first knot on the start.
+fn unscale(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64]) -> (Vec<State>, Vec<Control>) {
+    let (p, lay) = (ctx.p, qp.layout);
+    let limits = &p.scenario.limits;
+    let n = p.steps();
+    let mut xn = cur.xs.clone();
+    let mut un = cur.us.clone();
+    for k in 0..=n {
+        for i in 0..NX {
+            xn[k][i] = zsol[lay.x(k, i)] * ctx.sc.sx[i];
+        }
+    }
+    for k in 0..n {
+        for m in 0..NU {
+            un[k][m] = zsol[lay.u(k, m)] * ctx.sc.su[m];
+        }
+        // the bounds are hard: drop the interior-point solver's last digits of excess
+        un[k][0] = un[k][0].clamp(-limits.thrust, limits.thrust);
+        un[k][1] = un[k][1].clamp(-limits.thrust_angle, limits.thrust_angle);
+    }
+    xn[0] = p.start;
+    (xn, un)
+}
+
+/// `sum_k 1/2 d_k' H_k d_k` over the step `d` from `cur` to `(xn, un)`.
+fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control]) -> f64 {
+    let mut curv = 0.0;
+    for (k, h) in qp.hess.iter().enumerate() {
+        let mut d = nalgebra::SVector::<f64, 8>::zeros();
+        for j in 0..NX {
+            d[j] = (xn[k][j] - cur.xs[k][j]) / ctx.sc.sx[j];
+        }
+        for m in 0..NU {
+            d[NX + m] = (un[k][m] - cur.us[k][m]) / ctx.sc.su[m];
+        }
+        curv += 0.5 * (d.transpose() * h * d)[(0, 0)];
+    }
+    curv
+}

@@ -1,0 +1,409 @@
+//! The convex subproblem of one SCP iteration, linearized at the reference
+//! trajectory and laid out for Clarabel: `min 1/2 z'Pz + q'z` subject to
+//! `Az + s = b`, `s` in the zero cone (start and defects) and then the
+//! nonnegative cone (every inequality).
+//!
+//! Owns: [`Qp`], [`ClearanceRow`] and the assembly of each constraint family
+//! (start, dynamics, input bounds, slack signs, goal, clearances, fuel
+//! epigraph) and of the objective (penalties, fuel, distance, trust term,
+//! curvature), in this order, which fixes the rows and the sparsity
+//! pattern. It does not solve anything and does not judge steps.
+
+use boat_dynamics::{
+    discrete::euler_step_jacobians, model::dynamics_and_jacobians, Control, State, NU, NX,
+};
+use nalgebra::SMatrix;
+
+use super::context::{Ctx, Layout};
+use super::curvature::{knot_hessian, Block};
+use super::merit::Weights;
+use crate::geometry::{signed_distance, Pose};
+use crate::settings::Transcription;
+use crate::sparse::Triplets;
+use crate::verify::{pose_of, Evaluation};
+
+/// A linearized clearance constraint: obstacle `obstacle` against the hull at
+/// knot `knot` (`s = 0`) or at `s` of the way to knot `knot + 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct ClearanceRow {
+    pub obstacle: usize,
+    pub knot: usize,
+    pub s: f64,
+}
+
+/// The clearance rows of a reference: every knot (and swept segment) sample
+/// within the broad-phase margin of its evaluation.
+pub(super) fn clearance_rows(e: &Evaluation) -> Vec<ClearanceRow> {
+    e.clearances
+        .iter()
+        .map(|c| ClearanceRow {
+            obstacle: c.obstacle,
+            knot: c.knot,
+            s: c.s,
+        })
+        .collect()
+}
+
+/// The subproblem data of one iteration.
+pub(super) struct Qp {
+    pub p: Triplets,
+    pub q: Vec<f64>,
+    pub a: Triplets,
+    pub b: Vec<f64>,
+    /// Rows in the zero cone (the first ones).
+    pub nzero: usize,
+    pub nrows: usize,
+    pub layout: Layout,
+    /// Hessian blocks per knot (scaled variables), for the predicted decrease.
+    pub hess: Vec<Block>,
+}
+
+impl Qp {
+    /// The subproblem linearized at `(xs, us)` with clearance `rows` and weights `w`.
+    pub fn build(
+        ctx: &Ctx,
+        xs: &[State],
+        us: &[Control],
+        rows: &[ClearanceRow],
+        w: &Weights,
+    ) -> Qp {
+        let n = ctx.p.steps();
+        let fuel = w.with_cost && ctx.p.scenario.costs.fuel > 0.0;
+        let lay = Layout::new(n, rows.len(), fuel);
+        let mut c = Constraints {
+            a: Triplets::with_capacity(n * 80 + rows.len() * 8),
+            b: Vec::with_capacity(n * 30),
+            row: 0,
+            lay,
+        };
+        c.start(ctx);
+        c.dynamics(ctx, xs, us);
+        let nzero = c.row;
+        c.input_bounds(ctx);
+        c.slack_signs();
+        c.goal(ctx);
+        c.clearances(ctx, xs, rows);
+        if fuel {
+            c.fuel_epigraph(n);
+        }
+        let mut o = Objective {
+            q: vec![0.0; lay.nvar],
+            p: Triplets::with_capacity(lay.nvar + n * 36),
+            lay,
+        };
+        o.penalties(ctx, w, rows.len());
+        if fuel {
+            o.fuel(ctx);
+        }
+        o.trust_and_distance(ctx, xs, us, w);
+        let mut hess = Vec::new();
+        if ctx.set.second_order && ctx.costed && w.with_cost {
+            hess = o.curvature(ctx, xs, us, w);
+        }
+        Qp {
+            p: o.p,
+            q: o.q,
+            nzero,
+            nrows: c.row,
+            a: c.a,
+            b: c.b,
+            layout: lay,
+            hess,
+        }
+    }
+}
+
+/// The rows of `A z + s = b` under assembly.
+struct Constraints {
+    a: Triplets,
+    b: Vec<f64>,
+    row: usize,
+    lay: Layout,
+}
+
+/// One step's linear model `E x[k+1] + F x[k] + G u[k] = r` (unscaled);
+/// `E` is the identity when `None`.
+struct StepModel {
+    e: Option<SMatrix<f64, 6, 6>>,
+    f: SMatrix<f64, 6, 6>,
+    g: SMatrix<f64, 6, 2>,
+    r: SMatrix<f64, 6, 1>,
+}
+
+/// The transcription of step `k` linearized at the reference.
+fn step_model(ctx: &Ctx, xs: &[State], us: &[Control], k: usize) -> StepModel {
+    let scen = &ctx.p.scenario;
+    let dt = ctx.p.dt();
+    let t = k as f64 * dt;
+    match ctx.set.transcription {
+        Transcription::ForwardEuler => {
+            let (xn, ad, bd) =
+                euler_step_jacobians(&scen.boat, &scen.current, &xs[k], &us[k], t, dt);
+            // x[k+1] = xn + Ad (x - xk) + Bd (u - uk)
+            let r = xn - ad * xs[k] - bd * us[k];
+            StepModel {
+                e: None,
+                f: -ad,
+                g: -bd,
+                r,
+            }
+        }
+        Transcription::BackwardEuler => {
+            let (f, am, bm) =
+                dynamics_and_jacobians(&scen.boat, &scen.current, &xs[k + 1], &us[k], t + dt);
+            let e = SMatrix::<f64, 6, 6>::identity() - am * dt;
+            let r = f * dt - am * xs[k + 1] * dt - bm * us[k] * dt;
+            StepModel {
+                e: Some(e),
+                f: -SMatrix::<f64, 6, 6>::identity(),
+                g: -bm * dt,
+                r,
+            }
+        }
+    }
+}
+
+impl Constraints {
+    /// Close the current row with right-hand side `b`.
+    fn end_row(&mut self, b: f64) {
+        self.b.push(b);
+        self.row += 1;
+    }
+
+    /// `x[0]` is the start.
+    fn start(&mut self, ctx: &Ctx) {
+        let sx = ctx.sc.sx;
+        for i in 0..NX {
+            self.a.push(self.row, self.lay.x(0, i), 1.0);
+            self.end_row(ctx.p.start[i] / sx[i]);
+        }
+    }
+
+    /// `E x[k+1] + F x[k] + G u[k] - vp + vn = r` for every step, scaled.
+    fn dynamics(&mut self, ctx: &Ctx, xs: &[State], us: &[Control]) {
+        let (sx, su, lay) = (ctx.sc.sx, ctx.sc.su, self.lay);
+        for k in 0..ctx.p.steps() {
+            let m = step_model(ctx, xs, us, k);
+            for i in 0..NX {
+                let row = self.row;
+                match &m.e {
+                    None => self.a.push(row, lay.x(k + 1, i), 1.0),
+                    Some(e) => {
+                        for j in 0..NX {
+                            self.a.push(row, lay.x(k + 1, j), e[(i, j)] * sx[j] / sx[i]);
+                        }
+                    }
+                }
+                match ctx.set.transcription {
+                    Transcription::ForwardEuler => {
+                        for j in 0..NX {
+                            self.a.push(row, lay.x(k, j), m.f[(i, j)] * sx[j] / sx[i]);
+                        }
+                    }
+                    Transcription::BackwardEuler => self.a.push(row, lay.x(k, i), -1.0),
+                }
+                for c in 0..NU {
+                    self.a.push(row, lay.u(k, c), m.g[(i, c)] * su[c] / sx[i]);
+                }
+                self.a.push(row, lay.vp0 + k * NX + i, -1.0);
+                self.a.push(row, lay.vn0 + k * NX + i, 1.0);
+                self.end_row(m.r[i] / sx[i]);
+            }
+        }
+    }
+
+    /// `|u[k][m]| <= limit[m]`.
+    fn input_bounds(&mut self, ctx: &Ctx) {
+        let (su, limits) = (ctx.sc.su, &ctx.p.scenario.limits);
+        let lim = [limits.thrust / su[0], limits.thrust_angle / su[1]];
+        for k in 0..ctx.p.steps() {
+            for m in 0..NU {
+                self.a.push(self.row, self.lay.u(k, m), 1.0);
+                self.end_row(lim[m]);
+                self.a.push(self.row, self.lay.u(k, m), -1.0);
+                self.end_row(lim[m]);
+            }
+        }
+    }
+
+    /// Virtual controls and goal slacks are nonnegative.
+    fn slack_signs(&mut self) {
+        for v in self.lay.vp0..self.lay.s0 {
+            self.a.push(self.row, v, -1.0);
+            self.end_row(0.0);
+        }
+    }
+
+    /// `|x[N][i] - goal[i]| <= tol[i]`, softly, for every given component.
+    fn goal(&mut self, ctx: &Ctx) {
+        let (scen, sx, n, lay) = (&ctx.p.scenario, ctx.sc.sx, ctx.p.steps(), self.lay);
+        for i in 0..NX {
+            if let Some(g) = scen.goal[i] {
+                let tol = scen.goal_tolerance[i];
+                self.a.push(self.row, lay.x(n, i), 1.0);
+                self.a.push(self.row, lay.g0 + i, -1.0);
+                self.end_row((g + tol) / sx[i]);
+                self.a.push(self.row, lay.x(n, i), -1.0);
+                self.a.push(self.row, lay.g0 + NX + i, -1.0);
+                self.end_row(-(g - tol) / sx[i]);
+            }
+        }
+    }
+
+    /// `d + grad . (pose - pose_ref) + len * slack >= target` for every row,
+    /// and the slack nonnegative.
+    fn clearances(&mut self, ctx: &Ctx, xs: &[State], rows: &[ClearanceRow]) {
+        let (p, sx, n, lay) = (ctx.p, ctx.sc.sx, ctx.p.steps(), self.lay);
+        for (r, c) in rows.iter().enumerate() {
+            let o = &p.obstacles[c.obstacle];
+            let k = c.knot;
+            let pose = row_pose(xs, c);
+            let t = (k as f64 + c.s) * p.dt();
+            let cl = signed_distance(&p.hull, pose, &o.collider, o.pose_at(t));
+            let g = cl.gradient;
+            let pref = [pose.x, pose.y, pose.theta];
+            let mut rhs = cl.distance - ctx.target;
+            for (knot, wgt) in [(k, 1.0 - c.s), (k + 1, c.s)] {
+                if wgt == 0.0 && knot != k {
+                    continue;
+                }
+                for i in 0..3 {
+                    self.a
+                        .push(self.row, lay.x(knot.min(n), i), -g[i] * wgt * sx[i]);
+                }
+            }
+            for i in 0..3 {
+                rhs -= g[i] * pref[i];
+            }
+            self.a.push(self.row, lay.s0 + r, -sx[0]);
+            self.end_row(rhs);
+            self.a.push(self.row, lay.s0 + r, -1.0);
+            self.end_row(0.0);
+        }
+    }
+
+    /// `|F[k]| <= t[k]`.
+    fn fuel_epigraph(&mut self, n: usize) {
+        let lay = self.lay;
+        for k in 0..n {
+            self.a.push(self.row, lay.u(k, 0), 1.0);
+            self.a.push(self.row, lay.t0 + k, -1.0);
+            self.end_row(0.0);
+            self.a.push(self.row, lay.u(k, 0), -1.0);
+            self.a.push(self.row, lay.t0 + k, -1.0);
+            self.end_row(0.0);
+        }
+    }
+}
+
+/// The hull's pose of a clearance row: at the knot, or interpolated `s` of
+/// the way to the next one.
+fn row_pose(xs: &[State], c: &ClearanceRow) -> Pose {
+    let k = c.knot;
+    let pa = pose_of(&xs[k]);
+    let pb = if c.s > 0.0 {
+        pose_of(&xs[k + 1])
+    } else {
+        pose_of(&xs[k])
+    };
+    Pose {
+        x: pa.x + c.s * (pb.x - pa.x),
+        y: pa.y + c.s * (pb.y - pa.y),
+        theta: pa.theta + c.s * (pb.theta - pa.theta),
+    }
+}
+
+/// `1/2 z'Pz + q'z` under assembly (`P` upper triangle).
+struct Objective {
+    q: Vec<f64>,
+    p: Triplets,
+    lay: Layout,
+}
+
+impl Objective {
+    /// l1 prices of the virtual controls (`lambda`), the goal and the
+    /// clearance slacks (`soft * lambda`).
+    fn penalties(&mut self, ctx: &Ctx, w: &Weights, nrows: usize) {
+        let (lay, lambda, soft) = (self.lay, w.lambda, w.soft);
+        for v in lay.vp0..lay.g0 {
+            self.q[v] = lambda;
+        }
+        for i in 0..NX {
+            if ctx.p.scenario.goal[i].is_some() {
+                self.q[lay.g0 + i] = soft * lambda;
+                self.q[lay.g0 + NX + i] = soft * lambda;
+            }
+        }
+        for r in 0..nrows {
+            self.q[lay.s0 + r] = soft * lambda;
+        }
+    }
+
+    /// The fuel cost `fuel * dt * sum t[k]`.
+    fn fuel(&mut self, ctx: &Ctx) {
+        let (n, dt) = (ctx.p.steps(), ctx.p.dt());
+        for k in 0..n {
+            self.q[self.lay.t0 + k] = ctx.p.scenario.costs.fuel * dt * ctx.sc.su[0];
+        }
+    }
+
+    /// The quadratic trust term `trust * |z - z_ref|^2` on states and
+    /// inputs, and the distance cost on the velocities.
+    fn trust_and_distance(&mut self, ctx: &Ctx, xs: &[State], us: &[Control], w: &Weights) {
+        let (n, dt, lay) = (ctx.p.steps(), ctx.p.dt(), self.lay);
+        let (sx, su, trust) = (ctx.sc.sx, ctx.sc.su, w.trust);
+        let dist_w = if w.with_cost {
+            2.0 * ctx.p.scenario.costs.distance * dt
+        } else {
+            0.0
+        };
+        for k in 0..=n {
+            for i in 0..NX {
+                let mut d = 2.0 * trust;
+                if k < n && (i == 3 || i == 4) {
+                    d += dist_w * sx[i] * sx[i];
+                }
+                let v = lay.x(k, i);
+                self.p.push(v, v, d);
+                self.q[v] -= 2.0 * trust * xs[k][i] / sx[i];
+            }
+            if k < n {
+                for m in 0..NU {
+                    let v = lay.u(k, m);
+                    self.p.push(v, v, 2.0 * trust);
+                    self.q[v] -= 2.0 * trust * us[k][m] / su[m];
+                }
+            }
+        }
+    }
+
+    /// The clipped Hessian blocks of the Lagrangian around the reference
+    /// (zero blocks, same pattern, without duals); returns them.
+    fn curvature(&mut self, ctx: &Ctx, xs: &[State], us: &[Control], w: &Weights) -> Vec<Block> {
+        let (sx, su, lay) = (ctx.sc.sx, ctx.sc.su, self.lay);
+        let mut hess = Vec::new();
+        for k in 0..ctx.p.steps() {
+            let h = match w.duals {
+                Some(z) => knot_hessian(ctx, xs, us, k, z),
+                None => Block::zeros(),
+            };
+            let mut zbar = [0.0; 8];
+            for j in 0..8 {
+                zbar[j] = if j < NX {
+                    xs[k][j] / sx[j]
+                } else {
+                    us[k][j - NX] / su[j - NX]
+                };
+            }
+            for c in 0..8 {
+                for r in 0..=c {
+                    self.p.push(lay.knot(k, r), lay.knot(k, c), h[(r, c)]);
+                }
+                let hz: f64 = (0..8).map(|j| h[(c, j)] * zbar[j]).sum();
+                self.q[lay.knot(k, c)] -= hz;
+            }
+            hess.push(h);
+        }
+        hess
+    }
+}
