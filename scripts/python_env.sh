@@ -23,7 +23,7 @@ fi
 # Only install what is missing: no network when everything is there.
 pip_quiet=(--disable-pip-version-check --quiet)
 "$venv/bin/python" -m pip install "${pip_quiet[@]}" \
-    "maturin>=1.9,<2" "numpy>=1.23" "matplotlib>=3.7" "pytest>=7" "mypy>=1.8" "pillow>=9"
+    "maturin>=1.9,<2" "numpy>=1.23" "matplotlib>=3.7" "pytest>=7" "mypy>=1.8" "pillow>=9" "shapely>=2"
 
 echo "python_env: building boatsqp (release)"
 # maturin develop installs into the active environment: activate ours for it.

@@ -1,20 +1,38 @@
-"""Shared fixtures: the shipped scenarios, solved once per session, and a
-direct numpy transcription of MODEL.md to check the compiled model against."""
+"""Shared fixtures: the shipped scenarios, solved once per session, which of
+them must be solved, a direct numpy transcription of MODEL.md to check the
+compiled model against, and ``assert_verified``: a result judged by the
+independent checker (checker.py) and the planner's own figures held to it."""
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 from pathlib import Path
-from typing import Any, Callable, Dict, Optional
+from typing import Any, Callable, Dict, Optional, Union
 
 import numpy as np
 import pytest
 
 import boatsqp
+import checker
 
 REPO = Path(__file__).resolve().parents[3]
-SCENARIO_FILES = sorted((REPO / "scenarios").glob("*.json"))
+SCENARIO_DIR = REPO / "scenarios"
+SCENARIO_FILES = sorted(SCENARIO_DIR.glob("*.json"))
+
+# The shipped scenarios that have a solution, which the planner must find, and
+# those that have none (the boat cannot stop at the goal against the current
+# in the time given), which it must diagnose. Every shipped file is one or the
+# other (test_scenarios checks it).
+FEASIBLE = ("distance_obstacles", "fig4_uniform", "fig4_vortex", "fig4_whirlpool", "fig6_upstream_slalom",
+            "fig7_slip_docking", "fig7_slip_docking_hull", "harbor_polygons", "moving_crossing",
+            "reference_default")
+INFEASIBLE = ("crossing_uniform", "crossing_whirlpool", "fuel_whirlpool")
+# quick solvable ones, for the command line and the API
+SOLVABLE = SCENARIO_DIR / "reference_default.json"
+SOLVABLE_DOCKING = SCENARIO_DIR / "fig7_slip_docking.json"
+UNSOLVABLE = SCENARIO_DIR / "crossing_uniform.json"
 
 # Table I of the seed paper (MODEL.md)
 TABLE_I = {
@@ -79,6 +97,33 @@ def f_np(state: Any, control: Any, boat: Optional[Dict[str, float]] = None,
         (F * np.cos(th + delta) + F_dy) / m,
         (-F * l * np.sin(delta) + d * (F_dx * c - F_dy * s) + tau_w) / inertia,
     ])
+
+
+def result_content(result: Union[boatsqp.Result, Dict[str, Any], str, Path]) -> Dict[str, Any]:
+    """A result in the file format, from a Result, a dict or a result file."""
+    if isinstance(result, boatsqp.Result):
+        return dict(json.loads(result.to_json()))
+    if isinstance(result, dict):
+        return result
+    return dict(json.loads(Path(result).read_text()))
+
+
+def assert_verified(scenario: Any, result: Union[boatsqp.Result, Dict[str, Any], str, Path]) -> checker.Verdict:
+    """The result reports success, the independent checker verifies it, and the
+    figures the planner claims (max_defect, cost, min_clearance) are the ones the
+    checker recomputes. ``scenario``: a scenario file or dict in the file format."""
+    res = result_content(result)
+    assert res["success"] is True and res["status"] == "converged", (res["status"], res["message"])
+    assert res["diagnosis"] == []
+    v = checker.check(scenario, res)
+    assert v.ok, str(v)
+    assert res["max_defect"] == pytest.approx(max(v.max_defect, v.start_error), abs=1e-11)
+    assert res["cost"] == pytest.approx(v.cost, rel=1e-9, abs=1e-12)
+    if v.min_clearance is None:
+        assert res["min_clearance"] is None
+    else:
+        assert res["min_clearance"] == pytest.approx(v.min_clearance, abs=1e-9)
+    return v
 
 
 def largest_pause_while(work: Callable[[], object]) -> tuple[float, float]:

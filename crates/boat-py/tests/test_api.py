@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import boatsqp
-from conftest import SCENARIO_FILES, largest_pause_while
+from conftest import SCENARIO_FILES, assert_verified, largest_pause_while
 
 RESULT_KEYS = {"name", "status", "success", "message", "dt", "states", "inputs", "iterations",
                "solve_time", "cost", "max_defect", "min_clearance", "diagnosis"}
@@ -83,6 +83,7 @@ def test_numpy_values_are_accepted(small_dict: dict) -> None:
 
 def test_result_round_trips(small_dict: dict) -> None:
     r = boatsqp.solve(small_dict)
+    assert_verified(small_dict, r)
     d = r.to_dict()
     assert RESULT_KEYS <= set(d)
     assert d["success"] == r.success and d["status"] == r.status
@@ -93,7 +94,7 @@ def test_result_round_trips(small_dict: dict) -> None:
     np.testing.assert_allclose(r.times, 0.5 * np.arange(41))
     np.testing.assert_array_equal(r.states, np.asarray(d["states"]))
     assert r.dt == 0.5 and r.name == "small"
-    assert r.status in {"converged", "infeasible", "max_iterations", "time_limit", "numerical_error", "cancelled"}
+    assert r.status == "converged"
     assert isinstance(r.history, list) and r.history and {"iteration", "cost", "defect"} <= set(r.history[0])
     assert isinstance(r.diagnosis, list)
     assert r.iterations >= 1 and r.solve_time >= 0.0
@@ -106,11 +107,12 @@ def test_solve_takes_scenario_dict_or_path(tmp_path: Path, small_dict: dict) -> 
     path = tmp_path / "small.json"
     path.write_text(sc.to_json())
     a = boatsqp.solve(sc)
+    assert_verified(small_dict, a)
     b = boatsqp.solve(small_dict)
     c = boatsqp.solve(str(path))
     d = boatsqp.solve(path)
     for other in (b, c, d):
-        assert other.status == a.status
+        assert other.status == a.status and other.success
         np.testing.assert_allclose(other.states, a.states, atol=1e-9)
 
 
@@ -133,15 +135,28 @@ def test_guess_kinds_are_used(small_dict: dict) -> None:
 
 def test_warm_start_from_result_and_arrays(small_dict: dict) -> None:
     first = boatsqp.solve(small_dict)
+    assert_verified(small_dict, first)
     again = boatsqp.solve(small_dict, initial_guess=first)
     pair = boatsqp.solve(small_dict, initial_guess=(first.states.tolist(), first.inputs))
+    # a Result and its (states, inputs) are the same start
     assert again.status == pair.status
     np.testing.assert_allclose(again.states, pair.states, atol=1e-9)
-    if first.success:
-        # starting from a solution, the solver has (almost) nothing left to do
-        assert again.success
-        assert again.iterations <= max(3, first.iterations)
-        np.testing.assert_allclose(again.states[-1, :2], first.states[-1, :2], atol=1e-6)
+    # starting from a solution of a problem without costs, the solver has (almost) nothing left to do
+    assert_verified(small_dict, again)
+    assert_verified(small_dict, pair)
+    assert again.iterations <= 3, again.message
+    np.testing.assert_allclose(again.states[-1, :2], first.states[-1, :2], atol=1e-6)
+
+
+def test_warm_start_from_another_problem(small_dict: dict) -> None:
+    # the solution of a nearby problem (the goal 2 m further) is a start, not an answer
+    other = copy.deepcopy(small_dict)
+    other["goal"][1] = 22.0
+    near = boatsqp.solve(other)
+    assert_verified(other, near)
+    r = boatsqp.solve(small_dict, initial_guess=near)
+    assert_verified(small_dict, r)
+    assert abs(r.states[-1, 1] - 20.0) <= 1e-6
 
 
 # ---------------------------------------------------------------- errors

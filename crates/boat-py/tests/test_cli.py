@@ -1,4 +1,8 @@
-"""``python -m boatsqp``: exit codes, one-line messages, files written."""
+"""``python -m boatsqp``: exit codes, one-line messages, files written.
+
+Every path runs on a scenario whose outcome is known: a solvable one must
+exit 0 with a result file the independent checker verifies, an unsolvable
+one must exit 1, bad input 2; each code is checked exactly."""
 
 from __future__ import annotations
 
@@ -9,9 +13,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 
 import boatsqp
-from conftest import SCENARIO_FILES
+import checker
+from conftest import SCENARIO_FILES, SOLVABLE, UNSOLVABLE, assert_verified
+from test_plot import assert_picture
 
 
 def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -34,18 +41,56 @@ def bad_scenario(tmp_path: Path, small_dict: dict) -> Path:
     return path
 
 
-def test_solve_writes_the_result_and_exits_by_success(tmp_path: Path) -> None:
-    scenario = SCENARIO_FILES[0]
-    proc = run("solve", str(scenario), "-o", "result.json", cwd=tmp_path)
-    assert "Traceback" not in proc.stderr
-    result = boatsqp.Result.from_json((tmp_path / "result.json").read_text())
-    assert result.name == boatsqp.Scenario.from_file(scenario).name
-    if result.success:
-        assert proc.returncode == 0, proc.stderr
-        assert len(proc.stdout.strip().splitlines()) == 1 and result.status in proc.stdout
-    else:
-        assert proc.returncode == 1
-        assert "no solution" in one_line_error(proc)
+def test_solve_writes_the_result_and_pictures_and_exits_0(tmp_path: Path) -> None:
+    proc = run("solve", str(SOLVABLE), "-o", "result.json", "--plot", "plan.png", "--timeseries", "series.png",
+               cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    # (not empty: a fresh matplotlib may say it builds its font cache)
+    assert "Traceback" not in proc.stderr and "no solution" not in proc.stderr, proc.stderr
+    # one summary line naming the scenario and the status, with the figures of the result file
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("reference_default: converged in "), proc.stdout
+    data = json.loads((tmp_path / "result.json").read_text())
+    assert data["name"] == "reference_default"
+    assert_verified(SOLVABLE, tmp_path / "result.json")
+    assert f"{data['iterations']} iterations" in lines[0] and f"max defect {data['max_defect']:.2e}" in lines[0]
+    assert f"min clearance {data['min_clearance']:.3f} m" in lines[0]
+    assert_picture(tmp_path / "plan.png")
+    assert_picture(tmp_path / "series.png")
+
+
+HOP = {
+    # 4 m ahead in 8 s past a slowly moving rock: solvable, and short enough to animate quickly
+    "name": "hop", "start": [0, 0, 0, 0, 0, 0], "goal": [0, 4, 0, 0, 0, 0],
+    "goal_tolerance": [0, 0, 0.1, 0.1, 0.1, 0.1], "horizon": {"steps": 16, "dt": 0.5},
+    "obstacles": [{"shape": "circle", "center": [6, 2], "radius": 1, "velocity": [0, 0.5]}],
+}
+
+
+def test_solve_animates_and_exits_0(tmp_path: Path) -> None:
+    (tmp_path / "hop.json").write_text(json.dumps(HOP))
+    proc = run("solve", "hop.json", "--animate", "plan.gif", "-o", "r.json", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("hop: converged in ")
+    assert_verified(HOP, tmp_path / "r.json")
+    with Image.open(tmp_path / "plan.gif") as im:
+        assert im.format == "GIF" and im.n_frames == HOP["horizon"]["steps"] + 1  # a frame per knot
+
+
+def test_shipped_infeasible_exits_1_with_the_diagnosis(tmp_path: Path) -> None:
+    proc = run("solve", str(UNSOLVABLE), "-o", "out.json", "-v", cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stdout == "" and "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert lines[-1].startswith("python -m boatsqp: no solution for crossing_uniform (infeasible): ")
+    data = json.loads((tmp_path / "out.json").read_text())
+    assert data["success"] is False and data["status"] == "infeasible"
+    # -v lists each entry of the diagnosis, the goal among them
+    for d in data["diagnosis"]:
+        assert f"  {d['kind']} {d['index']} at knots {d['knots'][0]}..{d['knots'][1]}: {d['message']}" in lines
+    assert any(d["kind"] == "goal" for d in data["diagnosis"])
+    v = checker.check(UNSOLVABLE, data)
+    assert v.unsupported == [] and v.violated("goal") and not v.violated("limit"), str(v)
 
 
 def test_no_solution_exits_1_and_still_writes_the_diagnosis(tmp_path: Path) -> None:
@@ -94,24 +139,71 @@ def test_bad_content_exits_2(tmp_path: Path, content: str, words: list) -> None:
 def test_missing_file_and_bad_settings_exit_2(tmp_path: Path) -> None:
     proc = run("solve", "nowhere.json", cwd=tmp_path)
     assert proc.returncode == 2 and "nowhere.json" in one_line_error(proc)
-    proc = run("solve", str(SCENARIO_FILES[0]), "--set", "max_iter=3", cwd=tmp_path)
+    proc = run("solve", str(SOLVABLE), "--set", "max_iter=3", cwd=tmp_path)
     assert proc.returncode == 2 and "max_iter" in one_line_error(proc)
-    proc = run("solve", str(SCENARIO_FILES[0]), "--set", "max_iterations", cwd=tmp_path)
+    proc = run("solve", str(SOLVABLE), "--set", "max_iterations", cwd=tmp_path)
     assert proc.returncode == 2 and "KEY=VALUE" in one_line_error(proc)
+    proc = run("solve", str(SOLVABLE), "--set", "max_iterations=-1", "-o", "out.json", cwd=tmp_path)
+    assert proc.returncode == 2 and "max_iterations" in one_line_error(proc)
+    assert not (tmp_path / "out.json").exists()
 
 
-def test_verbose_prints_iterations_and_set_applies(tmp_path: Path) -> None:
-    proc = run("solve", str(SCENARIO_FILES[0]), "-v", "--set", "max_iterations=2",
-               "--set", "initial_guess=straight_line", "-o", "r.json", cwd=tmp_path)
-    assert proc.returncode in (0, 1)
-    assert "iter" in proc.stderr and "Traceback" not in proc.stderr
-    assert json.loads((tmp_path / "r.json").read_text())["iterations"] <= 2
+def test_verbose_prints_iterations_and_exits_0(tmp_path: Path) -> None:
+    proc = run("solve", str(SOLVABLE), "-v", "-o", "r.json", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    iters = [line for line in proc.stderr.splitlines() if line.startswith("iter")]
+    assert iters, proc.stderr
+    # the summary alone on standard output, the iterations on standard error
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("reference_default: converged in "), proc.stdout
+    assert_verified(SOLVABLE, tmp_path / "r.json")
+
+
+def test_set_is_what_solve_gets(tmp_path: Path) -> None:
+    # a JSON value and a text value: the result file is the one of solve() with those settings
+    proc = run("solve", str(SOLVABLE), "--set", "max_iterations=100", "--set", "initial_guess=two_phase",
+               "-o", "r.json", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert_verified(SOLVABLE, tmp_path / "r.json")
+    data = json.loads((tmp_path / "r.json").read_text())
+    same = boatsqp.solve(SOLVABLE, max_iterations=100, initial_guess="two_phase")
+    assert np.array_equal(np.asarray(data["states"]), same.states)
+    assert np.array_equal(np.asarray(data["inputs"]), same.inputs)
+    assert data["iterations"] == same.iterations
+
+
+def test_set_limits_a_failing_solve_and_exits_1(tmp_path: Path) -> None:
+    proc = run("solve", str(UNSOLVABLE), "-v", "--set", "max_iterations=2", "--set", "initial_guess=straight_line",
+               "-o", "r.json", cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert len([line for line in proc.stderr.splitlines() if line.startswith("iter")]) <= 2
+    data = json.loads((tmp_path / "r.json").read_text())
+    assert data["success"] is False and data["iterations"] <= 2
+    assert proc.stderr.strip().splitlines()[-1].startswith(
+        f"python -m boatsqp: no solution for crossing_uniform ({data['status']}): ")
 
 
 def test_result_to_stdout(tmp_path: Path) -> None:
-    proc = run("solve", str(SCENARIO_FILES[0]), "-o", "-", "--set", "max_iterations=3", cwd=tmp_path)
-    assert proc.returncode in (0, 1)
-    assert "states" in json.loads(proc.stdout)
+    proc = run("solve", str(SOLVABLE), "-o", "-", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    # the result on standard output, the summary on standard error
+    data = json.loads(proc.stdout)
+    assert_verified(SOLVABLE, data)
+    assert proc.stderr.startswith("reference_default: converged in ") and len(proc.stderr.splitlines()) == 1
+
+
+def test_console_script_runs_the_same_command_line(tmp_path: Path) -> None:
+    script = Path(sys.executable).with_name("boatsqp")
+    assert script.exists(), "the boatsqp console script of pyproject.toml is installed beside the interpreter"
+    proc = subprocess.run([str(script), "solve", str(SOLVABLE), "-o", "r.json"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert_verified(SOLVABLE, tmp_path / "r.json")
+    proc = subprocess.run([str(script), "solve", "nowhere.json"], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 2 and "nowhere.json" in one_line_error(proc)
 
 
 def test_simulate_zero_inputs_is_a_drift(tmp_path: Path) -> None:
@@ -130,22 +222,35 @@ def test_simulate_zero_inputs_is_a_drift(tmp_path: Path) -> None:
 
 
 def test_simulate_inputs_from_a_file(tmp_path: Path) -> None:
-    sc = boatsqp.Scenario.from_file(SCENARIO_FILES[0])
+    sc = boatsqp.Scenario.from_file(SOLVABLE)
     inputs = np.column_stack([np.full(10, 3000.0), np.linspace(-0.5, 0.5, 10)])
     (tmp_path / "u.json").write_text(json.dumps(inputs.tolist()))
     (tmp_path / "r.json").write_text(json.dumps({"inputs": inputs.tolist()}))
     for spec in ("u.json", "r.json"):
-        proc = run("simulate", str(SCENARIO_FILES[0]), "--inputs", spec, "--method", "dopri5", "-o", "t.json",
+        proc = run("simulate", str(SOLVABLE), "--inputs", spec, "--method", "dopri5", "-o", "t.json",
                    cwd=tmp_path)
         assert proc.returncode == 0, proc.stderr
         data = json.loads((tmp_path / "t.json").read_text())
         _, states = boatsqp.simulate(sc.start, inputs, sc.dt, boat=sc.boat, current=sc.current, method="dopri5")
         np.testing.assert_allclose(data["states"], states)
     (tmp_path / "wide.json").write_text(json.dumps([[1, 2, 3]]))
-    proc = run("simulate", str(SCENARIO_FILES[0]), "--inputs", "wide.json", cwd=tmp_path)
+    proc = run("simulate", str(SOLVABLE), "--inputs", "wide.json", cwd=tmp_path)
     assert proc.returncode == 2 and "(1, 3)" in one_line_error(proc)
-    proc = run("simulate", str(SCENARIO_FILES[0]), "--inputs", "absent.json", cwd=tmp_path)
+    proc = run("simulate", str(SOLVABLE), "--inputs", "absent.json", cwd=tmp_path)
     assert proc.returncode == 2 and "absent.json" in one_line_error(proc)
+
+
+def test_simulate_a_solved_plan_to_stdout(tmp_path: Path) -> None:
+    # the result file of solve is an inputs file of simulate; '-o -' puts the trajectory on standard output
+    assert run("solve", str(SOLVABLE), "-o", "plan.json", cwd=tmp_path).returncode == 0
+    proc = run("simulate", str(SOLVABLE), "--inputs", "plan.json", "-o", "-", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    plan = json.loads((tmp_path / "plan.json").read_text())
+    np.testing.assert_array_equal(data["inputs"], plan["inputs"])
+    assert np.asarray(data["states"]).shape == np.asarray(plan["states"]).shape
+    np.testing.assert_array_equal(data["states"][0], plan["states"][0])
+    assert proc.stderr.startswith("reference_default: simulated 150 steps of 0.5 s (rk4)")
 
 
 def test_usage_errors_exit_2(tmp_path: Path) -> None:

@@ -10,7 +10,7 @@ from PIL import Image
 
 import boatsqp
 from boatsqp import plot
-from conftest import SCENARIO_FILES
+from conftest import SCENARIO_FILES, assert_verified
 
 
 def assert_picture(path: Path, min_colours: int = 20) -> np.ndarray:
@@ -61,14 +61,16 @@ def test_hull_outlines() -> None:
 
 @pytest.fixture(scope="module")
 def plan(request) -> tuple[boatsqp.Scenario, boatsqp.Result]:
-    # a scenario with a current and a moving obstacle, when one ships; else the first
+    # a shipped scenario with a current and a moving obstacle, solved
     def moving(p: Path) -> bool:
         sc = boatsqp.Scenario.from_file(p)
         return any(plot.is_moving(o) for o in sc.obstacles) and sc.current["kind"] != "none"
 
-    path = next((p for p in SCENARIO_FILES if moving(p)), SCENARIO_FILES[0])
+    path = next(p for p in SCENARIO_FILES if moving(p))
     sc = boatsqp.Scenario.from_file(path)
-    return sc, boatsqp.solve(sc)
+    r = boatsqp.solve(sc)
+    assert_verified(path, r)
+    return sc, r
 
 
 def test_plot_plan_png(tmp_path: Path, plan) -> None:

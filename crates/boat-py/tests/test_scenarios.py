@@ -1,8 +1,10 @@
-"""Every shipped scenario solved through Python, its result checked here,
-independently of the solver's own figures.
+"""Every shipped scenario solved through Python and judged by the independent
+checker (checker.py), not by the solver's own figures.
 
-Which scenarios succeed is not fixed (the planner is being tuned): a result
-that reports success must verify, one that does not must say why.
+The scenarios that have a solution must be solved, verified, and reported
+with the figures the checker recomputes; those that have none must end
+``infeasible`` with a diagnosis that names the goal, agrees with what the
+checker measures, and a plan that still keeps to the input bounds.
 """
 
 from __future__ import annotations
@@ -11,82 +13,58 @@ import numpy as np
 import pytest
 
 import boatsqp
-from conftest import SCENARIO_FILES
-
-TOL = 1e-6
-
-
-def euler_defects(sc: boatsqp.Scenario, r: boatsqp.Result) -> np.ndarray:
-    """x[k+1] - x[k] - dt f(x[k], u[k], t_k) (or f at k+1 for backward Euler), recomputed with boatsqp.dynamics."""
-    backward = sc.solver["transcription"] == "backward_euler"
-    boat, current, dt = sc.boat, sc.current, sc.dt
-    out = []
-    for k in range(sc.steps):
-        j = k + 1 if backward else k
-        f = boatsqp.dynamics(r.states[j], r.inputs[k], boat=boat, current=current, t=j * dt)
-        out.append(r.states[k + 1] - r.states[k] - dt * f)
-    return np.array(out)
+import checker
+from conftest import FEASIBLE, INFEASIBLE, SCENARIO_DIR, SCENARIO_FILES, assert_verified, result_content
 
 
-def disc_clearances(sc: boatsqp.Scenario, r: boatsqp.Result) -> np.ndarray | None:
-    """Hull-to-obstacle distance at every knot, for a disc hull among circles (else None)."""
-    hull = sc.hull or {"shape": "disc", "radius": sc.boat["width"] / 2}
-    if hull["shape"] != "disc" or any(o["shape"] != "circle" for o in sc.obstacles) or not sc.obstacles:
-        return None
-    from boatsqp.plot import obstacle_position
-
-    d = []
-    for k, x in enumerate(r.states):
-        t = r.times[k]
-        for o in sc.obstacles:
-            c = obstacle_position(o, t)
-            d.append(np.hypot(x[0] - c[0], x[1] - c[1]) - o["radius"] - hull["radius"])
-    return np.array(d)
+def test_every_shipped_scenario_is_classified() -> None:
+    # a new scenario must be added to FEASIBLE or INFEASIBLE, so that no file goes untested
+    assert {p.stem for p in SCENARIO_FILES} == set(FEASIBLE) | set(INFEASIBLE)
+    assert not set(FEASIBLE) & set(INFEASIBLE)
 
 
-@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
-def test_shipped_scenario(path, solved) -> None:
-    sc, r = solved[path.stem]
-    n = sc.steps
-    assert r.states.shape == (n + 1, 6) and r.inputs.shape == (n, 2)
-    assert np.all(np.isfinite(r.states)) and np.all(np.isfinite(r.inputs))
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_feasible_scenario_is_solved_and_verified(name: str, solved) -> None:
+    sc, r = solved[name]
+    assert r.success, (r.status, r.message, r.diagnosis)
+    assert r.states.shape == (sc.steps + 1, 6) and r.inputs.shape == (sc.steps, 2)
     assert r.name == sc.name
-    if not r.success:
-        assert r.status != "converged"
-        assert r.diagnosis, "a failed solve must say which constraints stay violated"
-        for v in r.diagnosis:
-            assert v["kind"] in {"goal", "obstacle", "dynamics", "limit"}
-            assert v["message"] and v["size"] > 0
-        return
-
-    assert r.diagnosis == []
-    # the start is the scenario's
-    np.testing.assert_allclose(r.states[0], sc.start, atol=TOL)
-    # dynamics: forward Euler defect recomputed here
-    defects = euler_defects(sc, r)
-    assert np.abs(defects).max() <= TOL
-    assert r.max_defect == pytest.approx(np.abs(defects).max(), abs=1e-9)
-    # goal within tolerance
-    final = r.states[-1]
-    for i, (g, tol) in enumerate(zip(sc.goal, sc.goal_tolerance)):
-        if g is not None:
-            assert abs(final[i] - g) <= tol + TOL, (i, final[i], g, tol)
-    # input bounds
-    lim = sc.limits
-    assert np.abs(r.inputs[:, 0]).max() <= lim["thrust"] + TOL
-    assert np.abs(r.inputs[:, 1]).max() <= lim["thrust_angle"] + TOL
-    # clearance: recomputed for discs among circles, the reported one otherwise
+    # the checker reads the file itself: nothing of the planner's resolution of it
+    v = assert_verified(SCENARIO_DIR / f"{name}.json", r)
     if sc.obstacles:
-        assert r.min_clearance is not None and r.min_clearance >= sc.clearance - TOL
-        d = disc_clearances(sc, r)
-        if d is not None:
-            assert d.min() >= sc.clearance - TOL
-            assert r.min_clearance == pytest.approx(d.min(), abs=1e-6)
+        assert v.min_clearance is not None and v.min_clearance >= sc.clearance - 1e-6
 
 
-def test_some_scenario_succeeds(solved) -> None:
-    # the planner solves the paper's basic cases; if none at all succeeds, something is broken
-    assert any(r.success for _, r in solved.values()), {k: r.status for k, (_, r) in solved.items()}
+@pytest.mark.parametrize("name", INFEASIBLE)
+def test_infeasible_scenario_is_diagnosed(name: str, solved) -> None:
+    sc, r = solved[name]
+    assert not r.success
+    assert r.status == "infeasible", (r.status, r.message)
+    assert r.diagnosis, "a failed solve must say which constraints stay violated"
+    for d in r.diagnosis:
+        assert d["kind"] in {"goal", "obstacle", "dynamics", "limit"}
+        assert d["message"] and d["size"] > 0
+    goals = [d for d in r.diagnosis if d["kind"] == "goal"]
+    assert goals and all("goal" in d["message"] for d in goals)
+    assert "goal" in r.message
+
+    res = result_content(r)
+    v = checker.check(SCENARIO_DIR / f"{name}.json", res)
+    assert v.unsupported == []
+    assert np.all(np.isfinite(r.states)) and np.all(np.isfinite(r.inputs))
+    # the checker too finds the goal missed, and by the amounts the diagnosis gives
+    missed = {i: e for i, e in v.goal_excess.items() if e > 1e-6}
+    assert missed, str(v)
+    assert {d["index"] for d in goals} == set(missed)
+    for d in goals:
+        assert d["size"] == pytest.approx(missed[d["index"]], rel=1e-6, abs=1e-9)
+    # the plan keeps the start and the input bounds (SCENARIO.md: "meets ... the thrust limits exactly")
+    assert not v.violated("start") and not v.violated("limit") and not v.violated("shape"), str(v)
+    # dynamics the checker finds broken are owned up to in the diagnosis, and the claimed defect is the true one
+    if v.violated("dynamics"):
+        assert any(d["kind"] == "dynamics" for d in r.diagnosis), str(v)
+    assert r.max_defect == pytest.approx(max(v.max_defect, v.start_error), abs=1e-11)
+    assert r.cost == pytest.approx(v.cost, rel=1e-9, abs=1e-12)
 
 
 def test_no_solution_is_a_result_not_an_exception() -> None:
@@ -94,5 +72,6 @@ def test_no_solution_is_a_result_not_an_exception() -> None:
     r = boatsqp.solve({"name": "too_far", "start": [0, 0, 0, 0, 0, 0], "goal": [0, 1000, 0, 0, 0, 0],
                        "horizon": {"steps": 4, "dt": 0.5}})
     assert not r.success
+    assert r.status == "infeasible", (r.status, r.message)
     assert r.diagnosis and any(v["kind"] == "goal" for v in r.diagnosis)
     assert "1000" in r.message or "goal" in r.message

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import boatsqp
-from conftest import SCENARIO_FILES, largest_pause_while
+from conftest import SCENARIO_FILES, assert_verified, largest_pause_while
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -29,6 +29,14 @@ def _variants(small_dict: dict) -> list[Any]:
     out.append(boatsqp.Scenario.from_dict(small_dict))
     out.append(REPO / "scenarios" / "reference_default.json")
     out.append(str(REPO / "scenarios" / "fig7_slip_docking.json"))
+    return out
+
+
+def _sources(small_dict: dict) -> list[Any]:
+    """The file content of each of ``_variants``, for the checker."""
+    out: list[Any] = []
+    for item in _variants(small_dict):
+        out.append(small_dict if isinstance(item, boatsqp.Scenario) else item)
     return out
 
 
@@ -49,6 +57,8 @@ def _assert_same(a: boatsqp.Result, b: boatsqp.Result) -> None:
 def test_results_in_order_and_identical_to_one_by_one(small_dict: dict, threads: Any) -> None:
     items = _variants(small_dict)
     one_by_one = [boatsqp.solve(s) for s in items]
+    for source, r in zip(_sources(small_dict), one_by_one):
+        assert_verified(source, r)  # every variant is solvable
     many = boatsqp.solve_many(items, threads=threads)
     assert len(many) == len(items)
     for a, b in zip(many, one_by_one):
