@@ -962,7 +962,9 @@ impl Report {
         cost: f64,
     ) -> Result<(), String> {
         let mut w = Vec::new();
-        let close = |a: f64, b: f64, abs: f64, rel: f64| (a - b).abs() <= abs + rel * b.abs();
+        // equal infinities (a NaN defect is reported infinite) agree too
+        let close =
+            |a: f64, b: f64, abs: f64, rel: f64| a == b || (a - b).abs() <= abs + rel * b.abs();
         if !close(max_defect, self.max_defect, 1e-9, 1e-6) {
             w.push(format!(
                 "claimed max_defect {max_defect:e}, recomputed {:e}",

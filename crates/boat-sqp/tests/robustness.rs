@@ -8,6 +8,8 @@
 //! value"; unknown keys name the key), plus sweeps over every numeric field.
 //! The second half is a property test over random scenario JSON.
 
+#[path = "../../../tests/check/mod.rs"]
+mod check;
 mod robustness_support;
 
 use std::time::Duration;
@@ -1180,6 +1182,12 @@ fn check_result(
                 r.iterations,
                 sc.solver.max_iterations
             );
+            // a subproblem that fails numerically is a planner bug, never an outcome
+            prop_assert!(
+                r.status != boat_sqp::SolveStatus::NumericalError,
+                "numerical_error: {}",
+                r.message
+            );
             verdict(sc, &r).map_err(TestCaseError::fail)
         }
     }
@@ -1222,4 +1230,56 @@ fn mangled_shipped_scenario_is_a_clean_error_or_solves() {
             }
         }
     }
+}
+
+/// Problems built feasible (`easy_scenario_json`: a short move in weak water
+/// with generous tolerances, a rock off the line at most, each with its own
+/// random solver settings and 3 to 15 iterations), drawn from a fixed seed:
+/// every result is clean, none is a numerical_error, and most are solved.
+/// A solver that always failed (with a diagnosis) would pass the property
+/// above; it fails this one. `EASY_CASES` overrides the number of cases.
+#[test]
+fn problems_built_feasible_are_mostly_solved() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
+    let cases: usize = std::env::var("EASY_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300);
+    let mut runner = TestRunner::new_with_rng(
+        ProptestConfig::default(),
+        TestRng::from_seed(RngAlgorithm::ChaCha, &[12; 32]),
+    );
+    let strategy = easy_scenario_json();
+    let (mut solved, mut numerical) = (0usize, 0usize);
+    for i in 0..cases {
+        let v = strategy.new_tree(&mut runner).expect("a case").current();
+        let mut sc = Scenario::from_json(&v.to_string()).expect("built valid");
+        // the iteration limit, not the wall clock, bounds each solve here,
+        // so that the count is the same on a loaded machine
+        sc.solver.time_limit = 600.0;
+        let r = boat_sqp::solve(&sc).expect("solve runs");
+        if let Err(why) = verdict(&sc, &r) {
+            panic!("case {i}: {why}\n{}", sc.to_json());
+        }
+        solved += usize::from(r.success);
+        numerical += usize::from(r.status == boat_sqp::SolveStatus::NumericalError);
+        if std::env::var_os("ROBUSTNESS_VERBOSE").is_some() {
+            eprintln!("easy case {i}: {:?} {}", r.status, r.message);
+        }
+    }
+    eprintln!("{solved} of {cases} problems built feasible solved");
+    assert_eq!(
+        numerical, 0,
+        "numerical_error in {numerical} of {cases} cases"
+    );
+    // measured: 203 of 300 solved (0.68), the other 97 ended at their
+    // iteration limit (3 to 15) with a diagnosis, none numerical_error
+    // (planner at d420447); the floor leaves room below that
+    const FLOOR: f64 = 0.6;
+    let share = solved as f64 / cases as f64;
+    assert!(
+        share >= FLOOR,
+        "{solved} of {cases} solved ({share:.2} < {FLOOR})"
+    );
 }

@@ -8,6 +8,8 @@
 //! Time bounds here are correctness bounds (the solver stops when told),
 //! generous enough for a loaded 2-core machine, not speed claims.
 
+#[path = "../../../tests/check/mod.rs"]
+mod check;
 mod robustness_support;
 
 use std::time::{Duration, Instant};
@@ -234,20 +236,23 @@ fn restoration_steps_count_against_the_limit() {
 }
 
 /// An infeasible verdict from one chosen start says that it is one start's:
-/// from the paper's straight line, fig4_uniform's heading turn stalls.
+/// crossing_uniform has no solution (its goal velocity cannot be met), so
+/// from the paper's straight line alone it ends infeasible, and says that
+/// only this start was tried.
 #[test]
 fn a_single_start_verdict_says_so() {
-    let mut sc = shipped("fig4_uniform");
+    let mut sc = shipped("crossing_uniform");
+    sc.solver.time_limit = 600.0;
     sc.solver.initial_guess = InitialGuess::StraightLine;
     let (r, _) = solve_clean(&sc);
-    // (if the planner learns to make this turn, pick another stalling case)
     assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
     assert!(
         r.message.contains("only this start was tried"),
         "{}",
         r.message
     );
-    // auto solves it
+    // a solved problem under auto says nothing of the kind
+    let mut sc = shipped("fig4_uniform");
     sc.solver.initial_guess = InitialGuess::Auto;
     let (r, _) = solve_clean(&sc);
     assert!(r.success, "{}", r.message);
@@ -255,11 +260,12 @@ fn a_single_start_verdict_says_so() {
 }
 
 /// Without a solution, a limit that cut the search short is the status, not
-/// the verdict of an earlier start: on fig4_whirlpool the obstacle-aware start
-/// ends infeasible, and a limit just above its iterations cuts the next one.
+/// the verdict of an earlier start: crossing_uniform has no solution, so its
+/// obstacle-aware start ends infeasible, and a limit just above its
+/// iterations cuts the next start short.
 #[test]
 fn auto_reports_the_limit_that_cut_its_starts_short() {
-    let mut sc = shipped("fig4_whirlpool");
+    let mut sc = shipped("crossing_uniform");
     sc.solver.time_limit = 600.0;
     sc.solver.initial_guess = InitialGuess::ObstacleAware;
     let (first, _) = solve_clean(&sc);
@@ -449,6 +455,7 @@ fn current_stronger_than_the_boat() {
     sc.solver.time_limit = 60.0;
     let (r, _) = solve_clean(&sc);
     eprintln!("5 m/s against: {:?}: {}", r.status, r.message);
+    assert!(r.success, "5 m/s against: {:?}: {}", r.status, r.message);
 }
 
 #[test]
@@ -501,6 +508,22 @@ fn two_thousand_steps() {
     assert!(secs < 5.0 + 5.0, "{secs} s for a 5 s limit");
 }
 
+/// N = 2000 without a tight limit: the problem has a solution (the same as
+/// at N = 150, finer), and the solve finds it.
+#[test]
+fn two_thousand_steps_solve() {
+    let mut sc = shipped("reference_default");
+    sc.horizon.steps = 2000;
+    sc.horizon.dt = 75.0 / 2000.0;
+    sc.solver.time_limit = 600.0;
+    let (r, secs) = solve_clean(&sc);
+    eprintln!(
+        "N = 2000, no tight limit: {:?} in {secs:.2} s, {} iterations: {}",
+        r.status, r.iterations, r.message
+    );
+    assert!(r.success, "{:?}: {}", r.status, r.message);
+}
+
 #[test]
 fn very_short_and_very_long_steps() {
     // dt = 0.01 s: 1000 steps of 10 s in all for a 10 m move
@@ -511,6 +534,7 @@ fn very_short_and_very_long_steps() {
     sc.solver.time_limit = 10.0;
     let (r, secs) = solve_clean(&sc);
     eprintln!("dt = 0.01: {:?} in {secs:.2} s: {}", r.status, r.message);
+    assert!(r.success, "dt = 0.01: {:?}: {}", r.status, r.message);
     // dt = 10 s: forward Euler far beyond the drag's time scale
     let mut sc = short_move();
     sc.goal[1] = Some(100.0);
@@ -519,6 +543,7 @@ fn very_short_and_very_long_steps() {
     sc.solver.time_limit = 10.0;
     let (r, secs) = solve_clean(&sc);
     eprintln!("dt = 10: {:?} in {secs:.2} s: {}", r.status, r.message);
+    assert!(r.success, "dt = 10: {:?}: {}", r.status, r.message);
     // both, with obstacles in the way
     for (steps, dt) in [(1000, 0.01), (15, 10.0)] {
         let mut sc = shipped("reference_default");
@@ -531,6 +556,15 @@ fn very_short_and_very_long_steps() {
             r.status, r.message
         );
         assert!(secs < 5.0 + 5.0);
+        // 150 s of 10 s steps is ample time; 10 s (1000 x 0.01) is not
+        // enough for the 49 m at the boat's top speed, so no claim there
+        if steps == 15 {
+            assert!(
+                r.success,
+                "N {steps}, dt {dt}: {:?}: {}",
+                r.status, r.message
+            );
+        }
     }
 }
 

@@ -1,128 +1,33 @@
-//! Shared by the robustness tests: an independent check of a returned
-//! trajectory (residuals recomputed with `boat_dynamics::dynamics`, never the
-//! solver's own `verify` figures) and a watchdog that turns a hang or a panic
-//! of the solver into a test failure that names the scenario.
+//! Shared by the robustness tests: the independent checker's verdict on a
+//! returned trajectory (`tests/check` at the workspace root, included by
+//! every test that includes this module, as `crate::check`; it shares only
+//! the file format with the planner) and a watchdog that turns a hang or a
+//! panic of the solver into a test failure that names the scenario.
 
 #![allow(dead_code)]
 
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use boat_dynamics::{dynamics, Control, State};
-use boat_sqp::geometry::signed_distance;
-use boat_sqp::verify::pose_of;
-use boat_sqp::{PlanError, Scenario, SolveResult, Transcription};
+use boat_sqp::{PlanError, Scenario, SolveResult};
 
-/// Tolerance of the independent check on defects, goal and clearances.
-pub const CHECK_TOL: f64 = 1e-6;
+use crate::check::{self, Report, Tol};
 
-/// Floating-point slack of a recomputed residual `a - b - c`: a few ulps of
-/// the terms, so that a trajectory far from the origin is not failed for
-/// rounding that the solver's own (differently ordered) sum did not make.
-fn rounding(terms: &[f64]) -> f64 {
-    8.0 * f64::EPSILON * terms.iter().map(|v| v.abs()).sum::<f64>()
-}
-
-/// `a <= b`, false when either is NaN: a residual that cannot be computed fails.
-fn at_most(a: f64, b: f64) -> bool {
-    a <= b
+/// The checker's report on `r` against `sc` (as its JSON, the file format).
+pub fn report(sc: &Scenario, r: &SolveResult) -> Report {
+    check::check(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt)
 }
 
 /// Recompute every constraint of `sc` from the trajectory in `r`; `Err`
-/// says which one fails and by how much.
+/// says which ones fail and by how much.
 pub fn independent_check(sc: &Scenario, r: &SolveResult) -> Result<(), String> {
-    let n = sc.horizon.steps;
-    let dt = sc.horizon.dt;
-    if r.states.len() != n + 1 || r.inputs.len() != n {
-        return Err(format!(
-            "{} states and {} inputs for N = {n}",
-            r.states.len(),
-            r.inputs.len()
-        ));
+    let rep = report(sc, r);
+    let v = rep.verdict(Tol::default());
+    if v.ok() {
+        Ok(())
+    } else {
+        Err(format!("{v} ({})", rep.summary()))
     }
-    let finite = r.states.iter().flatten().all(|v| v.is_finite())
-        && r.inputs.iter().flatten().all(|v| v.is_finite());
-    if !finite {
-        return Err("the trajectory holds a non-finite number".into());
-    }
-    let xs: Vec<State> = r.states.iter().map(|s| State::from(*s)).collect();
-    let us: Vec<Control> = r.inputs.iter().map(|u| Control::from(*u)).collect();
-    for i in 0..6 {
-        let d = (xs[0][i] - sc.start[i]).abs();
-        if d > CHECK_TOL + rounding(&[sc.start[i]]) {
-            return Err(format!("states[0][{i}] is {d:e} off the start"));
-        }
-    }
-    for k in 0..n {
-        let t = k as f64 * dt;
-        // the transcription the scenario asks for, written out here
-        let (f, at) = match sc.solver.transcription {
-            Transcription::ForwardEuler => (dynamics(&sc.boat, &sc.current, &xs[k], &us[k], t), k),
-            Transcription::BackwardEuler => (
-                dynamics(&sc.boat, &sc.current, &xs[k + 1], &us[k], t + dt),
-                k + 1,
-            ),
-        };
-        for i in 0..6 {
-            let step = f[i] * dt;
-            let d = xs[k + 1][i] - xs[k][i] - step;
-            let slack = rounding(&[xs[k + 1][i], xs[k][i], step]);
-            if !at_most(d.abs(), CHECK_TOL + slack) {
-                return Err(format!(
-                    "defect {d:e} of component {i} at step {k} (f taken at knot {at})"
-                ));
-            }
-        }
-    }
-    for i in 0..6 {
-        if let Some(g) = sc.goal[i] {
-            let miss = (xs[n][i] - g).abs() - sc.goal_tolerance[i];
-            if !at_most(miss, CHECK_TOL + rounding(&[g, xs[n][i]])) {
-                return Err(format!(
-                    "goal component {i}: {} vs {g} (tolerance {})",
-                    xs[n][i], sc.goal_tolerance[i]
-                ));
-            }
-        }
-    }
-    for (k, u) in us.iter().enumerate() {
-        let over_f = u[0].abs() - sc.limits.thrust;
-        let over_d = u[1].abs() - sc.limits.thrust_angle;
-        if !(at_most(over_f, 1e-9 * sc.limits.thrust.max(1.0)) && at_most(over_d, 1e-9)) {
-            return Err(format!("input {k} = {u:?} exceeds the limits"));
-        }
-    }
-    let problem = sc
-        .resolve()
-        .map_err(|e| format!("scenario no longer valid: {e}"))?;
-    for (j, o) in problem.obstacles.iter().enumerate() {
-        for (k, x) in xs.iter().enumerate() {
-            let q = o.pose_at(k as f64 * dt);
-            let d = signed_distance(&problem.hull, pose_of(x), &o.collider, q).distance;
-            if !at_most(sc.clearance - CHECK_TOL, d) {
-                return Err(format!(
-                    "obstacles[{j}] at knot {k}: distance {d} < clearance {}",
-                    sc.clearance
-                ));
-            }
-            if sc.solver.check_between_knots && k < n {
-                // plain samples between knots; the solver's sweep is exact to 1 mm
-                for m in 1..10 {
-                    let s = m as f64 / 10.0;
-                    let xm = x + (xs[k + 1] - x) * s;
-                    let qm = o.pose_at((k as f64 + s) * dt);
-                    let d = signed_distance(&problem.hull, pose_of(&xm), &o.collider, qm).distance;
-                    if !at_most(sc.clearance - 1.1e-3, d) {
-                        return Err(format!(
-                            "obstacles[{j}] between knots {k} and {}: distance {d} at s = {s}",
-                            k + 1
-                        ));
-                    }
-                }
-            }
-        }
-    }
-    Ok(())
 }
 
 /// What the watchdog saw of one solve.
@@ -172,8 +77,14 @@ pub fn shipped(name: &str) -> Scenario {
     Scenario::from_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
-/// Whether a result is clean: a verified success, or a failure that says why.
+/// Whether a result is clean: its claimed max_defect, min_clearance and cost
+/// are those of its trajectory, and it is a verified success or a failure
+/// that says why.
 pub fn verdict(sc: &Scenario, r: &SolveResult) -> Result<(), String> {
+    // the result's own figures, success or not, are the trajectory's
+    report(sc, r)
+        .compare_claims(r.max_defect, r.min_clearance, r.cost)
+        .map_err(|e| format!("the result's figures are wrong: {e}"))?;
     if r.success {
         independent_check(sc, r).map_err(|why| {
             format!(
