@@ -149,14 +149,24 @@ def largest_pause_while(work: Callable[[], object]) -> tuple[float, float]:
     return time.perf_counter() - start, pause
 
 
+class _Solved:
+    """Shipped scenarios by name, each solved on first use and kept for the session
+    (one at a time: a scenario that fails to load or solve fails only its own tests)."""
+
+    def __init__(self) -> None:
+        self._done: Dict[str, tuple[boatsqp.Scenario, boatsqp.Result]] = {}
+
+    def __getitem__(self, name: str) -> tuple[boatsqp.Scenario, boatsqp.Result]:
+        if name not in self._done:
+            sc = boatsqp.Scenario.from_file(SCENARIO_DIR / f"{name}.json")
+            self._done[name] = (sc, boatsqp.solve(sc))
+        return self._done[name]
+
+
 @pytest.fixture(scope="session")
-def solved() -> Dict[str, tuple[boatsqp.Scenario, boatsqp.Result]]:
+def solved() -> _Solved:
     """Every shipped scenario with its result, solved once."""
-    out = {}
-    for path in SCENARIO_FILES:
-        sc = boatsqp.Scenario.from_file(path)
-        out[path.stem] = (sc, boatsqp.solve(sc))
-    return out
+    return _Solved()
 
 
 @pytest.fixture
