@@ -1,23 +1,73 @@
 //! Criterion benchmarks of the planner: one SCP subproblem at N = 150, one
 //! iteration and the whole solve as N grows and as obstacles are added, and
 //! the full solve of every shipped scenario. `cargo bench --bench solve`.
+//!
+//! Every scene is solved once and judged by the independent checker of the
+//! tests (`tests/check`) before it is timed: a scene that must solve and
+//! does not, or whose plan the checker rejects, stops the benchmark with a
+//! message; the shipped scenarios without a solution must end infeasible.
 
 use std::time::Duration;
 
-use boatsqp::sqp::{first_subproblem, solve, Scenario};
+use boatsqp::sqp::{first_subproblem, solve, Scenario, SolveStatus};
 use criterion::{criterion_group, criterion_main, Criterion};
 
+#[path = "../tests/check/mod.rs"]
+mod check;
+
+/// Every shipped scenario; one that does not load stops the benchmark.
 fn scenarios() -> Vec<Scenario> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let mut paths: Vec<_> = std::fs::read_dir(dir)
-        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
-        .unwrap_or_default();
+    let mut paths: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
     paths.sort();
-    paths
+    let all: Vec<Scenario> = paths
         .iter()
         .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .filter_map(|p| Scenario::from_file(p).ok())
-        .collect()
+        .map(|p| Scenario::from_file(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())))
+        .collect();
+    assert!(!all.is_empty(), "no scenarios in {}", dir.display());
+    all
+}
+
+/// A shipped scenario by name; its absence stops the benchmark.
+fn shipped(name: &str) -> Scenario {
+    scenarios()
+        .into_iter()
+        .find(|s| s.name == name)
+        .unwrap_or_else(|| panic!("benchmark scene {name}: no such shipped scenario"))
+}
+
+/// Solve a scene once and judge it before it is timed: a scene that must
+/// solve is a checker-verified success (else panic, saying why); one
+/// without a solution ends infeasible with a diagnosis.
+fn verified(label: &str, sc: &Scenario, must_solve: bool) {
+    let r = solve(sc).unwrap_or_else(|e| panic!("benchmark scene {label}: solve failed: {e}"));
+    let rep = check::check(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
+    let verdict = rep.verdict(check::Tol::default());
+    if must_solve {
+        assert!(
+            r.success && verdict.ok(),
+            "benchmark scene {label} must solve: {} ({}); checker: {verdict}",
+            r.status.as_str(),
+            r.message
+        );
+    } else {
+        assert!(
+            r.status == SolveStatus::Infeasible && !r.diagnosis.is_empty(),
+            "benchmark scene {label} has no solution but ended {}: {}",
+            r.status.as_str(),
+            r.message
+        );
+    }
+    eprintln!(
+        "{label}: {} in {} iterations, checker: {verdict} ({})",
+        r.status.as_str(),
+        r.iterations,
+        rep.summary()
+    );
 }
 
 /// A reproducible stream of uniform numbers in [0, 1) (a 64-bit LCG): the
@@ -35,9 +85,9 @@ fn uniform(seed: u64) -> impl FnMut() -> f64 {
 fn subproblem(c: &mut Criterion) {
     let mut g = c.benchmark_group("subproblem_n150");
     g.measurement_time(Duration::from_secs(3));
-    for sc in scenarios().into_iter().filter(|s| {
-        ["reference_default", "fig7_slip_docking", "harbor_polygons"].contains(&s.name.as_str())
-    }) {
+    for name in ["reference_default", "fig7_slip_docking", "harbor_polygons"] {
+        let sc = shipped(name);
+        verified(&format!("subproblem_n150/{name}"), &sc, true);
         g.bench_function(&sc.name, |b| {
             b.iter(|| first_subproblem(std::hint::black_box(&sc)))
         });
@@ -49,10 +99,7 @@ fn subproblem(c: &mut Criterion) {
 /// 2 km square around reference_default's route: the broad phase should keep
 /// the cost near that of the obstacles close to the boat.
 fn obstacle_scaling(c: &mut Criterion) {
-    let base = scenarios()
-        .into_iter()
-        .find(|s| s.name == "reference_default");
-    let Some(base) = base else { return };
+    let base = shipped("reference_default");
     let mut g = c.benchmark_group("subproblem_obstacles");
     g.measurement_time(Duration::from_secs(3));
     for count in [0usize, 10, 100, 1000] {
@@ -72,6 +119,7 @@ fn obstacle_scaling(c: &mut Criterion) {
                 .expect("obstacle"),
             );
         }
+        verified(&format!("subproblem_obstacles/{count}"), &sc, true);
         g.bench_function(format!("{count}"), |b| {
             b.iter(|| first_subproblem(std::hint::black_box(&sc)))
         });
@@ -90,12 +138,11 @@ fn with_steps(base: &Scenario, n: usize) -> Scenario {
 
 /// One iteration and the whole solve as N grows (issue 6: linear growth per iteration).
 fn scaling_n(c: &mut Criterion) {
-    let Some(base) = scenarios()
-        .into_iter()
-        .find(|s| s.name == "reference_default")
-    else {
-        return;
-    };
+    let base = shipped("reference_default");
+    let ns = [50usize, 100, 150, 300, 600];
+    for n in ns {
+        verified(&format!("scaling/{n}"), &with_steps(&base, n), true);
+    }
     let mut g = c.benchmark_group("scaling_iteration");
     g.sample_size(10).measurement_time(Duration::from_secs(2));
     for n in [50usize, 100, 150, 300, 600] {
@@ -157,26 +204,14 @@ fn with_obstacles(base: &Scenario, count: usize) -> Scenario {
 
 /// One iteration and the whole solve as obstacles are added near the route.
 fn scaling_obstacles(c: &mut Criterion) {
-    let Some(base) = scenarios()
-        .into_iter()
-        .find(|s| s.name == "reference_default")
-    else {
-        return;
-    };
+    let base = shipped("reference_default");
     let scenes: Vec<(usize, Scenario)> = [0usize, 5, 20, 50]
         .into_iter()
         .map(|k| (k, with_obstacles(&base, k)))
         .collect();
-    // what is being timed: say whether each scene solves
+    // what is being timed: each scene solves, verified
     for (k, sc) in &scenes {
-        if let Ok(r) = solve(sc) {
-            eprintln!(
-                "scaling_obstacles/{k}: {} ({} iterations, success {})",
-                r.status.as_str(),
-                r.iterations,
-                r.success
-            );
-        }
+        verified(&format!("scaling_obstacles/{k}"), sc, true);
     }
     let mut g = c.benchmark_group("scaling_obstacles_iteration");
     g.sample_size(10).measurement_time(Duration::from_secs(2));
@@ -202,6 +237,13 @@ fn full_solve(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(2))
         .warm_up_time(Duration::from_millis(100));
     for sc in scenarios() {
+        let must_solve = check::FEASIBLE.contains(&sc.name.as_str());
+        assert!(
+            must_solve || check::INFEASIBLE.contains(&sc.name.as_str()),
+            "shipped scenario {} is in neither list of tests/check",
+            sc.name
+        );
+        verified(&format!("solve/{}", sc.name), &sc, must_solve);
         g.bench_function(&sc.name, |b| b.iter(|| solve(std::hint::black_box(&sc))));
     }
     g.finish();

@@ -6,32 +6,77 @@
 //! Random problems: start and goal at rest in a 120 m box, a random current
 //! (none, uniform, whirlpool, vortex, river) of up to 0.8 m/s, up to four
 //! circular obstacles kept clear of start and goal, a random cost (none, fuel,
-//! distance), 150 steps of 0.5 s. Each success is re-verified with the
-//! library's evaluation: defect, goal and clearance within 1e-6.
+//! distance), 150 steps of 0.5 s.
+//!
+//! Every result is judged by the independent checker of the tests
+//! (`tests/check`: its own model, obstacle motion and geometry, sharing only
+//! the file format with the planner): the `checker` column is its verdict,
+//! the cost, max defect and min clearance columns are its recomputed
+//! figures (for failed results too), and a problem counts as solved only
+//! when the planner claims success and the checker verifies it.
 
 use std::time::Instant;
 
 use boatsqp::sqp::{solve, Scenario, SolveResult};
 
+#[path = "../tests/check/mod.rs"]
+mod check;
+
 #[path = "shared/random.rs"]
 mod random;
 use random::{random_scenario, Rng};
 
-fn line(r: &SolveResult, wall: f64) {
-    if std::env::var("BENCH_QUIET").is_ok() {
-        return;
+/// Tally of claimed and verified successes.
+#[derive(Default)]
+struct Tally {
+    claimed: usize,
+    verified: usize,
+    /// Claimed success that the checker rejects.
+    false_claims: usize,
+    /// Results whose own figures disagree with the recomputed ones.
+    wrong_figures: usize,
+}
+
+impl Tally {
+    /// Judge one result, print its line; true when solved (claimed and verified).
+    fn judge(&mut self, scenario: &serde_json::Value, r: &SolveResult, wall: f64) -> bool {
+        let rep = check::check(scenario, &r.states, &r.inputs, r.dt);
+        let verdict = rep.verdict(check::Tol::default());
+        let solved = r.success && verdict.ok();
+        self.claimed += usize::from(r.success);
+        self.verified += usize::from(solved);
+        self.false_claims += usize::from(r.success && !verdict.ok());
+        let claims = rep.compare_claims(r.max_defect, r.min_clearance, r.cost);
+        self.wrong_figures += usize::from(claims.is_err());
+        if std::env::var("BENCH_QUIET").is_err() {
+            println!(
+                "| {:24} | {:14} | {:7} | {:11} | {:4} | {:8.3} | {:9.3} | {:9.1e} | {:>9} |",
+                r.name,
+                r.status.as_str(),
+                r.success,
+                verdict.word(),
+                r.iterations,
+                wall,
+                rep.cost,
+                rep.max_defect,
+                rep.min_distance().map_or("-".into(), |c| format!("{c:.3}"))
+            );
+        }
+        if r.success && !verdict.ok() {
+            eprintln!("{}: claimed success, checker: {verdict}", r.name);
+        }
+        if let Err(e) = claims {
+            eprintln!("{}: the result's own figures disagree: {e}", r.name);
+        }
+        solved
     }
-    println!(
-        "| {:24} | {:14} | {:7} | {:4} | {:8.3} | {:9.3} | {:9.1e} | {:>9} |",
-        r.name,
-        r.status.as_str(),
-        r.success,
-        r.iterations,
-        wall,
-        r.cost,
-        r.max_defect,
-        r.min_clearance.map_or("-".into(), |c| format!("{c:.3}"))
-    );
+
+    fn words(&self) -> String {
+        format!(
+            "{} claimed, {} verified by the checker, {} claims rejected, {} results with wrong figures",
+            self.claimed, self.verified, self.false_claims, self.wrong_figures
+        )
+    }
 }
 
 fn main() {
@@ -39,11 +84,12 @@ fn main() {
     let count: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(30);
     let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20261212);
     println!(
-        "| scenario | status | success | iters | time s | cost | max defect | min clearance |"
+        "| scenario | status | success | checker | iters | time s | cost | max defect | min clearance |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let (mut shipped_ok, mut shipped_time) = (0usize, 0.0f64);
+    let mut shipped = Tally::default();
+    let mut shipped_time = 0.0f64;
     let mut paths: Vec<_> = std::fs::read_dir(dir)
         .expect("scenarios/")
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -53,16 +99,16 @@ fn main() {
         .iter()
         .filter(|p| p.extension().is_some_and(|e| e == "json"))
     {
-        let sc = Scenario::from_file(p).expect("shipped scenario loads");
+        let text = std::fs::read_to_string(p).expect("shipped scenario reads");
+        let sc = Scenario::from_json(&text).expect("shipped scenario loads");
         let t = Instant::now();
         let r = solve(&sc).expect("solve runs");
         let wall = t.elapsed().as_secs_f64();
         shipped_time += wall;
-        shipped_ok += usize::from(r.success);
-        line(&r, wall);
+        shipped.judge(&check::json(&text), &r, wall);
     }
     let mut rng = Rng(seed.max(1));
-    let mut ok = 0;
+    let mut random = Tally::default();
     let mut times = Vec::new();
     let mut total = 0.0;
     let (mut iters, mut cost_sum) = (0usize, 0.0f64);
@@ -72,21 +118,27 @@ fn main() {
         let t = Instant::now();
         let r = solve(&sc).expect("solve runs");
         let wall = t.elapsed().as_secs_f64();
-        line(&r, wall);
+        let v = check::json(&sc.to_json());
         *statuses.entry(r.status.as_str()).or_insert(0) += 1;
-        if r.success {
-            ok += 1;
+        if random.judge(&v, &r, wall) {
             times.push(wall);
+            cost_sum += check::check(&v, &r.states, &r.inputs, r.dt).cost;
         }
         total += wall;
         iters += r.iterations;
-        if r.success {
-            cost_sum += r.cost;
-        }
     }
     times.sort_by(|a, b| a.total_cmp(b));
     let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
     println!();
-    println!("shipped: {shipped_ok} solved, total time {shipped_time:.1} s");
-    println!("random problems (seed {seed}): {ok}/{count} solved, median time of solved {median:.3} s, total {total:.1} s, {iters} iterations, summed cost of solved {cost_sum:.2}, statuses {statuses:?}");
+    println!(
+        "shipped: {} of {} solved (checker-verified; {}), total time {shipped_time:.1} s",
+        shipped.verified,
+        paths.len(),
+        shipped.words()
+    );
+    println!(
+        "random problems (seed {seed}): {}/{count} solved (checker-verified; {}), median time of solved {median:.3} s, total {total:.1} s, {iters} iterations, summed recomputed cost of solved {cost_sum:.2}, statuses {statuses:?}",
+        random.verified,
+        random.words()
+    );
 }

@@ -169,7 +169,13 @@ impl Grid {
         }
     }
 
-    /// Sample along the axes with linear ghosts (`2 p0 - p1`) one cell beyond an edge.
+    /// Sample along the axes; a ghost one cell beyond an edge is `2 p0 - p1`
+    /// along that axis. Beyond two or three edges at once (a corner) MODEL.md
+    /// does not say how to combine them: the tensor reading (ghost of the
+    /// ghost row) gives `4 p00 - 2 p01 - 2 p10 + p11`, the planner uses the
+    /// planar `p00 + (p00 - p01) + (p00 - p10)`. Both reproduce linear
+    /// fields; this checker takes the planar one so that the two agree, and
+    /// the spec should say so (see the checker's report in issue 12).
     fn sample(&self, data: &[f64], x: f64, y: f64, t: f64) -> f64 {
         let wx = self.weights((x - self.origin[0]) / self.spacing[0], self.nx);
         let wy = self.weights((y - self.origin[1]) / self.spacing[1], self.ny);
@@ -178,28 +184,36 @@ impl Grid {
         } else {
             vec![(0, 1.0)]
         };
-        // value at an integer index, a ghost expressed through the two nearest samples
-        let resolve = |k: isize, count: usize| -> Vec<(usize, f64)> {
+        // an index clamped to the grid, and the inner neighbour when it was a ghost
+        let axis = |k: isize, count: usize| -> (usize, Option<usize>) {
             let last = count as isize - 1;
             if k < 0 {
-                vec![(0, 2.0), (1, -1.0)]
+                (0, Some(1))
             } else if k > last {
-                vec![(last as usize, 2.0), (last as usize - 1, -1.0)]
+                (last as usize, Some(last as usize - 1))
             } else {
-                vec![(k as usize, 1.0)]
+                (k as usize, None)
             }
         };
         let mut v = 0.0;
         for &(n, a) in &wt {
-            for (nn, aa) in resolve(n, self.nt) {
-                for &(j, b) in &wy {
-                    for (jj, bb) in resolve(j, self.ny) {
-                        for &(i, c) in &wx {
-                            for (ii, cc) in resolve(i, self.nx) {
-                                v += a * aa * b * bb * c * cc * self.at(data, ii, jj, nn);
-                            }
-                        }
+            let (n0, n1) = axis(n, self.nt);
+            for &(j, b) in &wy {
+                let (j0, j1) = axis(j, self.ny);
+                for &(i, c) in &wx {
+                    let (i0, i1) = axis(i, self.nx);
+                    let base = self.at(data, i0, j0, n0);
+                    let mut g = base;
+                    if let Some(i1) = i1 {
+                        g += base - self.at(data, i1, j0, n0);
                     }
+                    if let Some(j1) = j1 {
+                        g += base - self.at(data, i0, j1, n0);
+                    }
+                    if let Some(n1) = n1 {
+                        g += base - self.at(data, i0, j0, n1);
+                    }
+                    v += a * b * c * g;
                 }
             }
         }
