@@ -619,6 +619,12 @@ fn exact_signed_distance(
 /// Signed distance between two convex point sets given counter-clockwise
 /// (one point, or a polygon of at least 3 vertices).
 fn exact_core_distance(a: &[[f64; 2]], b: &[[f64; 2]], hull_pose: Pose) -> Raw {
+    penetration(a, b).unwrap_or_else(|| closest_pair(a, b, hull_pose))
+}
+
+/// The penetration of overlapping (or touching) cores along the separating
+/// axis of least overlap, or `None` when the cores are apart.
+fn penetration(a: &[[f64; 2]], b: &[[f64; 2]]) -> Option<Raw> {
     // Separating axis over outward edge normals (of A, and the reversed ones of B).
     let mut best: Option<(f64, [f64; 2], bool)> = None;
     let mut consider = |u: [f64; 2], from_a: bool| {
@@ -649,7 +655,7 @@ fn exact_core_distance(a: &[[f64; 2]], b: &[[f64; 2]], hull_pose: Pose) -> Raw {
     if let Some((sep, u, from_a)) = best {
         if sep <= 0.0 {
             // Overlapping (or touching) cores: the best axis is the penetration direction.
-            return if from_a {
+            return Some(if from_a {
                 let pb = *b
                     .iter()
                     .min_by(|p, q| dot(u, **p).total_cmp(&dot(u, **q)))
@@ -671,10 +677,14 @@ fn exact_core_distance(a: &[[f64; 2]], b: &[[f64; 2]], hull_pose: Pose) -> Raw {
                     point_obstacle: [pa[0] + sep * u[0], pa[1] + sep * u[1]],
                     normal: u,
                 }
-            };
+            });
         }
     }
-    // Apart: the closest pair is a vertex of one against an edge of the other.
+    None
+}
+
+/// Cores apart: the closest pair is a vertex of one against an edge of the other.
+fn closest_pair(a: &[[f64; 2]], b: &[[f64; 2]], hull_pose: Pose) -> Raw {
     let mut closest = (f64::INFINITY, [0.0; 2], [0.0; 2]);
     let mut update = |pa: [f64; 2], pb: [f64; 2]| {
         let d = norm(sub(pb, pa));

@@ -14,7 +14,7 @@ use std::f64::consts::PI;
 use boat_dynamics::{dynamics, Control, State};
 
 use crate::geometry::{signed_distance, Collider, Pose, Shape};
-use crate::scenario::Problem;
+use crate::scenario::{Problem, ResolvedObstacle};
 
 /// A trajectory: `N + 1` states and `N` inputs.
 #[derive(Debug, Clone, PartialEq)]
@@ -226,29 +226,58 @@ pub fn shortest_path(p: &Problem) -> Option<Vec<(f64, f64)>> {
 pub fn shortest_path_until(p: &Problem, stop: &dyn Fn() -> bool) -> Option<Vec<(f64, f64)>> {
     let s = (p.start[0], p.start[1]);
     let g = goal_xy(p);
+    let inflate = half_width(&p.hull_shape) + p.scenario.clearance + 0.5;
+    let (statics, bounds) = search_window(p, s, g, inflate)?;
+    let mut grid = Grid::covering(bounds, inflate);
+    grid.block(&statics, inflate, stop)?;
+    if grid.segment_clear(s, g) {
+        return None;
+    }
+    // The start may overlap an inflated obstacle (a boat leaving a berth): free its cell.
+    let nx = grid.nx;
+    let (si, sj) = grid.cell(s.0, s.1);
+    let (gi, gj) = grid.cell(g.0, g.1);
+    grid.blocked[sj * nx + si] = false;
+    grid.blocked[gj * nx + gi] = false;
+    let cells = grid.astar(sj * nx + si, gj * nx + gi, stop)?;
+    let mut pts: Vec<(f64, f64)> = cells.iter().map(|&c| grid.center(c % nx, c / nx)).collect();
+    pts[0] = s;
+    let last = pts.len() - 1;
+    pts[last] = g;
+    grid.shorten(&pts, stop)
+}
+
+/// Bounds `(xmin, xmax, ymin, ymax)` of the area the search covers.
+type Bounds = (f64, f64, f64, f64);
+
+/// The static obstacles near the route from `s` to `g` and the area the
+/// search covers, or `None` when no static obstacle is near.
+///
+/// Search near the route: the box of start and goal widened by half their
+/// distance (at least 30 m), grown to hold the obstacles that reach into it
+/// so that the path can go round them; obstacles far away do not coarsen
+/// the grid.
+fn search_window(
+    p: &Problem,
+    s: (f64, f64),
+    g: (f64, f64),
+    inflate: f64,
+) -> Option<(Vec<&ResolvedObstacle>, Bounds)> {
     let statics: Vec<_> = p.obstacles.iter().filter(|o| !o.is_moving()).collect();
     if statics.is_empty() {
         return None;
     }
-    let inflate = half_width(&p.hull_shape) + p.scenario.clearance + 0.5;
-    // Search near the route: the box of start and goal widened by half their
-    // distance (at least 30 m), grown to hold the obstacles that reach into
-    // it so that the path can go round them; obstacles far away do not
-    // coarsen the grid.
     let dist = ((g.0 - s.0).powi(2) + (g.1 - s.1).powi(2)).sqrt();
     let widen = (0.5 * dist).max(30.0);
     let (wx0, wx1) = (s.0.min(g.0) - widen, s.0.max(g.0) + widen);
     let (wy0, wy1) = (s.1.min(g.1) - widen, s.1.max(g.1) + widen);
-    let overlaps = |o: &&crate::scenario::ResolvedObstacle, x0: f64, x1: f64, y0: f64, y1: f64| {
-        o.pose0.x + o.radius + inflate >= x0
-            && o.pose0.x - o.radius - inflate <= x1
-            && o.pose0.y + o.radius + inflate >= y0
-            && o.pose0.y - o.radius - inflate <= y1
+    let overlaps = |o: &&ResolvedObstacle| {
+        o.pose0.x + o.radius + inflate >= wx0
+            && o.pose0.x - o.radius - inflate <= wx1
+            && o.pose0.y + o.radius + inflate >= wy0
+            && o.pose0.y - o.radius - inflate <= wy1
     };
-    let statics: Vec<_> = statics
-        .into_iter()
-        .filter(|o| overlaps(o, wx0, wx1, wy0, wy1))
-        .collect();
+    let statics: Vec<_> = statics.into_iter().filter(overlaps).collect();
     if statics.is_empty() {
         return None;
     }
@@ -260,81 +289,125 @@ pub fn shortest_path_until(p: &Problem, stop: &dyn Fn() -> bool) -> Option<Vec<(
         ymin = ymin.min((o.pose0.y - o.radius).max(wy0 - widen));
         ymax = ymax.max((o.pose0.y + o.radius).min(wy1 + widen));
     }
-    let pad = 20.0 + inflate;
-    let (x0, y0) = (xmin - pad, ymin - pad);
-    let extent = (xmax - xmin + 2.0 * pad).max(ymax - ymin + 2.0 * pad);
-    let h = (extent / 250.0).max(0.25);
-    let nx = ((xmax - xmin + 2.0 * pad) / h).ceil() as usize + 1;
-    let ny = ((ymax - ymin + 2.0 * pad) / h).ceil() as usize + 1;
-    let mut grid = Grid {
-        x0,
-        y0,
-        h,
-        nx,
-        ny,
-        blocked: vec![false; nx * ny],
-    };
-    let probe = Collider::new(&Shape::Disc { radius: inflate }).ok()?;
-    for o in &statics {
-        if stop() {
-            return None;
+    Some((statics, (xmin, xmax, ymin, ymax)))
+}
+
+impl Grid {
+    /// A free grid over `bounds` padded by 20 m plus `inflate`, with at most
+    /// about 250 cells along its longer side (cells at least 0.25 m).
+    fn covering((xmin, xmax, ymin, ymax): Bounds, inflate: f64) -> Grid {
+        let pad = 20.0 + inflate;
+        let (x0, y0) = (xmin - pad, ymin - pad);
+        let extent = (xmax - xmin + 2.0 * pad).max(ymax - ymin + 2.0 * pad);
+        let h = (extent / 250.0).max(0.25);
+        let nx = ((xmax - xmin + 2.0 * pad) / h).ceil() as usize + 1;
+        let ny = ((ymax - ymin + 2.0 * pad) / h).ceil() as usize + 1;
+        Grid {
+            x0,
+            y0,
+            h,
+            nx,
+            ny,
+            blocked: vec![false; nx * ny],
         }
-        let (ilo, jlo) = grid.cell(
-            o.pose0.x - o.radius - inflate,
-            o.pose0.y - o.radius - inflate,
-        );
-        let (ihi, jhi) = grid.cell(
-            o.pose0.x + o.radius + inflate,
-            o.pose0.y + o.radius + inflate,
-        );
-        for j in jlo..=jhi {
-            for i in ilo..=ihi {
-                let c = grid.center(i, j);
-                let pose = Pose {
-                    x: c.0,
-                    y: c.1,
-                    theta: 0.0,
-                };
-                if signed_distance(&probe, pose, &o.collider, o.pose0).distance < 0.0 {
-                    grid.blocked[j * nx + i] = true;
+    }
+
+    /// Block every cell whose centre a disc of radius `inflate` cannot
+    /// occupy; `None` when `stop()` says so.
+    fn block(
+        &mut self,
+        statics: &[&ResolvedObstacle],
+        inflate: f64,
+        stop: &dyn Fn() -> bool,
+    ) -> Option<()> {
+        let probe = Collider::new(&Shape::Disc { radius: inflate }).ok()?;
+        for o in statics {
+            if stop() {
+                return None;
+            }
+            let (ilo, jlo) = self.cell(
+                o.pose0.x - o.radius - inflate,
+                o.pose0.y - o.radius - inflate,
+            );
+            let (ihi, jhi) = self.cell(
+                o.pose0.x + o.radius + inflate,
+                o.pose0.y + o.radius + inflate,
+            );
+            for j in jlo..=jhi {
+                for i in ilo..=ihi {
+                    let c = self.center(i, j);
+                    let pose = Pose {
+                        x: c.0,
+                        y: c.1,
+                        theta: 0.0,
+                    };
+                    if signed_distance(&probe, pose, &o.collider, o.pose0).distance < 0.0 {
+                        self.blocked[j * self.nx + i] = true;
+                    }
                 }
             }
         }
+        Some(())
     }
-    if grid.segment_clear(s, g) {
-        return None;
-    }
-    // The start may overlap an inflated obstacle (a boat leaving a berth): free its cell.
-    let (si, sj) = grid.cell(s.0, s.1);
-    let (gi, gj) = grid.cell(g.0, g.1);
-    grid.blocked[sj * nx + si] = false;
-    grid.blocked[gj * nx + gi] = false;
-    let start = sj * nx + si;
-    let goal = gj * nx + gi;
-    let hdist = |idx: usize| {
-        let (i, j) = (idx % nx, idx / nx);
-        let (dx, dy) = ((i as f64 - gi as f64).abs(), (j as f64 - gj as f64).abs());
-        h * (dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy))
-    };
-    let mut cost = vec![f64::INFINITY; nx * ny];
-    let mut parent = vec![usize::MAX; nx * ny];
-    let mut open = BinaryHeap::new();
-    cost[start] = 0.0;
-    open.push(Node {
-        f: hdist(start),
-        idx: start,
-    });
-    let mut popped = 0usize;
-    while let Some(Node { idx, .. }) = open.pop() {
-        if idx == goal {
-            break;
+
+    /// A* over the 8-connected free cells from `start` to `goal`: the cells
+    /// of the path, start first; `None` without a path or when `stop()` says so.
+    fn astar(&self, start: usize, goal: usize, stop: &dyn Fn() -> bool) -> Option<Vec<usize>> {
+        let (nx, ny, h) = (self.nx, self.ny, self.h);
+        let (gi, gj) = (goal % nx, goal / nx);
+        let hdist = |idx: usize| {
+            let (i, j) = (idx % nx, idx / nx);
+            let (dx, dy) = ((i as f64 - gi as f64).abs(), (j as f64 - gj as f64).abs());
+            h * (dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy))
+        };
+        let mut cost = vec![f64::INFINITY; nx * ny];
+        let mut parent = vec![usize::MAX; nx * ny];
+        let mut open = BinaryHeap::new();
+        cost[start] = 0.0;
+        open.push(Node {
+            f: hdist(start),
+            idx: start,
+        });
+        let mut popped = 0usize;
+        while let Some(Node { idx, .. }) = open.pop() {
+            if idx == goal {
+                break;
+            }
+            popped += 1;
+            if popped & 0xfff == 0 && stop() {
+                return None;
+            }
+            for (nidx, step) in self.neighbours(idx) {
+                let c = cost[idx] + step;
+                if c < cost[nidx] {
+                    cost[nidx] = c;
+                    parent[nidx] = idx;
+                    open.push(Node {
+                        f: c + hdist(nidx),
+                        idx: nidx,
+                    });
+                }
+            }
         }
-        popped += 1;
-        if popped & 0xfff == 0 && stop() {
+        if parent[goal] == usize::MAX {
             return None;
         }
+        let mut cells = vec![goal];
+        while let Some(&last) = cells.last() {
+            if last == start {
+                break;
+            }
+            cells.push(parent[last]);
+        }
+        cells.reverse();
+        Some(cells)
+    }
+
+    /// The free 8-neighbours of cell `idx` with the length of the step to each.
+    fn neighbours(&self, idx: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let (nx, ny, h) = (self.nx, self.ny, self.h);
         let (i, j) = ((idx % nx) as isize, (idx / nx) as isize);
-        for (di, dj) in [
+        [
             (-1, 0),
             (1, 0),
             (0, -1),
@@ -343,61 +416,45 @@ pub fn shortest_path_until(p: &Problem, stop: &dyn Fn() -> bool) -> Option<Vec<(
             (-1, 1),
             (1, -1),
             (1, 1),
-        ] {
+        ]
+        .into_iter()
+        .filter_map(move |(di, dj): (isize, isize)| {
             let (ni, nj) = (i + di, j + dj);
             if ni < 0 || nj < 0 || ni >= nx as isize || nj >= ny as isize {
-                continue;
+                return None;
             }
             let nidx = nj as usize * nx + ni as usize;
-            if grid.blocked[nidx] {
-                continue;
+            if self.blocked[nidx] {
+                return None;
             }
             let step = if di != 0 && dj != 0 {
                 h * std::f64::consts::SQRT_2
             } else {
                 h
             };
-            let c = cost[idx] + step;
-            if c < cost[nidx] {
-                cost[nidx] = c;
-                parent[nidx] = idx;
-                open.push(Node {
-                    f: c + hdist(nidx),
-                    idx: nidx,
-                });
+            Some((nidx, step))
+        })
+    }
+
+    /// Line-of-sight shortening of the polyline `pts`: from each kept point,
+    /// the farthest later point in clear sight.
+    fn shorten(&self, pts: &[(f64, f64)], stop: &dyn Fn() -> bool) -> Option<Vec<(f64, f64)>> {
+        let last = pts.len() - 1;
+        let mut out = vec![pts[0]];
+        let mut i = 0;
+        while i < last {
+            if stop() {
+                return None;
             }
+            let mut j = last;
+            while j > i + 1 && !self.segment_clear(pts[i], pts[j]) {
+                j -= 1;
+            }
+            out.push(pts[j]);
+            i = j;
         }
+        Some(out)
     }
-    if parent[goal] == usize::MAX {
-        return None;
-    }
-    let mut cells = vec![goal];
-    while let Some(&last) = cells.last() {
-        if last == start {
-            break;
-        }
-        cells.push(parent[last]);
-    }
-    cells.reverse();
-    let mut pts: Vec<(f64, f64)> = cells.iter().map(|&c| grid.center(c % nx, c / nx)).collect();
-    pts[0] = s;
-    let last = pts.len() - 1;
-    pts[last] = g;
-    // line-of-sight shortening
-    let mut out = vec![pts[0]];
-    let mut i = 0;
-    while i < last {
-        if stop() {
-            return None;
-        }
-        let mut j = last;
-        while j > i + 1 && !grid.segment_clear(pts[i], pts[j]) {
-            j -= 1;
-        }
-        out.push(pts[j]);
-        i = j;
-    }
-    Some(out)
 }
 
 /// The obstacle-aware guess: the shortest path timed along the horizon, or
@@ -419,7 +476,31 @@ pub fn obstacle_aware_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
 pub fn timed_path(p: &Problem, path: &[(f64, f64)]) -> Guess {
     let n = p.steps();
     let dt = p.dt();
-    let t_total = n as f64 * dt;
+    let mut states = along_path(p, path);
+    // the branch of the travel headings that needs the least turning
+    let shift = branch_shift(p, states[0][2], states[n][2]);
+    for x in states.iter_mut() {
+        x[2] += shift;
+    }
+    blend_headings(p, &mut states);
+    // velocities by differences of the positions
+    for k in 0..n {
+        let (a, b) = (states[k], states[k + 1]);
+        states[k][3] = (b[0] - a[0]) / dt;
+        states[k][4] = (b[1] - a[1]) / dt;
+        states[k][5] = (b[2] - a[2]) / dt;
+    }
+    states[0] = p.start;
+    apply_goal(p, &mut states[n]);
+    let inputs = inverse_inputs(p, &states);
+    Guess { states, inputs }
+}
+
+/// Positions and travel headings (unwrapped) of the knots along `path`,
+/// timed by a cubic speed profile; velocities zero.
+fn along_path(p: &Problem, path: &[(f64, f64)]) -> Vec<State> {
+    let n = p.steps();
+    let t_total = n as f64 * p.dt();
     let mut cum = vec![0.0];
     for w in path.windows(2) {
         let d = ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt();
@@ -465,13 +546,13 @@ pub fn timed_path(p: &Problem, path: &[(f64, f64)]) -> Guess {
         prev_head = h;
         states.push(State::from([pos.0, pos.1, h, 0.0, 0.0, 0.0]));
     }
-    // the branch of the travel headings that needs the least turning
-    let shift = branch_shift(p, states[0][2], states[n][2]);
-    for x in states.iter_mut() {
-        x[2] += shift;
-    }
-    // blend the heading from the start's and into the goal's, over as many
-    // knots as the stern thrust needs for the turn
+    states
+}
+
+/// Blend the heading from the start's and into the goal's, over as many
+/// knots as the stern thrust needs for the turn.
+fn blend_headings(p: &Problem, states: &mut [State]) {
+    let n = states.len() - 1;
     let first = states[0][2];
     let blend_in = turn_knots(p, first - p.start[2]);
     // the goal heading is absolute (no wrapping): the guess must end on it
@@ -491,17 +572,6 @@ pub fn timed_path(p: &Problem, path: &[(f64, f64)]) -> Guess {
         }
         states[k][2] = th;
     }
-    // velocities by differences of the positions
-    for k in 0..n {
-        let (a, b) = (states[k], states[k + 1]);
-        states[k][3] = (b[0] - a[0]) / dt;
-        states[k][4] = (b[1] - a[1]) / dt;
-        states[k][5] = (b[2] - a[2]) / dt;
-    }
-    states[0] = p.start;
-    apply_goal(p, &mut states[n]);
-    let inputs = inverse_inputs(p, &states);
-    Guess { states, inputs }
 }
 
 /// Inputs that best produce each step's velocity change against the drag,

@@ -385,72 +385,104 @@ impl Obstacle {
     pub fn resolve(&self, index: usize) -> Result<ResolvedObstacle, PlanError> {
         let f = |name: &str| format!("obstacles[{index}].{name}");
         let (shape, pose0) = match self.shape {
-            ObstacleShape::Circle => {
-                forbid(&f("half_extents"), &self.half_extents, "circle")?;
-                forbid(&f("points"), &self.points, "circle")?;
-                forbid(&f("angle"), &self.angle, "circle")?;
-                let c = need(&f("center"), &self.center, "circle")?;
-                check_point(&f("center"), c)?;
-                let r = need(&f("radius"), &self.radius, "circle")?;
-                check_positive(&f("radius"), r)?;
-                (
-                    Shape::Disc { radius: r },
-                    Pose {
-                        x: c[0],
-                        y: c[1],
-                        theta: 0.0,
-                    },
-                )
-            }
-            ObstacleShape::Rectangle => {
-                forbid(&f("radius"), &self.radius, "rectangle")?;
-                forbid(&f("points"), &self.points, "rectangle")?;
-                let c = need(&f("center"), &self.center, "rectangle")?;
-                check_point(&f("center"), c)?;
-                let he = need(&f("half_extents"), &self.half_extents, "rectangle")?;
-                check_positive(&format!("{}[0]", f("half_extents")), he[0])?;
-                check_positive(&format!("{}[1]", f("half_extents")), he[1])?;
-                let angle = self.angle.unwrap_or(0.0);
-                check_finite(&f("angle"), angle)?;
-                (
-                    Shape::Rectangle { half_extents: he },
-                    Pose {
-                        x: c[0],
-                        y: c[1],
-                        theta: angle,
-                    },
-                )
-            }
-            ObstacleShape::Polygon => {
-                forbid(&f("radius"), &self.radius, "polygon")?;
-                forbid(&f("half_extents"), &self.half_extents, "polygon")?;
-                forbid(&f("center"), &self.center, "polygon")?;
-                forbid(&f("angle"), &self.angle, "polygon")?;
-                let pts = need(&f("points"), &self.points, "polygon")?;
-                for (i, p) in pts.iter().enumerate() {
-                    check_point(&format!("{}[{i}]", f("points")), *p)?;
-                }
-                // checked as given, so that an error names the vertex in the
-                // user's coordinates, not in the centroid frame below
-                Collider::new(&Shape::Polygon {
-                    points: pts.clone(),
-                })
-                .map_err(|e| geometry_error(&f("points"), &points_text(&pts), e))?;
-                // local frame at the vertex centroid, so that a `path` moves the centroid
-                let n = pts.len().max(1) as f64;
-                let cx = pts.iter().map(|p| p[0]).sum::<f64>() / n;
-                let cy = pts.iter().map(|p| p[1]).sum::<f64>() / n;
-                let local = pts.iter().map(|p| [p[0] - cx, p[1] - cy]).collect();
-                (
-                    Shape::Polygon { points: local },
-                    Pose {
-                        x: cx,
-                        y: cy,
-                        theta: 0.0,
-                    },
-                )
-            }
+            ObstacleShape::Circle => self.circle(&f)?,
+            ObstacleShape::Rectangle => self.rectangle(&f)?,
+            ObstacleShape::Polygon => self.polygon(&f)?,
         };
+        self.check_motion(&f)?;
+        let collider =
+            Collider::new(&shape).map_err(|e| geometry_error(&f("shape"), "shape", e))?;
+        let radius = collider.local_aabb_radius();
+        let mut resolved = ResolvedObstacle {
+            collider,
+            shape,
+            pose0,
+            velocity: self.velocity,
+            path: self.path.clone(),
+            radius,
+        };
+        if let Some(path) = &resolved.path {
+            // a path gives the reference point's position directly
+            let (x, y) = interpolate_path(path, 0.0);
+            resolved.pose0.x = x;
+            resolved.pose0.y = y;
+        }
+        Ok(resolved)
+    }
+
+    /// A circle's disc and centre.
+    fn circle(&self, f: &dyn Fn(&str) -> String) -> Result<(Shape, Pose), PlanError> {
+        forbid(&f("half_extents"), &self.half_extents, "circle")?;
+        forbid(&f("points"), &self.points, "circle")?;
+        forbid(&f("angle"), &self.angle, "circle")?;
+        let c = need(&f("center"), &self.center, "circle")?;
+        check_point(&f("center"), c)?;
+        let r = need(&f("radius"), &self.radius, "circle")?;
+        check_positive(&f("radius"), r)?;
+        Ok((
+            Shape::Disc { radius: r },
+            Pose {
+                x: c[0],
+                y: c[1],
+                theta: 0.0,
+            },
+        ))
+    }
+
+    /// A rectangle's half extents and pose.
+    fn rectangle(&self, f: &dyn Fn(&str) -> String) -> Result<(Shape, Pose), PlanError> {
+        forbid(&f("radius"), &self.radius, "rectangle")?;
+        forbid(&f("points"), &self.points, "rectangle")?;
+        let c = need(&f("center"), &self.center, "rectangle")?;
+        check_point(&f("center"), c)?;
+        let he = need(&f("half_extents"), &self.half_extents, "rectangle")?;
+        check_positive(&format!("{}[0]", f("half_extents")), he[0])?;
+        check_positive(&format!("{}[1]", f("half_extents")), he[1])?;
+        let angle = self.angle.unwrap_or(0.0);
+        check_finite(&f("angle"), angle)?;
+        Ok((
+            Shape::Rectangle { half_extents: he },
+            Pose {
+                x: c[0],
+                y: c[1],
+                theta: angle,
+            },
+        ))
+    }
+
+    /// A polygon in a local frame at its vertex centroid, and that centroid.
+    fn polygon(&self, f: &dyn Fn(&str) -> String) -> Result<(Shape, Pose), PlanError> {
+        forbid(&f("radius"), &self.radius, "polygon")?;
+        forbid(&f("half_extents"), &self.half_extents, "polygon")?;
+        forbid(&f("center"), &self.center, "polygon")?;
+        forbid(&f("angle"), &self.angle, "polygon")?;
+        let pts = need(&f("points"), &self.points, "polygon")?;
+        for (i, p) in pts.iter().enumerate() {
+            check_point(&format!("{}[{i}]", f("points")), *p)?;
+        }
+        // checked as given, so that an error names the vertex in the
+        // user's coordinates, not in the centroid frame below
+        Collider::new(&Shape::Polygon {
+            points: pts.clone(),
+        })
+        .map_err(|e| geometry_error(&f("points"), &points_text(&pts), e))?;
+        // local frame at the vertex centroid, so that a `path` moves the centroid
+        let n = pts.len().max(1) as f64;
+        let cx = pts.iter().map(|p| p[0]).sum::<f64>() / n;
+        let cy = pts.iter().map(|p| p[1]).sum::<f64>() / n;
+        let local = pts.iter().map(|p| [p[0] - cx, p[1] - cy]).collect();
+        Ok((
+            Shape::Polygon { points: local },
+            Pose {
+                x: cx,
+                y: cy,
+                theta: 0.0,
+            },
+        ))
+    }
+
+    /// The motion: a velocity or a path (times not decreasing), not both.
+    fn check_motion(&self, f: &dyn Fn(&str) -> String) -> Result<(), PlanError> {
         if self.velocity.is_some() && self.path.is_some() {
             return Err(PlanError::invalid(
                 &f("path"),
@@ -482,24 +514,7 @@ impl Obstacle {
                 }
             }
         }
-        let collider =
-            Collider::new(&shape).map_err(|e| geometry_error(&f("shape"), "shape", e))?;
-        let radius = collider.local_aabb_radius();
-        let mut resolved = ResolvedObstacle {
-            collider,
-            shape,
-            pose0,
-            velocity: self.velocity,
-            path: self.path.clone(),
-            radius,
-        };
-        if let Some(path) = &resolved.path {
-            // a path gives the reference point's position directly
-            let (x, y) = interpolate_path(path, 0.0);
-            resolved.pose0.x = x;
-            resolved.pose0.y = y;
-        }
-        Ok(resolved)
+        Ok(())
     }
 }
 
@@ -588,6 +603,37 @@ impl Scenario {
 
     /// Check every field and resolve the shapes for the solver.
     pub fn resolve(&self) -> Result<Problem, PlanError> {
+        self.check_states()?;
+        self.check_horizon()?;
+        self.check_limits_and_costs()?;
+        self.solver.validate()?;
+        let hull_shape = match &self.hull {
+            Some(h) => h.resolve(&self.boat)?,
+            None => Shape::Disc {
+                radius: self.boat.width / 2.0,
+            },
+        };
+        let hull = Collider::new(&hull_shape).map_err(|e| geometry_error("hull", "shape", e))?;
+        let hull_radius = hull.local_aabb_radius();
+        let obstacles = self
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| o.resolve(i))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.check_goal_outside(&obstacles)?;
+        Ok(Problem {
+            scenario: self.clone(),
+            hull_shape,
+            hull,
+            hull_radius,
+            obstacles,
+            start: State::from(self.start),
+        })
+    }
+
+    /// The boat, the current, the start, the goal and its tolerances.
+    fn check_states(&self) -> Result<(), PlanError> {
         self.boat.validate().map_err(|e| e.within("boat"))?;
         self.current.validate()?;
         for (i, v) in self.start.iter().enumerate() {
@@ -601,6 +647,11 @@ impl Scenario {
         for (i, v) in self.goal_tolerance.iter().enumerate() {
             check_nonnegative(&format!("goal_tolerance[{i}]"), *v)?;
         }
+        Ok(())
+    }
+
+    /// Steps and `dt` within their ranges; free final time refused.
+    fn check_horizon(&self) -> Result<(), PlanError> {
         let h = &self.horizon;
         if h.steps == 0 || h.steps > MAX_STEPS {
             return Err(PlanError::invalid(
@@ -633,6 +684,11 @@ impl Scenario {
                 "free final time is not supported yet; fix dt",
             ));
         }
+        Ok(())
+    }
+
+    /// Thrust limits, clearance and cost weights.
+    fn check_limits_and_costs(&self) -> Result<(), PlanError> {
         check_positive("limits.thrust", self.limits.thrust)?;
         check_positive("limits.thrust_angle", self.limits.thrust_angle)?;
         if self.limits.thrust_angle > PI {
@@ -653,22 +709,13 @@ impl Scenario {
                 "a time cost needs horizon.free_time, which is not supported yet",
             ));
         }
-        self.solver.validate()?;
-        let hull_shape = match &self.hull {
-            Some(h) => h.resolve(&self.boat)?,
-            None => Shape::Disc {
-                radius: self.boat.width / 2.0,
-            },
-        };
-        let hull = Collider::new(&hull_shape).map_err(|e| geometry_error("hull", "shape", e))?;
-        let hull_radius = hull.local_aabb_radius();
-        let obstacles = self
-            .obstacles
-            .iter()
-            .enumerate()
-            .map(|(i, o)| o.resolve(i))
-            .collect::<Result<Vec<_>, _>>()?;
-        // A goal inside an obstacle can never be reached: say so up front.
+        Ok(())
+    }
+
+    /// A goal inside an obstacle (at the final time) can never be reached:
+    /// say so up front.
+    fn check_goal_outside(&self, obstacles: &[ResolvedObstacle]) -> Result<(), PlanError> {
+        let h = &self.horizon;
         if let (Some(gx), Some(gy)) = (self.goal[0], self.goal[1]) {
             let t_end = h.steps as f64 * h.dt;
             let probe = Collider::new(&Shape::Disc { radius: 1e-3 })
@@ -693,13 +740,6 @@ impl Scenario {
                 }
             }
         }
-        Ok(Problem {
-            scenario: self.clone(),
-            hull_shape,
-            hull,
-            hull_radius,
-            obstacles,
-            start: State::from(self.start),
-        })
+        Ok(())
     }
 }

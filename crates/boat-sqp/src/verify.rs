@@ -135,6 +135,30 @@ pub fn evaluate(
     margin: f64,
     swept: bool,
 ) -> Evaluation {
+    let (defects, max_defect) = defects(problem, states, inputs, transcription);
+    let (limit_excess, limit_knot) = limit_excess(problem, inputs);
+    let c = clearances(problem, states, inputs.len(), margin, swept);
+    Evaluation {
+        defects,
+        max_defect,
+        goal_excess: goal_excess(problem, &states[inputs.len()]),
+        limit_excess,
+        limit_knot,
+        clearances: c.samples,
+        min_clearance: c.min_knot,
+        min_swept_clearance: c.min_swept,
+        cost: cost(problem, states, inputs),
+    }
+}
+
+/// The transcription's defect of every step, and the largest absolute
+/// component over them and the start.
+fn defects(
+    problem: &Problem,
+    states: &[State],
+    inputs: &[Control],
+    transcription: Transcription,
+) -> (Vec<State>, f64) {
     let sc = &problem.scenario;
     let dt = problem.dt();
     let n = inputs.len();
@@ -160,13 +184,24 @@ pub fn evaluate(
         defects.push(d);
     }
     max_defect = max_defect.max(abs_max(&(states[0] - problem.start)));
+    (defects, max_defect)
+}
+
+/// How far each goal component of the final state lies beyond its tolerance.
+fn goal_excess(problem: &Problem, last: &State) -> [f64; 6] {
+    let sc = &problem.scenario;
     let mut goal_excess = [0.0; 6];
-    let last = states[n];
     for i in 0..6 {
         if let Some(g) = sc.goal[i] {
             goal_excess[i] = excess((last[i] - g).abs() - sc.goal_tolerance[i]);
         }
     }
+    goal_excess
+}
+
+/// The largest excess over the input bounds, and its step.
+fn limit_excess(problem: &Problem, inputs: &[Control]) -> (f64, usize) {
+    let sc = &problem.scenario;
     let mut limit_excess: f64 = 0.0;
     let mut limit_knot = 0;
     for (k, u) in inputs.iter().enumerate() {
@@ -177,9 +212,32 @@ pub fn evaluate(
             limit_knot = k;
         }
     }
-    let mut clearances = Vec::new();
-    let mut min_clearance: Option<f64> = None;
-    let mut min_swept: Option<f64> = None;
+    (limit_excess, limit_knot)
+}
+
+/// The clearance samples of a trajectory and the smallest clearances.
+struct Clearances {
+    samples: Vec<ClearanceSample>,
+    min_knot: Option<f64>,
+    min_swept: Option<f64>,
+}
+
+/// Hull-obstacle clearance at every knot (exact where within `margin` or
+/// where it may be the smallest, else the bounding-circle lower bound) and,
+/// if `swept`, over the motion to the next knot.
+fn clearances(
+    problem: &Problem,
+    states: &[State],
+    n: usize,
+    margin: f64,
+    swept: bool,
+) -> Clearances {
+    let dt = problem.dt();
+    let mut c = Clearances {
+        samples: Vec::new(),
+        min_knot: None,
+        min_swept: None,
+    };
     for (j, o) in problem.obstacles.iter().enumerate() {
         for (k, x) in states.iter().enumerate() {
             let t = k as f64 * dt;
@@ -187,14 +245,14 @@ pub fn evaluate(
             let q = o.pose_at(t);
             let lower =
                 ((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt() - problem.hull_radius - o.radius;
-            let d = if lower < margin || min_clearance.is_none_or(|m| lower < m) {
+            let d = if lower < margin || c.min_knot.is_none_or(|m| lower < m) {
                 signed_distance(&problem.hull, p, &o.collider, q).distance
             } else {
                 lower
             };
-            min_clearance = Some(min_clearance.map_or(d, |m: f64| m.min(d)));
+            c.min_knot = Some(c.min_knot.map_or(d, |m: f64| m.min(d)));
             if lower < margin {
-                clearances.push(ClearanceSample {
+                c.samples.push(ClearanceSample {
                     obstacle: j,
                     knot: k,
                     s: 0.0,
@@ -209,9 +267,9 @@ pub fn evaluate(
                     + (p1.theta - p.theta).abs() * problem.hull_radius;
                 if lower < margin + reach {
                     let (dmin, s, _) = swept_clearance(&problem.hull, p, p1, &o.collider, q, q1);
-                    min_swept = Some(min_swept.map_or(dmin, |m: f64| m.min(dmin)));
+                    c.min_swept = Some(c.min_swept.map_or(dmin, |m: f64| m.min(dmin)));
                     if s > 1e-9 && s < 1.0 - 1e-9 {
-                        clearances.push(ClearanceSample {
+                        c.samples.push(ClearanceSample {
                             obstacle: j,
                             knot: k,
                             s,
@@ -223,21 +281,11 @@ pub fn evaluate(
         }
     }
     if swept {
-        if let (Some(a), Some(b)) = (min_swept, min_clearance) {
-            min_swept = Some(a.min(b));
-        } else if min_swept.is_none() {
-            min_swept = min_clearance;
+        if let (Some(a), Some(b)) = (c.min_swept, c.min_knot) {
+            c.min_swept = Some(a.min(b));
+        } else if c.min_swept.is_none() {
+            c.min_swept = c.min_knot;
         }
     }
-    Evaluation {
-        defects,
-        max_defect,
-        goal_excess,
-        limit_excess,
-        limit_knot,
-        clearances,
-        min_clearance,
-        min_swept_clearance: min_swept,
-        cost: cost(problem, states, inputs),
-    }
+    c
 }
