@@ -17,6 +17,9 @@
 //! tests, the boat-sqp tests, the benchmark example and the criterion scenes.
 
 #![allow(dead_code)]
+// exact comparisons are meant: equal infinities, a dt copied from the
+// scenario, and self-test values that are exact in floating point
+#![allow(clippy::float_cmp)]
 
 use std::f64::consts::PI;
 use std::fmt::Write as _;
