@@ -82,7 +82,11 @@ fn fig7_slip_docking_hull() {
 
 #[test]
 fn harbor_polygons() {
-    solves("harbor_polygons");
+    let rep = solves("harbor_polygons");
+    // no costlier than the plan we reach (recomputed 71.95 at fa5710a): a
+    // planner that minimizes a wrongly weighted distance term lands at 74.0
+    // (mutation check of issue 12); a better planner passes
+    assert!(rep.cost <= 72.5, "recomputed cost {}", rep.cost);
 }
 
 #[test]
