@@ -471,12 +471,39 @@ pub fn obstacle_aware_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
     timed_path(p, &path)
 }
 
+/// The astern guess: the obstacle-aware path with the bow kept pointing
+/// away from the direction of travel, so that the boat backs along it
+/// (inputs by inverse dynamics, reverse thrust). When the goal lies behind
+/// the bow this avoids turning around, which can cost more than the trip.
+pub fn astern_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
+    let s = (p.start[0], p.start[1]);
+    let path = shortest_path_until(p, stop).unwrap_or_else(|| vec![s, goal_xy(p)]);
+    timed_path_facing(p, &path, true)
+}
+
+/// Whether the goal lies behind the bow at the start: the direction to the
+/// goal (or to the first corner of the obstacle-aware path) more than a
+/// right angle off the start heading.
+pub fn goal_behind(p: &Problem) -> bool {
+    let s = (p.start[0], p.start[1]);
+    let g = goal_xy(p);
+    if ((g.0 - s.0).powi(2) + (g.1 - s.1).powi(2)).sqrt() < 1e-9 {
+        return false;
+    }
+    wrap(heading(s, g) - p.start[2]).abs() > PI / 2.0
+}
+
 /// Time a polyline along the horizon: a cubic speed profile from the start's
 /// speed to rest, headings along the path, inputs by inverse dynamics.
 pub fn timed_path(p: &Problem, path: &[(f64, f64)]) -> Guess {
+    timed_path_facing(p, path, false)
+}
+
+/// [`timed_path`], bow first or (`astern`) stern first.
+fn timed_path_facing(p: &Problem, path: &[(f64, f64)], astern: bool) -> Guess {
     let n = p.steps();
     let dt = p.dt();
-    let mut states = along_path(p, path);
+    let mut states = along_path(p, path, astern);
     // the branch of the travel headings that needs the least turning
     let shift = branch_shift(p, states[0][2], states[n][2]);
     for x in states.iter_mut() {
@@ -498,7 +525,7 @@ pub fn timed_path(p: &Problem, path: &[(f64, f64)]) -> Guess {
 
 /// Positions and travel headings (unwrapped) of the knots along `path`,
 /// timed by a cubic speed profile; velocities zero.
-fn along_path(p: &Problem, path: &[(f64, f64)]) -> Vec<State> {
+fn along_path(p: &Problem, path: &[(f64, f64)], astern: bool) -> Vec<State> {
     let n = p.steps();
     let t_total = n as f64 * p.dt();
     let mut cum = vec![0.0];
@@ -527,6 +554,8 @@ fn along_path(p: &Problem, path: &[(f64, f64)]) -> Vec<State> {
     // speed along the path: start speed projected on the first leg, rest at the end
     let first_head = at(0.0).1;
     let v0 = (p.start[3] * first_head.sin() + p.start[4] * first_head.cos()).max(0.0);
+    // (the start's velocity components are in the world frame: the speed
+    // along the first leg is the same bow or stern first)
     // cubic Hermite s(tau) with s(0)=0, s(1)=L, s'(0)=v0 T, s'(1)=0, made monotone
     let profile = |tau: f64| -> f64 {
         let (t2, t3) = (tau * tau, tau * tau * tau);
@@ -542,6 +571,7 @@ fn along_path(p: &Problem, path: &[(f64, f64)]) -> Vec<State> {
         let d = profile(tau).max(prev_d);
         prev_d = d;
         let (pos, h) = at(d);
+        let h = if astern { h + PI } else { h };
         let h = prev_head + wrap(h - prev_head);
         prev_head = h;
         states.push(State::from([pos.0, pos.1, h, 0.0, 0.0, 0.0]));

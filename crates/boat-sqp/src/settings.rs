@@ -26,10 +26,14 @@ pub enum InitialGuess {
     TwoPhase,
     /// A shortest path around the inflated static obstacles, timed along the horizon.
     ObstacleAware,
+    /// The obstacle-aware path sailed astern: the bow kept away from the
+    /// direction of travel (reverse thrust), for goals behind the bow.
+    Astern,
     /// Start from the obstacle-aware guess; if that solve fails, from the
     /// straight line, then two-phase. On costed problems both the
     /// obstacle-aware and the straight-line starts are solved and the cheaper
-    /// feasible plan is kept (costed plans land in different local minima).
+    /// feasible plan is kept (costed plans land in different local minima);
+    /// when the goal lies behind the bow, the astern start joins them.
     #[default]
     Auto,
 }

@@ -4,8 +4,9 @@
 //! Cost-free problems try the obstacle-aware guess, then the straight line,
 //! then the two-phase solve, stopping at the first solution; each start may
 //! use what the earlier ones left. Costed problems solve from the
-//! obstacle-aware guess and the straight line side by side (rayon), each
-//! with half the iterations left (so that the result does not depend on
+//! obstacle-aware guess and the straight line (and, when the goal lies
+//! behind the bow, the astern guess) side by side (rayon), each with an
+//! equal share of the iterations left (so that the result does not depend on
 //! which thread runs faster), and keep the cheaper verified plan: costed
 //! plans land in different local minima depending on the guess.
 //!
@@ -14,6 +15,8 @@
 //! ([`solve_within`]); nothing here enters the SCP loop.
 
 use std::time::Instant;
+
+use rayon::prelude::*;
 
 use super::solve_within;
 use super::solver::run;
@@ -65,22 +68,18 @@ fn try_starts(
     let mut tried: Tried = Vec::new();
     let mut skipped: Vec<&'static str> = Vec::new();
     let mut used = 0;
-    for round in rounds(scenario.costs.any()) {
+    let behind = scenario.resolve().is_ok_and(|p| guess::goal_behind(&p));
+    for round in rounds(scenario.costs.any(), behind) {
         let left = budget.iterations - used;
-        let results: Vec<(InitialGuess, Result<Option<SolveResult>, PlanError>)> = match round {
-            [a, b] => {
-                let (na, nb) = (left - left / 2, left / 2);
-                let (ra, rb) = rayon::join(
-                    || from(*a, budget.with_iterations(na)),
-                    || from(*b, budget.with_iterations(nb)),
-                );
-                vec![(*a, ra), (*b, rb)]
-            }
-            _ => round
-                .iter()
-                .map(|k| (*k, from(*k, budget.with_iterations(left))))
-                .collect(),
-        };
+        // side by side, each with a fixed share of what is left (the first
+        // ones get the remainder), so that no result depends on which
+        // thread runs faster
+        let share = |i: usize| left / round.len() + usize::from(i < left % round.len());
+        let results: Vec<(InitialGuess, Result<Option<SolveResult>, PlanError>)> = round
+            .par_iter()
+            .enumerate()
+            .map(|(i, k)| (*k, from(*k, budget.with_iterations(share(i)))))
+            .collect();
         for (kind, r) in results {
             match r? {
                 Some(r) => {
@@ -98,9 +97,19 @@ fn try_starts(
     Ok((tried, skipped, used))
 }
 
-/// The rounds of starts; a round of two runs side by side.
-fn rounds(costed: bool) -> &'static [&'static [InitialGuess]] {
-    if costed {
+/// The rounds of starts; the starts of a round run side by side. Costed
+/// problems whose goal lies `behind` the bow also try going astern.
+fn rounds(costed: bool, behind: bool) -> &'static [&'static [InitialGuess]] {
+    if costed && behind {
+        &[
+            &[
+                InitialGuess::ObstacleAware,
+                InitialGuess::StraightLine,
+                InitialGuess::Astern,
+            ],
+            &[InitialGuess::TwoPhase],
+        ]
+    } else if costed {
         &[
             &[InitialGuess::ObstacleAware, InitialGuess::StraightLine],
             &[InitialGuess::TwoPhase],
@@ -209,6 +218,7 @@ fn guess_name(kind: InitialGuess) -> &'static str {
         InitialGuess::StraightLine => "straight_line",
         InitialGuess::TwoPhase => "two_phase",
         InitialGuess::ObstacleAware => "obstacle_aware",
+        InitialGuess::Astern => "astern",
         InitialGuess::Auto => "auto",
     }
 }

@@ -6,7 +6,9 @@
 //! Owns: [`knot_hessian`] and its finite differences of the analytic
 //! Jacobians. Touches no subproblem data: the assembly places the blocks.
 
-use boat_dynamics::{model::dynamics_and_jacobians, Control, State, NX};
+use boat_dynamics::{
+    discrete::euler_step_jacobians, model::dynamics_and_jacobians, Control, State, NX,
+};
 use nalgebra::{SMatrix, SymmetricEigen};
 
 use super::context::Ctx;
@@ -21,6 +23,12 @@ pub(super) type Block = SMatrix<f64, 8, 8>;
 /// `H_k = sum_i z_ki d2 c_ki` with `c = x[k+1]/s - (x[k] + dt f)/s`, in
 /// scaled variables.
 pub(super) fn knot_hessian(ctx: &Ctx, xs: &[State], us: &[Control], k: usize, z: &[f64]) -> Block {
+    clip_psd(scaled_hessian(ctx, xs, us, k, z))
+}
+
+/// The Lagrangian's Hessian block of step `k` in scaled variables, as it is
+/// (indefinite in general).
+fn scaled_hessian(ctx: &Ctx, xs: &[State], us: &[Control], k: usize, z: &[f64]) -> Block {
     let p = ctx.p;
     let (sx, dt) = (ctx.sc.sx, p.dt());
     let scale8 = ctx.sc.knot();
@@ -35,7 +43,91 @@ pub(super) fn knot_hessian(ctx: &Ctx, xs: &[State], us: &[Control], k: usize, z:
             scaled[(r, c)] *= scale8[r] * scale8[c];
         }
     }
-    clip_psd(scaled)
+    scaled
+}
+
+/// Sparsity-preserving convexification (Verschueren, Zanon, Quirynen and
+/// Diehl 2017): stage blocks that are each positive semidefinite and give
+/// the same quadratic form as the exact Hessian on the linearized dynamics
+/// wherever its reduced Hessian is positive definite.
+///
+/// With `P_N = 0` and, backwards, `M_k = H_k + D_k + G_k' P_{k+1} G_k`
+/// (`G_k = [A_k B_k]` the scaled forward-Euler Jacobians, `D_k` the
+/// diagonal of the trust and cost terms, `diag[k]`), the input block
+/// `M_uu` is made positive definite, `P_k` is its Schur complement
+/// `M_xx - M_xu M_uu^-1 M_ux` and the new block is `M_k - diag(P_k, 0)`,
+/// which is PSD. The telescoping sum of the `P` terms vanishes along the
+/// dynamics (the start is fixed), so only the modified `M_uu` changes the
+/// problem. Returns the blocks less `D_k` (the part added to the trust and
+/// cost terms the subproblem already has).
+pub(super) fn convexified(
+    ctx: &Ctx,
+    xs: &[State],
+    us: &[Control],
+    z: &[f64],
+    diag: &[[f64; 8]],
+) -> Vec<Block> {
+    let n = ctx.p.steps();
+    let mut out = vec![Block::zeros(); n];
+    let mut p_next = SMatrix::<f64, 6, 6>::zeros();
+    for k in (0..n).rev() {
+        let g = scaled_jacobian(ctx, xs, us, k);
+        let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from(diag[k]));
+        let mut m = scaled_hessian(ctx, xs, us, k, z) + d + g.transpose() * p_next * g;
+        m = (m + m.transpose()) * 0.5;
+        let muu = project_pd(m.fixed_view::<2, 2>(6, 6).into_owned());
+        let muu_inv = muu
+            .try_inverse()
+            .unwrap_or_else(SMatrix::<f64, 2, 2>::zeros);
+        let mxu = m.fixed_view::<6, 2>(0, 6).into_owned();
+        let reduced = mxu * muu_inv * mxu.transpose();
+        let p_k = m.fixed_view::<6, 6>(0, 0).into_owned() - reduced;
+        let mut h = m;
+        h.fixed_view_mut::<2, 2>(6, 6).copy_from(&muu);
+        h.fixed_view_mut::<6, 6>(0, 0).copy_from(&reduced);
+        out[k] = h - d;
+        // a cost-to-go that is concave in some state direction (far from a
+        // solution, where the reduced Hessian is indefinite) would grow
+        // without bound backwards: curvature is added there instead, the
+        // block keeping `M_xu M_uu^-1 M_ux` as its state part
+        p_next = project_psd((p_k + p_k.transpose()) * 0.5);
+    }
+    out
+}
+
+/// `[A_k B_k]` of the forward-Euler step `k`, in scaled variables.
+fn scaled_jacobian(ctx: &Ctx, xs: &[State], us: &[Control], k: usize) -> SMatrix<f64, 6, 8> {
+    let sc = &ctx.p.scenario;
+    let dt = ctx.p.dt();
+    let (_, ad, bd) =
+        euler_step_jacobians(&sc.boat, &sc.current, &xs[k], &us[k], k as f64 * dt, dt);
+    let s8 = ctx.sc.knot();
+    let mut g = SMatrix::<f64, 6, 8>::zeros();
+    for i in 0..NX {
+        for j in 0..NX {
+            g[(i, j)] = ad[(i, j)] * s8[j] / s8[i];
+        }
+        for m in 0..2 {
+            g[(i, NX + m)] = bd[(i, m)] * s8[NX + m] / s8[i];
+        }
+    }
+    g
+}
+
+/// The symmetric matrix with its negative eigenvalues set to zero.
+fn project_psd(m: SMatrix<f64, 6, 6>) -> SMatrix<f64, 6, 6> {
+    let eig = SymmetricEigen::new(m);
+    let d = eig.eigenvalues.map(|v| v.max(0.0));
+    eig.eigenvectors * SMatrix::<f64, 6, 6>::from_diagonal(&d) * eig.eigenvectors.transpose()
+}
+
+/// The symmetric 2x2 matrix with its eigenvalues raised to a small positive floor.
+fn project_pd(m: SMatrix<f64, 2, 2>) -> SMatrix<f64, 2, 2> {
+    let eig = SymmetricEigen::new((m + m.transpose()) * 0.5);
+    let top = eig.eigenvalues.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let floor = 1e-3 * top;
+    let d = eig.eigenvalues.map(|v| v.abs().max(floor));
+    eig.eigenvectors * SMatrix::<f64, 2, 2>::from_diagonal(&d) * eig.eigenvectors.transpose()
 }
 
 /// Second derivatives of `f_i` over `(x, u)` by central differences of the

@@ -160,6 +160,7 @@ pub(super) fn solve_within(
             InitialGuess::ObstacleAware | InitialGuess::Auto => {
                 guess::obstacle_aware_until(&problem, &stop)
             }
+            InitialGuess::Astern => guess::astern_until(&problem, &stop),
             // Phase 1 (paper Sec. IV-A): the same problem in still water,
             // with half the time and half the iterations
             InitialGuess::TwoPhase if budget.iterations >= 2 => {

@@ -1,8 +1,9 @@
 //! The three phases of a run, what each accepts and when each ends.
 //!
 //! Owns: [`Phase`] (its slack price, whether the cost is in the objective,
-//! its acceptance rule) and [`Progress`] (the violations and costs seen, and
-//! the stall, stagnation and settling tests built on them). It decides
+//! its acceptance rule), [`Filter`] (the optimality phase's second way to
+//! accept a step) and [`Progress`] (the violations and costs seen, and the
+//! stall, stagnation and settling tests built on them). It decides
 //! nothing about trust or penalty weights and changes no iterate.
 
 use super::merit::{SOFT_DIAGNOSE, SOFT_SOLVE};
@@ -55,6 +56,66 @@ impl Phase {
             Phase::Optimality => "optimality",
             Phase::Diagnosis => "diagnosis",
         }
+    }
+}
+
+/// How a step was judged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Verdict {
+    /// By the phase's merit rule.
+    Merit,
+    /// By the filter, against the merit: the step trades a little
+    /// violation for cost (or the reverse) where the l1 merit, which sees
+    /// the defects' curvature that the linear model misses, would refuse it.
+    Filter,
+    /// Refused.
+    Rejected,
+}
+
+impl Verdict {
+    /// Whether the step is taken.
+    pub fn accepted(self) -> bool {
+        self != Verdict::Rejected
+    }
+}
+
+/// Largest violation (in the units of [`Ctx::violation`](super::context::Ctx))
+/// the filter lets an iterate reach.
+const FILTER_MAX_VIOLATION: f64 = 1.0;
+/// The margin by which a step must improve on a filter entry.
+const FILTER_MARGIN: f64 = 1e-5;
+
+/// A filter (Fletcher and Leyffer 2002; Wachter and Biegler 2006) of
+/// `(violation, cost)` pairs: a step is acceptable when it improves on
+/// the reference and on every entry in violation or in cost. Near a
+/// solution it takes the full steps that the l1 merit rejects (the
+/// Maratos effect), far from it it lets the cost fall while the defects of
+/// large steps are cleaned up by the next ones.
+#[derive(Debug, Default)]
+pub(super) struct Filter {
+    entries: Vec<(f64, f64)>,
+}
+
+impl Filter {
+    /// Forget every entry (a new optimality phase).
+    pub fn clear(&mut self) {
+        self.entries.clear();
+    }
+
+    /// Whether the candidate `(h, f)` is acceptable from the reference
+    /// `(h0, f0)`; if so and it raises the violation, the reference
+    /// becomes an entry (so that the iterates cannot cycle back).
+    pub fn admit(&mut self, (h, f): (f64, f64), (h0, f0): (f64, f64)) -> bool {
+        let better =
+            |(hj, fj): (f64, f64)| h <= (1.0 - FILTER_MARGIN) * hj || f <= fj - FILTER_MARGIN * hj;
+        let ok = h <= FILTER_MAX_VIOLATION
+            && better((h0, f0))
+            && self.entries.iter().all(|e| better(*e));
+        if ok && h > h0 {
+            self.entries.retain(|&(hj, fj)| !(hj >= h0 && fj >= f0));
+            self.entries.push((h0, f0));
+        }
+        ok
     }
 }
 

@@ -19,7 +19,7 @@ use clarabel::solver::SolverStatus;
 use super::context::Ctx;
 use super::diagnose::{diagnose, explain};
 use super::merit::Weights;
-use super::phases::{Phase, Progress};
+use super::phases::{Filter, Phase, Progress, Verdict};
 use super::qp::QpSolver;
 use super::restore::{restorable, restore, RESTORE_FROM, RESTORE_STEPS};
 use super::step::{take_step, Iterate, Outcome, Step};
@@ -48,7 +48,7 @@ impl End {
 
 /// The facts of one solved subproblem that the phase decisions read.
 struct Review {
-    accepted: bool,
+    verdict: Verdict,
     predicted: f64,
     ratio: f64,
     /// Merit of the reference under the step's weights.
@@ -82,6 +82,8 @@ struct Run<'a, 'c> {
     progress: Progress,
     /// The cheapest feasible iterate seen.
     best_feasible: Option<Iterate>,
+    /// The optimality phase's filter.
+    filter: Filter,
     history: Vec<IterationRecord>,
 }
 
@@ -153,6 +155,7 @@ impl<'a, 'c> Run<'a, 'c> {
             failures: 0,
             progress: Progress::new(),
             best_feasible: None,
+            filter: Filter::default(),
             history,
         }
     }
@@ -239,11 +242,11 @@ impl<'a, 'c> Run<'a, 'c> {
             Ok(Outcome::Step(st)) => *st,
         };
         self.failures = 0;
-        let tiny = 1e-9 * (1.0 + m_ref.abs());
-        let accepted = self.phase.accepts(&st, tiny);
+        let verdict = self.judge(&st, m_ref);
+        let accepted = verdict.accepted();
         self.record(it, &st, accepted);
         let review = Review {
-            accepted,
+            verdict,
             predicted: st.predicted,
             ratio: st.ratio,
             m_ref,
@@ -257,6 +260,21 @@ impl<'a, 'c> Run<'a, 'c> {
         match self.phase {
             Phase::Feasibility | Phase::Diagnosis => self.after_ptr_step(&review, feas),
             Phase::Optimality => self.after_optimality_step(&review, feas),
+        }
+    }
+
+    /// Judge a step: by the phase's merit rule, else (optimality) by the filter.
+    fn judge(&mut self, st: &Step, m_ref: f64) -> Verdict {
+        let tiny = 1e-9 * (1.0 + m_ref.abs());
+        if self.phase.accepts(st, tiny) {
+            return Verdict::Merit;
+        }
+        let cand = (self.ctx.violation(&st.cand.eval), st.cand.eval.cost);
+        let cur = (self.ctx.violation(&self.cur.eval), self.cur.eval.cost);
+        if self.phase == Phase::Optimality && self.filter.admit(cand, cur) {
+            Verdict::Filter
+        } else {
+            Verdict::Rejected
         }
     }
 
@@ -276,6 +294,14 @@ impl<'a, 'c> Run<'a, 'c> {
             subproblem_status: format!("{qstatus:?}"),
             subproblem_time: qtime,
         });
+        if self.ctx.set.verbose {
+            eprintln!(
+                "iter {it:3} {:11} subproblem failed ({qstatus:?}) at trust {:9.2e}, qp {:.1} ms",
+                self.phase.name(),
+                self.trust.weight,
+                qtime * 1e3
+            );
+        }
         if matches!(qstatus, SolverStatus::MaxTime) {
             let message = format!(
                 "time limit of {} s reached inside a subproblem",
@@ -362,6 +388,7 @@ impl<'a, 'c> Run<'a, 'c> {
             self.duals = None;
             self.enter(Phase::Optimality);
             self.progress.clear_costs();
+            self.filter.clear();
             return None;
         }
         if self.phase == Phase::Feasibility && self.progress.stalled(self.phase_iters) {
@@ -382,10 +409,11 @@ impl<'a, 'c> Run<'a, 'c> {
     /// After an optimality step: move the weights, and converge (restoring
     /// feasibility if needed) or stop when the trust region collapsed.
     fn after_optimality_step(&mut self, rv: &Review, feas: bool) -> Option<End> {
-        self.trust.after_optimality_step(rv.accepted, rv.ratio);
+        self.trust.after_optimality_step(rv.verdict, rv.ratio);
         self.penalty.tie_to_duals(self.phase_iters == 1, rv.zmax);
         let stationary = rv.predicted.abs() <= 1e-9 * (1.0 + rv.m_ref.abs());
-        let settled = rv.accepted && self.progress.settled(self.ctx.set.optimality_tolerance);
+        let settled =
+            rv.verdict.accepted() && self.progress.settled(self.ctx.set.optimality_tolerance);
         let done = settled || stationary;
         if done && feas {
             return Some(self.converged(""));

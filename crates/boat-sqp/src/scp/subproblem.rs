@@ -15,7 +15,7 @@ use boat_dynamics::{
 use nalgebra::SMatrix;
 
 use super::context::{Ctx, Layout};
-use super::curvature::{knot_hessian, Block};
+use super::curvature::{convexified, knot_hessian, Block};
 use super::merit::Weights;
 use crate::geometry::{signed_distance, Pose};
 use crate::settings::Transcription;
@@ -377,16 +377,39 @@ impl Objective {
         }
     }
 
+    /// Per step, the diagonal Hessian of the trust and distance terms on
+    /// `(x_k, u_k)`, as [`Objective::trust_and_distance`] lays it.
+    fn diagonals(&self, ctx: &Ctx, w: &Weights) -> Vec<[f64; 8]> {
+        let (sx, dt) = (ctx.sc.sx, ctx.p.dt());
+        let dist_w = if w.with_cost {
+            2.0 * ctx.p.scenario.costs.distance * dt
+        } else {
+            0.0
+        };
+        (0..ctx.p.steps())
+            .map(|_| {
+                let mut d = [2.0 * w.trust; 8];
+                for i in [3, 4] {
+                    d[i] += dist_w * sx[i] * sx[i];
+                }
+                d
+            })
+            .collect()
+    }
+
     /// The clipped Hessian blocks of the Lagrangian around the reference
     /// (zero blocks, same pattern, without duals); returns them.
     fn curvature(&mut self, ctx: &Ctx, xs: &[State], us: &[Control], w: &Weights) -> Vec<Block> {
         let (sx, su, lay) = (ctx.sc.sx, ctx.sc.su, self.lay);
+        let n = ctx.p.steps();
+        let convexify = ctx.set.transcription == Transcription::ForwardEuler;
+        let blocks = match (w.duals, convexify) {
+            (Some(z), true) => convexified(ctx, xs, us, z, &self.diagonals(ctx, w)),
+            (Some(z), false) => (0..n).map(|k| knot_hessian(ctx, xs, us, k, z)).collect(),
+            (None, _) => vec![Block::zeros(); n],
+        };
         let mut hess = Vec::new();
-        for k in 0..ctx.p.steps() {
-            let h = match w.duals {
-                Some(z) => knot_hessian(ctx, xs, us, k, z),
-                None => Block::zeros(),
-            };
+        for (k, h) in blocks.into_iter().enumerate() {
             let mut zbar = [0.0; 8];
             for j in 0..8 {
                 zbar[j] = if j < NX {

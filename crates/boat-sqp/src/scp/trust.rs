@@ -7,6 +7,8 @@
 
 use boat_dynamics::NX;
 
+use super::phases::Verdict;
+
 /// Smallest trust weight of the optimality phase.
 const TRUST_MIN: f64 = 1e-6;
 /// Largest trust weight: reaching it means the trust region collapsed.
@@ -44,9 +46,12 @@ impl TrustRegion {
     }
 
     /// Optimality: shrink the region after a rejected or poor step, widen it
-    /// after a good one.
-    pub fn after_optimality_step(&mut self, accepted: bool, ratio: f64) {
-        if !accepted || ratio < 0.1 {
+    /// after a good one; keep it after a step that only the filter took.
+    pub fn after_optimality_step(&mut self, verdict: Verdict, ratio: f64) {
+        if verdict == Verdict::Filter {
+            return;
+        }
+        if verdict == Verdict::Rejected || ratio < 0.1 {
             self.weight = (self.weight * 4.0).min(TRUST_MAX);
         } else if ratio > 0.5 {
             self.weight = (self.weight / 2.0).max(TRUST_MIN);
