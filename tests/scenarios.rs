@@ -90,11 +90,14 @@ fn harbor_polygons() {
 }
 
 #[test]
-fn distance_obstacles_is_no_costlier_than_ipopt() {
+fn distance_obstacles_is_no_costlier_than_acados() {
     let rep = solves("distance_obstacles");
     // our CasADi + IPOPT run (exact Hessians) reached a distance cost of
-    // 69.65 on this scenario; the recomputed cost of our plan is no worse
-    assert!(rep.cost <= 69.65, "recomputed cost {}", rep.cost);
+    // 69.65 on this scenario, turning the bow toward the goal first;
+    // acados (issue 13) reached 39.97 by sailing astern the whole way,
+    // which the astern start of `auto` finds (39.84 at 87cef6d): the
+    // recomputed cost of our plan is no worse than either
+    assert!(rep.cost <= 39.97, "recomputed cost {}", rep.cost);
 }
 
 /// Arrival broadside to a 1 m/s current at almost zero speed: the goal's

@@ -314,3 +314,15 @@ def test_gil_is_released_while_solving_and_simulating() -> None:
         lambda: boatsqp.simulate(np.zeros(6), inputs, 0.5, current={"kind": "whirlpool"}, substeps=40))
     assert duration > 0.1, "too short to tell"
     assert pause < 0.5 * duration, (duration, pause)
+
+
+def test_the_astern_start_reaches_a_goal_behind_the_bow_stern_first() -> None:
+    """initial_guess="astern" (issue 13): distance_obstacles' goal lies behind
+    the bow; backing all the way costs less than turning around (acados'
+    39.97), and the plan verifies independently."""
+    path = SCENARIO_FILES[0].parent / "distance_obstacles.json"
+    r = boatsqp.solve(str(path), initial_guess="astern")
+    assert r.success, r.message
+    verdict = assert_verified(json.loads(path.read_text()), r)
+    assert verdict.cost <= 39.97
+    assert (np.asarray(r.inputs)[:, 0] < 0).mean() > 0.5

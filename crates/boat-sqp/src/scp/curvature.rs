@@ -179,3 +179,112 @@ fn clip_psd(h: Block) -> Block {
     }
     eig.eigenvectors * Block::from_diagonal(&d) * eig.eigenvectors.transpose()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::guess;
+    use crate::scenario::Scenario;
+    use crate::settings::SolverSettings;
+
+    /// xorshift64*, uniform in [-1, 1).
+    fn uniform(state: &mut u64) -> f64 {
+        *state ^= *state >> 12;
+        *state ^= *state << 25;
+        *state ^= *state >> 27;
+        let u = (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+        2.0 * u - 1.0
+    }
+
+    fn quad(b: &Block, v: &nalgebra::SVector<f64, 8>) -> f64 {
+        (v.transpose() * b * v)[(0, 0)]
+    }
+
+    /// With duals small enough that the reduced Hessian stays positive
+    /// definite, every convexified block is PSD and the sum of the blocks'
+    /// quadratic forms along the linearized dynamics (from a fixed start)
+    /// equals that of the exact Hessian: nothing is lost.
+    #[test]
+    fn convexified_blocks_are_psd_and_exact_along_the_dynamics() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/distance_obstacles.json"
+        );
+        let sc = Scenario::from_file(path).expect("scenario loads");
+        let p = sc.resolve().expect("resolves");
+        let set = SolverSettings::default();
+        let ctx = Ctx::new(&p, &set);
+        let g = guess::obstacle_aware(&p);
+        let n = p.steps();
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let z: Vec<f64> = (0..NX * (n + 1))
+            .map(|_| 1e-2 * uniform(&mut seed))
+            .collect();
+        let diag = vec![[2.0; 8]; n];
+        let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from([2.0; 8]));
+        let blocks = convexified(&ctx, &g.states, &g.inputs, &z, &diag);
+        assert_eq!(blocks.len(), n);
+        for (k, b) in blocks.iter().enumerate() {
+            let e = SymmetricEigen::new(b + d).eigenvalues;
+            let top = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            assert!(
+                e.min() >= -1e-9 * (1.0 + top),
+                "block {k}: eigenvalue {}",
+                e.min()
+            );
+        }
+        for _ in 0..5 {
+            let mut dx = nalgebra::SVector::<f64, 6>::zeros();
+            let (mut new, mut exact) = (0.0, 0.0);
+            for k in 0..n {
+                let mut v = nalgebra::SVector::<f64, 8>::zeros();
+                v.fixed_rows_mut::<6>(0).copy_from(&dx);
+                v[6] = uniform(&mut seed);
+                v[7] = uniform(&mut seed);
+                new += quad(&(blocks[k] + d), &v);
+                exact += quad(&(scaled_hessian(&ctx, &g.states, &g.inputs, k, &z) + d), &v);
+                dx = scaled_jacobian(&ctx, &g.states, &g.inputs, k) * v;
+            }
+            assert!(
+                (new - exact).abs() <= 1e-8 * (1.0 + exact.abs()),
+                "convexified {new} against exact {exact}"
+            );
+        }
+    }
+
+    /// Per-block clipping, for contrast, changes the form along the
+    /// dynamics when the blocks are indefinite: large duals make them so,
+    /// and the convexified blocks stay PSD there too.
+    #[test]
+    fn convexified_blocks_stay_psd_with_large_duals() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/harbor_polygons.json"
+        );
+        let sc = Scenario::from_file(path).expect("scenario loads");
+        let p = sc.resolve().expect("resolves");
+        let set = SolverSettings::default();
+        let ctx = Ctx::new(&p, &set);
+        let g = guess::obstacle_aware(&p);
+        let n = p.steps();
+        let mut seed = 7u64;
+        let z: Vec<f64> = (0..NX * (n + 1))
+            .map(|_| 1e3 * uniform(&mut seed))
+            .collect();
+        let diag = vec![[2e-3; 8]; n];
+        let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from([2e-3; 8]));
+        for (k, b) in convexified(&ctx, &g.states, &g.inputs, &z, &diag)
+            .iter()
+            .enumerate()
+        {
+            let e = SymmetricEigen::new(b + d).eigenvalues;
+            let top = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            assert!(top.is_finite(), "block {k} is not finite");
+            assert!(
+                e.min() >= -1e-9 * (1.0 + top),
+                "block {k}: eigenvalue {}",
+                e.min()
+            );
+        }
+    }
+}

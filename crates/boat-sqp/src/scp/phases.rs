@@ -108,7 +108,8 @@ impl Filter {
     pub fn admit(&mut self, (h, f): (f64, f64), (h0, f0): (f64, f64)) -> bool {
         let better =
             |(hj, fj): (f64, f64)| h <= (1.0 - FILTER_MARGIN) * hj || f <= fj - FILTER_MARGIN * hj;
-        let ok = h <= FILTER_MAX_VIOLATION
+        let ok = !f.is_nan()
+            && h <= FILTER_MAX_VIOLATION
             && better((h0, f0))
             && self.entries.iter().all(|e| better(*e));
         if ok && h > h0 {
@@ -203,5 +204,29 @@ fn settled(costs: &[f64], k: usize, tol: f64) -> bool {
         let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         hi - lo <= tol * (1.0 + lo.abs())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Filter;
+
+    #[test]
+    fn the_filter_trades_violation_for_cost_but_never_cycles_back() {
+        let mut f = Filter::default();
+        // cheaper at a little more violation: taken, and the reference is kept
+        assert!(f.admit((1e-4, 9.0), (1e-6, 10.0)));
+        // back to the old point's neighbourhood, neither less violated nor
+        // cheaper than the kept entry: refused
+        assert!(!f.admit((2e-6, 10.5), (1e-4, 9.0)));
+        // less violated and cheaper than everything: taken
+        assert!(f.admit((1e-7, 8.5), (1e-4, 9.0)));
+        // beyond the largest violation the filter allows: refused, however cheap
+        assert!(!f.admit((2.0, 0.0), (1e-7, 8.5)));
+        // a NaN violation or cost is never acceptable (h <= 1 is false for NaN)
+        assert!(!f.admit((f64::NAN, 1.0), (1e-7, 8.5)));
+        assert!(!f.admit((1e-7, f64::NAN), (1e-6, 8.5)));
+        f.clear();
+        assert!(f.admit((1e-5, 9.9), (1e-6, 10.0)));
     }
 }
