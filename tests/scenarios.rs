@@ -7,7 +7,7 @@ mod check;
 mod common;
 
 use boatsqp::sqp::{solve, SolveStatus, ViolationKind};
-use common::{assert_claims, assert_verified, load, report};
+use common::{assert_claims, assert_verified, json_of, load, report};
 
 fn solves(name: &str) -> check::Report {
     let (mut sc, v) = load(name);
@@ -165,4 +165,21 @@ fn same_input_same_output() {
         serde_json::to_string(&(&r.states, &r.inputs, r.iterations)).unwrap_or_default()
     };
     assert_eq!(strip(&a), strip(&b));
+}
+
+/// `limits.reverse_thrust` (issue 13): a boat that backs up at a fifth of
+/// its forward thrust still reaches distance_obstacles' goal, and the
+/// checker finds no step beyond the astern bound.
+#[test]
+fn a_weak_reverse_thrust_is_respected() {
+    let (mut sc, _) = load("distance_obstacles");
+    sc.limits.reverse_thrust = Some(2000.0);
+    sc.solver.time_limit = 600.0;
+    let v = json_of(&sc);
+    assert_eq!(v["limits"]["reverse_thrust"], 2000.0);
+    let r = solve(&sc).expect("solve runs");
+    assert_eq!(r.status, SolveStatus::Converged, "{}", r.message);
+    assert_verified(&v, &r);
+    let hardest = r.inputs.iter().map(|u| u[0]).fold(f64::INFINITY, f64::min);
+    assert!(hardest >= -2000.0, "astern thrust {hardest}");
 }

@@ -627,7 +627,7 @@ pub fn inverse_inputs(p: &Problem, states: &[State]) -> Vec<Control> {
                 delta = wrap(delta + PI);
             }
             Control::new(
-                force.clamp(-lim.thrust, lim.thrust),
+                force.clamp(-lim.astern(), lim.thrust),
                 delta.clamp(-lim.thrust_angle, lim.thrust_angle),
             )
         })

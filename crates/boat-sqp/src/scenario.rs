@@ -81,14 +81,26 @@ pub struct FreeTime {
     pub max_dt: f64,
 }
 
-/// Symmetric input bounds.
+/// Input bounds: `-reverse_thrust <= F <= thrust`, `|delta| <= thrust_angle`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Limits {
-    /// `|F| <= thrust`, newtons.
+    /// `F <= thrust` (and `-F <= thrust` unless `reverse_thrust` says less), newtons.
     pub thrust: f64,
     /// `|delta| <= thrust_angle`, radians.
     pub thrust_angle: f64,
+    /// The largest astern thrust, `-F <= reverse_thrust`, newtons, when it
+    /// is less than `thrust` (an outboard backs up less hard than it goes
+    /// ahead); `None`: the bound is symmetric.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reverse_thrust: Option<f64>,
+}
+
+impl Limits {
+    /// The largest astern thrust: `reverse_thrust`, else `thrust`.
+    pub fn astern(&self) -> f64 {
+        self.reverse_thrust.unwrap_or(self.thrust)
+    }
 }
 
 impl Default for Limits {
@@ -97,6 +109,7 @@ impl Default for Limits {
         Limits {
             thrust: 10000.0,
             thrust_angle: 2.0 * PI / 5.0,
+            reverse_thrust: None,
         }
     }
 }
@@ -261,6 +274,11 @@ pub const MAX_COORDINATE: f64 = 1e7;
 pub const MAX_DT: f64 = 86_400.0;
 /// Longest horizon `steps * dt` in seconds (a year).
 pub const MAX_HORIZON: f64 = 3.2e7;
+
+/// Largest thrust limit, N (100 MN: beyond the largest ship's propulsion,
+/// and beyond it the scaled subproblem loses every digit of the other
+/// variables).
+pub const MAX_THRUST: f64 = 1e8;
 
 /// Largest speed in a start or goal state, m/s (three times the speed of
 /// sound: beyond any boat, and beyond it the drag overflows).
@@ -690,7 +708,18 @@ impl Scenario {
     /// Thrust limits, clearance and cost weights.
     fn check_limits_and_costs(&self) -> Result<(), PlanError> {
         check_positive("limits.thrust", self.limits.thrust)?;
+        check_range("limits.thrust", self.limits.thrust, 0.0, MAX_THRUST, " N")?;
         check_positive("limits.thrust_angle", self.limits.thrust_angle)?;
+        if let Some(r) = self.limits.reverse_thrust {
+            check_positive("limits.reverse_thrust", r)?;
+            if r > self.limits.thrust {
+                return Err(PlanError::invalid(
+                    "limits.reverse_thrust",
+                    number(r),
+                    &format!("must be <= limits.thrust = {}", number(self.limits.thrust)),
+                ));
+            }
+        }
         if self.limits.thrust_angle > PI {
             return Err(PlanError::invalid(
                 "limits.thrust_angle",

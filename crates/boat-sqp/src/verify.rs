@@ -205,8 +205,9 @@ fn limit_excess(problem: &Problem, inputs: &[Control]) -> (f64, usize) {
     let mut limit_excess: f64 = 0.0;
     let mut limit_knot = 0;
     for (k, u) in inputs.iter().enumerate() {
-        let e =
-            excess(u[0].abs() - sc.limits.thrust).max(excess(u[1].abs() - sc.limits.thrust_angle));
+        let e = excess(u[0] - sc.limits.thrust)
+            .max(excess(-u[0] - sc.limits.astern()))
+            .max(excess(u[1].abs() - sc.limits.thrust_angle));
         if e > limit_excess {
             limit_excess = e;
             limit_knot = k;

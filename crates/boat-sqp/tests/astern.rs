@@ -56,3 +56,27 @@ fn from_the_astern_start_distance_obstacles_sails_stern_first_and_cheaply() {
         r.inputs.len()
     );
 }
+
+#[test]
+fn reverse_thrust_is_checked_and_named() {
+    let text = std::fs::read_to_string(format!(
+        "{}/../../scenarios/distance_obstacles.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("reads");
+    let with = |limits: &str| text.replace(r#""limits": {"thrust": 10000.0,"#, limits);
+    let bad = with(r#""limits": {"reverse_thrust": 12000, "thrust": 10000.0,"#);
+    let e = Scenario::from_json(&bad).expect_err("astern above ahead");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("limits.reverse_thrust") && msg.contains("12000"),
+        "{msg}"
+    );
+    let bad = with(r#""limits": {"reverse_thrust": -1, "thrust": 10000.0,"#);
+    let e = Scenario::from_json(&bad).expect_err("negative");
+    assert!(e.to_string().contains("limits.reverse_thrust"), "{e}");
+    let ok = with(r#""limits": {"reverse_thrust": 5000, "thrust": 10000.0,"#);
+    let sc = Scenario::from_json(&ok).expect("valid");
+    assert_eq!(sc.limits.reverse_thrust, Some(5000.0));
+    assert!((sc.limits.astern() - 5000.0).abs() < 1e-12);
+}

@@ -179,7 +179,7 @@ fn unscale(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64]) -> (Vec<State>, Vec<
             un[k][m] = zsol[lay.u(k, m)] * ctx.sc.su[m];
         }
         // the bounds are hard: drop the interior-point solver's last digits of excess
-        un[k][0] = un[k][0].clamp(-limits.thrust, limits.thrust);
+        un[k][0] = un[k][0].clamp(-limits.astern(), limits.thrust);
         un[k][1] = un[k][1].clamp(-limits.thrust_angle, limits.thrust_angle);
     }
     xn[0] = p.start;

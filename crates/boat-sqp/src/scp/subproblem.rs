@@ -212,16 +212,17 @@ impl Constraints {
         }
     }
 
-    /// `|u[k][m]| <= limit[m]`.
+    /// `-low[m] <= u[k][m] <= high[m]`: thrust ahead and astern, thrust angle.
     fn input_bounds(&mut self, ctx: &Ctx) {
         let (su, limits) = (ctx.sc.su, &ctx.p.scenario.limits);
-        let lim = [limits.thrust / su[0], limits.thrust_angle / su[1]];
+        let high = [limits.thrust / su[0], limits.thrust_angle / su[1]];
+        let low = [limits.astern() / su[0], limits.thrust_angle / su[1]];
         for k in 0..ctx.p.steps() {
             for m in 0..NU {
                 self.a.push(self.row, self.lay.u(k, m), 1.0);
-                self.end_row(lim[m]);
+                self.end_row(high[m]);
                 self.a.push(self.row, self.lay.u(k, m), -1.0);
-                self.end_row(lim[m]);
+                self.end_row(low[m]);
             }
         }
     }
