@@ -1,12 +1,14 @@
 //! Success rate and speed of the planner on every shipped scenario and on
 //! random problems it was never tuned on.
 //!
-//! `cargo run --release --example benchmark -- [RANDOM_COUNT] [SEED]`
+//! `cargo run --release --example benchmark -- [RANDOM_COUNT] [SEED] [LONG_COUNT]`
 //!
 //! Random problems: start and goal at rest in a 120 m box, a random current
 //! (none, uniform, whirlpool, vortex, river) of up to 0.8 m/s, up to four
 //! circular obstacles kept clear of start and goal, a random cost (none, fuel,
-//! distance), 150 steps of 0.5 s.
+//! distance), 150 steps of 0.5 s. `LONG_COUNT` (default 0) long problems
+//! follow, drawn from the same seed: costed trips of 300-700 m over 300-400
+//! steps of 1-2 s among up to six circles.
 //!
 //! Every result is judged by the independent checker of the tests
 //! (`tests/check`: its own model, obstacle motion and geometry, sharing only
@@ -24,7 +26,7 @@ mod check;
 
 #[path = "shared/random.rs"]
 mod random;
-use random::{random_scenario, Rng};
+use random::{random_long_scenario, random_scenario, Rng};
 
 /// Tally of claimed and verified successes.
 #[derive(Default)]
@@ -83,6 +85,7 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let count: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(30);
     let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20261212);
+    let long: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(0);
     println!(
         "| scenario | status | success | checker | iters | time s | cost | max defect | min clearance |"
     );
@@ -107,16 +110,45 @@ fn main() {
         shipped_time += wall;
         shipped.judge(&check::json(&text), &r, wall);
     }
+    let mut summary = vec![format!(
+        "shipped: {} of {} solved (checker-verified; {}), total time {shipped_time:.1} s",
+        shipped.verified,
+        paths.len(),
+        shipped.words()
+    )];
     let mut rng = Rng(seed.max(1));
+    let problems: Vec<Scenario> = (0..count).map(|i| random_scenario(&mut rng, i)).collect();
+    summary.push(format!(
+        "random problems (seed {seed}): {}",
+        random_suite(&problems)
+    ));
+    if long > 0 {
+        let mut rng = Rng(seed.max(1) ^ 0x5eed_1009);
+        let problems: Vec<Scenario> = (0..long)
+            .map(|i| random_long_scenario(&mut rng, i))
+            .collect();
+        summary.push(format!(
+            "long problems (seed {seed}): {}",
+            random_suite(&problems)
+        ));
+    }
+    println!();
+    for line in summary {
+        println!("{line}");
+    }
+}
+
+/// Solve and judge every problem of a random suite, printing a row each;
+/// returns the summary line.
+fn random_suite(problems: &[Scenario]) -> String {
     let mut random = Tally::default();
     let mut times = Vec::new();
     let mut total = 0.0;
     let (mut iters, mut cost_sum) = (0usize, 0.0f64);
     let mut statuses = std::collections::BTreeMap::new();
-    for i in 0..count {
-        let sc = random_scenario(&mut rng, i);
+    for sc in problems {
         let t = Instant::now();
-        let r = solve(&sc).expect("solve runs");
+        let r = solve(sc).expect("solve runs");
         let wall = t.elapsed().as_secs_f64();
         let v = check::json(&sc.to_json());
         *statuses.entry(r.status.as_str()).or_insert(0) += 1;
@@ -129,16 +161,10 @@ fn main() {
     }
     times.sort_by(|a, b| a.total_cmp(b));
     let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
-    println!();
-    println!(
-        "shipped: {} of {} solved (checker-verified; {}), total time {shipped_time:.1} s",
-        shipped.verified,
-        paths.len(),
-        shipped.words()
-    );
-    println!(
-        "random problems (seed {seed}): {}/{count} solved (checker-verified; {}), median time of solved {median:.3} s, total {total:.1} s, {iters} iterations, summed recomputed cost of solved {cost_sum:.2}, statuses {statuses:?}",
+    format!(
+        "{}/{} solved (checker-verified; {}), median time of solved {median:.3} s, total {total:.1} s, {iters} iterations, summed recomputed cost of solved {cost_sum:.2}, statuses {statuses:?}",
         random.verified,
+        problems.len(),
         random.words()
-    );
+    )
 }

@@ -2,6 +2,8 @@
 //! rest in a 120 m box, a random current (none, uniform, whirlpool, vortex,
 //! river) of up to 0.8 m/s, up to four circular obstacles kept clear of start
 //! and goal, a random cost (none, fuel, distance), 150 steps of 0.5 s.
+//! The long family (issue 13): costed trips of 300-700 m over 300-400 steps
+//! of 1-2 s, with up to six circles along the route.
 //! Included by `#[path]` from the examples; it owns nothing else.
 
 use boatsqp::sqp::Scenario;
@@ -75,6 +77,85 @@ pub fn random_scenario(rng: &mut Rng, i: usize) -> Scenario {
             "start": [{}, {}, {heading}, 0, 0, 0], "goal": [{}, {}, null, 0, 0, 0],
             "goal_tolerance": [0, 0, 0, 0.1, 0.1, 0.1],
             "horizon": {{"steps": 150, "dt": 0.5}},
+            "obstacles": [{}], "costs": {costs}}}"#,
+        start[0],
+        start[1],
+        goal[0],
+        goal[1],
+        obstacles.join(",")
+    );
+    Scenario::from_json(&text).expect("generated scenario is valid")
+}
+
+/// The `i`-th long random problem drawn from `rng`: start at rest, goal at
+/// rest 300-700 m away in a random direction, a random current (none,
+/// uniform, whirlpool, vortex or river of up to 0.8 m/s, whirlpool and
+/// vortex centred on the route), up to six circles of 3-12 m kept clear of
+/// start and goal, a fuel or distance cost, `N` in 300..400, `dt` in 1..2 s.
+#[allow(dead_code)]
+pub fn random_long_scenario(rng: &mut Rng, i: usize) -> Scenario {
+    let start = [rng.range(-100.0, 100.0), rng.range(-100.0, 100.0)];
+    let (dist, dir) = (rng.range(300.0, 700.0), rng.range(-3.1, 3.1));
+    let goal = [start[0] + dist * dir.sin(), start[1] + dist * dir.cos()];
+    let mid = [0.5 * (start[0] + goal[0]), 0.5 * (start[1] + goal[1])];
+    let speed = rng.range(0.2, 0.8);
+    let current = match (rng.next() * 5.0) as usize {
+        0 => r#"{"kind": "none"}"#.to_string(),
+        1 => {
+            let a = rng.range(-3.1, 3.1);
+            format!(
+                r#"{{"kind": "uniform", "vx": {}, "vy": {}}}"#,
+                speed * a.sin(),
+                speed * a.cos()
+            )
+        }
+        2 => format!(
+            r#"{{"kind": "whirlpool", "scale": {speed}, "center": [{}, {}]}}"#,
+            mid[0], mid[1]
+        ),
+        3 => format!(
+            r#"{{"kind": "vortex", "scale": {speed}, "center": [{}, {}]}}"#,
+            mid[0], mid[1]
+        ),
+        _ => format!(
+            r#"{{"kind": "river", "vmax": {speed}, "half_width": 400, "center": [{}, {}], "angle": {}}}"#,
+            mid[0],
+            mid[1],
+            rng.range(-3.1, 3.1)
+        ),
+    };
+    let mut obstacles = Vec::new();
+    let nobs = (rng.next() * 7.0) as usize;
+    let mut tries = 0;
+    while obstacles.len() < nobs && tries < 200 {
+        tries += 1;
+        let s = rng.range(0.1, 0.9);
+        let c = [
+            start[0] + s * (goal[0] - start[0]) + rng.range(-40.0, 40.0),
+            start[1] + s * (goal[1] - start[1]) + rng.range(-40.0, 40.0),
+        ];
+        let r = rng.range(3.0, 12.0);
+        let clear = |p: [f64; 2]| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() > r + 15.0;
+        if clear(start) && clear(goal) {
+            obstacles.push(format!(
+                r#"{{"shape": "circle", "center": [{}, {}], "radius": {}}}"#,
+                c[0], c[1], r
+            ));
+        }
+    }
+    let costs = if rng.next() < 0.5 {
+        r#"{"fuel": 0.0001}"#
+    } else {
+        r#"{"distance": 1.0}"#
+    };
+    let steps = 300 + (rng.next() * 100.0) as usize;
+    let dt = rng.range(1.0, 2.0);
+    let heading = rng.range(-3.1, 3.1);
+    let text = format!(
+        r#"{{"name": "long_{i}", "current": {current},
+            "start": [{}, {}, {heading}, 0, 0, 0], "goal": [{}, {}, null, 0, 0, 0],
+            "goal_tolerance": [0, 0, 0, 0.1, 0.1, 0.1],
+            "horizon": {{"steps": {steps}, "dt": {dt}}},
             "obstacles": [{}], "costs": {costs}}}"#,
         start[0],
         start[1],

@@ -8,7 +8,17 @@
 use nalgebra::{Matrix2, Vector2};
 use serde::{Deserialize, Serialize};
 
-use crate::{check_finite, check_positive, ModelError};
+use crate::{check_finite, check_positive, check_range, ModelError};
+
+/// Largest current speed parameter or sample, m/s: ten times the fastest
+/// tidal races; beyond it no thrust matters and the transcription loses its
+/// digits.
+pub const MAX_CURRENT: f64 = 50.0;
+
+/// A current speed (parameter or sample) within `MAX_CURRENT` m/s.
+fn check_speed(field: &str, v: f64) -> Result<(), ModelError> {
+    check_range(field, v, -MAX_CURRENT, MAX_CURRENT, " m/s")
+}
 
 fn one() -> f64 {
     1.0
@@ -115,11 +125,9 @@ impl CurrentField {
     pub fn validate(&self) -> Result<(), ModelError> {
         let r = match self {
             CurrentField::None {} => Ok(()),
-            CurrentField::Uniform { vx, vy } => {
-                check_finite("vx", *vx).and(check_finite("vy", *vy))
-            }
+            CurrentField::Uniform { vx, vy } => check_speed("vx", *vx).and(check_speed("vy", *vy)),
             CurrentField::Whirlpool { scale, center } | CurrentField::Vortex { scale, center } => {
-                check_finite("scale", *scale)
+                check_speed("scale", *scale)
                     .and(check_finite("center[0]", center[0]))
                     .and(check_finite("center[1]", center[1]))
             }
@@ -128,7 +136,7 @@ impl CurrentField {
                 half_width,
                 center,
                 angle,
-            } => check_finite("vmax", *vmax)
+            } => check_speed("vmax", *vmax)
                 .and(check_positive("half_width", *half_width))
                 .and(check_finite("center[0]", center[0]))
                 .and(check_finite("center[1]", center[1]))
@@ -269,7 +277,7 @@ impl GridField {
                     ));
                 }
                 for (i, v) in row.iter().enumerate() {
-                    check_finite(&format!("{name}[{j}][{i}]"), *v)?;
+                    check_speed(&format!("{name}[{j}][{i}]"), *v)?;
                 }
             }
         }

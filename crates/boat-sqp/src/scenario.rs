@@ -437,6 +437,7 @@ impl Obstacle {
         check_point(&f("center"), c)?;
         let r = need(&f("radius"), &self.radius, "circle")?;
         check_positive(&f("radius"), r)?;
+        check_range(&f("radius"), r, 0.0, MAX_COORDINATE, " m")?;
         Ok((
             Shape::Disc { radius: r },
             Pose {
@@ -454,8 +455,13 @@ impl Obstacle {
         let c = need(&f("center"), &self.center, "rectangle")?;
         check_point(&f("center"), c)?;
         let he = need(&f("half_extents"), &self.half_extents, "rectangle")?;
-        check_positive(&format!("{}[0]", f("half_extents")), he[0])?;
-        check_positive(&format!("{}[1]", f("half_extents")), he[1])?;
+        for i in 0..2 {
+            let field = format!("{}[{i}]", f("half_extents"));
+            check_positive(&field, he[i])?;
+            // within the coordinates' range: a 1e12 m wall leaves the
+            // distances no digits below a millimetre
+            check_range(&field, he[i], 0.0, MAX_COORDINATE, " m")?;
+        }
         let angle = self.angle.unwrap_or(0.0);
         check_finite(&f("angle"), angle)?;
         Ok((

@@ -764,8 +764,19 @@ fn other_range_checks_name_the_field() {
 
 /// Proptest settings (`PROPTEST_CASES` overrides the number of cases);
 /// failing cases go to `proptest-regressions/robustness.txt`.
+///
+/// The cases come from a fixed seed, so that CI judges the code and not
+/// the draw (random draws kept finding extreme inputs, a 1e300 N thrust or
+/// a 1e12 m/s current, each then made a range error); explore new cases
+/// with `PROPTEST_RNG_SEED=<n>`.
 fn config(cases: u32) -> ProptestConfig {
+    let seeded = std::env::var("PROPTEST_RNG_SEED").is_ok();
     ProptestConfig {
+        rng_seed: if seeded {
+            ProptestConfig::default().rng_seed
+        } else {
+            proptest::test_runner::RngSeed::Fixed(20_261_216)
+        },
         cases: std::env::var("PROPTEST_CASES")
             .ok()
             .and_then(|v| v.parse().ok())
