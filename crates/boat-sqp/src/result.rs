@@ -87,6 +87,17 @@ pub struct IterationRecord {
     pub subproblem_status: String,
     /// Subproblem solve time, seconds.
     pub subproblem_time: f64,
+    /// Optimality phase: the largest component of the gradient of the
+    /// Lagrangian over states and inputs (scaled variables) at the
+    /// candidate, with the subproblem's multipliers and the constraints
+    /// linearized at the candidate; NaN in the other phases.
+    #[serde(default = "not_measured")]
+    pub stationarity: f64,
+}
+
+/// NaN: the value of a figure that was not measured.
+fn not_measured() -> f64 {
+    f64::NAN
 }
 
 /// What a solve returns.

@@ -60,6 +60,7 @@ pub(super) fn restore(
             accepted: true,
             subproblem_status: format!("{:?} (restoration)", st.qstatus),
             subproblem_time: st.qtime,
+            stationarity: st.stationarity,
         });
         it = st.cand;
         if ctx.feasible(&it.eval) {

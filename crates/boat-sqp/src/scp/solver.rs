@@ -293,6 +293,7 @@ impl<'a, 'c> Run<'a, 'c> {
             accepted: false,
             subproblem_status: format!("{qstatus:?}"),
             subproblem_time: qtime,
+            stationarity: f64::NAN,
         });
         if self.ctx.set.verbose {
             eprintln!(
@@ -335,10 +336,11 @@ impl<'a, 'c> Run<'a, 'c> {
             accepted,
             subproblem_status: format!("{:?}", st.qstatus),
             subproblem_time: st.qtime,
+            stationarity: st.stationarity,
         });
         if self.ctx.set.verbose {
             eprintln!(
-                "iter {it:3} {:11} cost {:12.6e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  penalty {:9.2e}  ratio {:8.3}  {}  qp {:.1} ms",
+                "iter {it:3} {:11} cost {:12.6e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  penalty {:9.2e}  ratio {:8.3}  {}  stationarity {:9.2e}  qp {:.1} ms",
                 self.phase.name(),
                 st.cand.eval.cost,
                 st.cand.eval.max_defect,
@@ -347,6 +349,7 @@ impl<'a, 'c> Run<'a, 'c> {
                 self.penalty.lambda,
                 st.ratio,
                 if accepted { "accept" } else { "reject" },
+                st.stationarity,
                 st.qtime * 1e3
             );
         }

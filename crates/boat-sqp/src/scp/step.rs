@@ -43,6 +43,8 @@ pub(super) struct Step {
     pub duals: Vec<f64>,
     pub qstatus: SolverStatus,
     pub qtime: f64,
+    /// The candidate's first-order residual (optimality phase), else NaN.
+    pub stationarity: f64,
 }
 
 /// What one subproblem gave.
@@ -84,6 +86,11 @@ pub(super) fn take_step(
             }
         }
     }
+    let stationarity = if w.with_cost {
+        stationarity(ctx, &cand, rows, &sol.z, w)
+    } else {
+        f64::NAN
+    };
     let actual = m_ref - m_new;
     let ratio = if predicted > 0.0 {
         actual / predicted
@@ -98,6 +105,7 @@ pub(super) fn take_step(
         duals: sol.z,
         qstatus: sol.status,
         qtime,
+        stationarity,
     })))
 }
 
@@ -200,4 +208,46 @@ fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control
         curv += 0.5 * (d.transpose() * h * d)[(0, 0)];
     }
     curv
+}
+
+/// The largest component over states and inputs of the gradient of the
+/// Lagrangian `P z + q + A' y` of the problem linearized at the candidate
+/// `c` (trust and curvature terms left out: the cost's own gradient and
+/// the constraints' Jacobians at `c`), with the subproblem's multipliers
+/// `y` and the same clearance rows, in scaled variables. It falls to zero
+/// at a KKT point of the original problem.
+fn stationarity(ctx: &Ctx, c: &Iterate, rows: &[ClearanceRow], y: &[f64], w: &Weights) -> f64 {
+    let plain = Weights {
+        trust: 0.0,
+        duals: None,
+        ..*w
+    };
+    let qp = Qp::build(ctx, &c.xs, &c.us, rows, &plain);
+    if y.len() != qp.nrows {
+        return f64::NAN;
+    }
+    let lay = qp.layout;
+    let mut z = vec![0.0; lay.nvar];
+    for k in 0..=ctx.p.steps() {
+        for i in 0..NX {
+            z[lay.x(k, i)] = c.xs[k][i] / ctx.sc.sx[i];
+        }
+    }
+    for k in 0..ctx.p.steps() {
+        for m in 0..NU {
+            z[lay.u(k, m)] = c.us[k][m] / ctx.sc.su[m];
+        }
+    }
+    let mut g = qp.q.clone();
+    for t in 0..qp.p.vals.len() {
+        let (r, col, v) = (qp.p.rows[t], qp.p.cols[t], qp.p.vals[t]);
+        g[r] += v * z[col];
+        if r != col {
+            g[col] += v * z[r];
+        }
+    }
+    for t in 0..qp.a.vals.len() {
+        g[qp.a.cols[t]] += qp.a.vals[t] * y[qp.a.rows[t]];
+    }
+    g[..lay.vp0].iter().fold(0.0, |m, v| m.max(v.abs()))
 }

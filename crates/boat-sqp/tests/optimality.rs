@@ -1,0 +1,42 @@
+//! The optimality phase reports its first-order residual (issue 13): the
+//! gradient of the Lagrangian at each candidate, which falls toward zero
+//! as the plan converges.
+
+use boat_sqp::{solve, InitialGuess, Scenario};
+
+fn scenario(name: &str) -> Scenario {
+    let path = format!("{}/../../scenarios/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    Scenario::from_file(path).expect("scenario loads")
+}
+
+#[test]
+fn the_stationarity_is_reported_and_falls_as_a_costed_plan_converges() {
+    for name in ["harbor_polygons", "distance_obstacles"] {
+        let mut sc = scenario(name);
+        // one start, so that the history is one run's
+        sc.solver.initial_guess = InitialGuess::ObstacleAware;
+        sc.solver.time_limit = 600.0;
+        let r = solve(&sc).expect("solve runs");
+        assert!(r.success, "{name}: {}", r.message);
+        let measured: Vec<f64> = r
+            .history
+            .iter()
+            .filter(|h| h.accepted && !h.subproblem_status.contains("restoration"))
+            .map(|h| h.stationarity)
+            .filter(|s| !s.is_nan())
+            .collect();
+        assert!(measured.len() >= 3, "{name}: {measured:?}");
+        assert!(
+            measured.iter().all(|s| s.is_finite() && *s >= 0.0),
+            "{name}: {measured:?}"
+        );
+        let largest = measured.iter().copied().fold(0.0, f64::max);
+        let last = *measured.last().expect("measured");
+        assert!(
+            last <= 0.1 * largest,
+            "{name}: stationarity {last} at the end, {largest} at most"
+        );
+        // the feasibility phase does not measure it
+        assert!(r.history[0].stationarity.is_nan(), "{name}");
+    }
+}
