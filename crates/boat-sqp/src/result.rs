@@ -90,14 +90,9 @@ pub struct IterationRecord {
     /// Optimality phase: the largest component of the gradient of the
     /// Lagrangian over states and inputs (scaled variables) at the
     /// candidate, with the subproblem's multipliers and the constraints
-    /// linearized at the candidate; NaN in the other phases.
-    #[serde(default = "not_measured")]
-    pub stationarity: f64,
-}
-
-/// NaN: the value of a figure that was not measured.
-fn not_measured() -> f64 {
-    f64::NAN
+    /// linearized at the candidate; `None` in the other phases.
+    #[serde(default)]
+    pub stationarity: Option<f64>,
 }
 
 /// What a solve returns.

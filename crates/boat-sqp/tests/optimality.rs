@@ -22,8 +22,7 @@ fn the_stationarity_is_reported_and_falls_as_a_costed_plan_converges() {
             .history
             .iter()
             .filter(|h| h.accepted && !h.subproblem_status.contains("restoration"))
-            .map(|h| h.stationarity)
-            .filter(|s| !s.is_nan())
+            .filter_map(|h| h.stationarity)
             .collect();
         assert!(measured.len() >= 3, "{name}: {measured:?}");
         assert!(
@@ -37,6 +36,6 @@ fn the_stationarity_is_reported_and_falls_as_a_costed_plan_converges() {
             "{name}: stationarity {last} at the end, {largest} at most"
         );
         // the feasibility phase does not measure it
-        assert!(r.history[0].stationarity.is_nan(), "{name}");
+        assert!(r.history[0].stationarity.is_none(), "{name}");
     }
 }

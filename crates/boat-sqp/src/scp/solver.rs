@@ -293,7 +293,7 @@ impl<'a, 'c> Run<'a, 'c> {
             accepted: false,
             subproblem_status: format!("{qstatus:?}"),
             subproblem_time: qtime,
-            stationarity: f64::NAN,
+            stationarity: None,
         });
         if self.ctx.set.verbose {
             eprintln!(
@@ -349,7 +349,7 @@ impl<'a, 'c> Run<'a, 'c> {
                 self.penalty.lambda,
                 st.ratio,
                 if accepted { "accept" } else { "reject" },
-                st.stationarity,
+                st.stationarity.unwrap_or(f64::NAN),
                 st.qtime * 1e3
             );
         }

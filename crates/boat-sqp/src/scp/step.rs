@@ -43,8 +43,8 @@ pub(super) struct Step {
     pub duals: Vec<f64>,
     pub qstatus: SolverStatus,
     pub qtime: f64,
-    /// The candidate's first-order residual (optimality phase), else NaN.
-    pub stationarity: f64,
+    /// The candidate's first-order residual (optimality phase).
+    pub stationarity: Option<f64>,
 }
 
 /// What one subproblem gave.
@@ -89,7 +89,7 @@ pub(super) fn take_step(
     let stationarity = if w.with_cost {
         stationarity(ctx, &cand, rows, &sol.z, w)
     } else {
-        f64::NAN
+        None
     };
     let actual = m_ref - m_new;
     let ratio = if predicted > 0.0 {
@@ -216,7 +216,13 @@ fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control
 /// the constraints' Jacobians at `c`), with the subproblem's multipliers
 /// `y` and the same clearance rows, in scaled variables. It falls to zero
 /// at a KKT point of the original problem.
-fn stationarity(ctx: &Ctx, c: &Iterate, rows: &[ClearanceRow], y: &[f64], w: &Weights) -> f64 {
+fn stationarity(
+    ctx: &Ctx,
+    c: &Iterate,
+    rows: &[ClearanceRow],
+    y: &[f64],
+    w: &Weights,
+) -> Option<f64> {
     let plain = Weights {
         trust: 0.0,
         duals: None,
@@ -224,7 +230,7 @@ fn stationarity(ctx: &Ctx, c: &Iterate, rows: &[ClearanceRow], y: &[f64], w: &We
     };
     let qp = Qp::build(ctx, &c.xs, &c.us, rows, &plain);
     if y.len() != qp.nrows {
-        return f64::NAN;
+        return None;
     }
     let lay = qp.layout;
     let mut z = vec![0.0; lay.nvar];
@@ -249,5 +255,5 @@ fn stationarity(ctx: &Ctx, c: &Iterate, rows: &[ClearanceRow], y: &[f64], w: &We
     for t in 0..qp.a.vals.len() {
         g[qp.a.cols[t]] += qp.a.vals[t] * y[qp.a.rows[t]];
     }
-    g[..lay.vp0].iter().fold(0.0, |m, v| m.max(v.abs()))
+    Some(g[..lay.vp0].iter().fold(0.0, |m, v| m.max(v.abs())))
 }
