@@ -22,6 +22,50 @@ impl Rng {
     }
 }
 
+/// How circles are scattered along a route.
+struct Circles {
+    /// Up to `most` (exclusive) circles.
+    most: f64,
+    /// Draws before giving up on the count.
+    tries: usize,
+    /// Where along the route (fractions) their centres fall ...
+    along: (f64, f64),
+    /// ... and how far off it (m).
+    spread: f64,
+    /// Radii (m).
+    radius: (f64, f64),
+    /// Clearance from start and goal beyond the radius (m).
+    keep: f64,
+}
+
+impl Circles {
+    /// The circles as scenario JSON objects.
+    fn draw(&self, rng: &mut Rng, start: [f64; 2], goal: [f64; 2]) -> Vec<String> {
+        let mut obstacles = Vec::new();
+        let count = (rng.next() * self.most) as usize;
+        let mut tries = 0;
+        while obstacles.len() < count && tries < self.tries {
+            tries += 1;
+            let s = rng.range(self.along.0, self.along.1);
+            let c = [
+                start[0] + s * (goal[0] - start[0]) + rng.range(-self.spread, self.spread),
+                start[1] + s * (goal[1] - start[1]) + rng.range(-self.spread, self.spread),
+            ];
+            let r = rng.range(self.radius.0, self.radius.1);
+            let clear = |p: [f64; 2]| {
+                ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() > r + self.keep
+            };
+            if clear(start) && clear(goal) {
+                obstacles.push(format!(
+                    r#"{{"shape": "circle", "center": [{}, {}], "radius": {}}}"#,
+                    c[0], c[1], r
+                ));
+            }
+        }
+        obstacles
+    }
+}
+
 /// The `i`-th random problem drawn from `rng`.
 pub fn random_scenario(rng: &mut Rng, i: usize) -> Scenario {
     let start = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
@@ -47,25 +91,15 @@ pub fn random_scenario(rng: &mut Rng, i: usize) -> Scenario {
             rng.range(-3.1, 3.1)
         ),
     };
-    let mut obstacles = Vec::new();
-    let nobs = (rng.next() * 5.0) as usize;
-    let mut tries = 0;
-    while obstacles.len() < nobs && tries < 100 {
-        tries += 1;
-        let s = rng.next();
-        let c = [
-            start[0] + s * (goal[0] - start[0]) + rng.range(-15.0, 15.0),
-            start[1] + s * (goal[1] - start[1]) + rng.range(-15.0, 15.0),
-        ];
-        let r = rng.range(2.0, 8.0);
-        let clear = |p: [f64; 2]| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() > r + 8.0;
-        if clear(start) && clear(goal) {
-            obstacles.push(format!(
-                r#"{{"shape": "circle", "center": [{}, {}], "radius": {}}}"#,
-                c[0], c[1], r
-            ));
-        }
-    }
+    let circles = Circles {
+        most: 5.0,
+        tries: 100,
+        along: (0.0, 1.0),
+        spread: 15.0,
+        radius: (2.0, 8.0),
+        keep: 8.0,
+    };
+    let obstacles = circles.draw(rng, start, goal);
     let costs = match (rng.next() * 3.0) as usize {
         0 => "{}",
         1 => r#"{"fuel": 0.0001}"#,
@@ -124,25 +158,15 @@ pub fn random_long_scenario(rng: &mut Rng, i: usize) -> Scenario {
             rng.range(-3.1, 3.1)
         ),
     };
-    let mut obstacles = Vec::new();
-    let nobs = (rng.next() * 7.0) as usize;
-    let mut tries = 0;
-    while obstacles.len() < nobs && tries < 200 {
-        tries += 1;
-        let s = rng.range(0.1, 0.9);
-        let c = [
-            start[0] + s * (goal[0] - start[0]) + rng.range(-40.0, 40.0),
-            start[1] + s * (goal[1] - start[1]) + rng.range(-40.0, 40.0),
-        ];
-        let r = rng.range(3.0, 12.0);
-        let clear = |p: [f64; 2]| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() > r + 15.0;
-        if clear(start) && clear(goal) {
-            obstacles.push(format!(
-                r#"{{"shape": "circle", "center": [{}, {}], "radius": {}}}"#,
-                c[0], c[1], r
-            ));
-        }
-    }
+    let circles = Circles {
+        most: 7.0,
+        tries: 200,
+        along: (0.1, 0.9),
+        spread: 40.0,
+        radius: (3.0, 12.0),
+        keep: 15.0,
+    };
+    let obstacles = circles.draw(rng, start, goal);
     let costs = if rng.next() < 0.5 {
         r#"{"fuel": 0.0001}"#
     } else {

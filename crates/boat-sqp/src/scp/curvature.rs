@@ -196,6 +196,17 @@ mod tests {
         2.0 * u - 1.0
     }
 
+    /// A shipped scenario resolved, default settings and its obstacle-aware guess.
+    fn fixture(name: &str) -> (crate::scenario::Problem, SolverSettings, guess::Guess) {
+        let path = format!("{}/../../scenarios/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        let p = Scenario::from_file(path)
+            .expect("scenario loads")
+            .resolve()
+            .expect("resolves");
+        let g = guess::obstacle_aware(&p);
+        (p, SolverSettings::default(), g)
+    }
+
     fn quad(b: &Block, v: &nalgebra::SVector<f64, 8>) -> f64 {
         (v.transpose() * b * v)[(0, 0)]
     }
@@ -206,15 +217,8 @@ mod tests {
     /// equals that of the exact Hessian: nothing is lost.
     #[test]
     fn convexified_blocks_are_psd_and_exact_along_the_dynamics() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../scenarios/distance_obstacles.json"
-        );
-        let sc = Scenario::from_file(path).expect("scenario loads");
-        let p = sc.resolve().expect("resolves");
-        let set = SolverSettings::default();
+        let (p, set, g) = fixture("distance_obstacles");
         let ctx = Ctx::new(&p, &set);
-        let g = guess::obstacle_aware(&p);
         let n = p.steps();
         let mut seed = 0x9e37_79b9_7f4a_7c15u64;
         let z: Vec<f64> = (0..NX * (n + 1))
@@ -257,15 +261,8 @@ mod tests {
     /// and the convexified blocks stay PSD there too.
     #[test]
     fn convexified_blocks_stay_psd_with_large_duals() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../scenarios/harbor_polygons.json"
-        );
-        let sc = Scenario::from_file(path).expect("scenario loads");
-        let p = sc.resolve().expect("resolves");
-        let set = SolverSettings::default();
+        let (p, set, g) = fixture("harbor_polygons");
         let ctx = Ctx::new(&p, &set);
-        let g = guess::obstacle_aware(&p);
         let n = p.steps();
         let mut seed = 7u64;
         let z: Vec<f64> = (0..NX * (n + 1))
