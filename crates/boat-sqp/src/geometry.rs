@@ -328,9 +328,11 @@ fn norm(a: [f64; 2]) -> f64 {
     a[0].hypot(a[1])
 }
 
+/// Relative tolerance of the polygon checks (areas, repeated points, straight corners).
+const POLYGON_TOL: f64 = 1e-12;
+
 /// Validates a polygon and returns its vertices counter-clockwise, cleaned.
 fn prepare_polygon(points: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, GeometryError> {
-    const REL_TOL: f64 = 1e-12;
     if points.len() < 3 {
         return Err(GeometryError::TooFewPoints(points.len()));
     }
@@ -342,16 +344,8 @@ fn prepare_polygon(points: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, GeometryError> 
         return Err(GeometryError::NonFinitePoint { index, point: *p });
     }
     let area = shoelace(points);
-    // Size of the polygon, for relative tolerances.
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in points {
-        for k in 0..2 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    let scale = norm(sub(hi, lo));
-    if area.abs() <= REL_TOL * scale * scale {
+    let scale = extent(points);
+    if area.abs() <= POLYGON_TOL * scale * scale {
         return Err(GeometryError::Degenerate { area });
     }
     // (original index, point), counter-clockwise.
@@ -359,20 +353,51 @@ fn prepare_polygon(points: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, GeometryError> 
     if area < 0.0 {
         pts.reverse();
     }
-    // Drop repeated consecutive points (cyclically).
+    let dedup = without_repeats(&pts, POLYGON_TOL * scale);
+    let keep = corners(&dedup)?;
+    let out: Vec<[f64; 2]> = dedup
+        .iter()
+        .zip(&keep)
+        .filter(|(_, &k)| k)
+        .map(|(&(_, p), _)| p)
+        .collect();
+    if out.len() < 3 {
+        return Err(GeometryError::Degenerate { area });
+    }
+    Ok(out)
+}
+
+/// The diagonal of the points' bounding box: the polygon's size, for
+/// relative tolerances.
+fn extent(points: &[[f64; 2]]) -> f64 {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in points {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    norm(sub(hi, lo))
+}
+
+/// The points without repeated consecutive ones (cyclically, within `tol`).
+fn without_repeats(pts: &[(usize, [f64; 2])], tol: f64) -> Vec<(usize, [f64; 2])> {
     let mut dedup: Vec<(usize, [f64; 2])> = Vec::with_capacity(pts.len());
-    for &(i, p) in &pts {
-        if dedup
-            .last()
-            .is_none_or(|&(_, q)| norm(sub(p, q)) > REL_TOL * scale)
-        {
+    for &(i, p) in pts {
+        if dedup.last().is_none_or(|&(_, q)| norm(sub(p, q)) > tol) {
             dedup.push((i, p));
         }
     }
-    while dedup.len() > 1 && norm(sub(dedup[0].1, dedup[dedup.len() - 1].1)) <= REL_TOL * scale {
+    while dedup.len() > 1 && norm(sub(dedup[0].1, dedup[dedup.len() - 1].1)) <= tol {
         dedup.pop();
     }
-    // Classify the turn at each vertex.
+    dedup
+}
+
+/// Classify the turn at each vertex of a counter-clockwise polygon: which
+/// are corners (`false` for straight ones); an error for a clockwise turn
+/// or a total turning other than one revolution.
+fn corners(dedup: &[(usize, [f64; 2])]) -> Result<Vec<bool>, GeometryError> {
     let n = dedup.len();
     let mut keep = vec![true; n];
     let mut turning = 0.0;
@@ -384,7 +409,7 @@ fn prepare_polygon(points: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, GeometryError> 
         let e2 = sub(next, p);
         let c = cross(e1, e2);
         let d = dot(e1, e2);
-        let tol = REL_TOL * norm(e1) * norm(e2);
+        let tol = POLYGON_TOL * norm(e1) * norm(e2);
         if c < -tol || (c.abs() <= tol && d < 0.0) {
             return Err(GeometryError::NonConvex { index, point: p });
         }
@@ -399,16 +424,7 @@ fn prepare_polygon(points: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, GeometryError> 
             turning_degrees: turning.to_degrees(),
         });
     }
-    let out: Vec<[f64; 2]> = dedup
-        .iter()
-        .zip(&keep)
-        .filter(|(_, &k)| k)
-        .map(|(&(_, p), _)| p)
-        .collect();
-    if out.len() < 3 {
-        return Err(GeometryError::Degenerate { area });
-    }
-    Ok(out)
+    Ok(keep)
 }
 
 /// The one place where this module's types meet parry's (glam) types.

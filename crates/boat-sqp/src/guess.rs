@@ -466,9 +466,14 @@ pub fn obstacle_aware(p: &Problem) -> Guess {
 /// [`obstacle_aware`] whose path search stops when `stop()` says so (then
 /// the straight line is timed instead).
 pub fn obstacle_aware_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
+    timed_path(p, &route_until(p, stop))
+}
+
+/// The shortest path around the obstacles, or the straight segment from
+/// start to goal when there is none in the way (or the search was stopped).
+fn route_until(p: &Problem, stop: &dyn Fn() -> bool) -> Vec<(f64, f64)> {
     let s = (p.start[0], p.start[1]);
-    let path = shortest_path_until(p, stop).unwrap_or_else(|| vec![s, goal_xy(p)]);
-    timed_path(p, &path)
+    shortest_path_until(p, stop).unwrap_or_else(|| vec![s, goal_xy(p)])
 }
 
 /// The astern guess: the obstacle-aware path with the bow kept pointing
@@ -476,14 +481,11 @@ pub fn obstacle_aware_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
 /// (inputs by inverse dynamics, reverse thrust). When the goal lies behind
 /// the bow this avoids turning around, which can cost more than the trip.
 pub fn astern_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
-    let s = (p.start[0], p.start[1]);
-    let path = shortest_path_until(p, stop).unwrap_or_else(|| vec![s, goal_xy(p)]);
-    timed_path_facing(p, &path, true)
+    timed_path_facing(p, &route_until(p, stop), true)
 }
 
-/// Whether the goal lies behind the bow at the start: the direction to the
-/// goal (or to the first corner of the obstacle-aware path) more than a
-/// right angle off the start heading.
+/// Whether the goal lies behind the bow at the start: the direction from
+/// the start to the goal more than a right angle off the start heading.
 pub fn goal_behind(p: &Problem) -> bool {
     let s = (p.start[0], p.start[1]);
     let g = goal_xy(p);

@@ -6,9 +6,7 @@
 //! Owns: [`knot_hessian`] and its finite differences of the analytic
 //! Jacobians. Touches no subproblem data: the assembly places the blocks.
 
-use boat_dynamics::{
-    discrete::euler_step_jacobians, model::dynamics_and_jacobians, Control, State, NX,
-};
+use boat_dynamics::{model::dynamics_and_jacobians, Control, State, NX};
 use nalgebra::{SMatrix, SymmetricEigen};
 
 use super::context::Ctx;
@@ -58,20 +56,22 @@ fn scaled_hessian(ctx: &Ctx, xs: &[State], us: &[Control], k: usize, z: &[f64]) 
 /// `M_xx - M_xu M_uu^-1 M_ux` and the new block is `M_k - diag(P_k, 0)`,
 /// which is PSD. The telescoping sum of the `P` terms vanishes along the
 /// dynamics (the start is fixed), so only the modified `M_uu` changes the
-/// problem. Returns the blocks less `D_k` (the part added to the trust and
-/// cost terms the subproblem already has).
+/// problem. `jac[k]` is `G_k` (the subproblem's own step Jacobians).
+/// Returns the blocks less `D_k` (the part added to the trust and cost
+/// terms the subproblem already has).
 pub(super) fn convexified(
     ctx: &Ctx,
     xs: &[State],
     us: &[Control],
     z: &[f64],
     diag: &[[f64; 8]],
+    jac: &[SMatrix<f64, 6, 8>],
 ) -> Vec<Block> {
     let n = ctx.p.steps();
     let mut out = vec![Block::zeros(); n];
     let mut p_next = SMatrix::<f64, 6, 6>::zeros();
     for k in (0..n).rev() {
-        let g = scaled_jacobian(ctx, xs, us, k);
+        let g = jac[k];
         let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from(diag[k]));
         let mut m = scaled_hessian(ctx, xs, us, k, z) + d + g.transpose() * p_next * g;
         m = (m + m.transpose()) * 0.5;
@@ -93,25 +93,6 @@ pub(super) fn convexified(
         p_next = project_psd((p_k + p_k.transpose()) * 0.5);
     }
     out
-}
-
-/// `[A_k B_k]` of the forward-Euler step `k`, in scaled variables.
-fn scaled_jacobian(ctx: &Ctx, xs: &[State], us: &[Control], k: usize) -> SMatrix<f64, 6, 8> {
-    let sc = &ctx.p.scenario;
-    let dt = ctx.p.dt();
-    let (_, ad, bd) =
-        euler_step_jacobians(&sc.boat, &sc.current, &xs[k], &us[k], k as f64 * dt, dt);
-    let s8 = ctx.sc.knot();
-    let mut g = SMatrix::<f64, 6, 8>::zeros();
-    for i in 0..NX {
-        for j in 0..NX {
-            g[(i, j)] = ad[(i, j)] * s8[j] / s8[i];
-        }
-        for m in 0..2 {
-            g[(i, NX + m)] = bd[(i, m)] * s8[NX + m] / s8[i];
-        }
-    }
-    g
 }
 
 /// The symmetric matrix with its negative eigenvalues set to zero.
@@ -186,6 +167,7 @@ mod tests {
     use crate::guess;
     use crate::scenario::Scenario;
     use crate::settings::SolverSettings;
+    use boat_dynamics::discrete::euler_step_jacobians;
 
     /// xorshift64*, uniform in [-1, 1).
     fn uniform(state: &mut u64) -> f64 {
@@ -194,6 +176,33 @@ mod tests {
         *state ^= *state >> 27;
         let u = (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
         2.0 * u - 1.0
+    }
+
+    /// `[A_k B_k]` of the forward-Euler step `k`, in scaled variables, from
+    /// the model's Jacobians (not from the subproblem's step models).
+    fn scaled_jacobian(ctx: &Ctx, xs: &[State], us: &[Control], k: usize) -> SMatrix<f64, 6, 8> {
+        let sc = &ctx.p.scenario;
+        let dt = ctx.p.dt();
+        let (_, ad, bd) =
+            euler_step_jacobians(&sc.boat, &sc.current, &xs[k], &us[k], k as f64 * dt, dt);
+        let s8 = ctx.sc.knot();
+        let mut g = SMatrix::<f64, 6, 8>::zeros();
+        for i in 0..NX {
+            for j in 0..NX {
+                g[(i, j)] = ad[(i, j)] * s8[j] / s8[i];
+            }
+            for m in 0..2 {
+                g[(i, NX + m)] = bd[(i, m)] * s8[NX + m] / s8[i];
+            }
+        }
+        g
+    }
+
+    /// Every step's scaled `[A_k B_k]`.
+    fn jacobians(ctx: &Ctx, xs: &[State], us: &[Control]) -> Vec<SMatrix<f64, 6, 8>> {
+        (0..ctx.p.steps())
+            .map(|k| scaled_jacobian(ctx, xs, us, k))
+            .collect()
     }
 
     /// A shipped scenario resolved, default settings and its obstacle-aware guess.
@@ -226,7 +235,8 @@ mod tests {
             .collect();
         let diag = vec![[2.0; 8]; n];
         let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from([2.0; 8]));
-        let blocks = convexified(&ctx, &g.states, &g.inputs, &z, &diag);
+        let jac = jacobians(&ctx, &g.states, &g.inputs);
+        let blocks = convexified(&ctx, &g.states, &g.inputs, &z, &diag, &jac);
         assert_eq!(blocks.len(), n);
         for (k, b) in blocks.iter().enumerate() {
             let e = SymmetricEigen::new(b + d).eigenvalues;
@@ -270,10 +280,9 @@ mod tests {
             .collect();
         let diag = vec![[2e-3; 8]; n];
         let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from([2e-3; 8]));
-        for (k, b) in convexified(&ctx, &g.states, &g.inputs, &z, &diag)
-            .iter()
-            .enumerate()
-        {
+        let jac = jacobians(&ctx, &g.states, &g.inputs);
+        let blocks = convexified(&ctx, &g.states, &g.inputs, &z, &diag, &jac);
+        for (k, b) in blocks.iter().enumerate() {
             let e = SymmetricEigen::new(b + d).eigenvalues;
             let top = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             assert!(top.is_finite(), "block {k} is not finite");

@@ -201,12 +201,7 @@ pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
     let set = &scenario.solver;
     let init = guess::obstacle_aware(&problem);
     let ctx = Ctx::new(&problem, set);
-    let eval = ctx.eval(&init.states, &init.inputs);
-    let cur = Iterate {
-        xs: init.states,
-        us: init.inputs,
-        eval,
-    };
+    let cur = Iterate::new(&ctx, init.states, init.inputs);
     let rows = clearance_rows(&cur.eval);
     let w = Weights::feasibility(set.trust_weight, set.penalty);
     let mut qp = QpSolver::default();

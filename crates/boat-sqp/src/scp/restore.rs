@@ -17,7 +17,7 @@ use super::step::{take_step, Iterate, Outcome};
 use super::subproblem::clearance_rows;
 
 /// Largest violation from which [`restore`] is tried.
-pub(super) const RESTORE_FROM: f64 = 1e-2;
+const RESTORE_FROM: f64 = 1e-2;
 /// Most iterations of one feasibility restoration.
 pub(super) const RESTORE_STEPS: usize = 8;
 

@@ -21,7 +21,7 @@ use super::diagnose::{diagnose, explain};
 use super::merit::Weights;
 use super::phases::{Filter, Phase, Progress, Verdict};
 use super::qp::QpSolver;
-use super::restore::{restorable, restore, RESTORE_FROM, RESTORE_STEPS};
+use super::restore::{restorable, restore, RESTORE_STEPS};
 use super::step::{take_step, Iterate, Outcome, Step};
 use super::subproblem::{clearance_rows, ClearanceRow};
 use super::trust::{max_dynamics_dual, Penalty, TrustRegion};
@@ -421,7 +421,7 @@ impl<'a, 'c> Run<'a, 'c> {
         if done && feas {
             return Some(self.converged(""));
         }
-        if done && self.ctx.violation(&self.cur.eval) <= RESTORE_FROM {
+        if done && restorable(&self.ctx, &self.cur) {
             // stationary but a hair infeasible: restore next to it
             if let Some(r) = self.restore() {
                 self.cur = r;

@@ -77,7 +77,7 @@ impl Qp {
             lay,
         };
         c.start(ctx);
-        c.dynamics(ctx, xs, us);
+        let models = c.dynamics(ctx, xs, us);
         let nzero = c.row;
         c.input_bounds(ctx);
         c.slack_signs();
@@ -98,7 +98,7 @@ impl Qp {
         o.trust_and_distance(ctx, xs, us, w);
         let mut hess = Vec::new();
         if ctx.set.second_order && ctx.costed && w.with_cost {
-            hess = o.curvature(ctx, xs, us, w);
+            hess = o.curvature(ctx, xs, us, w, &models);
         }
         Qp {
             p: o.p,
@@ -179,9 +179,11 @@ impl Constraints {
         }
     }
 
-    /// `E x[k+1] + F x[k] + G u[k] - vp + vn = r` for every step, scaled.
-    fn dynamics(&mut self, ctx: &Ctx, xs: &[State], us: &[Control]) {
+    /// `E x[k+1] + F x[k] + G u[k] - vp + vn = r` for every step, scaled;
+    /// returns the steps' linear models (the curvature reuses them).
+    fn dynamics(&mut self, ctx: &Ctx, xs: &[State], us: &[Control]) -> Vec<StepModel> {
         let (sx, su, lay) = (ctx.sc.sx, ctx.sc.su, self.lay);
+        let mut models = Vec::with_capacity(ctx.p.steps());
         for k in 0..ctx.p.steps() {
             let m = step_model(ctx, xs, us, k);
             for i in 0..NX {
@@ -209,7 +211,9 @@ impl Constraints {
                 self.a.push(row, lay.vn0 + k * NX + i, 1.0);
                 self.end_row(m.r[i] / sx[i]);
             }
+            models.push(m);
         }
+        models
     }
 
     /// `-low[m] <= u[k][m] <= high[m]`: thrust ahead and astern, thrust angle.
@@ -314,6 +318,41 @@ fn row_pose(xs: &[State], c: &ClearanceRow) -> Pose {
     }
 }
 
+/// The diagonal Hessian of the trust and distance terms on `(x_k, u_k)`:
+/// `2 trust` on every component, plus the distance cost's `2 distance dt`
+/// (scaled) on the velocities of the steps `k < N`.
+fn diagonal(ctx: &Ctx, w: &Weights, k: usize) -> [f64; 8] {
+    let sx = ctx.sc.sx;
+    let dist_w = if w.with_cost {
+        2.0 * ctx.p.scenario.costs.distance * ctx.p.dt()
+    } else {
+        0.0
+    };
+    let mut d = [2.0 * w.trust; 8];
+    if k < ctx.p.steps() {
+        for i in [3, 4] {
+            d[i] += dist_w * sx[i] * sx[i];
+        }
+    }
+    d
+}
+
+/// `[A_k B_k]` of a forward-Euler step model (`F = -A`, `G = -B`), in
+/// scaled variables.
+fn scaled_step_jacobian(ctx: &Ctx, m: &StepModel) -> SMatrix<f64, 6, 8> {
+    let s8 = ctx.sc.knot();
+    let mut g = SMatrix::<f64, 6, 8>::zeros();
+    for i in 0..NX {
+        for j in 0..NX {
+            g[(i, j)] = -m.f[(i, j)] * s8[j] / s8[i];
+        }
+        for c in 0..NU {
+            g[(i, NX + c)] = -m.g[(i, c)] * s8[NX + c] / s8[i];
+        }
+    }
+    g
+}
+
 /// `1/2 z'Pz + q'z` under assembly (`P` upper triangle).
 struct Objective {
     q: Vec<f64>,
@@ -351,21 +390,13 @@ impl Objective {
     /// The quadratic trust term `trust * |z - z_ref|^2` on states and
     /// inputs, and the distance cost on the velocities.
     fn trust_and_distance(&mut self, ctx: &Ctx, xs: &[State], us: &[Control], w: &Weights) {
-        let (n, dt, lay) = (ctx.p.steps(), ctx.p.dt(), self.lay);
+        let (n, lay) = (ctx.p.steps(), self.lay);
         let (sx, su, trust) = (ctx.sc.sx, ctx.sc.su, w.trust);
-        let dist_w = if w.with_cost {
-            2.0 * ctx.p.scenario.costs.distance * dt
-        } else {
-            0.0
-        };
         for k in 0..=n {
+            let d = diagonal(ctx, w, k);
             for i in 0..NX {
-                let mut d = 2.0 * trust;
-                if k < n && (i == 3 || i == 4) {
-                    d += dist_w * sx[i] * sx[i];
-                }
                 let v = lay.x(k, i);
-                self.p.push(v, v, d);
+                self.p.push(v, v, d[i]);
                 self.q[v] -= 2.0 * trust * xs[k][i] / sx[i];
             }
             if k < n {
@@ -378,34 +409,28 @@ impl Objective {
         }
     }
 
-    /// Per step, the diagonal Hessian of the trust and distance terms on
-    /// `(x_k, u_k)`, as [`Objective::trust_and_distance`] lays it.
-    fn diagonals(&self, ctx: &Ctx, w: &Weights) -> Vec<[f64; 8]> {
-        let (sx, dt) = (ctx.sc.sx, ctx.p.dt());
-        let dist_w = if w.with_cost {
-            2.0 * ctx.p.scenario.costs.distance * dt
-        } else {
-            0.0
-        };
-        (0..ctx.p.steps())
-            .map(|_| {
-                let mut d = [2.0 * w.trust; 8];
-                for i in [3, 4] {
-                    d[i] += dist_w * sx[i] * sx[i];
-                }
-                d
-            })
-            .collect()
-    }
-
     /// The clipped Hessian blocks of the Lagrangian around the reference
     /// (zero blocks, same pattern, without duals); returns them.
-    fn curvature(&mut self, ctx: &Ctx, xs: &[State], us: &[Control], w: &Weights) -> Vec<Block> {
+    fn curvature(
+        &mut self,
+        ctx: &Ctx,
+        xs: &[State],
+        us: &[Control],
+        w: &Weights,
+        models: &[StepModel],
+    ) -> Vec<Block> {
         let (sx, su, lay) = (ctx.sc.sx, ctx.sc.su, self.lay);
         let n = ctx.p.steps();
         let convexify = ctx.set.transcription == Transcription::ForwardEuler;
         let blocks = match (w.duals, convexify) {
-            (Some(z), true) => convexified(ctx, xs, us, z, &self.diagonals(ctx, w)),
+            (Some(z), true) => {
+                let diag: Vec<[f64; 8]> = (0..n).map(|k| diagonal(ctx, w, k)).collect();
+                let jac: Vec<_> = models
+                    .iter()
+                    .map(|m| scaled_step_jacobian(ctx, m))
+                    .collect();
+                convexified(ctx, xs, us, z, &diag, &jac)
+            }
             (Some(z), false) => (0..n).map(|k| knot_hessian(ctx, xs, us, k, z)).collect(),
             (None, _) => vec![Block::zeros(); n],
         };
