@@ -146,6 +146,19 @@ impl CurrentField {
         r.map_err(|e| e.within("current"))
     }
 
+    /// Whether the field is the same at every time. Every field of today's
+    /// `CurrentField` is; fields that vary in time return `false` and give
+    /// their [`velocity_time_derivative`](Self::velocity_time_derivative).
+    pub fn is_steady(&self) -> bool {
+        true
+    }
+
+    /// `d(cx, cy)/dt` at `(x, y, t)`: zero for a steady field. A planner
+    /// that chooses `dt` moves every knot in time, so it needs this.
+    pub fn velocity_time_derivative(&self, _x: f64, _y: f64, _t: f64) -> Vector2<f64> {
+        Vector2::zeros()
+    }
+
     /// Velocity `(cx, cy)` of the water at `(x, y)` and time `t`.
     pub fn velocity(&self, x: f64, y: f64, t: f64) -> Vector2<f64> {
         self.velocity_and_jacobian(x, y, t).0

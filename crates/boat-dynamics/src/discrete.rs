@@ -8,7 +8,10 @@ use nalgebra::SMatrix;
 
 use crate::{
     current::CurrentField,
-    model::{dynamics, dynamics_and_jacobians, Control, InputJacobian, State, StateJacobian},
+    model::{
+        dynamics, dynamics_and_jacobians, dynamics_time_derivative, Control, InputJacobian, State,
+        StateJacobian,
+    },
     params::BoatParams,
 };
 
@@ -35,6 +38,35 @@ pub fn euler_step_jacobians(
 ) -> (State, StateJacobian, InputJacobian) {
     let (f, a, b) = dynamics_and_jacobians(p, cur, x, u, t);
     (x + f * dt, StateJacobian::identity() + a * dt, b * dt)
+}
+
+/// `d/d(dt)` of the forward-Euler step `k` on the uniform grid `t = k dt`,
+/// `x + dt f(x, u, k dt)`: `f + k dt df/dt`. A planner that chooses `dt`
+/// (free final time) linearizes the step in it.
+pub fn euler_step_dt_derivative(
+    p: &BoatParams,
+    cur: &CurrentField,
+    x: &State,
+    u: &Control,
+    k: usize,
+    dt: f64,
+) -> State {
+    let t = k as f64 * dt;
+    dynamics(p, cur, x, u, t) + dynamics_time_derivative(p, cur, x, u, t) * (k as f64 * dt)
+}
+
+/// `d/d(dt)` of the backward-Euler residual of step `k` on the uniform grid,
+/// `x1 - x0 - dt f(x1, u, (k + 1) dt)`: `-f - (k + 1) dt df/dt`.
+pub fn backward_euler_residual_dt_derivative(
+    p: &BoatParams,
+    cur: &CurrentField,
+    x1: &State,
+    u: &Control,
+    k: usize,
+    dt: f64,
+) -> State {
+    let t = (k + 1) as f64 * dt;
+    -dynamics(p, cur, x1, u, t) - dynamics_time_derivative(p, cur, x1, u, t) * t
 }
 
 /// Backward Euler residual `r = x1 - x0 - dt f(x1, u, t + dt)` (zero on a feasible step).

@@ -124,3 +124,25 @@ pub fn dynamics_and_jacobians(
 
     (f, a, b)
 }
+
+/// `df/dt` at `(x, u, t)`: the state moves nothing in time, so only the
+/// current does, through the relative velocity `r = v - c`: the accelerations
+/// change by `-(df/dv) dc/dt`. Zero in a steady field.
+pub fn dynamics_time_derivative(
+    p: &BoatParams,
+    current: &CurrentField,
+    x: &State,
+    u: &Control,
+    t: f64,
+) -> State {
+    if current.is_steady() {
+        return State::zeros();
+    }
+    let (_, a, _) = dynamics_and_jacobians(p, current, x, u, t);
+    let cdot = current.velocity_time_derivative(x[0], x[1], t);
+    let mut d = State::zeros();
+    for i in 3..NX {
+        d[i] = -(a[(i, 3)] * cdot.x + a[(i, 4)] * cdot.y);
+    }
+    d
+}

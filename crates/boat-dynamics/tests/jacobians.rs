@@ -2,9 +2,11 @@
 
 use boat_dynamics::current::CurrentField;
 use boat_dynamics::discrete::{
-    backward_euler_residual, backward_euler_residual_jacobians, euler_step, euler_step_jacobians,
+    backward_euler_residual, backward_euler_residual_dt_derivative,
+    backward_euler_residual_jacobians, euler_step, euler_step_dt_derivative, euler_step_jacobians,
     rk4_step, rk4_step_jacobians,
 };
+use boat_dynamics::model::dynamics_time_derivative;
 use boat_dynamics::{
     dynamics, dynamics_and_jacobians, BoatParams, Control, GridField, Interpolation, State,
 };
@@ -510,6 +512,44 @@ proptest! {
         let fd_b = central_diff(|uu: &Control| dynamics(&p, &cur, &x, uu, t), &u, &INPUT_TYP);
         check("A", &a, &fd_a, &STATE_TYP)?;
         check("B", &b, &fd_b, &INPUT_TYP)?;
+    }
+
+    /// `df/dt` and `dc/dt` against central differences in `t` (every field
+    /// of today is steady: both are zero, and so must the differences be).
+    #[test]
+    fn time_derivatives_match((cur, pos) in any_case(), m in motion()) {
+        let p = BoatParams::default();
+        let (x, u, t) = state_input(pos, m);
+        let h = 1e-4;
+        let fd = (dynamics(&p, &cur, &x, &u, t + h) - dynamics(&p, &cur, &x, &u, t - h)) / (2.0 * h);
+        let d = dynamics_time_derivative(&p, &cur, &x, &u, t);
+        prop_assert!((d - fd).amax() <= ABS_TOL + REL_TOL * fd.amax(), "df/dt {d:?} vs {fd:?}");
+        let fdc = (cur.velocity(pos[0], pos[1], t + h) - cur.velocity(pos[0], pos[1], t - h)) / (2.0 * h);
+        let dc = cur.velocity_time_derivative(pos[0], pos[1], t);
+        prop_assert!((dc - fdc).amax() <= ABS_TOL + REL_TOL * fdc.amax(), "dc/dt {dc:?} vs {fdc:?}");
+    }
+
+    /// The step-length derivatives of the Euler transcriptions on the grid
+    /// `t = k dt` (free final time) against central differences in `dt`.
+    #[test]
+    fn euler_dt_derivatives_match(
+        (cur, pos) in any_case(),
+        m in motion(),
+        dt in 0.05f64..1.0,
+        k in 0usize..200,
+    ) {
+        let p = BoatParams::default();
+        let (x, u, _) = state_input(pos, m);
+        let x1 = x + dynamics(&p, &cur, &x, &u, 0.0) * 0.3;
+        let h = 1e-6 * dt;
+        let fe = |d: f64| euler_step(&p, &cur, &x, &u, k as f64 * d, d);
+        let fd = (fe(dt + h) - fe(dt - h)) / (2.0 * h);
+        let an = euler_step_dt_derivative(&p, &cur, &x, &u, k, dt);
+        prop_assert!((an - fd).amax() <= ABS_TOL + REL_TOL * fd.amax(), "euler d/ddt {an:?} vs {fd:?}");
+        let be = |d: f64| backward_euler_residual(&p, &cur, &x, &x1, &u, k as f64 * d, d);
+        let fd = (be(dt + h) - be(dt - h)) / (2.0 * h);
+        let an = backward_euler_residual_dt_derivative(&p, &cur, &x1, &u, k, dt);
+        prop_assert!((an - fd).amax() <= ABS_TOL + REL_TOL * fd.amax(), "backward d/ddt {an:?} vs {fd:?}");
     }
 
     #[test]

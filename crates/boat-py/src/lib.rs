@@ -62,15 +62,16 @@ fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
 
 /// A warm start: an earlier Result or a `(states, inputs)` pair.
 fn guess_arg(obj: &Bound<'_, PyAny>, steps: usize) -> PyResult<Guess> {
-    let (states, inputs) = if let Ok(r) = obj.cast::<PyPlan>() {
+    let (states, inputs, dt) = if let Ok(r) = obj.cast::<PyPlan>() {
         let r = &r.get().inner;
         let py = obj.py();
         (
             rows_to_numpy(py, &r.states).into_any(),
             rows_to_numpy(py, &r.inputs).into_any(),
+            Some(r.dt),
         )
     } else if let Ok((s, u)) = obj.extract::<(Bound<'_, PyAny>, Bound<'_, PyAny>)>() {
-        (s, u)
+        (s, u, None)
     } else {
         return Err(PyTypeError::new_err(format!(
             "initial_guess must be a guess kind (str), a (states, inputs) pair or a Result, not {}",
@@ -88,6 +89,7 @@ fn guess_arg(obj: &Bound<'_, PyAny>, steps: usize) -> PyResult<Guess> {
             .into_iter()
             .map(Control::from)
             .collect(),
+        dt,
     })
 }
 

@@ -16,13 +16,18 @@ use boat_dynamics::{dynamics, Control, State};
 use crate::geometry::{signed_distance, Collider, Pose, Shape};
 use crate::scenario::{Problem, ResolvedObstacle};
 
-/// A trajectory: `N + 1` states and `N` inputs.
+/// A trajectory: `N + 1` states and `N` inputs, and the step length it is
+/// timed for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Guess {
     /// States.
     pub states: Vec<State>,
     /// Inputs.
     pub inputs: Vec<Control>,
+    /// The step length the trajectory is timed for. With free time the
+    /// solve starts from it (clamped to the bounds); `None`, or a fixed
+    /// duration: the scenario's `dt`.
+    pub dt: Option<f64>,
 }
 
 fn wrap(a: f64) -> f64 {
@@ -55,11 +60,7 @@ fn branch_shift(p: &Problem, first: f64, last: f64) -> f64 {
 /// Knots needed to turn the heading by `angle` from rest and stop again,
 /// with the stern thrust's largest yaw moment (bang-bang), plus a margin.
 fn turn_knots(p: &Problem, angle: f64) -> usize {
-    let sc = &p.scenario;
-    let torque =
-        sc.limits.thrust * sc.boat.half_length * sc.limits.thrust_angle.min(PI / 2.0).sin();
-    let alpha = torque / sc.boat.inertia();
-    let t = 2.0 * (angle.abs() / alpha).sqrt() * 1.5;
+    let t = turn_seconds(p, angle);
     // at least 10 knots, at most a third of the horizon (`clamp` would panic
     // for N < 30, where the cap is below the floor)
     ((t / p.dt()).ceil() as usize)
@@ -123,7 +124,11 @@ pub fn straight_line(p: &Problem) -> Guess {
             Control::new(0.0, delta)
         })
         .collect();
-    Guess { states, inputs }
+    Guess {
+        states,
+        inputs,
+        dt: Some(dt),
+    }
 }
 
 fn apply_goal(p: &Problem, x: &mut State) {
@@ -484,6 +489,99 @@ pub fn astern_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
     timed_path_facing(p, &route_until(p, stop), true)
 }
 
+/// The step length a free-time solve starts from: the scenario's `dt`,
+/// lengthened (within the bounds) to a duration the boat can make along
+/// the obstacle-aware route ([`makeable_duration`]); with a time cost,
+/// that duration itself, so that a minimum-time solve starts near its
+/// answer rather than wherever the scenario's `dt` put it. Without free
+/// time: the scenario's `dt`.
+pub fn free_time_start(p: &Problem, stop: &dyn Fn() -> bool) -> f64 {
+    let Some((lo, hi)) = p.free_time() else {
+        return p.dt();
+    };
+    let makeable = makeable_duration(p, &route_until(p, stop)) / p.steps() as f64;
+    let dt = if p.scenario.costs.time > 0.0 {
+        makeable
+    } else {
+        p.dt().max(makeable)
+    };
+    dt.clamp(lo, hi)
+}
+
+/// A duration in which the boat can sail `path` from rest to rest with the
+/// cubic speed profile of [`timed_path`], with margin: its peak speed `1.5
+/// L / T` within 80 % of the full-thrust speed through the water (bow on)
+/// plus the mean current along the path, its peak acceleration `6 L / T^2`
+/// within half the thrust's, and the turns onto and off the route added.
+pub fn makeable_duration(p: &Problem, path: &[(f64, f64)]) -> f64 {
+    let sc = &p.scenario;
+    let b = &sc.boat;
+    let length: f64 = path
+        .windows(2)
+        .map(|w| ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt())
+        .sum();
+    let v_max = (2.0 * sc.limits.thrust / (b.water_density * b.c_front * b.width * b.draft)).sqrt();
+    let along = mean_current_along(p, path, length);
+    let ground = (0.8 * v_max + along).max(0.1 * v_max);
+    let cruise = 1.5 * length / ground;
+    let accel = (12.0 * length * b.mass / sc.limits.thrust).sqrt();
+    let (first, last) = (path_heading(path, true), path_heading(path, false));
+    let turn_in = turn_time(p, first - p.start[2]);
+    let turn_out = sc.goal[2].map_or(0.0, |g| turn_time(p, g - last));
+    cruise.max(accel) + turn_in + turn_out
+}
+
+/// The mean component along `path` of the current at its start time, over
+/// 32 points evenly spaced along it.
+fn mean_current_along(p: &Problem, path: &[(f64, f64)], length: f64) -> f64 {
+    if length <= 0.0 {
+        return 0.0;
+    }
+    let mut sum = 0.0;
+    let mut count = 0;
+    for w in path.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let d = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+        if d <= 0.0 {
+            continue;
+        }
+        let samples = ((32.0 * d / length).ceil() as usize).max(1);
+        for i in 0..samples {
+            let u = (i as f64 + 0.5) / samples as f64;
+            let c = p
+                .scenario
+                .current
+                .velocity(a.0 + u * (b.0 - a.0), a.1 + u * (b.1 - a.1), 0.0);
+            sum += (c.x * (b.0 - a.0) + c.y * (b.1 - a.1)) / d;
+            count += 1;
+        }
+    }
+    sum / count.max(1) as f64
+}
+
+/// The travel heading of the first (or last) leg of `path` of nonzero length.
+fn path_heading(path: &[(f64, f64)], first: bool) -> f64 {
+    let legs: Vec<_> = path.windows(2).filter(|w| w[0] != w[1]).collect();
+    let leg = if first { legs.first() } else { legs.last() };
+    leg.map_or(0.0, |w| heading(w[0], w[1]))
+}
+
+/// Seconds to turn the heading by `angle` (wrapped) from rest and stop
+/// again, as [`turn_knots`] has it.
+fn turn_time(p: &Problem, angle: f64) -> f64 {
+    turn_seconds(p, wrap(angle))
+}
+
+/// Seconds to turn the heading by `angle` from rest and stop again with
+/// the stern thrust's largest yaw moment (bang-bang), with a margin of half.
+fn turn_seconds(p: &Problem, angle: f64) -> f64 {
+    let sc = &p.scenario;
+    let torque =
+        sc.limits.thrust * sc.boat.half_length * sc.limits.thrust_angle.min(PI / 2.0).sin();
+    let alpha = torque / sc.boat.inertia();
+    2.0 * (angle.abs() / alpha).sqrt() * 1.5
+}
+
 /// Whether the goal lies behind the bow at the start: the direction from
 /// the start to the goal more than a right angle off the start heading.
 pub fn goal_behind(p: &Problem) -> bool {
@@ -522,7 +620,11 @@ fn timed_path_facing(p: &Problem, path: &[(f64, f64)], astern: bool) -> Guess {
     states[0] = p.start;
     apply_goal(p, &mut states[n]);
     let inputs = inverse_inputs(p, &states);
-    Guess { states, inputs }
+    Guess {
+        states,
+        inputs,
+        dt: Some(dt),
+    }
 }
 
 /// Positions and travel headings (unwrapped) of the knots along `path`,

@@ -66,7 +66,8 @@ pub struct Horizon {
     pub steps: usize,
     /// Step length in seconds, > 0.
     pub dt: f64,
-    /// Let the solver choose dt within bounds (not supported yet: rejected by validation).
+    /// Let the solver choose one dt for every step within these bounds
+    /// (`dt` is then its starting value).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub free_time: Option<FreeTime>,
 }
@@ -122,7 +123,7 @@ pub struct Costs {
     pub fuel: f64,
     /// Weight on `sum dt (vx^2 + vy^2)`.
     pub distance: f64,
-    /// Weight on total time (free time only; not supported yet).
+    /// Weight on the total time `N dt` (needs `horizon.free_time`).
     pub time: f64,
 }
 
@@ -240,6 +241,26 @@ impl ResolvedObstacle {
             };
         }
         self.pose0
+    }
+
+    /// Velocity `d(x, y)/dt` of the obstacle at time `t`: its constant
+    /// velocity, the slope of its path's segment (the later segment at a
+    /// corner, zero where the path is held at its ends), or zero.
+    pub fn velocity_at(&self, t: f64) -> [f64; 2] {
+        if let Some(v) = self.velocity {
+            return v;
+        }
+        let Some(path) = &self.path else {
+            return [0.0, 0.0];
+        };
+        for w in path.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let span = b[0] - a[0];
+            if t >= a[0] && t < b[0] && span > 0.0 {
+                return [(b[1] - a[1]) / span, (b[2] - a[2]) / span];
+            }
+        }
+        [0.0, 0.0]
     }
 
     /// Whether the obstacle moves.
@@ -565,10 +586,36 @@ impl Problem {
         self.scenario.horizon.steps
     }
 
-    /// Step length.
+    /// Step length (with free time: the starting one).
     pub fn dt(&self) -> f64 {
         self.scenario.horizon.dt
     }
+
+    /// The bounds `(min_dt, max_dt)` of a free final time, if the solver
+    /// chooses `dt`.
+    pub fn free_time(&self) -> Option<(f64, f64)> {
+        self.scenario
+            .horizon
+            .free_time
+            .as_ref()
+            .map(|f| (f.min_dt, f.max_dt))
+    }
+}
+
+/// `steps * dt` within [`MAX_HORIZON`], else an error on `field`.
+fn check_span(field: &str, steps: usize, dt: f64) -> Result<(), PlanError> {
+    if steps as f64 * dt > MAX_HORIZON {
+        return Err(PlanError::invalid(
+            field,
+            number(dt),
+            &format!(
+                "steps * dt = {} s exceeds {} s (steps = {steps})",
+                number(steps as f64 * dt),
+                number(MAX_HORIZON),
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Largest number of steps accepted (the subproblem grows linearly with N).
@@ -674,7 +721,8 @@ impl Scenario {
         Ok(())
     }
 
-    /// Steps and `dt` within their ranges; free final time refused.
+    /// Steps, `dt` and the free-time bounds within their ranges, the starting
+    /// `dt` within the bounds.
     fn check_horizon(&self) -> Result<(), PlanError> {
         let h = &self.horizon;
         if h.steps == 0 || h.steps > MAX_STEPS {
@@ -689,24 +737,30 @@ impl Scenario {
         // that the transcription's numbers (and the obstacles' motion) lose
         // all meaning in floating point
         check_range("horizon.dt", h.dt, 1e-6, MAX_DT, " s")?;
-        if h.steps as f64 * h.dt > MAX_HORIZON {
-            return Err(PlanError::invalid(
-                "horizon.dt",
-                number(h.dt),
-                &format!(
-                    "steps * dt = {} s exceeds {} s (steps = {})",
-                    number(h.steps as f64 * h.dt),
-                    number(MAX_HORIZON),
-                    h.steps
-                ),
-            ));
-        }
-        if h.free_time.is_some() {
-            return Err(PlanError::invalid(
-                "horizon.free_time",
-                "given",
-                "free final time is not supported yet; fix dt",
-            ));
+        check_span("horizon.dt", h.steps, h.dt)?;
+        if let Some(ft) = &h.free_time {
+            check_positive("horizon.free_time.min_dt", ft.min_dt)?;
+            check_range("horizon.free_time.min_dt", ft.min_dt, 1e-6, MAX_DT, " s")?;
+            check_positive("horizon.free_time.max_dt", ft.max_dt)?;
+            check_range(
+                "horizon.free_time.max_dt",
+                ft.max_dt,
+                ft.min_dt,
+                MAX_DT,
+                " s",
+            )?;
+            check_span("horizon.free_time.max_dt", h.steps, ft.max_dt)?;
+            if h.dt < ft.min_dt || h.dt > ft.max_dt {
+                return Err(PlanError::invalid(
+                    "horizon.dt",
+                    number(h.dt),
+                    &format!(
+                        "the starting dt must lie within horizon.free_time [{}, {}]",
+                        number(ft.min_dt),
+                        number(ft.max_dt)
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -737,11 +791,11 @@ impl Scenario {
         check_nonnegative("costs.fuel", self.costs.fuel)?;
         check_nonnegative("costs.distance", self.costs.distance)?;
         check_nonnegative("costs.time", self.costs.time)?;
-        if self.costs.time > 0.0 {
+        if self.costs.time > 0.0 && self.horizon.free_time.is_none() {
             return Err(PlanError::invalid(
                 "costs.time",
                 number(self.costs.time),
-                "a time cost needs horizon.free_time, which is not supported yet",
+                "a time cost needs horizon.free_time {min_dt, max_dt}: at a fixed dt the total time is fixed",
             ));
         }
         Ok(())
@@ -755,7 +809,10 @@ impl Scenario {
             let t_end = h.steps as f64 * h.dt;
             let probe = Collider::new(&Shape::Disc { radius: 1e-3 })
                 .map_err(|e| geometry_error("goal", "probe", e))?;
-            for (i, o) in obstacles.iter().enumerate() {
+            // with free time the final time is the solver's: only the
+            // obstacles that stay put are sure to cover the goal
+            let sure = |o: &&ResolvedObstacle| h.free_time.is_none() || !o.is_moving();
+            for (i, o) in obstacles.iter().enumerate().filter(|(_, o)| sure(o)) {
                 let c = crate::geometry::signed_distance(
                     &probe,
                     Pose {

@@ -105,11 +105,14 @@ fn excess(e: f64) -> f64 {
     }
 }
 
-/// Cost terms: `fuel * sum dt |F| + distance * sum dt (vx^2 + vy^2)` over `k = 0..N-1`.
-pub fn cost(problem: &Problem, states: &[State], inputs: &[Control]) -> f64 {
+/// Cost terms at step length `dt`: `fuel * sum dt |F| + distance * sum dt
+/// (vx^2 + vy^2)` over `k = 0..N-1`, plus `time * N dt` (free time only).
+pub fn cost(problem: &Problem, states: &[State], inputs: &[Control], dt: f64) -> f64 {
     let c = &problem.scenario.costs;
-    let dt = problem.dt();
     let mut j = 0.0;
+    if c.time > 0.0 {
+        j += c.time * inputs.len() as f64 * dt;
+    }
     if c.fuel > 0.0 {
         j += c.fuel * dt * inputs.iter().map(|u| u[0].abs()).sum::<f64>();
     }
@@ -124,20 +127,22 @@ pub fn cost(problem: &Problem, states: &[State], inputs: &[Control]) -> f64 {
     j
 }
 
-/// Evaluate a trajectory (`N + 1` states, `N` inputs) against the problem.
-/// `margin` is the broad-phase distance within which clearances are kept;
-/// `swept` also checks the motion between knots.
+/// Evaluate a trajectory (`N + 1` states, `N` inputs, step length `dt`,
+/// knot times `k dt`) against the problem. `margin` is the broad-phase
+/// distance within which clearances are kept; `swept` also checks the
+/// motion between knots.
 pub fn evaluate(
     problem: &Problem,
     states: &[State],
     inputs: &[Control],
+    dt: f64,
     transcription: Transcription,
     margin: f64,
     swept: bool,
 ) -> Evaluation {
-    let (defects, max_defect) = defects(problem, states, inputs, transcription);
+    let (defects, max_defect) = defects(problem, states, inputs, dt, transcription);
     let (limit_excess, limit_knot) = limit_excess(problem, inputs);
-    let c = clearances(problem, states, inputs.len(), margin, swept);
+    let c = clearances(problem, states, inputs.len(), dt, margin, swept);
     Evaluation {
         defects,
         max_defect,
@@ -147,7 +152,7 @@ pub fn evaluate(
         clearances: c.samples,
         min_clearance: c.min_knot,
         min_swept_clearance: c.min_swept,
-        cost: cost(problem, states, inputs),
+        cost: cost(problem, states, inputs, dt),
     }
 }
 
@@ -157,10 +162,10 @@ fn defects(
     problem: &Problem,
     states: &[State],
     inputs: &[Control],
+    dt: f64,
     transcription: Transcription,
 ) -> (Vec<State>, f64) {
     let sc = &problem.scenario;
-    let dt = problem.dt();
     let n = inputs.len();
     let mut defects = Vec::with_capacity(n);
     let mut max_defect: f64 = 0.0;
@@ -230,10 +235,10 @@ fn clearances(
     problem: &Problem,
     states: &[State],
     n: usize,
+    dt: f64,
     margin: f64,
     swept: bool,
 ) -> Clearances {
-    let dt = problem.dt();
     let mut c = Clearances {
         samples: Vec::new(),
         min_knot: None,

@@ -19,11 +19,14 @@ use crate::verify::{evaluate, Evaluation};
 pub(super) struct Scaling {
     pub sx: [f64; NX],
     pub su: [f64; NU],
+    /// Scale of the step length (free time): the starting `dt`.
+    pub sdt: f64,
 }
 
 impl Scaling {
     /// Positions by a tenth of the trip (at least 1 m), velocities by the
-    /// trip's mean speed (at least 0.5 m/s), thrust by its limit.
+    /// trip's mean speed (at least 0.5 m/s), thrust by its limit, the step
+    /// length by the starting one.
     pub fn new(p: &Problem) -> Scaling {
         let s = p.start;
         let gx = p.scenario.goal[0].unwrap_or(s[0]);
@@ -35,6 +38,7 @@ impl Scaling {
         Scaling {
             sx: [len, len, 1.0, vel, vel, 0.1],
             su: [p.scenario.limits.thrust, 1.0],
+            sdt: p.dt(),
         }
     }
 
@@ -47,7 +51,8 @@ impl Scaling {
 
 /// Where each variable lives in the subproblem's vector: states, inputs,
 /// positive and negative virtual controls, goal slacks (upper then lower),
-/// clearance slacks, fuel epigraph variables.
+/// clearance slacks, fuel epigraph variables and, with free time, the step
+/// length.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Layout {
     pub u0: usize,
@@ -56,20 +61,23 @@ pub(super) struct Layout {
     pub g0: usize,
     pub s0: usize,
     pub t0: usize,
+    /// The step length `dt / sdt`, when the solver chooses it.
+    pub dt: Option<usize>,
     pub nvar: usize,
 }
 
 impl Layout {
-    /// The layout for `n` steps, `nobs` clearance rows and, if `fuel`, one
-    /// epigraph variable per step.
-    pub fn new(n: usize, nobs: usize, fuel: bool) -> Layout {
+    /// The layout for `n` steps, `nobs` clearance rows, if `fuel` one
+    /// epigraph variable per step and, if `free`, the step length.
+    pub fn new(n: usize, nobs: usize, fuel: bool, free: bool) -> Layout {
         let u0 = NX * (n + 1);
         let vp0 = u0 + NU * n;
         let vn0 = vp0 + NX * n;
         let g0 = vn0 + NX * n;
         let s0 = g0 + 2 * NX;
         let t0 = s0 + nobs;
-        let nvar = t0 + if fuel { n } else { 0 };
+        let end = t0 + if fuel { n } else { 0 };
+        let dt = free.then_some(end);
         Layout {
             u0,
             vp0,
@@ -77,7 +85,8 @@ impl Layout {
             g0,
             s0,
             t0,
-            nvar,
+            dt,
+            nvar: end + usize::from(free),
         }
     }
 
@@ -129,12 +138,14 @@ impl<'a> Ctx<'a> {
         }
     }
 
-    /// Every residual of a trajectory, recomputed with this run's settings.
-    pub fn eval(&self, states: &[State], inputs: &[Control]) -> Evaluation {
+    /// Every residual of a trajectory with step length `dt`, recomputed
+    /// with this run's settings.
+    pub fn eval(&self, states: &[State], inputs: &[Control], dt: f64) -> Evaluation {
         evaluate(
             self.p,
             states,
             inputs,
+            dt,
             self.set.transcription,
             self.margin,
             self.set.check_between_knots && !self.p.obstacles.is_empty(),

@@ -20,15 +20,22 @@ pub(super) type Block = SMatrix<f64, 8, 8>;
 ///
 /// `H_k = sum_i z_ki d2 c_ki` with `c = x[k+1]/s - (x[k] + dt f)/s`, in
 /// scaled variables.
-pub(super) fn knot_hessian(ctx: &Ctx, xs: &[State], us: &[Control], k: usize, z: &[f64]) -> Block {
-    clip_psd(scaled_hessian(ctx, xs, us, k, z))
+pub(super) fn knot_hessian(
+    ctx: &Ctx,
+    xs: &[State],
+    us: &[Control],
+    dt: f64,
+    k: usize,
+    z: &[f64],
+) -> Block {
+    clip_psd(scaled_hessian(ctx, xs, us, dt, k, z))
 }
 
 /// The Lagrangian's Hessian block of step `k` in scaled variables, as it is
 /// (indefinite in general).
-fn scaled_hessian(ctx: &Ctx, xs: &[State], us: &[Control], k: usize, z: &[f64]) -> Block {
+fn scaled_hessian(ctx: &Ctx, xs: &[State], us: &[Control], dt: f64, k: usize, z: &[f64]) -> Block {
     let p = ctx.p;
-    let (sx, dt) = (ctx.sc.sx, p.dt());
+    let sx = ctx.sc.sx;
     let scale8 = ctx.sc.knot();
     let mut w = [0.0; NX];
     for i in 0..NX {
@@ -63,6 +70,7 @@ pub(super) fn convexified(
     ctx: &Ctx,
     xs: &[State],
     us: &[Control],
+    dt: f64,
     z: &[f64],
     diag: &[[f64; 8]],
     jac: &[SMatrix<f64, 6, 8>],
@@ -73,7 +81,7 @@ pub(super) fn convexified(
     for k in (0..n).rev() {
         let g = jac[k];
         let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from(diag[k]));
-        let mut m = scaled_hessian(ctx, xs, us, k, z) + d + g.transpose() * p_next * g;
+        let mut m = scaled_hessian(ctx, xs, us, dt, k, z) + d + g.transpose() * p_next * g;
         m = (m + m.transpose()) * 0.5;
         let muu = project_pd(m.fixed_view::<2, 2>(6, 6).into_owned());
         let muu_inv = muu
@@ -236,7 +244,7 @@ mod tests {
         let diag = vec![[2.0; 8]; n];
         let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from([2.0; 8]));
         let jac = jacobians(&ctx, &g.states, &g.inputs);
-        let blocks = convexified(&ctx, &g.states, &g.inputs, &z, &diag, &jac);
+        let blocks = convexified(&ctx, &g.states, &g.inputs, ctx.p.dt(), &z, &diag, &jac);
         assert_eq!(blocks.len(), n);
         for (k, b) in blocks.iter().enumerate() {
             let e = SymmetricEigen::new(b + d).eigenvalues;
@@ -256,7 +264,10 @@ mod tests {
                 v[6] = uniform(&mut seed);
                 v[7] = uniform(&mut seed);
                 new += quad(&(blocks[k] + d), &v);
-                exact += quad(&(scaled_hessian(&ctx, &g.states, &g.inputs, k, &z) + d), &v);
+                exact += quad(
+                    &(scaled_hessian(&ctx, &g.states, &g.inputs, ctx.p.dt(), k, &z) + d),
+                    &v,
+                );
                 dx = scaled_jacobian(&ctx, &g.states, &g.inputs, k) * v;
             }
             assert!(
@@ -281,7 +292,7 @@ mod tests {
         let diag = vec![[2e-3; 8]; n];
         let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from([2e-3; 8]));
         let jac = jacobians(&ctx, &g.states, &g.inputs);
-        let blocks = convexified(&ctx, &g.states, &g.inputs, &z, &diag, &jac);
+        let blocks = convexified(&ctx, &g.states, &g.inputs, ctx.p.dt(), &z, &diag, &jac);
         for (k, b) in blocks.iter().enumerate() {
             let e = SymmetricEigen::new(b + d).eigenvalues;
             let top = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));

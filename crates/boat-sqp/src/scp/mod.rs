@@ -132,6 +132,9 @@ fn check_guess(g: &Guess, n: usize) -> Result<(), PlanError> {
             boat_dynamics::check_finite(&format!("initial_guess.inputs[{k}][{i}]"), *v)?;
         }
     }
+    if let Some(dt) = g.dt {
+        boat_dynamics::check_positive("initial_guess.dt", dt)?;
+    }
     Ok(())
 }
 
@@ -142,7 +145,7 @@ pub(super) fn solve_within(
     started: Instant,
     budget: Budget,
 ) -> Result<SolveResult, PlanError> {
-    let problem = scenario.resolve()?;
+    let mut problem = scenario.resolve()?;
     if let Some(g) = &guess {
         check_guess(g, problem.steps())?;
     }
@@ -153,6 +156,14 @@ pub(super) fn solve_within(
     let mut history = Vec::new();
     let mut used = 0;
     let stop = || budget.interrupted().is_some();
+    // free time: the guesses are timed for the step length the run starts from
+    if let Some((lo, hi)) = problem.free_time() {
+        let dt = match guess.as_ref().and_then(|g| g.dt) {
+            Some(dt) => dt.clamp(lo, hi),
+            None => guess::free_time_start(&problem, &stop),
+        };
+        problem.scenario.horizon.dt = dt;
+    }
     let init = match guess {
         Some(g) => g,
         None => match set.initial_guess {
@@ -176,6 +187,7 @@ pub(super) fn solve_within(
                 Guess {
                     states: r.states.iter().map(|s| State::from(*s)).collect(),
                     inputs: r.inputs.iter().map(|u| Control::from(*u)).collect(),
+                    dt: Some(r.dt),
                 }
             }
             InitialGuess::TwoPhase => guess::straight_line(&problem),
@@ -201,7 +213,7 @@ pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
     let set = &scenario.solver;
     let init = guess::obstacle_aware(&problem);
     let ctx = Ctx::new(&problem, set);
-    let cur = Iterate::new(&ctx, init.states, init.inputs);
+    let cur = Iterate::new(&ctx, init.states, init.inputs, problem.dt());
     let rows = clearance_rows(&cur.eval);
     let w = Weights::feasibility(set.trust_weight, set.penalty);
     let mut qp = QpSolver::default();

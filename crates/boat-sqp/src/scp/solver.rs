@@ -137,7 +137,13 @@ impl<'a, 'c> Run<'a, 'c> {
         prior: usize,
     ) -> Run<'a, 'c> {
         let ctx = Ctx::new(p, set);
-        let cur = Iterate::new(&ctx, init.states, init.inputs);
+        // a fixed duration is the scenario's; a free one starts where the
+        // guess was timed (`solve_within` timed it for `p.dt()`)
+        let dt = match (p.free_time(), init.dt) {
+            (Some((lo, hi)), Some(dt)) => dt.clamp(lo, hi),
+            _ => p.dt(),
+        };
+        let cur = Iterate::new(&ctx, init.states, init.inputs, dt);
         let rows = clearance_rows(&cur.eval);
         Run {
             ctx,
@@ -499,8 +505,8 @@ impl<'a, 'c> Run<'a, 'c> {
             status,
             success,
             message,
-            dt: p.dt(),
-            times: (0..=n).map(|k| k as f64 * p.dt()).collect(),
+            dt: self.cur.dt,
+            times: (0..=n).map(|k| k as f64 * self.cur.dt).collect(),
             states: self
                 .cur
                 .xs

@@ -16,20 +16,23 @@ use super::qp::QpSolver;
 use super::subproblem::{ClearanceRow, Qp};
 use crate::verify::Evaluation;
 
-/// A trajectory and what is known about it.
+/// A trajectory, its step length and what is known about it.
 #[derive(Clone)]
 pub(super) struct Iterate {
     pub xs: Vec<State>,
     pub us: Vec<Control>,
+    /// The step length (the scenario's, or with free time the solver's).
+    pub dt: f64,
     pub eval: Evaluation,
 }
 
 impl Iterate {
-    /// The trajectory `(xs, us)` with its first knot on the start, evaluated.
-    pub fn new(ctx: &Ctx, mut xs: Vec<State>, us: Vec<Control>) -> Iterate {
+    /// The trajectory `(xs, us)` at step length `dt` with its first knot on
+    /// the start, evaluated.
+    pub fn new(ctx: &Ctx, mut xs: Vec<State>, us: Vec<Control>, dt: f64) -> Iterate {
         xs[0] = ctx.p.start;
-        let eval = ctx.eval(&xs, &us);
-        Iterate { xs, us, eval }
+        let eval = ctx.eval(&xs, &us, dt);
+        Iterate { xs, us, dt, eval }
     }
 }
 
@@ -65,7 +68,7 @@ pub(super) fn take_step(
     solver: &mut QpSolver,
     time_left: f64,
 ) -> Result<Outcome, String> {
-    let mut qp = Qp::build(ctx, &cur.xs, &cur.us, rows, w);
+    let mut qp = Qp::build(ctx, cur, rows, w);
     let sol = solver.solve(&qp, time_left)?;
     if !sol.usable() {
         return Ok(Outcome::Failed(sol.status, sol.time));
@@ -143,8 +146,8 @@ fn second_order_correction(
 /// The candidate a QP solution describes, with its model value: the exact
 /// convex cost, the penalties and the curvature term.
 fn candidate(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64], w: &Weights) -> (Iterate, f64) {
-    let (xn, un) = unscale(ctx, cur, qp, zsol);
-    let e_new = ctx.eval(&xn, &un);
+    let (xn, un, dt) = unscale(ctx, cur, qp, zsol);
+    let e_new = ctx.eval(&xn, &un, dt);
     let (lay, sc) = (qp.layout, &ctx.p.scenario);
     let pen: f64 = zsol[lay.vp0..lay.g0]
         .iter()
@@ -163,15 +166,17 @@ fn candidate(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64], w: &Weights) -> (I
         Iterate {
             xs: xn,
             us: un,
+            dt,
             eval: e_new,
         },
         model,
     )
 }
 
-/// The trajectory in a QP solution, in physical units, inputs clamped to
-/// their (hard) bounds and the first knot on the start.
-fn unscale(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64]) -> (Vec<State>, Vec<Control>) {
+/// The trajectory and step length in a QP solution, in physical units,
+/// inputs and step length clamped to their (hard) bounds and the first
+/// knot on the start.
+fn unscale(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64]) -> (Vec<State>, Vec<Control>, f64) {
     let (p, lay) = (ctx.p, qp.layout);
     let limits = &p.scenario.limits;
     let n = p.steps();
@@ -191,7 +196,11 @@ fn unscale(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64]) -> (Vec<State>, Vec<
         un[k][1] = un[k][1].clamp(-limits.thrust_angle, limits.thrust_angle);
     }
     xn[0] = p.start;
-    (xn, un)
+    let dt = match (lay.dt, p.free_time()) {
+        (Some(v), Some((lo, hi))) => (zsol[v] * ctx.sc.sdt).clamp(lo, hi),
+        _ => cur.dt,
+    };
+    (xn, un, dt)
 }
 
 /// `sum_k 1/2 d_k' H_k d_k` over the step `d` from `cur` to `(xn, un)`.
@@ -228,7 +237,7 @@ fn stationarity(
         duals: None,
         ..*w
     };
-    let qp = Qp::build(ctx, &c.xs, &c.us, rows, &plain);
+    let qp = Qp::build(ctx, c, rows, &plain);
     if y.len() != qp.nrows {
         return None;
     }
@@ -244,6 +253,9 @@ fn stationarity(
             z[lay.u(k, m)] = c.us[k][m] / ctx.sc.su[m];
         }
     }
+    if let Some(v) = lay.dt {
+        z[v] = c.dt / ctx.sc.sdt;
+    }
     let mut g = qp.q.clone();
     for t in 0..qp.p.vals.len() {
         let (r, col, v) = (qp.p.rows[t], qp.p.cols[t], qp.p.vals[t]);
@@ -255,5 +267,6 @@ fn stationarity(
     for t in 0..qp.a.vals.len() {
         g[qp.a.cols[t]] += qp.a.vals[t] * y[qp.a.rows[t]];
     }
-    Some(g[..lay.vp0].iter().fold(0.0, |m, v| m.max(v.abs())))
+    let dt_part = lay.dt.map_or(0.0, |v| g[v].abs());
+    Some(g[..lay.vp0].iter().fold(dt_part, |m, v| m.max(v.abs())))
 }

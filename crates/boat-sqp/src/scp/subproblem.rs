@@ -5,18 +5,28 @@
 //!
 //! Owns: [`Qp`], [`ClearanceRow`] and the assembly of each constraint family
 //! (start, dynamics, input bounds, slack signs, goal, clearances, fuel
-//! epigraph) and of the objective (penalties, fuel, distance, trust term,
-//! curvature), in this order, which fixes the rows and the sparsity
-//! pattern. It does not solve anything and does not judge steps.
+//! epigraph, step-length bounds) and of the objective (penalties, fuel,
+//! distance, trust term, curvature, step length), in this order, which
+//! fixes the rows and the sparsity pattern. It does not solve anything and
+//! does not judge steps.
+//!
+//! With free final time the step length `dt` is one more variable: every
+//! defect, every clearance to a moving obstacle (at `t = k dt`) and every
+//! cost term is linearized in it too, and it has its own trust term.
 
 use boat_dynamics::{
-    discrete::euler_step_jacobians, model::dynamics_and_jacobians, Control, State, NU, NX,
+    discrete::{
+        backward_euler_residual_dt_derivative, euler_step_dt_derivative, euler_step_jacobians,
+    },
+    model::dynamics_and_jacobians,
+    Control, State, NU, NX,
 };
 use nalgebra::SMatrix;
 
 use super::context::{Ctx, Layout};
 use super::curvature::{convexified, knot_hessian, Block};
 use super::merit::Weights;
+use super::step::Iterate;
 use crate::geometry::{signed_distance, Pose};
 use crate::settings::Transcription;
 use crate::sparse::Triplets;
@@ -59,17 +69,12 @@ pub(super) struct Qp {
 }
 
 impl Qp {
-    /// The subproblem linearized at `(xs, us)` with clearance `rows` and weights `w`.
-    pub fn build(
-        ctx: &Ctx,
-        xs: &[State],
-        us: &[Control],
-        rows: &[ClearanceRow],
-        w: &Weights,
-    ) -> Qp {
+    /// The subproblem linearized at `cur` with clearance `rows` and weights `w`.
+    pub fn build(ctx: &Ctx, cur: &Iterate, rows: &[ClearanceRow], w: &Weights) -> Qp {
+        let (xs, us) = (&cur.xs[..], &cur.us[..]);
         let n = ctx.p.steps();
         let fuel = w.with_cost && ctx.p.scenario.costs.fuel > 0.0;
-        let lay = Layout::new(n, rows.len(), fuel);
+        let lay = Layout::new(n, rows.len(), fuel, ctx.p.free_time().is_some());
         let mut c = Constraints {
             a: Triplets::with_capacity(n * 80 + rows.len() * 8),
             b: Vec::with_capacity(n * 30),
@@ -77,15 +82,16 @@ impl Qp {
             lay,
         };
         c.start(ctx);
-        let models = c.dynamics(ctx, xs, us);
+        let models = c.dynamics(ctx, cur);
         let nzero = c.row;
         c.input_bounds(ctx);
         c.slack_signs();
         c.goal(ctx);
-        c.clearances(ctx, xs, rows);
+        c.clearances(ctx, cur, rows);
         if fuel {
             c.fuel_epigraph(n);
         }
+        c.dt_bounds(ctx);
         let mut o = Objective {
             q: vec![0.0; lay.nvar],
             p: Triplets::with_capacity(lay.nvar + n * 36),
@@ -93,12 +99,13 @@ impl Qp {
         };
         o.penalties(ctx, w, rows.len());
         if fuel {
-            o.fuel(ctx);
+            o.fuel(ctx, cur.dt);
         }
-        o.trust_and_distance(ctx, xs, us, w);
+        o.trust_and_distance(ctx, cur, w);
+        o.step_length(ctx, cur, w);
         let mut hess = Vec::new();
         if ctx.set.second_order && ctx.costed && w.with_cost {
-            hess = o.curvature(ctx, xs, us, w, &models);
+            hess = o.curvature(ctx, xs, us, cur.dt, w, &models);
         }
         Qp {
             p: o.p,
@@ -121,19 +128,46 @@ struct Constraints {
     lay: Layout,
 }
 
-/// One step's linear model `E x[k+1] + F x[k] + G u[k] = r` (unscaled);
-/// `E` is the identity when `None`.
+/// One step's linear model `E x[k+1] + F x[k] + G u[k] + h dt = r`
+/// (unscaled); `E` is the identity when `None`, `h` is there with free time.
 struct StepModel {
     e: Option<SMatrix<f64, 6, 6>>,
     f: SMatrix<f64, 6, 6>,
     g: SMatrix<f64, 6, 2>,
+    h: Option<SMatrix<f64, 6, 1>>,
     r: SMatrix<f64, 6, 1>,
 }
 
-/// The transcription of step `k` linearized at the reference.
-fn step_model(ctx: &Ctx, xs: &[State], us: &[Control], k: usize) -> StepModel {
+/// The transcription of step `k` linearized at the reference `cur`, and
+/// with free time in its step length too: `h = d(defect)/d(dt)` and
+/// `r += h dt_ref`.
+fn step_model(ctx: &Ctx, cur: &Iterate, k: usize) -> StepModel {
+    let mut m = fixed_step_model(ctx, &cur.xs, &cur.us, cur.dt, k);
+    if ctx.p.free_time().is_some() {
+        let (scen, dt) = (&ctx.p.scenario, cur.dt);
+        let (x, u) = (&cur.xs[k], &cur.us[k]);
+        let h = match ctx.set.transcription {
+            Transcription::ForwardEuler => {
+                -euler_step_dt_derivative(&scen.boat, &scen.current, x, u, k, dt)
+            }
+            Transcription::BackwardEuler => backward_euler_residual_dt_derivative(
+                &scen.boat,
+                &scen.current,
+                &cur.xs[k + 1],
+                u,
+                k,
+                dt,
+            ),
+        };
+        m.r += h * dt;
+        m.h = Some(h);
+    }
+    m
+}
+
+/// The transcription of step `k` linearized in states and inputs at step length `dt`.
+fn fixed_step_model(ctx: &Ctx, xs: &[State], us: &[Control], dt: f64, k: usize) -> StepModel {
     let scen = &ctx.p.scenario;
-    let dt = ctx.p.dt();
     let t = k as f64 * dt;
     match ctx.set.transcription {
         Transcription::ForwardEuler => {
@@ -145,6 +179,7 @@ fn step_model(ctx: &Ctx, xs: &[State], us: &[Control], k: usize) -> StepModel {
                 e: None,
                 f: -ad,
                 g: -bd,
+                h: None,
                 r,
             }
         }
@@ -157,6 +192,7 @@ fn step_model(ctx: &Ctx, xs: &[State], us: &[Control], k: usize) -> StepModel {
                 e: Some(e),
                 f: -SMatrix::<f64, 6, 6>::identity(),
                 g: -bm * dt,
+                h: None,
                 r,
             }
         }
@@ -179,13 +215,13 @@ impl Constraints {
         }
     }
 
-    /// `E x[k+1] + F x[k] + G u[k] - vp + vn = r` for every step, scaled;
-    /// returns the steps' linear models (the curvature reuses them).
-    fn dynamics(&mut self, ctx: &Ctx, xs: &[State], us: &[Control]) -> Vec<StepModel> {
+    /// `E x[k+1] + F x[k] + G u[k] (+ h dt) - vp + vn = r` for every step,
+    /// scaled; returns the steps' linear models (the curvature reuses them).
+    fn dynamics(&mut self, ctx: &Ctx, cur: &Iterate) -> Vec<StepModel> {
         let (sx, su, lay) = (ctx.sc.sx, ctx.sc.su, self.lay);
         let mut models = Vec::with_capacity(ctx.p.steps());
         for k in 0..ctx.p.steps() {
-            let m = step_model(ctx, xs, us, k);
+            let m = step_model(ctx, cur, k);
             for i in 0..NX {
                 let row = self.row;
                 match &m.e {
@@ -206,6 +242,9 @@ impl Constraints {
                 }
                 for c in 0..NU {
                     self.a.push(row, lay.u(k, c), m.g[(i, c)] * su[c] / sx[i]);
+                }
+                if let (Some(h), Some(v)) = (&m.h, lay.dt) {
+                    self.a.push(row, v, h[i] * ctx.sc.sdt / sx[i]);
                 }
                 self.a.push(row, lay.vp0 + k * NX + i, -1.0);
                 self.a.push(row, lay.vn0 + k * NX + i, 1.0);
@@ -255,19 +294,28 @@ impl Constraints {
         }
     }
 
-    /// `d + grad . (pose - pose_ref) + len * slack >= target` for every row,
-    /// and the slack nonnegative.
-    fn clearances(&mut self, ctx: &Ctx, xs: &[State], rows: &[ClearanceRow]) {
+    /// `d + grad . (pose - pose_ref) (+ dd/ddt (dt - dt_ref)) + len * slack
+    /// >= target` for every row, and the slack nonnegative. With free time a
+    /// moving obstacle moves with `dt`: it is at `t = (k + s) dt`, and
+    /// moving it by `v dt` changes the distance as moving the hull by
+    /// `-v dt` does.
+    fn clearances(&mut self, ctx: &Ctx, cur: &Iterate, rows: &[ClearanceRow]) {
         let (p, sx, n, lay) = (ctx.p, ctx.sc.sx, ctx.p.steps(), self.lay);
         for (r, c) in rows.iter().enumerate() {
             let o = &p.obstacles[c.obstacle];
             let k = c.knot;
-            let pose = row_pose(xs, c);
-            let t = (k as f64 + c.s) * p.dt();
+            let pose = row_pose(&cur.xs, c);
+            let t = (k as f64 + c.s) * cur.dt;
             let cl = signed_distance(&p.hull, pose, &o.collider, o.pose_at(t));
             let g = cl.gradient;
             let pref = [pose.x, pose.y, pose.theta];
             let mut rhs = cl.distance - ctx.target;
+            if let (Some(v), true) = (lay.dt, o.is_moving()) {
+                let vel = o.velocity_at(t);
+                let dd = -(g[0] * vel[0] + g[1] * vel[1]) * (k as f64 + c.s);
+                self.a.push(self.row, v, -dd * ctx.sc.sdt);
+                rhs -= dd * cur.dt;
+            }
             for (knot, wgt) in [(k, 1.0 - c.s), (k + 1, c.s)] {
                 if wgt == 0.0 && knot != k {
                     continue;
@@ -284,6 +332,17 @@ impl Constraints {
             self.end_row(rhs);
             self.a.push(self.row, lay.s0 + r, -1.0);
             self.end_row(0.0);
+        }
+    }
+
+    /// `min_dt <= dt <= max_dt` with free time.
+    fn dt_bounds(&mut self, ctx: &Ctx) {
+        if let (Some(v), Some((lo, hi))) = (self.lay.dt, ctx.p.free_time()) {
+            let s = ctx.sc.sdt;
+            self.a.push(self.row, v, 1.0);
+            self.end_row(hi / s);
+            self.a.push(self.row, v, -1.0);
+            self.end_row(-lo / s);
         }
     }
 
@@ -321,10 +380,10 @@ fn row_pose(xs: &[State], c: &ClearanceRow) -> Pose {
 /// The diagonal Hessian of the trust and distance terms on `(x_k, u_k)`:
 /// `2 trust` on every component, plus the distance cost's `2 distance dt`
 /// (scaled) on the velocities of the steps `k < N`.
-fn diagonal(ctx: &Ctx, w: &Weights, k: usize) -> [f64; 8] {
+fn diagonal(ctx: &Ctx, w: &Weights, dt: f64, k: usize) -> [f64; 8] {
     let sx = ctx.sc.sx;
     let dist_w = if w.with_cost {
-        2.0 * ctx.p.scenario.costs.distance * ctx.p.dt()
+        2.0 * ctx.p.scenario.costs.distance * dt
     } else {
         0.0
     };
@@ -379,9 +438,10 @@ impl Objective {
         }
     }
 
-    /// The fuel cost `fuel * dt * sum t[k]`.
-    fn fuel(&mut self, ctx: &Ctx) {
-        let (n, dt) = (ctx.p.steps(), ctx.p.dt());
+    /// The fuel cost `fuel * dt * sum t[k]` (at the reference's `dt`; with
+    /// free time its change in `dt` is in [`Objective::step_length`]).
+    fn fuel(&mut self, ctx: &Ctx, dt: f64) {
+        let n = ctx.p.steps();
         for k in 0..n {
             self.q[self.lay.t0 + k] = ctx.p.scenario.costs.fuel * dt * ctx.sc.su[0];
         }
@@ -389,11 +449,11 @@ impl Objective {
 
     /// The quadratic trust term `trust * |z - z_ref|^2` on states and
     /// inputs, and the distance cost on the velocities.
-    fn trust_and_distance(&mut self, ctx: &Ctx, xs: &[State], us: &[Control], w: &Weights) {
-        let (n, lay) = (ctx.p.steps(), self.lay);
+    fn trust_and_distance(&mut self, ctx: &Ctx, cur: &Iterate, w: &Weights) {
+        let (n, lay, xs, us) = (ctx.p.steps(), self.lay, &cur.xs, &cur.us);
         let (sx, su, trust) = (ctx.sc.sx, ctx.sc.su, w.trust);
         for k in 0..=n {
-            let d = diagonal(ctx, w, k);
+            let d = diagonal(ctx, w, cur.dt, k);
             for i in 0..NX {
                 let v = lay.x(k, i);
                 self.p.push(v, v, d[i]);
@@ -409,6 +469,25 @@ impl Objective {
         }
     }
 
+    /// With free time, the step length's terms: the cost's gradient in `dt`
+    /// at the reference (`time N`, `fuel sum |F|`, `distance sum |v|^2`) and
+    /// its trust term, `N trust` (a change of `dt` moves every knot).
+    fn step_length(&mut self, ctx: &Ctx, cur: &Iterate, w: &Weights) {
+        let Some(v) = self.lay.dt else {
+            return;
+        };
+        let (n, s) = (ctx.p.steps(), ctx.sc.sdt);
+        if w.with_cost {
+            let c = &ctx.p.scenario.costs;
+            let fuel: f64 = cur.us.iter().map(|u| u[0].abs()).sum();
+            let speed2: f64 = cur.xs[..n].iter().map(|x| x[3] * x[3] + x[4] * x[4]).sum();
+            self.q[v] += (c.time * n as f64 + c.fuel * fuel + c.distance * speed2) * s;
+        }
+        let trust = w.trust * n as f64;
+        self.p.push(v, v, 2.0 * trust);
+        self.q[v] -= 2.0 * trust * cur.dt / s;
+    }
+
     /// The clipped Hessian blocks of the Lagrangian around the reference
     /// (zero blocks, same pattern, without duals); returns them.
     fn curvature(
@@ -416,6 +495,7 @@ impl Objective {
         ctx: &Ctx,
         xs: &[State],
         us: &[Control],
+        dt: f64,
         w: &Weights,
         models: &[StepModel],
     ) -> Vec<Block> {
@@ -424,14 +504,16 @@ impl Objective {
         let convexify = ctx.set.transcription == Transcription::ForwardEuler;
         let blocks = match (w.duals, convexify) {
             (Some(z), true) => {
-                let diag: Vec<[f64; 8]> = (0..n).map(|k| diagonal(ctx, w, k)).collect();
+                let diag: Vec<[f64; 8]> = (0..n).map(|k| diagonal(ctx, w, dt, k)).collect();
                 let jac: Vec<_> = models
                     .iter()
                     .map(|m| scaled_step_jacobian(ctx, m))
                     .collect();
-                convexified(ctx, xs, us, z, &diag, &jac)
+                convexified(ctx, xs, us, dt, z, &diag, &jac)
             }
-            (Some(z), false) => (0..n).map(|k| knot_hessian(ctx, xs, us, k, z)).collect(),
+            (Some(z), false) => (0..n)
+                .map(|k| knot_hessian(ctx, xs, us, dt, k, z))
+                .collect(),
             (None, _) => vec![Block::zeros(); n],
         };
         let mut hess = Vec::new();
