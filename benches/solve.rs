@@ -237,7 +237,8 @@ fn full_solve(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(2))
         .warm_up_time(Duration::from_millis(100));
     for sc in scenarios() {
-        let must_solve = check::FEASIBLE.contains(&sc.name.as_str());
+        let name = sc.name.as_str();
+        let must_solve = check::FEASIBLE.contains(&name) || check::FREE_TIME.contains(&name);
         assert!(
             must_solve || check::INFEASIBLE.contains(&sc.name.as_str()),
             "shipped scenario {} is in neither list of tests/check",

@@ -34,6 +34,7 @@ fn the_lists_cover_every_shipped_scenario() {
     let mut listed: Vec<String> = check::FEASIBLE
         .iter()
         .chain(check::INFEASIBLE.iter())
+        .chain(check::FREE_TIME.iter())
         .map(|s| s.to_string())
         .collect();
     listed.sort();

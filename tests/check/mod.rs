@@ -1395,6 +1395,10 @@ pub const FEASIBLE: [&str; 10] = [
     "reference_default",
 ];
 
+/// The shipped scenarios with free final time (`horizon.free_time`): they
+/// have a solution too (tests/free_time.rs).
+pub const FREE_TIME: [&str; 2] = ["mintime_docking", "mintime_slalom"];
+
 /// The three shipped scenarios that have none (the goal's velocity cannot be met).
 pub const INFEASIBLE: [&str; 3] = ["crossing_uniform", "crossing_whirlpool", "fuel_whirlpool"];
 

@@ -23,6 +23,6 @@ pub use budget::CancelToken;
 pub use error::PlanError;
 pub use guess::Guess;
 pub use result::{IterationRecord, SolveResult, SolveStatus, Violation, ViolationKind};
-pub use scenario::{Problem, Scenario};
+pub use scenario::{FreeTime, Problem, Scenario};
 pub use scp::{first_subproblem, solve, solve_cancellable, solve_with_guess};
 pub use settings::{InitialGuess, SolverSettings, Transcription};
