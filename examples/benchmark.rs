@@ -1,14 +1,17 @@
 //! Success rate and speed of the planner on every shipped scenario and on
 //! random problems it was never tuned on.
 //!
-//! `cargo run --release --example benchmark -- [RANDOM_COUNT] [SEED] [LONG_COUNT]`
+//! `cargo run --release --example benchmark -- [RANDOM_COUNT] [SEED] [LONG_COUNT] [FREE_COUNT]`
 //!
 //! Random problems: start and goal at rest in a 120 m box, a random current
 //! (none, uniform, whirlpool, vortex, river) of up to 0.8 m/s, up to four
 //! circular obstacles kept clear of start and goal, a random cost (none, fuel,
 //! distance), 150 steps of 0.5 s. `LONG_COUNT` (default 0) long problems
 //! follow, drawn from the same seed: costed trips of 300-700 m over 300-400
-//! steps of 1-2 s among up to six circles.
+//! steps of 1-2 s among up to six circles. `FREE_COUNT` (default 0) free
+//! final time problems follow: the shipped feasible fixed-time scenarios,
+//! then `FREE_COUNT` random ones of the first family (drawn from the same
+//! seed), each with `free_time` {0.2 dt, 2 dt} and `costs.time` = 1 added.
 //!
 //! Every result is judged by the independent checker of the tests
 //! (`tests/check`: its own model, obstacle motion and geometry, sharing only
@@ -19,7 +22,7 @@
 
 use std::time::Instant;
 
-use boatsqp::sqp::{solve, Scenario, SolveResult};
+use boatsqp::sqp::{solve, FreeTime, Scenario, SolveResult};
 
 #[path = "../tests/check/mod.rs"]
 mod check;
@@ -86,6 +89,7 @@ fn main() {
     let count: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(30);
     let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20261212);
     let long: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(0);
+    let free: usize = args.get(3).and_then(|a| a.parse().ok()).unwrap_or(0);
     println!(
         "| scenario | status | success | checker | iters | time s | cost | max defect | min clearance |"
     );
@@ -93,6 +97,7 @@ fn main() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     let mut shipped = Tally::default();
     let mut shipped_time = 0.0f64;
+    let mut fixed_shipped = Vec::new();
     let mut paths: Vec<_> = std::fs::read_dir(dir)
         .expect("scenarios/")
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -108,7 +113,9 @@ fn main() {
         let r = solve(&sc).expect("solve runs");
         let wall = t.elapsed().as_secs_f64();
         shipped_time += wall;
-        shipped.judge(&check::json(&text), &r, wall);
+        if shipped.judge(&check::json(&text), &r, wall) && sc.horizon.free_time.is_none() {
+            fixed_shipped.push(sc);
+        }
     }
     let mut summary = vec![format!(
         "shipped: {} of {} solved (checker-verified; {}), total time {shipped_time:.1} s",
@@ -132,10 +139,34 @@ fn main() {
             random_suite(&problems)
         ));
     }
+    if free > 0 {
+        let mut rng = Rng(seed.max(1) ^ 0x0f4e_e71e);
+        let problems: Vec<Scenario> = fixed_shipped
+            .into_iter()
+            .chain((0..free).map(|i| random_scenario(&mut rng, i)))
+            .map(timed)
+            .collect();
+        summary.push(format!(
+            "free-time problems (shipped, then random of seed {seed}): {}",
+            random_suite(&problems)
+        ));
+    }
     println!();
     for line in summary {
         println!("{line}");
     }
+}
+
+/// `sc` with free final time {0.2 dt, 2 dt} and a time cost of 1 added.
+fn timed(mut sc: Scenario) -> Scenario {
+    let dt = sc.horizon.dt;
+    sc.horizon.free_time = Some(FreeTime {
+        min_dt: 0.2 * dt,
+        max_dt: 2.0 * dt,
+    });
+    sc.costs.time = 1.0;
+    sc.name = format!("free/{}", sc.name);
+    sc
 }
 
 /// Solve and judge every problem of a random suite, printing a row each;
@@ -145,6 +176,7 @@ fn random_suite(problems: &[Scenario]) -> String {
     let mut times = Vec::new();
     let mut total = 0.0;
     let (mut iters, mut cost_sum) = (0usize, 0.0f64);
+    let mut durations = Vec::new();
     let mut statuses = std::collections::BTreeMap::new();
     for sc in problems {
         let t = Instant::now();
@@ -155,14 +187,16 @@ fn random_suite(problems: &[Scenario]) -> String {
         if random.judge(&v, &r, wall) {
             times.push(wall);
             cost_sum += check::check(&v, &r.states, &r.inputs, r.dt).cost;
+            durations.push(r.dt * r.inputs.len() as f64);
         }
         total += wall;
         iters += r.iterations;
     }
     times.sort_by(|a, b| a.total_cmp(b));
     let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
+    let planned: f64 = durations.iter().sum();
     format!(
-        "{}/{} solved (checker-verified; {}), median time of solved {median:.3} s, total {total:.1} s, {iters} iterations, summed recomputed cost of solved {cost_sum:.2}, statuses {statuses:?}",
+        "{}/{} solved (checker-verified; {}), median time of solved {median:.3} s, total {total:.1} s, {iters} iterations, summed recomputed cost of solved {cost_sum:.2}, summed planned duration of solved {planned:.1} s, statuses {statuses:?}",
         random.verified,
         problems.len(),
         random.words()

@@ -117,7 +117,8 @@ impl PyScenario {
         self.inner.horizon.steps
     }
 
-    /// Step length in seconds.
+    /// Step length in seconds (with ``horizon["free_time"]``: the one the
+    /// solve starts from).
     #[getter]
     fn dt(&self) -> f64 {
         self.inner.horizon.dt
@@ -243,10 +244,16 @@ impl PyPlan {
         &self.inner.message
     }
 
-    /// Step length in seconds.
+    /// Step length in seconds (with ``free_time``: the one the solver chose).
     #[getter]
     fn dt(&self) -> f64 {
         self.inner.dt
+    }
+
+    /// Total time of the plan, ``N * dt`` seconds.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.inputs.len() as f64 * self.inner.dt
     }
 
     /// Knot times, shape (N + 1,).

@@ -159,6 +159,28 @@ def test_warm_start_from_another_problem(small_dict: dict) -> None:
     assert abs(r.states[-1, 1] - 20.0) <= 1e-6
 
 
+def test_free_time_result_and_warm_start(small_dict: dict) -> None:
+    # free final time: the solver picks dt within the bounds, the Result says
+    # which (dt, duration, times), and a warm start from it keeps that dt
+    free = copy.deepcopy(small_dict)
+    free["horizon"]["free_time"] = {"min_dt": 0.1, "max_dt": 1.0}
+    free["costs"] = {"time": 1.0}
+    r = boatsqp.solve(free)
+    v = assert_verified(free, r)
+    assert 0.1 <= r.dt <= 1.0 and r.dt != 0.5
+    assert r.duration == pytest.approx(40 * r.dt, rel=1e-12)
+    assert r.cost == pytest.approx(r.duration, rel=1e-9)
+    np.testing.assert_allclose(r.times, r.dt * np.arange(41))
+    assert v.cost == pytest.approx(r.cost, rel=1e-9)
+    again = boatsqp.solve(free, initial_guess=r)
+    assert_verified(free, again)
+    assert again.iterations < r.iterations, (again.iterations, r.iterations)
+    assert again.duration <= r.duration * (1 + 1e-3)
+    # the pair form carries no dt: the solve starts from its own choice, and still solves
+    pair = boatsqp.solve(free, initial_guess=(r.states, r.inputs))
+    assert_verified(free, pair)
+
+
 # ---------------------------------------------------------------- errors
 
 
