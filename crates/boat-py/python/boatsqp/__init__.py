@@ -17,7 +17,8 @@ SCENARIO.md; trajectories are numpy arrays. Bad input raises
 :class:`ScenarioError` (a ``ValueError``) naming the field and the value,
 including a scenario file that cannot be read; a failure inside the planner
 raises :class:`SolverError` (a ``RuntimeError``). :func:`solve_many` plans a
-list of scenarios in parallel; Ctrl-C interrupts a solve at once. Pictures are in
+list of scenarios in parallel, and :func:`sweep` one scenario at several fixed
+durations (a :class:`Sweep`); Ctrl-C interrupts a solve at once. Pictures are in
 :mod:`boatsqp.plot`, the command line in :mod:`boatsqp.cli`
 (``python -m boatsqp --help``).
 """
@@ -40,6 +41,7 @@ from ._boatsqp import (
     solve,
     solve_many,
 )
+from .sweep import Sweep, SweepPoint, sweep
 
 __all__ = [
     "Result",
@@ -53,6 +55,9 @@ __all__ = [
     "simulate",
     "solve",
     "solve_many",
+    "sweep",
+    "Sweep",
+    "SweepPoint",
 ]
 
 
