@@ -1,26 +1,37 @@
-"""The command line: ``python -m boatsqp solve|simulate ...``.
+"""The command line: ``python -m boatsqp solve|sweep|simulate ...``.
 
 ::
 
     python -m boatsqp solve SCENARIO.json [-o result.json] [--plot plan.png]
         [--timeseries series.png] [--animate plan.gif] [--set KEY=VALUE ...] [-v]
+    python -m boatsqp sweep SCENARIO.json --dt START:STOP:COUNT|DT,DT,...
+        [--threads N] [--json sweep.json] [--plot sweep.png] [--set KEY=VALUE ...]
     python -m boatsqp simulate SCENARIO.json --inputs inputs.json|zero
         [-o trajectory.json] [--plot rollout.png] [--method rk4|dopri5]
 
-``solve`` plans and prints one summary line; ``-v`` prints each SCP
-iteration (the planner writes them to standard error as it goes) and, when
-no solution is found, the diagnosis. ``--set`` overrides a solver setting
-(the value is read as JSON, else as text: ``--set max_iterations=50``,
-``--set initial_guess=two_phase``). ``-o -`` writes the result to standard
-output.
+``solve`` plans and prints one summary line, with the total time
+``N * dt`` (and, for a scenario with ``horizon.free_time``, the step the
+planner chose within its bounds); ``-v`` prints each SCP iteration (the
+planner writes them to standard error as it goes) and, when no solution is
+found, the diagnosis. ``--set`` overrides a solver setting (the value is read
+as JSON, else as text: ``--set max_iterations=50``, ``--set
+initial_guess=two_phase``). ``-o -`` writes the result to standard output.
+
+``sweep`` plans the scenario at fixed time for each step of ``--dt``
+(``0.2:1.0:17``: 17 steps from 0.2 to 1.0 inclusive, as numpy.linspace; or a
+list ``0.3,0.5,0.7``), in parallel (:func:`boatsqp.sweep`), and prints a
+table of duration, status and cost. ``--json`` writes the sweep with every
+result (``-``: standard output), ``--plot`` draws cost and success against
+the duration.
 
 ``simulate`` rolls the scenario's start forward under given inputs: a JSON
 list of ``[F, delta]`` rows, a result file (its ``inputs``), or ``zero`` for
 the scenario's N steps without thrust (a drift, the paper's Fig. 3).
 
-Exit status: 0 on success; 1 when no solution was found (the result file is
-still written: it carries the diagnosis) or the planner failed; 2 on bad
-input, with a one-line message naming the field.
+Exit status: 0 on success (for ``sweep``: at least one duration solved); 1
+when no solution was found (the result or sweep file is still written: it
+carries the diagnosis) or the planner failed; 2 on bad input, with a one-line
+message naming the field (or the option, ``--dt``).
 """
 
 from __future__ import annotations
@@ -33,12 +44,14 @@ from typing import Any, Optional, Sequence, cast
 import numpy as np
 
 from ._boatsqp import Result, Scenario, ScenarioError, SolverError, simulate, solve
+from .sweep import Sweep, check_dts, sweep, total_time_text
 
 EXIT_OK = 0
 EXIT_NO_SOLUTION = 1
 EXIT_BAD_INPUT = 2
 
 PROG = "python -m boatsqp"
+MAX_SWEEP = 10_000  # steps of one --dt range: beyond, a typo rather than a sweep
 
 
 class BadInput(Exception):
@@ -47,7 +60,7 @@ class BadInput(Exception):
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=PROG, description="Plan and simulate a motor boat in a water current.")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{solve,simulate}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{solve,sweep,simulate}")
 
     s = sub.add_parser("solve", help="plan a trajectory for a scenario file",
                        description="Plan a trajectory for a scenario file.")
@@ -59,6 +72,18 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
                    help="override a solver setting (repeatable)")
     s.add_argument("-v", "--verbose", action="store_true", help="print each SCP iteration")
+
+    w = sub.add_parser("sweep", help="plan a scenario at fixed time for each of several step lengths",
+                       description="Plan a scenario at fixed time for each of several step lengths "
+                                   "(free_time and costs.time set aside), in parallel.")
+    w.add_argument("scenario", help="scenario file (JSON, SCENARIO.md)")
+    w.add_argument("--dt", required=True, metavar="START:STOP:COUNT|DT,DT,...",
+                   help="the steps: COUNT from START to STOP inclusive, or a comma list")
+    w.add_argument("--threads", type=int, metavar="N", help="solve threads (default: every core)")
+    w.add_argument("--json", metavar="SWEEP.json", help="write the sweep with every result ('-': standard output)")
+    w.add_argument("--plot", metavar="SWEEP.png", help="draw cost and success against the duration")
+    w.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
+                   help="override a solver setting (repeatable)")
 
     m = sub.add_parser("simulate", help="roll a scenario's start forward under given inputs",
                        description="Roll a scenario's start forward under given inputs.")
@@ -88,6 +113,27 @@ def _write(path: str, text: str) -> None:
         return
     with open(path, "w", encoding="utf-8") as f:
         f.write(text + "\n")
+
+
+def _steps(text: str) -> list[float]:
+    """The steps of ``--dt``: ``START:STOP:COUNT`` (inclusive, as numpy.linspace) or ``DT,DT,...``."""
+    usage = f"--dt expects START:STOP:COUNT or a comma list of steps in seconds, got {text!r}"
+    try:
+        if ":" in text:
+            start, stop, count = text.split(":")
+            n = int(count)
+            if not 2 <= n <= MAX_SWEEP:
+                raise BadInput(f"--dt {text!r}: COUNT must be within [2, {MAX_SWEEP}] "
+                               f"(one step is a list of one: --dt {start})")
+            values = [float(v) for v in np.linspace(float(start), float(stop), n)]
+        else:
+            values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise BadInput(usage) from None
+    try:
+        return check_dts(values, "step")
+    except ScenarioError as e:
+        raise BadInput(f"--dt {text!r}: {e}") from None
 
 
 def _pictures(scenario: Scenario, trajectory: Any, args: argparse.Namespace) -> None:
@@ -121,14 +167,36 @@ def _solve(args: argparse.Namespace, out: Any) -> int:
     clearance = "" if result.min_clearance is None else f", min clearance {result.min_clearance:.3f} m"
     name = scenario.name or args.scenario
     if result.success:
+        duration = total_time_text(result.dt, len(result.inputs), scenario.horizon.get("free_time"))
         print(f"{name}: {result.status} in {result.iterations} iterations, {result.solve_time:.2f} s, "
-              f"cost {result.cost:.6g}, max defect {result.max_defect:.2e}{clearance}", file=out)
+              f"cost {result.cost:.6g}, {duration}, max defect {result.max_defect:.2e}{clearance}", file=out)
         return EXIT_OK
     if args.verbose:
         for v in result.diagnosis:
             print(f"  {v['kind']} {v['index']} at knots {v['knots'][0]}..{v['knots'][1]}: {v['message']}",
                   file=sys.stderr)
     print(f"{PROG}: no solution for {name} ({result.status}): {result.message}", file=sys.stderr)
+    return EXIT_NO_SOLUTION
+
+
+def _sweep(args: argparse.Namespace, out: Any) -> int:
+    dts = _steps(args.dt)
+    settings = dict(_setting(s) for s in args.settings)
+    result: Sweep = sweep(args.scenario, dts, threads=args.threads, **settings)
+    if args.json:
+        _write(args.json, result.to_json())
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from . import plot
+
+        plot.plot_sweep(result).savefig(args.plot, dpi=100)
+    print(result.as_table(), file=out)
+    if result.shortest() is not None:
+        return EXIT_OK
+    print(f"{PROG}: no solution for {result.name or args.scenario} at any of the {len(result)} durations",
+          file=sys.stderr)
     return EXIT_NO_SOLUTION
 
 
@@ -187,10 +255,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the command line; returns the exit status."""
     args = _parser().parse_args(argv)
     # with the result on standard output, the summary goes to standard error
-    out = sys.stderr if args.output == "-" else sys.stdout
+    written = args.json if args.command == "sweep" else args.output
+    out = sys.stderr if written == "-" else sys.stdout
     try:
         if args.command == "solve":
             return _solve(args, out)
+        if args.command == "sweep":
+            return _sweep(args, out)
         return _simulate(args, out)
     except SolverError as e:
         print(f"{PROG}: planner failure: {_one_line(e)}", file=sys.stderr)

@@ -12,7 +12,9 @@ so a body point ``b`` is at ``p + R b`` in the world with
 
 ``result`` may be a :class:`boatsqp.Result`, a dict in the result format (or
 the trajectory file of ``python -m boatsqp simulate``), or a
-``(times, states[, inputs])`` tuple.
+``(times, states[, inputs])`` tuple. The titles give the total time ``N * dt``
+(and, for a scenario with ``horizon.free_time``, the step the planner chose).
+:func:`plot_sweep` draws a duration sweep (:func:`boatsqp.sweep`).
 """
 
 from __future__ import annotations
@@ -32,8 +34,9 @@ from matplotlib.patches import Polygon
 from numpy.typing import NDArray
 
 from ._boatsqp import Result, Scenario, current_at
+from .sweep import Sweep, total_time_text
 
-__all__ = ["plot_plan", "plot_timeseries", "animate"]
+__all__ = ["plot_plan", "plot_timeseries", "animate", "plot_sweep"]
 
 Array = NDArray[np.float64]
 ScenarioLike = Union[Scenario, Dict[str, Any], str, "os.PathLike[str]"]
@@ -152,6 +155,7 @@ def as_trajectory(result: Any, scenario: Optional[Scenario] = None) -> Trajector
             "cost": result.cost,
             "iterations": result.iterations,
             "name": result.name,
+            "dt": result.dt,
         }
     elif isinstance(result, dict):
         d = dict(result)
@@ -185,7 +189,17 @@ def as_trajectory(result: Any, scenario: Optional[Scenario] = None) -> Trajector
     else:
         method = d.get("method")
         title = f"{name}: rollout" + (f" ({method})" if method else "")
-    return Trajectory(times, states, inputs_arr, title, d)
+    return Trajectory(times, states, inputs_arr, title + "\n" + _duration(d, times, scenario), d)
+
+
+def _duration(d: dict[str, Any], times: Array, scenario: Optional[Scenario]) -> str:
+    """The total time of a result or rollout (what its dt was, and how a free-time plan chose it)."""
+    n = len(times) - 1
+    if d.get("dt") is None or n < 1:
+        return f"total time {float(times[-1] - times[0]):.6g} s ({n} steps)"
+    # a result of a free-time scenario: the planner chose its dt
+    free = scenario.horizon.get("free_time") if scenario is not None and "status" in d else None
+    return total_time_text(float(d["dt"]), n, free, sep="\n")
 
 
 # ---------------------------------------------------------------- plan
@@ -430,3 +444,64 @@ def animate(scenario: ScenarioLike, result: Any, path: Union[str, "os.PathLike[s
     out = os.fspath(path)
     anim.save(out, writer=animation.PillowWriter(fps=fps), dpi=dpi)
     return out
+
+
+# ---------------------------------------------------------------- duration sweep
+
+
+def plot_sweep(sweep: Union[Sweep, Dict[str, Any]]) -> Figure:
+    """Cost and success against the total duration ``N * dt`` of a duration sweep.
+
+    ``sweep`` is a :class:`boatsqp.Sweep` or its JSON content
+    (``Sweep.to_dict()``, the file of ``python -m boatsqp sweep --json``).
+    Above, the total cost of the durations that solved (and, when the scenario
+    weighs time, the fixed-time cost without it, dashed); below, which
+    durations solved and why the others did not. The shortest duration that
+    solved is marked on both.
+    """
+    d = sweep.to_dict(results=False) if isinstance(sweep, Sweep) else dict(sweep)
+    if not isinstance(d.get("points"), list):
+        raise TypeError(f"sweep must be a Sweep or its dict (with 'points'), not {type(sweep).__name__}")
+    points = sorted(d["points"], key=lambda p: float(p["duration"]))
+    duration = np.array([float(p["duration"]) for p in points])
+    ok = np.array([bool(p["success"]) for p in points], dtype=bool)
+
+    def column(key: str) -> Array:
+        return np.array([np.nan if p[key] is None else float(p[key]) for p in points])
+
+    total, cost = column("total_cost"), column("cost")
+    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1])
+    top.plot(duration[ok], total[ok], marker="o", color="#08306b", lw=1.3, label="total cost")
+    weight = float(d.get("time_weight") or 0.0)
+    if weight > 0.0:
+        top.plot(duration[ok], cost[ok], marker=".", ls="--", color="#6baed6", lw=1.0,
+                 label=f"cost without time (time weight {weight:g})")
+    top.set_ylabel("cost")
+    top.grid(True, alpha=0.3)
+
+    bottom.scatter(duration[ok], np.ones(int(ok.sum())), marker="o", color="#2ca02c", zorder=3, label="solved")
+    bottom.scatter(duration[~ok], np.zeros(int((~ok).sum())), marker="x", color="#d62728", zorder=3,
+                   label="not solved")
+    for p in points:
+        if not p["success"]:
+            bottom.annotate(str(p["status"]), (float(p["duration"]), 0.0), xytext=(0, 6),
+                            textcoords="offset points", ha="center", fontsize=7, color="#d62728")
+    bottom.set_yticks([0, 1], ["failed", "solved"])
+    bottom.set_ylim(-0.6, 1.6)
+    bottom.set_xlabel("total duration N * dt (s)")
+    bottom.grid(True, alpha=0.3)
+
+    title = f"{d.get('name') or 'scenario'}: duration sweep, N = {d.get('steps')} steps"
+    if ok.any():
+        shortest = float(duration[ok].min())
+        for ax in (top, bottom):
+            ax.axvline(shortest, ls=":", color="#2ca02c", lw=1.2)
+        title += f"\nshortest solved: {shortest:.6g} s of {len(points)} durations"
+    else:
+        title += f"\nno duration solved ({len(points)} tried)"
+    if ok.any() or weight > 0.0:
+        top.legend(loc="best", fontsize=8)
+    fig.suptitle(title)
+    return fig

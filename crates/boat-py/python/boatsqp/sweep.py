@@ -32,7 +32,7 @@ from typing import Any, Dict, Iterable, Iterator, List, Optional, Tuple, Union
 
 from ._boatsqp import Result, Scenario, ScenarioError, solve_many
 
-__all__ = ["Sweep", "SweepPoint", "sweep", "check_dts"]
+__all__ = ["Sweep", "SweepPoint", "sweep", "check_dts", "total_time_text"]
 
 ScenarioLike = Union[Scenario, Dict[str, Any], str, "os.PathLike[str]"]
 
@@ -200,6 +200,15 @@ def check_dts(dts: Any, name: str = "dts") -> List[float]:
                          f"{name}[{i}]", f"{x:g}")
         out.append(x)
     return out
+
+
+def total_time_text(dt: float, steps: int, free_time: Optional[Dict[str, Any]] = None, sep: str = ", ") -> str:
+    """``total time T s (dt s x N)``; with the scenario's ``free_time`` bounds, also (after ``sep``)
+    ``free time: chose dt = ... within [min_dt, max_dt]`` (for the summary line and the plot titles)."""
+    text = f"total time {steps * dt:.6g} s ({dt:.6g} s x {steps})"
+    if free_time is not None:
+        text += f"{sep}free time: chose dt = {dt:.6g} within [{free_time['min_dt']:g}, {free_time['max_dt']:g}]"
+    return text
 
 
 # ---------------------------------------------------------------- the scenario
