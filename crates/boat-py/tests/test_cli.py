@@ -19,6 +19,7 @@ import boatsqp
 import checker
 from conftest import SCENARIO_FILES, SOLVABLE, UNSOLVABLE, assert_verified
 from test_plot import assert_picture
+from test_sweep import MINTIME, fixed_time, needs_free_time, needs_mintime
 
 
 def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -55,6 +56,10 @@ def test_solve_writes_the_result_and_pictures_and_exits_0(tmp_path: Path) -> Non
     assert_verified(SOLVABLE, tmp_path / "result.json")
     assert f"{data['iterations']} iterations" in lines[0] and f"max defect {data['max_defect']:.2e}" in lines[0]
     assert f"min clearance {data['min_clearance']:.3f} m" in lines[0]
+    # the total time N * dt, and no free-time note for a fixed-time scenario
+    n = len(data["inputs"])
+    assert n == 150 and f", total time {n * data['dt']:.6g} s ({data['dt']:.6g} s x {n})," in lines[0], lines[0]
+    assert "total time 75 s (0.5 s x 150)" in lines[0] and "free time" not in lines[0]
     assert_picture(tmp_path / "plan.png")
     assert_picture(tmp_path / "series.png")
 
@@ -257,4 +262,85 @@ def test_usage_errors_exit_2(tmp_path: Path) -> None:
     assert run(cwd=tmp_path).returncode == 2
     assert run("fly", cwd=tmp_path).returncode == 2
     proc = run("--help", cwd=tmp_path)
-    assert proc.returncode == 0 and "solve" in proc.stdout and "simulate" in proc.stdout
+    assert proc.returncode == 0 and "solve" in proc.stdout and "simulate" in proc.stdout and "sweep" in proc.stdout
+
+
+# ---------------------------------------------------------------- free final time, sweeps
+
+
+@needs_free_time
+@needs_mintime
+def test_solve_free_time_says_the_dt_it_chose(tmp_path: Path) -> None:
+    proc = run("solve", str(MINTIME), "-o", "r.json", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads((tmp_path / "r.json").read_text())
+    assert_verified(MINTIME, tmp_path / "r.json")
+    free = json.loads(MINTIME.read_text())["horizon"]["free_time"]
+    dt, n = data["dt"], len(data["inputs"])
+    (line,) = proc.stdout.strip().splitlines()
+    assert f"total time {n * dt:.6g} s ({dt:.6g} s x {n})" in line, line
+    assert f"free time: chose dt = {dt:.6g} within [{free['min_dt']:g}, {free['max_dt']:g}]" in line, line
+
+
+def test_sweep_table_json_and_plot_exit_0(tmp_path: Path) -> None:
+    # reference_default: 15 s (dt 0.1) is too short to sail (test_sweep says why), 75 s (dt 0.5) is not
+    proc = run("sweep", str(SOLVABLE), "--dt", "0.1,0.5", "--threads", "2", "--json", "sw.json",
+               "--plot", "sw.png", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr and "no solution" not in proc.stderr, proc.stderr
+    data = json.loads((tmp_path / "sw.json").read_text())
+    points = data["points"]
+    assert [p["dt"] for p in points] == [0.1, 0.5] and [p["duration"] for p in points] == [15.0, 75.0]
+    assert [p["success"] for p in points] == [False, True] and points[0]["status"] == "infeasible"
+    assert data["shortest"] == 1
+    assert_verified(fixed_time(json.loads(SOLVABLE.read_text()), 0.5), points[1]["result"])
+    # the table: a header, the column names, a row per duration, the shortest that solved
+    lines = proc.stdout.strip().splitlines()
+    assert lines[0].startswith("reference_default: 2 durations of N = 150 steps"), proc.stdout
+    for line, p in zip(lines[2:4], points):
+        cells = line.split()
+        assert float(cells[0]) == p["dt"] and float(cells[1]) == p["duration"] and cells[2] == p["status"]
+        assert int(cells[3]) == p["iterations"]
+    assert "shortest solved: 75 s (dt 0.5 s)" in lines
+    assert_picture(tmp_path / "sw.png")
+
+
+def test_sweep_range_and_settings_none_solved_exits_1(tmp_path: Path) -> None:
+    # one iteration is not enough for any of them: every point fails, the sweep is still written
+    proc = run("sweep", str(SOLVABLE), "--dt", "0.3:0.5:3", "--set", "max_iterations=1", "--json", "-",
+               cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    data = json.loads(proc.stdout)  # the sweep on standard output, the table on standard error
+    assert [p["dt"] for p in data["points"]] == pytest.approx([0.3, 0.4, 0.5], abs=1e-15)
+    for p in data["points"]:
+        assert p["success"] is False and p["iterations"] <= 1 and p["status"] == "max_iterations"
+    assert data["shortest"] is None
+    err = proc.stderr.strip().splitlines()
+    assert "Traceback" not in proc.stderr
+    assert err[0].startswith("reference_default: 3 durations") and "no duration solved (3 of 3 failed)" in err
+    assert err[-1] == "python -m boatsqp: no solution for reference_default at any of the 3 durations"
+
+
+@pytest.mark.parametrize("text", ["abc", "0.2:1.0", "0.2:1.0:x", "0.2:1.0:1", "0.3,,0.5", "0,0.5", "nan",
+                                  "0.5,-1", "0.2:1.0:100000", "0.5:inf:3"])
+def test_sweep_bad_dt_exits_2(tmp_path: Path, text: str) -> None:
+    proc = run("sweep", str(SOLVABLE), f"--dt={text}", "--json", "sw.json", cwd=tmp_path)
+    assert proc.returncode == 2
+    line = one_line_error(proc)
+    assert line.startswith("python -m boatsqp: error: ") and "--dt" in line and repr(text) in line, line
+    assert not (tmp_path / "sw.json").exists()
+
+
+def test_sweep_bad_scenario_and_settings_exit_2(tmp_path: Path, bad_scenario: Path) -> None:
+    proc = run("sweep", str(bad_scenario), "--dt", "0.5", cwd=tmp_path)
+    assert proc.returncode == 2
+    line = one_line_error(proc)
+    assert "boat.mass" in line and "-15000" in line
+    proc = run("sweep", "nowhere.json", "--dt", "0.5", cwd=tmp_path)
+    assert proc.returncode == 2 and "nowhere.json" in one_line_error(proc)
+    proc = run("sweep", str(SOLVABLE), "--dt", "0.5", "--set", "max_iter=3", cwd=tmp_path)
+    assert proc.returncode == 2 and "max_iter" in one_line_error(proc)
+    proc = run("sweep", str(SOLVABLE), "--dt", "0.5", "--threads", "0", cwd=tmp_path)
+    assert proc.returncode == 2 and "threads" in one_line_error(proc)
+    proc = run("sweep", str(SOLVABLE), cwd=tmp_path)  # --dt is required
+    assert proc.returncode == 2 and "--dt" in proc.stderr

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from typing import Any, Optional, Sequence, cast
 
@@ -122,10 +123,13 @@ def _steps(text: str) -> list[float]:
         if ":" in text:
             start, stop, count = text.split(":")
             n = int(count)
+            if not (math.isfinite(float(start)) and math.isfinite(float(stop))):
+                raise BadInput(f"--dt {text!r}: START and STOP must be finite step lengths in seconds")
             if not 2 <= n <= MAX_SWEEP:
                 raise BadInput(f"--dt {text!r}: COUNT must be within [2, {MAX_SWEEP}] "
                                f"(one step is a list of one: --dt {start})")
-            values = [float(v) for v in np.linspace(float(start), float(stop), n)]
+            with np.errstate(all="ignore"):  # an overflowing range is caught below, not warned about
+                values = [float(v) for v in np.linspace(float(start), float(stop), n)]
         else:
             values = [float(v) for v in text.split(",")]
     except ValueError:
