@@ -11,6 +11,7 @@ from PIL import Image
 import boatsqp
 from boatsqp import plot
 from conftest import SCENARIO_FILES, assert_verified
+from test_sweep import MINTIME, needs_free_time, needs_mintime
 
 
 def assert_picture(path: Path, min_colours: int = 20) -> np.ndarray:
@@ -78,6 +79,10 @@ def test_plot_plan_png(tmp_path: Path, plan) -> None:
     ax = plot.plot_plan(sc, r)
     assert ax.get_aspect() == 1.0  # equal axis scale
     assert r.status in ax.get_title()
+    # the total time N * dt: the result's own
+    n = len(r.inputs)
+    assert f"total time {n * r.dt:.6g} s ({r.dt:.6g} s x {n})" in ax.get_title(), ax.get_title()
+    assert "free time" not in ax.get_title()
     out = tmp_path / "plan.png"
     ax.figure.savefig(out)
     assert_picture(out)
@@ -96,6 +101,11 @@ def test_plot_timeseries_png(tmp_path: Path, plan) -> None:
     sc, r = plan
     fig = plot.plot_timeseries(sc, r)
     assert len(fig.axes) == 8
+    n = len(r.inputs)
+    assert f"total time {n * r.dt:.6g} s ({r.dt:.6g} s x {n})" in fig.get_suptitle(), fig.get_suptitle()
+    # a rollout given as (times, states): its duration from the times
+    fig = plot.plot_timeseries(sc, (r.times[:11], r.states[:11]))
+    assert f"total time {10 * r.dt:.6g} s (10 steps)" in fig.get_suptitle(), fig.get_suptitle()
     out = tmp_path / "series.png"
     fig.savefig(out)
     assert_picture(out)
@@ -120,3 +130,71 @@ def test_plot_rejects_bad_trajectories(plan) -> None:
         plot.plot_plan(sc, (np.zeros(3), np.zeros((3, 4))))
     with pytest.raises(TypeError):
         plot.plot_plan(sc, 42)
+
+
+# ---------------------------------------------------------------- free time, sweeps
+
+
+@needs_free_time
+@needs_mintime
+def test_free_time_titles_say_the_dt_chosen(tmp_path: Path) -> None:
+    sc = boatsqp.Scenario.from_file(MINTIME)
+    r = boatsqp.solve(sc)
+    assert_verified(MINTIME, r)
+    free = sc.horizon["free_time"]
+    n = len(r.inputs)
+    words = [f"total time {n * r.dt:.6g} s ({r.dt:.6g} s x {n})",
+             f"free time: chose dt = {r.dt:.6g} within [{free['min_dt']:g}, {free['max_dt']:g}]"]
+    title = plot.plot_plan(sc, r).get_title()
+    suptitle = plot.plot_timeseries(sc, r).get_suptitle()
+    for w in words:
+        assert w in title and w in suptitle, (w, title, suptitle)
+
+
+SWEEP = {
+    # the JSON of a sweep (Sweep.to_dict), written out: two durations solved, two not, out of order
+    "name": "made_up", "steps": 100, "time_weight": 0.5, "free_time": None, "shortest": 2, "cheapest": 0,
+    "points": [
+        {"dt": 0.6, "duration": 60.0, "success": True, "status": "converged", "cost": 3.0, "total_cost": 33.0,
+         "iterations": 9, "solve_time": 0.1},
+        {"dt": 0.2, "duration": 20.0, "success": False, "status": "infeasible", "cost": 1.0, "total_cost": 11.0,
+         "iterations": 90, "solve_time": 1.0},
+        {"dt": 0.4, "duration": 40.0, "success": True, "status": "converged", "cost": 15.0, "total_cost": 35.0,
+         "iterations": 12, "solve_time": 0.2},
+        {"dt": 0.3, "duration": 30.0, "success": False, "status": "max_iterations", "cost": None,
+         "total_cost": None, "iterations": 500, "solve_time": 3.0},
+    ],
+}
+
+
+def test_plot_sweep_draws_cost_and_success_against_duration(tmp_path: Path) -> None:
+    fig = plot.plot_sweep(SWEEP)
+    top, bottom = fig.axes
+    # the total cost of the durations that solved, in duration order, and the cost without time dashed
+    total, cost = top.lines[0], top.lines[1]
+    np.testing.assert_array_equal(total.get_xdata(), [40.0, 60.0])
+    np.testing.assert_array_equal(total.get_ydata(), [35.0, 33.0])
+    np.testing.assert_array_equal(cost.get_ydata(), [15.0, 3.0])
+    assert cost.get_linestyle() == "--"
+    solved, failed = bottom.collections
+    np.testing.assert_array_equal(solved.get_offsets(), [[40.0, 1.0], [60.0, 1.0]])
+    np.testing.assert_array_equal(failed.get_offsets(), [[20.0, 0.0], [30.0, 0.0]])
+    assert {t.get_text() for t in bottom.texts} == {"infeasible", "max_iterations"}
+    assert "shortest solved: 40 s" in fig.get_suptitle() and "made_up" in fig.get_suptitle()
+    assert "total duration" in bottom.get_xlabel()
+    fig.savefig(tmp_path / "sweep.png")
+    assert_picture(tmp_path / "sweep.png")
+    none = dict(SWEEP, points=[dict(p, success=False) for p in SWEEP["points"]])
+    assert "no duration solved (4 tried)" in plot.plot_sweep(none).get_suptitle()
+    with pytest.raises(TypeError, match="points"):
+        plot.plot_sweep({"name": "x"})
+
+
+def test_plot_sweep_of_a_sweep(tmp_path: Path, small_dict: dict) -> None:
+    sw = boatsqp.sweep(small_dict, [0.2, 0.5], threads=2)
+    fig = plot.plot_sweep(sw)
+    ok = [p.duration for p in sw if p.success]
+    assert ok, [p.status for p in sw]
+    np.testing.assert_array_equal(fig.axes[0].lines[0].get_xdata(), sorted(ok))
+    fig.savefig(tmp_path / "sweep.png")
+    assert_picture(tmp_path / "sweep.png")
