@@ -63,12 +63,13 @@ def reference_sweep() -> boatsqp.Sweep:
     # 150 steps from (5, 5) to (-30, -30), at rest at both ends, in still water: the boat
     # accelerates at most 10000 N / 15000 kg, so 49.5 m take at least 2 sqrt(49.5 / 0.667) = 17.2 s
     # (drag only adds to it). dt 0.1 (15 s) cannot be sailed; 0.3 (45 s) and 0.5 (75 s) can.
-    return boatsqp.sweep(SOLVABLE, [0.3, 0.1, 0.5], threads=2)
+    # Out of order on purpose: the shortest that solved is not the first that did.
+    return boatsqp.sweep(SOLVABLE, [0.5, 0.1, 0.3], threads=2)
 
 
 def test_points_in_order_with_their_durations(reference_sweep: boatsqp.Sweep) -> None:
     sw = reference_sweep
-    assert [p.dt for p in sw.points] == [0.3, 0.1, 0.5]
+    assert [p.dt for p in sw.points] == [0.5, 0.1, 0.3]
     assert len(sw) == 3 and list(sw) == sw.points
     assert sw.name == "reference_default" and sw.steps == 150
     assert sw.time_weight == 0.0 and sw.free_time is None
@@ -106,15 +107,16 @@ def test_too_short_a_duration_fails(reference_sweep: boatsqp.Sweep) -> None:
 
 def test_points_are_what_solve_gives(reference_sweep: boatsqp.Sweep, solved: Any) -> None:
     _, plain = solved["reference_default"]  # dt 0.5, the file's own
-    p = reference_sweep.points[2]
+    p = reference_sweep.points[0]
+    assert p.dt == 0.5
     assert np.array_equal(p.result.states, plain.states) and np.array_equal(p.result.inputs, plain.inputs)
     assert p.iterations == plain.iterations
 
 
 def test_shortest_cheapest_and_the_table(reference_sweep: boatsqp.Sweep) -> None:
     sw = reference_sweep
-    assert sw.shortest() is sw.points[0]  # 45 s: the 15 s one failed
-    assert [p.dt for p in sw.successes()] == [0.3, 0.5]
+    assert sw.shortest() is sw.points[2]  # 45 s: the 15 s one failed
+    assert [p.dt for p in sw.successes()] == [0.5, 0.3]
     assert sw.cheapest() is sw.points[0]  # no cost at all: the first of equals
     table = sw.as_table().splitlines()
     assert table[0].startswith("reference_default: 3 durations of N = 150 steps")
@@ -130,12 +132,12 @@ def test_json_content(reference_sweep: boatsqp.Sweep) -> None:
     sw = reference_sweep
     data = json.loads(sw.to_json())
     assert data["name"] == "reference_default" and data["steps"] == 150
-    assert data["shortest"] == 0 and data["cheapest"] == 0 and data["free_time"] is None
+    assert data["shortest"] == 2 and data["cheapest"] == 0 and data["free_time"] is None
     for d, p in zip(data["points"], sw.points):
         assert d["dt"] == p.dt and d["duration"] == p.duration and d["success"] == p.success
         assert d["status"] == p.status and d["cost"] == p.cost and d["total_cost"] == p.total_cost
         assert d["result"] == json.loads(p.result.to_json())
-    assert_verified(fixed_time(raw(SOLVABLE), 0.5), data["points"][2]["result"])
+    assert_verified(fixed_time(raw(SOLVABLE), 0.5), data["points"][0]["result"])
     assert all("result" not in d for d in sw.to_dict(results=False)["points"])
 
 
