@@ -254,6 +254,14 @@ def test_bad_scenarios_named(tmp_path: Path, small_dict: dict) -> None:
     negative["horizon"]["free_time"] = {"min_dt": 0.1, "max_dt": 1.0}
     with pytest.raises(boatsqp.ScenarioError, match="costs.time"):
         boatsqp.sweep(negative, [0.5])
+    if free_time_in_core():
+        # a time weight without free_time is the scenario's error, for the sweep as for solve
+        fixed = copy.deepcopy(small_dict)
+        fixed["costs"] = {"time": 1.0}
+        with pytest.raises(boatsqp.ScenarioError, match="costs.time"):
+            boatsqp.solve(fixed)
+        with pytest.raises(boatsqp.ScenarioError, match="costs.time"):
+            boatsqp.sweep(fixed, [0.5])
     with pytest.raises(boatsqp.ScenarioError, match="nowhere.json"):
         boatsqp.sweep(tmp_path / "nowhere.json", [0.5])
     (tmp_path / "cut.json").write_text('{"start": [0, 0, 0, 0, 0, 0], "goal": ')

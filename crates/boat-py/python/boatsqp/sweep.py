@@ -225,105 +225,33 @@ def _finite_or_none(x: float) -> Optional[float]:
     return x if math.isfinite(x) else None
 
 
-_FREE_TIME_PROBE: Dict[str, Any] = {
-    "start": [0, 0, 0, 0, 0, 0], "goal": [0, 1, 0, 0, 0, 0],
-    "horizon": {"steps": 2, "dt": 0.5, "free_time": {"min_dt": 0.1, "max_dt": 1.0}},
-}
-_free_time_in_core: Optional[bool] = None
-
-
-def free_time_in_core() -> bool:
-    """Whether the compiled planner accepts ``horizon.free_time`` (a scenario using it loads)."""
-    global _free_time_in_core
-    if _free_time_in_core is None:
-        try:
-            Scenario.from_dict(_FREE_TIME_PROBE)
-            _free_time_in_core = True
-        except ScenarioError:
-            _free_time_in_core = False
-    return _free_time_in_core
-
-
 def _content(scenario: ScenarioLike) -> Dict[str, Any]:
-    """The scenario's file content, checked as ``solve`` checks it.
-
-    A planner without free time rejects ``free_time`` and ``costs.time``,
-    which the sweep sets aside anyway: then the scenario counts as valid when
-    it is valid without them.
-    """
+    """The scenario's file content (defaults filled in), checked as ``solve`` checks it."""
     if isinstance(scenario, Scenario):
-        return scenario.to_dict()
-    if isinstance(scenario, dict):
-        def load() -> Scenario:
-            return Scenario.from_dict(scenario)
+        sc = scenario
+    elif isinstance(scenario, dict):
+        sc = Scenario.from_dict(scenario)
     elif isinstance(scenario, (str, os.PathLike)):
-        path = os.fspath(scenario)
-
-        def load() -> Scenario:
-            return Scenario.from_file(path)
+        sc = Scenario.from_file(os.fspath(scenario))
     else:
         raise TypeError(f"scenario must be a Scenario, a dict or a path, not {type(scenario).__name__}")
-    try:
-        return load().to_dict()
-    except ScenarioError as error:
-        if free_time_in_core():
-            raise
-        raw = _raw(scenario)
-        if raw is None or not _free_time_parts(raw):
-            raise
-        try:
-            Scenario.from_dict(_without_free_time(raw))
-        except ScenarioError:
-            raise error from None
-        return raw
-
-
-def _raw(scenario: Union[Dict[str, Any], str, "os.PathLike[str]"]) -> Optional[Dict[str, Any]]:
-    """The content as given (a copy), or None when it cannot be read as a JSON object."""
-    if isinstance(scenario, dict):
-        return copy.deepcopy(scenario)
-    try:
-        with open(os.fspath(scenario), encoding="utf-8") as f:
-            data = json.load(f)
-    except (OSError, ValueError):
-        return None
-    return data if isinstance(data, dict) else None
-
-
-def _free_time_parts(content: Dict[str, Any]) -> bool:
-    horizon = content.get("horizon")
-    costs = content.get("costs")
-    return (isinstance(horizon, dict) and "free_time" in horizon) or (isinstance(costs, dict) and "time" in costs)
+    return sc.to_dict()
 
 
 def _without_free_time(content: Dict[str, Any]) -> Dict[str, Any]:
     d = copy.deepcopy(content)
-    if isinstance(d.get("horizon"), dict):
-        d["horizon"].pop("free_time", None)
-    if isinstance(d.get("costs"), dict):
-        d["costs"].pop("time", None)
+    d["horizon"].pop("free_time", None)
+    d["costs"].pop("time", None)
     return d
 
 
 def _time_weight(content: Dict[str, Any]) -> float:
-    w = (content.get("costs") or {}).get("time", 0.0)
-    if w is None:
-        return 0.0
-    if isinstance(w, bool) or not isinstance(w, numbers.Real) or not math.isfinite(float(w)) or float(w) < 0.0:
-        raise _error(f"invalid costs.time = {w!r}: must be finite and >= 0", "costs.time", repr(w))
-    return float(w)
+    return float(content["costs"].get("time", 0.0))
 
 
 def _free_time(content: Dict[str, Any]) -> Optional[Tuple[float, float]]:
     free = content["horizon"].get("free_time")
-    if free is None:
-        return None
-    try:
-        bounds = float(free["min_dt"]), float(free["max_dt"])
-    except (KeyError, TypeError, ValueError):
-        raise _error(f"invalid horizon.free_time = {free!r}: expected {{min_dt, max_dt}}",
-                     "horizon.free_time", repr(free)) from None
-    return bounds
+    return None if free is None else (float(free["min_dt"]), float(free["max_dt"]))
 
 
 def _fixed_time(content: Dict[str, Any], dt: float, i: int) -> Scenario:
