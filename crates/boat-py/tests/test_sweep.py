@@ -20,7 +20,7 @@ import checker
 from conftest import SCENARIO_DIR, SOLVABLE, assert_verified
 
 REPO = Path(__file__).resolve().parents[3]
-# the minimum-time docking of issue 14: in the repository once it ships, in ../shared until then
+# the minimum-time docking of issue 14: shipped in scenarios/ (since e36c0ce), else the copy in ../shared
 MINTIME_CANDIDATES = [SCENARIO_DIR / "mintime_docking.json",
                       REPO.parent / "shared" / "scenarios" / "free_time" / "mintime_docking.json",
                       Path("/work/shared/scenarios/free_time/mintime_docking.json")]
