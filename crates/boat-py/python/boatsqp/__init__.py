@@ -41,7 +41,7 @@ from ._boatsqp import (
     solve,
     solve_many,
 )
-from .sweep import Sweep, SweepPoint, sweep
+from .durations import Sweep, SweepPoint, sweep
 
 __all__ = [
     "Result",

@@ -45,7 +45,7 @@ from typing import Any, Optional, Sequence, cast
 import numpy as np
 
 from ._boatsqp import Result, Scenario, ScenarioError, SolverError, simulate, solve
-from .sweep import Sweep, check_dts, sweep, total_time_text
+from .durations import Sweep, check_dts, sweep, total_time_text
 
 EXIT_OK = 0
 EXIT_NO_SOLUTION = 1

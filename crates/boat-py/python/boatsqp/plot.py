@@ -34,7 +34,7 @@ from matplotlib.patches import Polygon
 from numpy.typing import NDArray
 
 from ._boatsqp import Result, Scenario, current_at
-from .sweep import Sweep, total_time_text
+from .durations import Sweep, total_time_text
 
 __all__ = ["plot_plan", "plot_timeseries", "animate", "plot_sweep"]
 
