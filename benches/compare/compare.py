@@ -97,9 +97,18 @@ class Problem:
     clearance: float
     fuel: float
     distance: float
+    # Free final time (free_time.py): one dt for all steps in [min_dt, max_dt]
+    # (then `dt` is the scenario's, the starting value), cost time_weight * N dt.
+    min_dt: Optional[float] = None
+    max_dt: Optional[float] = None
+    time_weight: float = 0.0
 
-    def times(self) -> np.ndarray:
-        return self.dt * np.arange(self.N + 1)
+    @property
+    def free_time(self) -> bool:
+        return self.min_dt is not None
+
+    def times(self, dt: Optional[float] = None) -> np.ndarray:
+        return (self.dt if dt is None else dt) * np.arange(self.N + 1)
 
     def keep_out(self, o: Obstacle) -> float:
         """Centre distance the knots must keep from obstacle o."""
@@ -113,10 +122,16 @@ class Unsupported(Exception):
 SUPPORTED_CURRENTS = ("none", "uniform", "whirlpool", "vortex")
 
 
-def load_problem(path: str) -> Problem:
+def load_problem(path: str, free_time: bool = False) -> Problem:
     with open(path) as fh:
         sc = json.load(fh)
     name = sc.get("name") or os.path.splitext(os.path.basename(path))[0]
+    return problem_from_scenario(sc, name, free_time)
+
+
+def problem_from_scenario(sc: Dict[str, Any], name: str, free_time: bool = False) -> Problem:
+    """The Problem of scenario dict sc. Free final time (horizon.free_time) and a
+    time cost are accepted only with free_time=True (the free-time mode)."""
     hull = sc.get("hull", {"shape": "disc"})
     boat = dict(TABLE_I)
     boat.update(sc.get("boat", {}))
@@ -127,8 +142,9 @@ def load_problem(path: str) -> Problem:
     if current.get("kind", "none") not in SUPPORTED_CURRENTS:
         raise Unsupported(f"current kind {current.get('kind')!r}")
     hz = sc["horizon"]
-    if "free_time" in hz:
+    if "free_time" in hz and not free_time:
         raise Unsupported("free final time")
+    ft = hz.get("free_time")
     lim = sc.get("limits", {})
     obstacles = []
     for o in sc.get("obstacles", []):
@@ -138,8 +154,11 @@ def load_problem(path: str) -> Problem:
         obstacles.append(Obstacle(float(o["center"][0]), float(o["center"][1]),
                                   float(v[0]), float(v[1]), float(o["radius"])))
     costs = sc.get("costs", {})
-    if costs.get("time", 0.0):
+    if costs.get("time", 0.0) and not ft:
         raise Unsupported("time cost")
+    for k in costs:
+        if k not in ("fuel", "distance", "time"):
+            raise Unsupported(f"cost {k!r}")
     return Problem(
         name=name, scenario=sc, boat=boat, hull_radius=hull_radius, current=current,
         start=np.array(sc["start"], dtype=float),
@@ -150,6 +169,9 @@ def load_problem(path: str) -> Problem:
         thrust_angle=float(lim.get("thrust_angle", 2 * math.pi / 5)),
         obstacles=obstacles, clearance=float(sc.get("clearance", 0.0)),
         fuel=float(costs.get("fuel", 0.0)), distance=float(costs.get("distance", 0.0)),
+        min_dt=None if not ft else float(ft["min_dt"]),
+        max_dt=None if not ft else float(ft["max_dt"]),
+        time_weight=float(costs.get("time", 0.0)),
     )
 
 
@@ -293,16 +315,28 @@ def check_f(P: Problem, S: np.ndarray, U: np.ndarray, t: np.ndarray) -> np.ndarr
     return out
 
 
-def problem_cost(P: Problem, X: np.ndarray, U: np.ndarray) -> float:
-    """fuel * sum_k dt |F_k| + distance * sum_{k<N} dt (vx_k^2 + vy_k^2) (exact |F|)."""
-    return float(P.fuel * P.dt * np.abs(U[:, 0]).sum()
-                 + P.distance * P.dt * (X[:-1, 3] ** 2 + X[:-1, 4] ** 2).sum())
+def problem_cost(P: Problem, X: np.ndarray, U: np.ndarray, dt: Optional[float] = None) -> float:
+    """time * N dt + fuel * sum_k dt |F_k| + distance * sum_{k<N} dt (vx_k^2 + vy_k^2)
+    (exact |F|; the time term only with a time weight, i.e. free final time)."""
+    dt = P.dt if dt is None else dt
+    return float(P.fuel * dt * np.abs(U[:, 0]).sum()
+                 + P.distance * dt * (X[:-1, 3] ** 2 + X[:-1, 4] ** 2).sum()
+                 + (P.time_weight * P.N * dt if P.time_weight else 0.0))
 
 
-def verify(P: Problem, X, U) -> Dict[str, Any]:
+def verify(P: Problem, X, U, dt: Optional[float] = None) -> Dict[str, Any]:
+    """Judge (X, U) at step dt (default: the scenario's). With free final time
+    the dt returned by the solver must be given, and must lie in [min_dt, max_dt]."""
     out: Dict[str, Any] = {"verified": False, "violations": []}
     if X is None or U is None:
         out["violations"].append("no trajectory")
+        return out
+    if P.free_time and dt is None:
+        out["violations"].append("no dt")
+        return out
+    dt = P.dt if dt is None else float(dt)
+    if not math.isfinite(dt):
+        out["violations"].append("non-finite dt")
         return out
     X = np.asarray(X, dtype=float)
     U = np.asarray(U, dtype=float)
@@ -313,8 +347,15 @@ def verify(P: Problem, X, U) -> Dict[str, Any]:
         out["violations"].append("non-finite values")
         return out
     v = out["violations"]
-    t = P.times()
-    defect = X[1:] - X[:-1] - P.dt * check_f(P, X[:-1], U, t[:-1])
+    if P.free_time:
+        out["dt"] = dt
+        out["duration"] = P.N * dt
+        dt_excess = max(P.min_dt - dt, dt - P.max_dt)
+        out["dt_excess"] = dt_excess
+        if dt_excess > TOL_BOUNDS:
+            v.append(f"dt {dt:.6g} outside [{P.min_dt:g}, {P.max_dt:g}]")
+    t = P.times(dt)
+    defect = X[1:] - X[:-1] - dt * check_f(P, X[:-1], U, t[:-1])
     out["max_defect"] = float(np.abs(defect).max())
     if out["max_defect"] > TOL_DEFECT:
         v.append(f"defect {out['max_defect']:.1e}")
@@ -343,7 +384,7 @@ def verify(P: Problem, X, U) -> Dict[str, Any]:
     out["min_clearance"] = None if not P.obstacles else min_gap
     if P.obstacles and min_margin < -TOL_CLEARANCE:
         v.append(f"clearance violated by {-min_margin:.1e}")
-    out["cost"] = problem_cost(P, X, U)
+    out["cost"] = problem_cost(P, X, U, dt)
     out["verified"] = not v
     return out
 
@@ -385,6 +426,7 @@ class Run:
     time: float = float("nan")
     cpu: float = float("nan")
     iterations: Optional[int] = None
+    dt: Optional[float] = None  # the step the solver returned (free final time)
     X: Optional[np.ndarray] = None
     U: Optional[np.ndarray] = None
     error: Optional[str] = None
@@ -502,10 +544,15 @@ def solve_drake(P: Problem, which: str, T: float, X0, U0, run: Run,
     run.U = res.GetSolution(Uv)
 
 
-def solve_casadi(P: Problem, T: float, X0, U0, run: Run) -> None:
+def build_casadi(P: Problem, X0, U0):
+    """CasADi Opti of P from the guess (X0, U0). Fixed time: dt is P.dt. Free
+    final time: dt is one Opti variable for every step, bounded to
+    [min_dt, max_dt] and started at P.dt, t_k = k dt in the dynamics and the
+    obstacles' positions, and the cost gains time_weight * N dt (the fuel and
+    distance terms keep their dt factor, now a variable)."""
     import casadi as ca
 
-    N, dt = P.N, P.dt
+    N = P.N
     xs = ca.SX.sym("x", 6)
     us = ca.SX.sym("u", 2)
     ts = ca.SX.sym("t")
@@ -513,7 +560,15 @@ def solve_casadi(P: Problem, T: float, X0, U0, run: Run) -> None:
     opti = ca.Opti()
     X = opti.variable(6, N + 1)
     U = opti.variable(2, N)
-    t = P.times()
+    if P.free_time:
+        dt = opti.variable()
+        opti.subject_to(opti.bounded(P.min_dt, dt, P.max_dt))
+        opti.set_initial(dt, P.dt)
+        t = [k * dt for k in range(N + 1)]
+        k_row = ca.DM(np.arange(N + 1, dtype=float)).T
+    else:
+        dt = P.dt
+        t = P.times()
     for k in range(N):
         opti.subject_to(X[:, k + 1] == X[:, k] + dt * f(X[:, k], U[:, k], t[k]))
     opti.subject_to(X[:, 0] == P.start)
@@ -526,10 +581,16 @@ def solve_casadi(P: Problem, T: float, X0, U0, run: Run) -> None:
     opti.subject_to(opti.bounded(-P.thrust, U[0, :], P.thrust))
     opti.subject_to(opti.bounded(-P.thrust_angle, U[1, :], P.thrust_angle))
     for o in P.obstacles:
-        cx = ca.DM(o.cx + o.vx * t).T
-        cy = ca.DM(o.cy + o.vy * t).T
+        if P.free_time:
+            cx = o.cx + o.vx * dt * k_row
+            cy = o.cy + o.vy * dt * k_row
+        else:
+            cx = ca.DM(o.cx + o.vx * t).T
+            cy = ca.DM(o.cy + o.vy * t).T
         opti.subject_to((X[0, :] - cx) ** 2 + (X[1, :] - cy) ** 2 >= P.keep_out(o) ** 2)
     J = 0
+    if P.time_weight > 0:
+        J = J + P.time_weight * N * dt
     if P.fuel > 0:
         S = opti.variable(1, N)
         opti.subject_to(S - U[0, :] >= 0)
@@ -541,24 +602,31 @@ def solve_casadi(P: Problem, T: float, X0, U0, run: Run) -> None:
     opti.minimize(J)
     opti.set_initial(X, X0.T)
     opti.set_initial(U, U0.T)
+    return opti, X, U, dt
+
+
+def solve_casadi(P: Problem, T: float, X0, U0, run: Run) -> None:
+    opti, X, U, dt = build_casadi(P, X0, U0)
     popts = {"print_level": 0, "sb": "yes"}
     popts.update(ipopt_options(T))
-    # detect_simple_bounds: pure variable bounds (start, goal, inputs) go to IPOPT as
-    # variable bounds, as Drake passes its bounding-box constraints.
+    # detect_simple_bounds: pure variable bounds (start, goal, inputs, dt) go to
+    # IPOPT as variable bounds, as Drake passes its bounding-box constraints.
     opti.solver("ipopt", {"print_time": False, "detect_simple_bounds": True}, popts)
     t0, c0 = time.perf_counter(), time.process_time()
     try:
         sol = opti.solve()
         run.time = time.perf_counter() - t0
         run.cpu = time.process_time() - c0
-        run.X = np.array(sol.value(X)).T
-        run.U = np.array(sol.value(U)).T
+        val = sol.value
     except RuntimeError as e:  # IPOPT did not succeed: take its last point
         run.time = time.perf_counter() - t0
         run.cpu = time.process_time() - c0
-        run.X = np.array(opti.debug.value(X)).T
-        run.U = np.array(opti.debug.value(U)).T
+        val = opti.debug.value
         run.error = str(e).splitlines()[-1][:200] if str(e) else None
+    run.X = np.array(val(X)).T
+    run.U = np.array(val(U)).T
+    if P.free_time:
+        run.dt = float(val(dt))
     st = opti.stats()
     run.solver_success = bool(st.get("success", False))
     run.status = str(st.get("return_status", ""))
@@ -572,7 +640,20 @@ def solve_ours(P: Problem, T: float, X0, U0, run: Run, paper_guess_too: bool) ->
     if paper_guess_too:
         kw["initial_guess"] = (np.ascontiguousarray(X0), np.ascontiguousarray(U0))
     t0, c0 = time.perf_counter(), time.process_time()
-    r = boatsqp.solve(P.scenario, **kw)
+    try:
+        r = boatsqp.solve(P.scenario, **kw)
+    except boatsqp.ScenarioError as e:
+        # A boatsqp without the free-time core rejects horizon.free_time and
+        # costs.time: record "not supported" (no trajectory), not a crash.
+        msg = str(e)
+        if P.free_time and ("not supported" in msg or "free_time" in msg
+                            or "costs.time" in msg):
+            run.time = time.perf_counter() - t0
+            run.cpu = time.process_time() - c0
+            run.status = "not supported"
+            run.error = msg[:300]
+            return
+        raise
     run.time = time.perf_counter() - t0
     run.cpu = time.process_time() - c0
     run.solver_success = bool(r.success)
@@ -580,6 +661,8 @@ def solve_ours(P: Problem, T: float, X0, U0, run: Run, paper_guess_too: bool) ->
     run.iterations = int(r.iterations)
     run.X = np.asarray(r.states)
     run.U = np.asarray(r.inputs)
+    if P.free_time:
+        run.dt = float(r.dt)
 
 
 SNOPT_GRACE = 1.0  # seconds past T before the SNOPT child is killed
@@ -826,7 +909,63 @@ def report_from(path: str, scenario_dir: str, out: str) -> int:
     return 0
 
 
+def check_inputs(problems: Dict[str, Problem], boatsqp_mod) -> bool:
+    """Cross-check the three models on every problem and print the paper
+    guess's defect; False on a model mismatch."""
+    for name, P in problems.items():
+        err = crosscheck_model(P, boatsqp_mod)
+        print(f"[model] {name}: checker f vs solvers' f vs boatsqp.dynamics, max rel diff {err:.1e}",
+              flush=True)
+        if err > 1e-9:
+            print("model mismatch: refusing to compare", file=sys.stderr)
+            return False
+        X0, U0 = paper_guess(P)
+        g = verify(P, X0, U0, P.dt)
+        print(f"[guess] {name}: paper guess max defect {g.get('max_defect', float('nan')):.2e}",
+              flush=True)
+    return True
+
+
+def solve_all(problems: Dict[str, Problem], solvers: Sequence[str], T: float,
+              repeats: int) -> List[Run]:
+    """Round-robin: in each repeat every problem by every solver in turn (the
+    order rotated per repeat), each from the paper's guess (`ours`: its own),
+    each run judged by `verify` at the dt it returned (free final time) or
+    the scenario's."""
+    runs: List[Run] = []
+    for rep in range(repeats):
+        order = list(solvers[rep % len(solvers):]) + list(solvers[:rep % len(solvers)])
+        for name, P in problems.items():
+            X0, U0 = paper_guess(P)
+            for s in order:
+                run = Run(name, s, rep)
+                try:
+                    SOLVERS[s](P, T, X0.copy(), U0.copy(), run)
+                except Exception as e:  # noqa: BLE001 - record and go on
+                    run.error = f"{type(e).__name__}: {e}"[:300]
+                    run.status = run.status or "exception"
+                run.check = verify(P, run.X, run.U, run.dt)
+                runs.append(run)
+                c = run.check
+                dur = f"N*dt={fmt(c.get('duration'), '.3f')}s " if P.free_time else ""
+                print(f"[{rep}] {name:22s} {s:13s} verified={str(c.get('verified')):5s} "
+                      f"t={run.time:7.2f}s cpu={run.cpu:7.2f}s it={run.iterations} {dur}"
+                      f"cost={fmt(c.get('cost'), '.4g')} "
+                      f"defect={fmt(c.get('max_defect'), '.1e')} "
+                      f"clear={fmt(c.get('min_clearance'), '.3f')} status={run.status} "
+                      f"{'; '.join(c.get('violations', []))} {run.error or ''}", flush=True)
+    return runs
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--free-time" in argv:
+        # Issue 14's free-time comparison (free_time.py, which reuses this module).
+        sys.modules.setdefault("compare", sys.modules[__name__])
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import free_time
+
+        return free_time.main([a for a in argv if a != "--free-time"])
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--time-limit", type=float, default=30.0)
@@ -842,8 +981,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.report_from:
         return report_from(args.report_from, args.scenario_dir, args.out)
     exe = os.path.relpath(sys.executable, ROOT) if sys.executable.startswith(ROOT) else "python"
-    command = exe + " benches/compare/compare.py " + shlex.join(
-        list(argv if argv is not None else sys.argv[1:]))
+    command = exe + " benches/compare/compare.py " + shlex.join(argv)
     command = command.strip()
     solvers = [s for s in args.solvers.split(",") if s]
     for s in solvers:
@@ -864,40 +1002,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             problems[name] = load_problem(path)
         except Unsupported as e:
             skipped[name] = str(e)
-    for name, P in problems.items():
-        err = crosscheck_model(P, boatsqp)
-        print(f"[model] {name}: checker f vs solvers' f vs boatsqp.dynamics, max rel diff {err:.1e}",
-              flush=True)
-        if err > 1e-9:
-            print("model mismatch: refusing to compare", file=sys.stderr)
-            return 2
-        X0, U0 = paper_guess(P)
-        g = verify(P, X0, U0)
-        print(f"[guess] {name}: paper guess max defect {g.get('max_defect', float('nan')):.2e}",
-              flush=True)
+    if not check_inputs(problems, boatsqp):
+        return 2
 
-    runs: List[Run] = []
     args.load_start = loadavg()
     wall0 = time.perf_counter()
-    for rep in range(args.repeats):
-        order = solvers[rep % len(solvers):] + solvers[:rep % len(solvers)]
-        for name, P in problems.items():
-            X0, U0 = paper_guess(P)
-            for s in order:
-                run = Run(name, s, rep)
-                try:
-                    SOLVERS[s](P, args.time_limit, X0.copy(), U0.copy(), run)
-                except Exception as e:  # noqa: BLE001 - record and go on
-                    run.error = f"{type(e).__name__}: {e}"[:300]
-                    run.status = run.status or "exception"
-                run.check = verify(P, run.X, run.U)
-                runs.append(run)
-                c = run.check
-                print(f"[{rep}] {name:22s} {s:13s} verified={str(c.get('verified')):5s} "
-                      f"t={run.time:7.2f}s cpu={run.cpu:7.2f}s it={run.iterations} cost={fmt(c.get('cost'), '.4g')} "
-                      f"defect={fmt(c.get('max_defect'), '.1e')} "
-                      f"clear={fmt(c.get('min_clearance'), '.3f')} status={run.status} "
-                      f"{'; '.join(c.get('violations', []))} {run.error or ''}", flush=True)
+    runs = solve_all(problems, solvers, args.time_limit, args.repeats)
     wall = time.perf_counter() - wall0
     meta = {"command": command, "machine": machine(), "versions": versions(args.boatsqp_source),
             "time_limit": args.time_limit, "repeats": args.repeats, "solvers": solvers,
