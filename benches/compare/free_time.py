@@ -182,12 +182,21 @@ def report(runs: List[C.Run], problems: Dict[str, C.Problem], solvers: Sequence[
             status = status.replace("|", "/")[:60]
             L.append(f"| {name} | {cost_terms(P)} | {s} | {ver} | {status} | "
                      f"{fmt(c.get('duration'), '.3f')} | {fmt(c.get('dt'), '.5f')} | "
-                     f"{fmt(c.get('cost'), '.5g')} | {fmt(med, '.2f')} | {fmt(cpu, '.2f')} | "
+                     f"{fmt(c.get('cost'), '.5g')} | "
+                     f"{'-' if ver == '-' else fmt(med, '.2f')} | "
+                     f"{'-' if ver == '-' else fmt(cpu, '.2f')} | "
                      f"{it if it is not None else '-'} | {fmt(c.get('max_defect'), '.1e')} | "
                      f"{fmt(c.get('min_clearance'), '.3f')} |")
     L.append("")
+    nsup = {s: sum(1 for r in runs if r.solver == s and r.status == "not supported")
+            for s in solvers}
     L.append("Verified runs per solver: " + ", ".join(
-        f"{s} {v}/{n}" for s, (v, n) in summary.items()) + ".")
+        f"{s} {v}/{n}" + (f" ({nsup[s]} not supported)" if nsup[s] else "")
+        for s, (v, n) in summary.items()) + ".")
+    notes = twins(problems)
+    if notes:
+        L.append("")
+        L.append("Same problems: " + "; ".join(notes) + ".")
     unsupported = sorted({r.solver for r in runs if r.status == "not supported"})
     if unsupported:
         msgs = sorted({r.error for r in runs if r.status == "not supported" and r.error})
@@ -274,6 +283,26 @@ def report(runs: List[C.Run], problems: Dict[str, C.Problem], solvers: Sequence[
 
 
 RUN_FIELDS = C.RUN_FIELDS + ("dt",)
+
+
+def twins(problems: Dict[str, C.Problem]) -> List[str]:
+    """Pairs of problems whose scenarios differ at most in name and costs."""
+    def key(P: C.Problem) -> str:
+        sc = {k: v for k, v in P.scenario.items() if k not in ("name", "costs")}
+        return json.dumps(sc, sort_keys=True)
+
+    out = []
+    names = list(problems)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            pa, pb = problems[a], problems[b]
+            if key(pa) == key(pb):
+                if cost_terms(pa) == cost_terms(pb):
+                    out.append(f"{b} is {a}'s free-time variant exactly")
+                else:
+                    out.append(f"{b} is {a}'s free-time variant with cost "
+                               f"{cost_terms(pb)} (not {cost_terms(pa)})")
+    return out
 
 
 def load_problems(names: Sequence[str], dirs: Sequence[str]):
