@@ -639,6 +639,17 @@ def solve_ours(P: Problem, T: float, X0, U0, run: Run, paper_guess_too: bool) ->
     kw: Dict[str, Any] = {"time_limit": float(T)}
     if paper_guess_too:
         kw["initial_guess"] = (np.ascontiguousarray(X0), np.ascontiguousarray(U0))
+        if P.free_time and hasattr(boatsqp, "Result"):
+            # A (states, inputs) pair carries no dt, and boatsqp would start a
+            # free-time solve from a dt of its own; a Result carries its dt, so
+            # the paper's arrays go in as a Result at the scenario's dt (the
+            # start IPOPT gets). Only dt, states and inputs are read from it.
+            kw["initial_guess"] = boatsqp.Result.from_dict({
+                "name": P.name, "status": "converged", "success": False,
+                "message": "the paper's guess", "dt": P.dt, "times": P.times().tolist(),
+                "states": X0.tolist(), "inputs": U0.tolist(), "iterations": 0,
+                "solve_time": 0.0, "cost": 0.0, "max_defect": 0.0, "min_clearance": None,
+                "diagnosis": [], "history": []})
     t0, c0 = time.perf_counter(), time.process_time()
     try:
         r = boatsqp.solve(P.scenario, **kw)

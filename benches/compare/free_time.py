@@ -11,8 +11,9 @@ Problems. For each chosen scenario the free-time variant is solved:
     horizon.free_time = {min_dt: 0.2 dt, max_dt: 2 dt} and costs.time = 1,
     its other costs kept (the paper's fig4_* and reference_default have none,
     so their cost is the total time N dt alone, as in the issue's figures);
-  * a scenario that already has horizon.free_time (shared/scenarios/free_time/:
-    mintime_docking, mintime_slalom) is solved as shipped.
+  * a scenario that already has horizon.free_time (mintime_docking,
+    mintime_slalom: scenarios/ since e36c0ce, before that only
+    shared/scenarios/free_time/, looked up second) is solved as shipped.
 
 Solvers (same time limit T, round-robin, compare.solve_all):
 
@@ -23,7 +24,9 @@ Solvers (same time limit T, round-robin, compare.solve_all):
                 paper's guess with dt at the scenario's dt; compare.py's IPOPT
                 options
   ours          boatsqp.solve(variant, time_limit=T) (its default guess)
-  ours-paper    the same with initial_guess = the paper's guess arrays
+  ours-paper    the same from the paper's guess arrays at the scenario's dt
+                (passed as a boatsqp.Result, which carries dt; a bare
+                (states, inputs) pair would start from boatsqp's own dt)
 
 A boatsqp without the free-time core rejects horizon.free_time with a
 ScenarioError: those runs are recorded as "not supported" (no trajectory).
@@ -136,8 +139,9 @@ def report(runs: List[C.Run], problems: Dict[str, C.Problem], solvers: Sequence[
     L.append("Problems: the free-time variant of each scenario. A shipped fixed-time scenario "
              f"gets `horizon.free_time = {{min_dt: {DT_LOW:g} dt, max_dt: {DT_HIGH:g} dt}}` "
              "(dt = 0.5 s in all of them, so dt in [0.1, 1] s, N dt in [15, 150] s at N = 150) "
-             "and `costs.time = 1`, its other costs kept; the scenarios in "
-             "shared/scenarios/free_time/ are solved as shipped. The `cost` column says exactly "
+             "and `costs.time = 1`, its other costs kept; mintime_docking and mintime_slalom "
+             "(free-time scenarios) are solved as shipped (files and hashes in the .json, "
+             "`origins`). The `cost` column says exactly "
              "what each row minimizes (N dt = total duration; the fig4_* and reference_default "
              "rows minimize the total time alone, as in the issue's figures). The exact "
              "scenarios solved are in the .json (`scenarios`).")
@@ -272,8 +276,9 @@ def report(runs: List[C.Run], problems: Dict[str, C.Problem], solvers: Sequence[
              "bounds as variable bounds, per knot and circle obstacle (centre + velocity k dt) "
              "(x-cx)^2 + (y-cy)^2 >= (r_obs + r_hull + clearance)^2, fuel by an epigraph, "
              "distance as dt sum (vx^2 + vy^2). Initial guess: the paper's straight line at the "
-             "scenario's dt (and dt = the scenario's) for CasADi and `ours-paper`; `ours` uses "
-             "boatsqp's default guess. Ours additionally keeps the swept hull clear between "
+             "scenario's dt (and dt = the scenario's) for CasADi and `ours-paper` (given to "
+             "boatsqp as a Result carrying that dt); `ours` uses boatsqp's default guess "
+             "(its own starting dt). Ours additionally keeps the swept hull clear between "
              "knots (a stricter problem). IPOPT (exact Hessian from CasADi, MUMPS): tol 1e-8, "
              "constr_viol_tol 1e-7, acceptable_constr_viol_tol 1e-7, max_iter 1e5, "
              "max_wall_time T, honor_original_bounds yes, detect_simple_bounds. Drake is not "
