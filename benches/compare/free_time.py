@@ -120,6 +120,18 @@ def rel(path: str) -> str:
         return path
 
 
+CONVERGED = ("Solve_Succeeded", "converged")
+
+
+def limit_note(ip: C.Run, ours: C.Run) -> str:
+    out = []
+    if ip.status not in CONVERGED:
+        out.append(f"IPOPT: {ip.status}")
+    if ours.status not in CONVERGED:
+        out.append(f"ours: {ours.status}")
+    return "; ".join(out)
+
+
 def report(runs: List[C.Run], problems: Dict[str, C.Problem], solvers: Sequence[str],
            meta: Dict[str, Any]) -> str:
     fmt = C.fmt
@@ -216,11 +228,16 @@ def report(runs: List[C.Run], problems: Dict[str, C.Problem], solvers: Sequence[
         L.append("")
         L.append("Speedup = IPOPT's median time / ours; duration difference = ours' N dt - "
                  "IPOPT's N dt (negative: ours arrives sooner); cost difference relative to "
-                 "IPOPT's cost (both the row's cost, both local optima).")
+                 "IPOPT's cost (both the row's cost; both are local solutions of a nonconvex "
+                 "problem, so they depend on the start: `ours-paper` starts where IPOPT does). "
+                 "Verified means feasible by the checker, not converged: the note names a "
+                 "solver that stopped at its limit, whose time is then the limit and whose "
+                 "cost is not a local optimum.")
         L.append("")
         L.append("| scenario | ours | IPOPT N dt (s) | ours N dt (s) | duration diff (s) | "
-                 "IPOPT cost | ours cost | cost diff | IPOPT time (s) | ours time (s) | speedup |")
-        L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+                 "IPOPT cost | ours cost | cost diff | IPOPT time (s) | ours time (s) | speedup "
+                 "| note |")
+        L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for name in problems:
             ip = [r for r in runs if r.scenario == name and r.solver == "casadi-ipopt"]
             for o in ours:
@@ -236,7 +253,7 @@ def report(runs: List[C.Run], problems: Dict[str, C.Problem], solvers: Sequence[
                     if not ok_o:
                         why.append("ours " + ("not supported" if rs[-1].status == "not supported"
                                               else "not verified"))
-                    L.append(f"| {name} | {o} | {', '.join(why)} | | | | | | | | |")
+                    L.append(f"| {name} | {o} | {', '.join(why)} | | | | | | | | | |")
                     continue
                 ti = statistics.median([r.time for r in ip])
                 to = statistics.median([r.time for r in rs])
@@ -245,7 +262,7 @@ def report(runs: List[C.Run], problems: Dict[str, C.Problem], solvers: Sequence[
                 L.append(f"| {name} | {o} | {ci['duration']:.3f} | {co['duration']:.3f} | "
                          f"{co['duration'] - ci['duration']:+.3f} | {ci['cost']:.5g} | "
                          f"{co['cost']:.5g} | {100 * dc:+.2f} % | {ti:.2f} | {to:.2f} | "
-                         f"{ti / to:.1f}x |")
+                         f"{ti / to:.1f}x | {limit_note(ip[-1], rs[-1])} |")
 
     # the issue's figures against this run's CasADi + IPOPT
     if "casadi-ipopt" in solvers and any(n in problems for n in ISSUE_FIGURES):
