@@ -1,11 +1,64 @@
-//! Problems infeasible by construction return `infeasible` with the right diagnosis.
+//! Problems infeasible by construction return `infeasible` with the right
+//! diagnosis, and (issue 17) a plan the boat can sail: the checker verifies
+//! its dynamics, limits and clearances, the diagnosis names only what a
+//! user can change, and the scenario relaxed by the reported amounts solves.
 
 #[path = "check/mod.rs"]
 mod check;
 mod common;
 
-use boatsqp::sqp::{solve, Scenario, SolveStatus, ViolationKind};
-use common::{assert_claims, json_of, report};
+use boatsqp::sqp::{solve, Scenario, SolveResult, SolveStatus, ViolationKind};
+use common::{assert_claims, assert_verified, json_of, load, report};
+
+/// `r` is an infeasible verdict whose plan can be sailed: everything but
+/// the goal verifies independently, no diagnosis entry names the dynamics
+/// or the limits, and `sc` relaxed by the reported amounts solves.
+fn sailable_and_relaxable(sc: &Scenario, r: &SolveResult) {
+    assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
+    let rep = report(&json_of(sc), r);
+    let but_goal = check::Tol {
+        goal: f64::INFINITY,
+        ..check::Tol::default()
+    };
+    let verdict = rep.verdict(but_goal);
+    assert!(
+        verdict.ok(),
+        "{}: not sailable: {verdict}\n{}",
+        sc.name,
+        rep.summary()
+    );
+    assert_claims(&rep, r);
+    assert!(!r.diagnosis.is_empty(), "{}: no diagnosis", sc.name);
+    for v in &r.diagnosis {
+        assert!(
+            matches!(v.kind, ViolationKind::Goal | ViolationKind::Obstacle),
+            "{}: the diagnosis names what cannot be relaxed: {v:?}",
+            sc.name
+        );
+    }
+    let mut relaxed = r.relaxed_scenario(sc);
+    relaxed.solver.time_limit = 600.0;
+    assert_ne!(&relaxed, sc, "{}: nothing relaxed", sc.name);
+    let again = solve(&relaxed).expect("solve runs");
+    assert_eq!(
+        again.status,
+        SolveStatus::Converged,
+        "{}: relaxed: {}",
+        sc.name,
+        again.message
+    );
+    assert_verified(&json_of(&relaxed), &again);
+}
+
+#[test]
+fn infeasible_shipped_scenarios_return_sailable_plans() {
+    for name in check::INFEASIBLE {
+        let (mut sc, _) = load(name);
+        sc.solver.time_limit = 600.0;
+        let r = solve(&sc).expect("solve runs");
+        sailable_and_relaxable(&sc, &r);
+    }
+}
 
 fn base() -> Scenario {
     Scenario::from_json(
@@ -33,6 +86,7 @@ fn goal_out_of_reach_in_the_horizon() {
     assert!(goal_y.size > 100.0, "{goal_y:?}");
     // reported in a time comparable to a solve: a bounded number of iterations
     assert!(r.iterations < 200, "{} iterations", r.iterations);
+    sailable_and_relaxable(&sc, &r);
     // the checker agrees the goal is missed, and the result's own figures hold
     let rep = report(&json_of(&sc), &r);
     assert!(

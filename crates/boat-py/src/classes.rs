@@ -213,6 +213,17 @@ impl PyPlan {
         to_py(py, &self.inner)
     }
 
+    /// The scenario this result was solved from (a Scenario, a dict or a
+    /// path), with every goal tolerance its diagnosis names widened by the
+    /// reported amount plus a small margin: what the closest plan gave up,
+    /// as a Scenario that it solves. Unchanged for a successful result.
+    fn relaxed_scenario(&self, scenario: &Bound<'_, PyAny>) -> PyResult<PyScenario> {
+        let sc = crate::scenario_arg(scenario)?;
+        Ok(PyScenario {
+            inner: self.inner.relaxed_scenario(&sc),
+        })
+    }
+
     /// The result as JSON text in the result format.
     fn to_json(&self) -> String {
         self.inner.to_json()

@@ -43,7 +43,7 @@ const DOPRI5_RTOL: f64 = 1e-9;
 const DOPRI5_ATOL: f64 = 1e-9;
 
 /// The scenario argument of `solve`: a Scenario, a dict, or a path.
-fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+pub(crate) fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     if let Ok(s) = obj.cast::<PyScenario>() {
         return Ok(s.get().inner.clone());
     }

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 import boatsqp
-from conftest import SCENARIO_FILES, assert_verified, largest_pause_while
+import checker
+from conftest import SCENARIO_FILES, UNSOLVABLE, assert_verified, largest_pause_while, result_content
 
 RESULT_KEYS = {"name", "status", "success", "message", "dt", "states", "inputs", "iterations",
                "solve_time", "cost", "max_defect", "min_clearance", "diagnosis"}
@@ -179,6 +180,26 @@ def test_free_time_result_and_warm_start(small_dict: dict) -> None:
     # the pair form carries no dt: the solve starts from its own choice, and still solves
     pair = boatsqp.solve(free, initial_guess=(r.states, r.inputs))
     assert_verified(free, pair)
+
+
+def test_infeasible_result_is_sailable_and_relaxes() -> None:
+    # issue 17: with no solution the plan returned can be sailed (only the
+    # goal is given up), and the scenario relaxed by what it gave up solves
+    sc = boatsqp.Scenario.from_file(UNSOLVABLE)
+    r = boatsqp.solve(sc)
+    assert r.status == "infeasible" and not r.success
+    v = checker.check(UNSOLVABLE, result_content(r))
+    assert not v.violated("dynamics") and not v.violated("limit") and v.violated("goal"), str(v)
+    assert {d["kind"] for d in r.diagnosis} == {"goal"}, r.diagnosis
+    relaxed = r.relaxed_scenario(UNSOLVABLE)
+    assert isinstance(relaxed, boatsqp.Scenario) and relaxed.name == "crossing_uniform_relaxed"
+    for d in r.diagnosis:
+        i = d["index"]
+        assert relaxed.goal_tolerance[i] > sc.goal_tolerance[i] + d["size"]
+    again = boatsqp.solve(relaxed)
+    assert_verified(relaxed.to_dict(), again)
+    # a solved result relaxes nothing
+    assert again.relaxed_scenario(relaxed) == relaxed
 
 
 # ---------------------------------------------------------------- errors

@@ -87,7 +87,9 @@ def test_shipped_infeasible_exits_1_with_the_diagnosis(tmp_path: Path) -> None:
     assert proc.returncode == 1, proc.stderr
     assert proc.stdout == "" and "Traceback" not in proc.stderr
     lines = proc.stderr.strip().splitlines()
-    assert lines[-1].startswith("python -m boatsqp: no solution for crossing_uniform (infeasible): ")
+    assert lines[-2].startswith("python -m boatsqp: no solution for crossing_uniform (infeasible): ")
+    # then what it takes: the goal tolerance the closest plan gave up
+    assert lines[-1].startswith("python -m boatsqp: it solves with goal_tolerance[4] 0.1 -> "), lines[-1]
     data = json.loads((tmp_path / "out.json").read_text())
     assert data["success"] is False and data["status"] == "infeasible"
     # -v lists each entry of the diagnosis, the goal among them
@@ -102,10 +104,16 @@ def test_no_solution_exits_1_and_still_writes_the_diagnosis(tmp_path: Path) -> N
     (tmp_path / "far.json").write_text(json.dumps({
         "name": "too_far", "start": [0, 0, 0, 0, 0, 0], "goal": [0, 1000, 0, 0, 0, 0],
         "horizon": {"steps": 4, "dt": 0.5}}))
-    proc = run("solve", "far.json", "-o", "out.json", "--plot", "far.png", cwd=tmp_path)
+    proc = run("solve", "far.json", "-o", "out.json", "--plot", "far.png", "--relaxed", "relaxed.json",
+               cwd=tmp_path)
     assert proc.returncode == 1
-    line = one_line_error(proc)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    line, suggestion = proc.stderr.strip().splitlines()
     assert "no solution" in line and "too_far" in line
+    assert suggestion.startswith("python -m boatsqp: it solves with goal_tolerance[1] 0 -> "), suggestion
+    # the relaxed scenario solves, and its plan verifies
+    r = boatsqp.solve(tmp_path / "relaxed.json")
+    assert_verified(tmp_path / "relaxed.json", r)
     data = json.loads((tmp_path / "out.json").read_text())
     assert data["success"] is False and data["diagnosis"]
     assert (tmp_path / "far.png").stat().st_size > 0

@@ -133,7 +133,33 @@ pub struct SolveResult {
     pub history: Vec<IterationRecord>,
 }
 
+/// The relative margin a relaxed tolerance adds to a reported shortfall ...
+pub const RELAX_MARGIN: f64 = 1e-3;
+/// ... and the absolute one, in the component's units.
+pub const RELAX_FLOOR: f64 = 1e-6;
+
 impl SolveResult {
+    /// The scenario this result was solved from (`scenario`), with every
+    /// goal tolerance the diagnosis names widened by the reported amount
+    /// plus a small margin (`RELAX_MARGIN` of it and `RELAX_FLOOR`): what
+    /// the closest plan gave up, as a scenario that it solves. A successful
+    /// result, or one whose diagnosis names no goal component, gives the
+    /// scenario back unchanged. Only goal components are relaxed: the
+    /// dynamics and the limits are the boat's, and an obstacle is where it
+    /// is (the diagnosis names it, with the knots and the depth).
+    pub fn relaxed_scenario(&self, scenario: &crate::Scenario) -> crate::Scenario {
+        let mut relaxed = scenario.clone();
+        for v in &self.diagnosis {
+            if v.kind == ViolationKind::Goal && v.index < 6 && v.size.is_finite() {
+                relaxed.goal_tolerance[v.index] += v.size * (1.0 + RELAX_MARGIN) + RELAX_FLOOR;
+            }
+        }
+        if relaxed != *scenario {
+            relaxed.name = format!("{}_relaxed", scenario.name);
+        }
+        relaxed
+    }
+
     /// JSON text in the result format.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_default()

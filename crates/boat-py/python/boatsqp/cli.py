@@ -73,6 +73,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
                    help="override a solver setting (repeatable)")
     s.add_argument("-v", "--verbose", action="store_true", help="print each SCP iteration")
+    s.add_argument("--relaxed", metavar="RELAXED.json",
+                   help="with no solution, write the scenario relaxed by what the closest plan gave up")
 
     w = sub.add_parser("sweep", help="plan a scenario at fixed time for each of several step lengths",
                        description="Plan a scenario at fixed time for each of several step lengths "
@@ -180,7 +182,20 @@ def _solve(args: argparse.Namespace, out: Any) -> int:
             print(f"  {v['kind']} {v['index']} at knots {v['knots'][0]}..{v['knots'][1]}: {v['message']}",
                   file=sys.stderr)
     print(f"{PROG}: no solution for {name} ({result.status}): {result.message}", file=sys.stderr)
+    _suggest(scenario, result, args)
     return EXIT_NO_SOLUTION
+
+
+def _suggest(scenario: Scenario, result: Result, args: argparse.Namespace) -> None:
+    """Print what the scenario must give up for the returned plan to be a
+    solution (the goal tolerances the diagnosis names), and write it with ``--relaxed``."""
+    relaxed = result.relaxed_scenario(scenario)
+    old, new = scenario.goal_tolerance, relaxed.goal_tolerance
+    changes = [f"goal_tolerance[{i}] {old[i]:.6g} -> {new[i]:.6g}" for i in range(6) if new[i] != old[i]]
+    if changes:
+        print(f"{PROG}: it solves with " + ", ".join(changes), file=sys.stderr)
+    if getattr(args, "relaxed", None):
+        _write(args.relaxed, relaxed.to_json())
 
 
 def _sweep(args: argparse.Namespace, out: Any) -> int:

@@ -21,7 +21,9 @@
 //! blocks and `context` for the scaling and layout), `qp` solve it and
 //! `merit` judge the candidate; `phases` accepts it and decides what
 //! comes next, `trust` moves the weights, `restore` regains feasibility
-//! near a costed optimum and `diagnose` explains a failure. `auto` runs
+//! near a costed optimum, `sailable` turns an infeasible verdict's
+//! minimum-violation point into a plan the boat can sail and `diagnose`
+//! explains a failure. `auto` runs
 //! several starts.
 //!
 //! Owns: the public entry points ([`solve`], [`solve_with_guess`],
@@ -36,6 +38,7 @@ mod merit;
 mod phases;
 mod qp;
 mod restore;
+mod sailable;
 mod solver;
 mod step;
 mod subproblem;

@@ -3,8 +3,10 @@
 //! constraints' curvature), a few cost-free PTR steps with a firm trust
 //! weight land on a feasible point next to it.
 //!
-//! Owns: [`restore`], when it is tried ([`RESTORE_FROM`]) and how many
-//! iterations it may take ([`RESTORE_STEPS`]). It records its steps in the
+//! Owns: [`restore`] (and [`restore_in`], the same with its own step
+//! count, which the sailable plan of an infeasible verdict uses), when it
+//! is tried ([`RESTORE_FROM`]) and how many iterations it may take
+//! ([`RESTORE_STEPS`]). It records its steps in the
 //! history and counts them as used, and changes nothing else of the run.
 
 use crate::budget::Budget;
@@ -36,10 +38,34 @@ pub(super) fn restore(
     used: &mut usize,
     history: &mut Vec<IterationRecord>,
 ) -> Option<Iterate> {
+    let steps = Steps {
+        most: RESTORE_STEPS,
+        label: "restoration",
+    };
+    restore_in(ctx, cur, steps, solver, budget, used, history)
+}
+
+/// How many restoration steps, and the word the history gives them.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Steps {
+    pub most: usize,
+    pub label: &'static str,
+}
+
+/// [`restore`] with at most `steps.most` steps, recorded as `steps.label`.
+pub(super) fn restore_in(
+    ctx: &Ctx,
+    cur: &Iterate,
+    steps: Steps,
+    solver: &mut QpSolver,
+    budget: &Budget,
+    used: &mut usize,
+    history: &mut Vec<IterationRecord>,
+) -> Option<Iterate> {
     let set = ctx.set;
     let w = Weights::feasibility(set.trust_weight * 10.0, set.penalty);
     let mut it = cur.clone();
-    for _ in 0..RESTORE_STEPS {
+    for _ in 0..steps.most {
         if budget.stop(*used).is_some() {
             return None;
         }
@@ -58,7 +84,7 @@ pub(super) fn restore(
             penalty: w.lambda,
             ratio: st.ratio,
             accepted: true,
-            subproblem_status: format!("{:?} (restoration)", st.qstatus),
+            subproblem_status: format!("{:?} ({})", st.qstatus, steps.label),
             subproblem_time: st.qtime,
             stationarity: st.stationarity,
         });

@@ -22,6 +22,7 @@ use super::merit::Weights;
 use super::phases::{Filter, Phase, Progress, Verdict};
 use super::qp::QpSolver;
 use super::restore::{restorable, restore, RESTORE_STEPS};
+use super::sailable::sailable;
 use super::step::{take_step, Iterate, Outcome, Step};
 use super::subproblem::{clearance_rows, ClearanceRow};
 use super::trust::{max_dynamics_dual, Penalty, TrustRegion};
@@ -482,6 +483,9 @@ impl<'a, 'c> Run<'a, 'c> {
             mut status,
             mut message,
         } = end;
+        if status == SolveStatus::Infeasible {
+            message = self.sail(message);
+        }
         let success = self.ctx.feasible(&self.cur.eval);
         if status == SolveStatus::Converged && !success {
             status = SolveStatus::NumericalError;
@@ -522,6 +526,29 @@ impl<'a, 'c> Run<'a, 'c> {
             min_swept_clearance: e.min_swept_clearance,
             diagnosis,
             history: self.history,
+        }
+    }
+
+    /// After an infeasible verdict: replace the minimum-violation point by
+    /// the closest plan the boat can sail, if one is found next to it, and
+    /// say which one the result holds.
+    fn sail(&mut self, message: String) -> String {
+        let plan = sailable(
+            &self.ctx,
+            &self.cur,
+            &mut self.qp,
+            &self.budget,
+            &mut self.used,
+            &mut self.history,
+        );
+        match plan {
+            Some(p) => {
+                self.cur = p;
+                format!("{message}; the plan returned can be sailed (dynamics, limits and clearances hold)")
+            }
+            None => format!(
+                "{message}; no plan meeting every constraint but the goal was found next to it: the plan returned is the minimum-violation one"
+            ),
         }
     }
 

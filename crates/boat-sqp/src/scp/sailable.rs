@@ -1,0 +1,67 @@
+//! The closest plan the boat can sail, after an infeasible verdict
+//! (SCENARIO.md): the minimum-violation point of the diagnosis phase still
+//! breaks the dynamics a little (its l1 penalty trades defects against the
+//! goal), so no boat could follow it. From it, the problem with every
+//! missed goal component's tolerance widened by the amount it was missed
+//! (plus a margin) is restored to feasibility: dynamics, limits and
+//! clearances then hold, and the goal is given up by about what the
+//! minimum-violation point gave up.
+//!
+//! Owns: [`sailable`], the relaxed problem it restores ([`relaxed_problem`])
+//! and its step count ([`SAIL_STEPS`]). It reads the run's reference and
+//! records its steps in the history; the run decides what to do with it.
+
+use boat_dynamics::NX;
+
+use super::context::Ctx;
+use super::qp::QpSolver;
+use super::restore::{restore_in, Steps};
+use super::step::Iterate;
+use crate::budget::Budget;
+use crate::result::{IterationRecord, RELAX_FLOOR, RELAX_MARGIN};
+use crate::scenario::Problem;
+use crate::verify::Evaluation;
+
+/// Most iterations the sailable plan may take.
+pub(super) const SAIL_STEPS: usize = 20;
+
+/// The run's problem with each goal component that `e` misses beyond the
+/// feasibility tolerance allowed that much more (plus the margin of
+/// [`SolveResult::relaxed_scenario`](crate::SolveResult::relaxed_scenario)).
+pub(super) fn relaxed_problem(ctx: &Ctx, e: &Evaluation) -> Problem {
+    let mut p = ctx.p.clone();
+    let tol = ctx.set.feasibility_tolerance;
+    for i in 0..NX {
+        let miss = e.goal_excess[i];
+        if miss > tol && miss.is_finite() {
+            p.scenario.goal_tolerance[i] += miss * (1.0 + RELAX_MARGIN) + RELAX_FLOOR;
+        }
+    }
+    p
+}
+
+/// A plan next to `cur` that the boat can sail (feasible for the relaxed
+/// problem), evaluated against the run's own problem; `None` when the
+/// restoration does not get there within [`SAIL_STEPS`] or the budget.
+pub(super) fn sailable(
+    ctx: &Ctx,
+    cur: &Iterate,
+    solver: &mut QpSolver,
+    budget: &Budget,
+    used: &mut usize,
+    history: &mut Vec<IterationRecord>,
+) -> Option<Iterate> {
+    let relaxed = relaxed_problem(ctx, &cur.eval);
+    let rctx = Ctx::new(&relaxed, ctx.set);
+    let start = Iterate::new(&rctx, cur.xs.clone(), cur.us.clone(), cur.dt);
+    let steps = Steps {
+        most: SAIL_STEPS,
+        label: "sailable plan",
+    };
+    let plan = if rctx.feasible(&start.eval) {
+        start
+    } else {
+        restore_in(&rctx, &start, steps, solver, budget, used, history)?
+    };
+    Some(Iterate::new(ctx, plan.xs, plan.us, plan.dt))
+}
