@@ -182,7 +182,8 @@ def _solve(args: argparse.Namespace, out: Any) -> int:
             print(f"  {v['kind']} {v['index']} at knots {v['knots'][0]}..{v['knots'][1]}: {v['message']}",
                   file=sys.stderr)
     print(f"{PROG}: no solution for {name} ({result.status}): {result.message}", file=sys.stderr)
-    _suggest(scenario, result, args)
+    if result.status == "infeasible":  # a verdict, not a search cut short: its plan gives up the least
+        _suggest(scenario, result, args)
     return EXIT_NO_SOLUTION
 
 

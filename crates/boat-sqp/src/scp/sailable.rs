@@ -5,13 +5,15 @@
 //! missed goal component's tolerance widened by the amount it was missed
 //! (plus a margin) is restored to feasibility: dynamics, limits and
 //! clearances then hold, and the goal is given up by about what the
-//! minimum-violation point gave up.
+//! minimum-violation point gave up. When that point is too far from the
+//! dynamics for the restoration, its inputs sailed from the start are the
+//! plan (if they keep clear of the obstacles).
 //!
 //! Owns: [`sailable`], the relaxed problem it restores ([`relaxed_problem`])
 //! and its step count ([`SAIL_STEPS`]). It reads the run's reference and
 //! records its steps in the history; the run decides what to do with it.
 
-use boat_dynamics::NX;
+use boat_dynamics::{discrete::euler_step, NX};
 
 use super::context::Ctx;
 use super::qp::QpSolver;
@@ -20,6 +22,7 @@ use super::step::Iterate;
 use crate::budget::Budget;
 use crate::result::{IterationRecord, RELAX_FLOOR, RELAX_MARGIN};
 use crate::scenario::Problem;
+use crate::settings::Transcription;
 use crate::verify::Evaluation;
 
 /// Most iterations the sailable plan may take.
@@ -59,9 +62,35 @@ pub(super) fn sailable(
         label: "sailable plan",
     };
     let plan = if rctx.feasible(&start.eval) {
-        start
+        Some(start)
     } else {
-        restore_in(&rctx, &start, steps, solver, budget, used, history)?
+        restore_in(&rctx, &start, steps, solver, budget, used, history)
     };
-    Some(Iterate::new(ctx, plan.xs, plan.us, plan.dt))
+    match plan {
+        Some(plan) => Some(Iterate::new(ctx, plan.xs, plan.us, plan.dt)),
+        None => rollout(ctx, cur),
+    }
+}
+
+/// The fallback when the minimum-violation point is too far from the
+/// dynamics to be restored: its inputs sailed from the start (forward
+/// Euler, the transcription itself, so the defects vanish), if that keeps
+/// clear of the obstacles. It gives up more of the goal than a restored
+/// plan would, and says by how much.
+fn rollout(ctx: &Ctx, cur: &Iterate) -> Option<Iterate> {
+    if ctx.set.transcription != Transcription::ForwardEuler {
+        return None;
+    }
+    let sc = &ctx.p.scenario;
+    let mut xs = Vec::with_capacity(cur.xs.len());
+    xs.push(ctx.p.start);
+    for (k, u) in cur.us.iter().enumerate() {
+        let x = euler_step(&sc.boat, &sc.current, &xs[k], u, k as f64 * cur.dt, cur.dt);
+        xs.push(x);
+    }
+    let sailed = Iterate::new(ctx, xs, cur.us.clone(), cur.dt);
+    let relaxed = relaxed_problem(ctx, &sailed.eval);
+    let rctx = Ctx::new(&relaxed, ctx.set);
+    rctx.feasible(&rctx.eval(&sailed.xs, &sailed.us, sailed.dt))
+        .then_some(sailed)
 }
