@@ -27,23 +27,13 @@ fn timed_variant(name: &str) -> Scenario {
     sc
 }
 
-/// A free-time shipped scenario (`scenarios/free_time/`, or `scenarios/`
-/// once it ships there).
+/// A shipped free-time scenario (`check::FREE_TIME`), with room to solve.
 fn free_time_scenario(name: &str) -> Scenario {
-    let dir = check::scenario_dir();
-    let path = [
-        dir.join(format!("{name}.json")),
-        dir.join("free_time").join(format!("{name}.json")),
-    ]
-    .into_iter()
-    .chain(std::iter::once(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../shared/scenarios/free_time")
-            .join(format!("{name}.json")),
-    ))
-    .find(|p| p.is_file())
-    .unwrap_or_else(|| panic!("{name}.json not found"));
-    let mut sc = Scenario::from_file(&path).expect("scenario loads");
+    assert!(
+        check::FREE_TIME.contains(&name),
+        "{name} is not a free-time scenario"
+    );
+    let (mut sc, _) = load(name);
     sc.solver.time_limit = 600.0;
     sc
 }

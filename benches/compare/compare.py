@@ -837,17 +837,12 @@ def report(runs: List[Run], problems: Dict[str, Problem], solvers: Sequence[str]
             ok = bool(ors) and all(r.check.get("verified") for r in ors)
             ref[o] = statistics.median([r.time for r in ors]) if ok else None
         for s in solvers:
-            rs = [r for r in runs if r.scenario == name and r.solver == s]
-            if not rs:
+            st = run_stats(runs, name, s)
+            if st is None:
                 continue
-            nver = sum(1 for r in rs if r.check.get("verified"))
+            rs, nver, last, med, cpu, it = st
             summary[s][0] += nver
             summary[s][1] += len(rs)
-            last = rs[-1]
-            med = statistics.median([r.time for r in rs])
-            cpu = statistics.median([r.cpu for r in rs])
-            its = [r.iterations for r in rs if r.iterations is not None]
-            it = int(statistics.median(its)) if its else None
             c = last.check
             speeds = []
             for o in ("ours", "ours-paper"):
@@ -900,6 +895,22 @@ RUN_FIELDS = ("scenario", "solver", "repeat", "status", "solver_success", "time"
 
 def run_record(r: Run) -> Dict[str, Any]:
     return {k: getattr(r, k) for k in RUN_FIELDS}
+
+
+def run_stats(runs: Sequence["Run"], name: str, solver: str
+              ) -> Optional[Tuple[List["Run"], int, "Run", float, float, Optional[int]]]:
+    """The repeats of `solver` on scenario `name`: the runs, how many verified,
+    the last run, the median wall and CPU time and the median iterations (None
+    when none reported them); None when it was not run."""
+    rs = [r for r in runs if r.scenario == name and r.solver == solver]
+    if not rs:
+        return None
+    nver = sum(1 for r in rs if r.check.get("verified"))
+    med = statistics.median([r.time for r in rs])
+    cpu = statistics.median([r.cpu for r in rs])
+    its = [r.iterations for r in rs if r.iterations is not None]
+    it = int(statistics.median(its)) if its else None
+    return rs, nver, rs[-1], med, cpu, it
 
 
 def report_from(path: str, scenario_dir: str, out: str) -> int:

@@ -176,18 +176,13 @@ def report(runs: List[C.Run], problems: Dict[str, C.Problem], solvers: Sequence[
     summary = {s: [0, 0] for s in solvers}
     for name, P in problems.items():
         for s in solvers:
-            rs = [r for r in runs if r.scenario == name and r.solver == s]
-            if not rs:
+            st = C.run_stats(runs, name, s)
+            if st is None:
                 continue
-            nver = sum(1 for r in rs if r.check.get("verified"))
+            rs, nver, last, med, cpu, it = st
             summary[s][0] += nver
             summary[s][1] += len(rs)
-            last = rs[-1]
             c = last.check
-            med = statistics.median([r.time for r in rs])
-            cpu = statistics.median([r.cpu for r in rs])
-            its = [r.iterations for r in rs if r.iterations is not None]
-            it = int(statistics.median(its)) if its else None
             if last.status == "not supported":
                 ver = "-"
             else:

@@ -476,7 +476,8 @@ pub fn obstacle_aware_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
 
 /// The shortest path around the obstacles, or the straight segment from
 /// start to goal when there is none in the way (or the search was stopped).
-fn route_until(p: &Problem, stop: &dyn Fn() -> bool) -> Vec<(f64, f64)> {
+/// It goes around the static obstacles only, so it does not depend on `dt`.
+pub fn route_until(p: &Problem, stop: &dyn Fn() -> bool) -> Vec<(f64, f64)> {
     let s = (p.start[0], p.start[1]);
     shortest_path_until(p, stop).unwrap_or_else(|| vec![s, goal_xy(p)])
 }
@@ -486,20 +487,25 @@ fn route_until(p: &Problem, stop: &dyn Fn() -> bool) -> Vec<(f64, f64)> {
 /// (inputs by inverse dynamics, reverse thrust). When the goal lies behind
 /// the bow this avoids turning around, which can cost more than the trip.
 pub fn astern_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
-    timed_path_facing(p, &route_until(p, stop), true)
+    astern_along(p, &route_until(p, stop))
+}
+
+/// [`astern_until`] along a route already found ([`route_until`]).
+pub fn astern_along(p: &Problem, route: &[(f64, f64)]) -> Guess {
+    timed_path_facing(p, route, true)
 }
 
 /// The step length a free-time solve starts from: the scenario's `dt`,
 /// lengthened (within the bounds) to a duration the boat can make along
-/// the obstacle-aware route ([`makeable_duration`]); with a time cost,
-/// that duration itself, so that a minimum-time solve starts near its
-/// answer rather than wherever the scenario's `dt` put it. Without free
-/// time: the scenario's `dt`.
-pub fn free_time_start(p: &Problem, stop: &dyn Fn() -> bool) -> f64 {
+/// the obstacle-aware `route` ([`route_until`], [`makeable_duration`]);
+/// with a time cost, that duration itself, so that a minimum-time solve
+/// starts near its answer rather than wherever the scenario's `dt` put it.
+/// Without free time: the scenario's `dt`.
+pub fn free_time_start(p: &Problem, route: &[(f64, f64)]) -> f64 {
     let Some((lo, hi)) = p.free_time() else {
         return p.dt();
     };
-    let makeable = makeable_duration(p, &route_until(p, stop)) / p.steps() as f64;
+    let makeable = makeable_duration(p, route) / p.steps() as f64;
     let dt = if p.scenario.costs.time > 0.0 {
         makeable
     } else {

@@ -138,6 +138,11 @@ pub const RELAX_MARGIN: f64 = 1e-3;
 /// ... and the absolute one, in the component's units.
 pub const RELAX_FLOOR: f64 = 1e-6;
 
+/// A goal tolerance `tol` widened by a shortfall `miss` and the margin.
+pub fn widened(tol: f64, miss: f64) -> f64 {
+    tol + miss * (1.0 + RELAX_MARGIN) + RELAX_FLOOR
+}
+
 impl SolveResult {
     /// The scenario this result was solved from (`scenario`), with every
     /// goal tolerance the diagnosis names widened by the reported amount
@@ -151,7 +156,8 @@ impl SolveResult {
         let mut relaxed = scenario.clone();
         for v in &self.diagnosis {
             if v.kind == ViolationKind::Goal && v.index < 6 && v.size.is_finite() {
-                relaxed.goal_tolerance[v.index] += v.size * (1.0 + RELAX_MARGIN) + RELAX_FLOOR;
+                let tol = &mut relaxed.goal_tolerance[v.index];
+                *tol = widened(*tol, v.size);
             }
         }
         if relaxed != *scenario {

@@ -59,7 +59,7 @@ use crate::budget::{Budget, CancelToken};
 use crate::error::PlanError;
 use crate::guess::{self, Guess};
 use crate::result::{SolveResult, SolveStatus};
-use crate::scenario::Scenario;
+use crate::scenario::{Problem, Scenario};
 use crate::settings::InitialGuess;
 
 /// Plan a trajectory for `scenario` with its own solver settings and initial guess.
@@ -141,6 +141,21 @@ fn check_guess(g: &Guess, n: usize) -> Result<(), PlanError> {
     Ok(())
 }
 
+/// Whether a start needs the obstacle-aware route: for its guess, or to
+/// choose the duration a free-time solve starts from.
+fn needs_route(p: &Problem, kind: InitialGuess, guess: Option<&Guess>) -> bool {
+    match guess {
+        Some(g) => p.free_time().is_some() && g.dt.is_none(),
+        None => {
+            p.free_time().is_some()
+                || matches!(
+                    kind,
+                    InitialGuess::ObstacleAware | InitialGuess::Auto | InitialGuess::Astern
+                )
+        }
+    }
+}
+
 /// One solve (or one start of `auto`, or one phase) within `budget`.
 pub(super) fn solve_within(
     scenario: &Scenario,
@@ -159,11 +174,18 @@ pub(super) fn solve_within(
     let mut history = Vec::new();
     let mut used = 0;
     let stop = || budget.interrupted().is_some();
+    // the obstacle-aware route, searched once for the start's duration and
+    // the guess (it goes around the static obstacles: the same at any dt)
+    let route = if needs_route(&problem, set.initial_guess, guess.as_ref()) {
+        guess::route_until(&problem, &stop)
+    } else {
+        Vec::new()
+    };
     // free time: the guesses are timed for the step length the run starts from
     if let Some((lo, hi)) = problem.free_time() {
         let dt = match guess.as_ref().and_then(|g| g.dt) {
             Some(dt) => dt.clamp(lo, hi),
-            None => guess::free_time_start(&problem, &stop),
+            None => guess::free_time_start(&problem, &route),
         };
         problem.scenario.horizon.dt = dt;
     }
@@ -171,10 +193,8 @@ pub(super) fn solve_within(
         Some(g) => g,
         None => match set.initial_guess {
             InitialGuess::StraightLine => guess::straight_line(&problem),
-            InitialGuess::ObstacleAware | InitialGuess::Auto => {
-                guess::obstacle_aware_until(&problem, &stop)
-            }
-            InitialGuess::Astern => guess::astern_until(&problem, &stop),
+            InitialGuess::ObstacleAware | InitialGuess::Auto => guess::timed_path(&problem, &route),
+            InitialGuess::Astern => guess::astern_along(&problem, &route),
             // Phase 1 (paper Sec. IV-A): the same problem in still water,
             // with half the time and half the iterations
             InitialGuess::TwoPhase if budget.iterations >= 2 => {

@@ -20,7 +20,7 @@ use super::qp::QpSolver;
 use super::restore::{restore_in, Steps};
 use super::step::Iterate;
 use crate::budget::Budget;
-use crate::result::{IterationRecord, RELAX_FLOOR, RELAX_MARGIN};
+use crate::result::{widened, IterationRecord};
 use crate::scenario::Problem;
 use crate::settings::Transcription;
 use crate::verify::Evaluation;
@@ -37,7 +37,8 @@ pub(super) fn relaxed_problem(ctx: &Ctx, e: &Evaluation) -> Problem {
     for i in 0..NX {
         let miss = e.goal_excess[i];
         if miss > tol && miss.is_finite() {
-            p.scenario.goal_tolerance[i] += miss * (1.0 + RELAX_MARGIN) + RELAX_FLOOR;
+            let tol = &mut p.scenario.goal_tolerance[i];
+            *tol = widened(*tol, miss);
         }
     }
     p

@@ -219,7 +219,8 @@ fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control
     curv
 }
 
-/// The largest component over states and inputs of the gradient of the
+/// The largest component over states and inputs (and, with free time, the
+/// step length) of the gradient of the
 /// Lagrangian `P z + q + A' y` of the problem linearized at the candidate
 /// `c` (trust and curvature terms left out: the cost's own gradient and
 /// the constraints' Jacobians at `c`), with the subproblem's multipliers
