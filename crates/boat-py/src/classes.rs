@@ -124,10 +124,19 @@ impl PyScenario {
         self.inner.horizon.dt
     }
 
-    /// Input bounds as a dict: ``{"thrust": ..., "thrust_angle": ...}``.
+    /// Input bounds as a dict: ``{"thrust": ..., "thrust_angle": ...}``,
+    /// with ``reverse_thrust``, ``thrust_rate`` and ``thrust_angle_rate``
+    /// when they are set.
     #[getter]
     fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &self.inner.limits)
+    }
+
+    /// ``[F, delta]`` the actuators hold at the start (for the rate limits
+    /// of the first step), or ``None`` when the first input is free.
+    #[getter]
+    fn start_inputs(&self) -> Option<[f64; 2]> {
+        self.inner.start_inputs
     }
 
     /// Obstacles as a list of dicts in the file format.

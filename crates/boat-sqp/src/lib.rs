@@ -12,6 +12,7 @@ pub mod budget;
 pub mod error;
 pub mod geometry;
 pub mod guess;
+pub mod rates;
 pub mod result;
 pub mod scenario;
 pub mod scp;

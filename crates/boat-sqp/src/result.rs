@@ -47,6 +47,10 @@ pub enum ViolationKind {
     Dynamics,
     /// An input bound (index 0 thrust, 1 thrust angle).
     Limit,
+    /// A rate limit (index 0 `thrust_rate`, 1 `thrust_angle_rate`): exceeded
+    /// by a plan, or, on an infeasible verdict, the limit that binds (a
+    /// plan exists without it; `size` is how far that plan exceeds it).
+    Rate,
 }
 
 /// One constraint that the trajectory does not meet.

@@ -44,6 +44,10 @@ pub struct Scenario {
     /// Input bounds.
     #[serde(default)]
     pub limits: Limits,
+    /// `[F, delta]` the actuators hold at the start, for the rate limits of
+    /// the first step; `None`: the first input is free.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_inputs: Option<[f64; 2]>,
     /// Static and moving obstacles.
     #[serde(default)]
     pub obstacles: Vec<Obstacle>,
@@ -95,12 +99,29 @@ pub struct Limits {
     /// ahead); `None`: the bound is symmetric.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reverse_thrust: Option<f64>,
+    /// `|F[k+1] - F[k]| <= thrust_rate * dt`, N/s; `None`: no rate limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thrust_rate: Option<f64>,
+    /// `|delta[k+1] - delta[k]| <= thrust_angle_rate * dt`, rad/s; `None`:
+    /// no rate limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thrust_angle_rate: Option<f64>,
 }
 
 impl Limits {
     /// The largest astern thrust: `reverse_thrust`, else `thrust`.
     pub fn astern(&self) -> f64 {
         self.reverse_thrust.unwrap_or(self.thrust)
+    }
+
+    /// The rate limits `[thrust_rate, thrust_angle_rate]` (per second).
+    pub fn rates(&self) -> [Option<f64>; 2] {
+        [self.thrust_rate, self.thrust_angle_rate]
+    }
+
+    /// Whether any rate limit is set.
+    pub fn has_rates(&self) -> bool {
+        self.thrust_rate.is_some() || self.thrust_angle_rate.is_some()
     }
 }
 
@@ -111,6 +132,8 @@ impl Default for Limits {
             thrust: 10000.0,
             thrust_angle: 2.0 * PI / 5.0,
             reverse_thrust: None,
+            thrust_rate: None,
+            thrust_angle_rate: None,
         }
     }
 }
@@ -125,12 +148,15 @@ pub struct Costs {
     pub distance: f64,
     /// Weight on the total time `N dt` (needs `horizon.free_time`).
     pub time: f64,
+    /// Weight on `sum dt ((dF/dt / thrust)^2 + (ddelta/dt)^2)` over
+    /// consecutive inputs (`dF/dt = (F[k+1] - F[k]) / dt`).
+    pub smoothness: f64,
 }
 
 impl Costs {
     /// Whether any cost is switched on.
     pub fn any(&self) -> bool {
-        self.fuel > 0.0 || self.distance > 0.0 || self.time > 0.0
+        self.fuel > 0.0 || self.distance > 0.0 || self.time > 0.0 || self.smoothness > 0.0
     }
 }
 
@@ -787,16 +813,56 @@ impl Scenario {
                 "must be <= pi",
             ));
         }
+        self.check_rates()?;
         check_nonnegative("clearance", self.clearance)?;
         check_nonnegative("costs.fuel", self.costs.fuel)?;
         check_nonnegative("costs.distance", self.costs.distance)?;
         check_nonnegative("costs.time", self.costs.time)?;
+        check_nonnegative("costs.smoothness", self.costs.smoothness)?;
         if self.costs.time > 0.0 && self.horizon.free_time.is_none() {
             return Err(PlanError::invalid(
                 "costs.time",
                 number(self.costs.time),
                 "a time cost needs horizon.free_time {min_dt, max_dt}: at a fixed dt the total time is fixed",
             ));
+        }
+        Ok(())
+    }
+
+    /// Rate limits positive and finite, the start's actuator state within
+    /// the input bounds.
+    fn check_rates(&self) -> Result<(), PlanError> {
+        let l = &self.limits;
+        if let Some(r) = l.thrust_rate {
+            check_positive("limits.thrust_rate", r)?;
+        }
+        if let Some(r) = l.thrust_angle_rate {
+            check_positive("limits.thrust_angle_rate", r)?;
+        }
+        if let Some([f, d]) = self.start_inputs {
+            check_finite("start_inputs[0]", f)?;
+            check_finite("start_inputs[1]", d)?;
+            if f > l.thrust || -f > l.astern() {
+                return Err(PlanError::invalid(
+                    "start_inputs[0]",
+                    number(f),
+                    &format!(
+                        "the starting thrust must lie within [-{}, {}] N",
+                        number(l.astern()),
+                        number(l.thrust)
+                    ),
+                ));
+            }
+            if d.abs() > l.thrust_angle {
+                return Err(PlanError::invalid(
+                    "start_inputs[1]",
+                    number(d),
+                    &format!(
+                        "the starting thrust angle must lie within +-{} rad",
+                        number(l.thrust_angle)
+                    ),
+                ));
+            }
         }
         Ok(())
     }

@@ -11,6 +11,7 @@ use boat_dynamics::{
 };
 
 use crate::geometry::{signed_distance, swept_clearance, Pose};
+use crate::rates::{self, RateExcess};
 use crate::scenario::Problem;
 use crate::settings::Transcription;
 
@@ -58,6 +59,8 @@ pub struct Evaluation {
     pub limit_excess: f64,
     /// Knot where the input bound is exceeded most.
     pub limit_knot: usize,
+    /// The largest excess over the rate limits (zero without them).
+    pub rate_excess: RateExcess,
     /// Clearance samples closer than the broad-phase margin (knots, and segments if asked).
     pub clearances: Vec<ClearanceSample>,
     /// Smallest knot clearance (`None` without obstacles).
@@ -106,7 +109,8 @@ fn excess(e: f64) -> f64 {
 }
 
 /// Cost terms at step length `dt`: `fuel * sum dt |F| + distance * sum dt
-/// (vx^2 + vy^2)` over `k = 0..N-1`, plus `time * N dt` (free time only).
+/// (vx^2 + vy^2)` over `k = 0..N-1`, plus `time * N dt` (free time only),
+/// plus the smoothness cost over consecutive inputs.
 pub fn cost(problem: &Problem, states: &[State], inputs: &[Control], dt: f64) -> f64 {
     let c = &problem.scenario.costs;
     let mut j = 0.0;
@@ -123,6 +127,9 @@ pub fn cost(problem: &Problem, states: &[State], inputs: &[Control], dt: f64) ->
                 .iter()
                 .map(|x| x[3] * x[3] + x[4] * x[4])
                 .sum::<f64>();
+    }
+    if c.smoothness > 0.0 {
+        j += rates::smoothness(&problem.scenario, inputs, dt);
     }
     j
 }
@@ -149,6 +156,7 @@ pub fn evaluate(
         goal_excess: goal_excess(problem, &states[inputs.len()]),
         limit_excess,
         limit_knot,
+        rate_excess: rates::excess(&problem.scenario, inputs, dt),
         clearances: c.samples,
         min_clearance: c.min_knot,
         min_swept_clearance: c.min_swept,

@@ -354,9 +354,9 @@ def plot_timeseries(scenario: ScenarioLike, result: Any) -> Figure:
     (with its tolerance) at the final time, the input bounds dashed."""
     sc = as_scenario(scenario)
     traj = as_trajectory(result, sc)
-    fig = Figure(figsize=(10.0, 9.0), layout="constrained")
+    fig = Figure(figsize=(10.0, 11.0), layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(4, 2, sharex=True)
+    axes = fig.subplots(5, 2, sharex=True)
     t = traj.times
     goal, tol = sc.goal, sc.goal_tolerance
     for i, label in enumerate(_STATE_LABELS):
@@ -376,11 +376,37 @@ def plot_timeseries(scenario: ScenarioLike, result: Any) -> Figure:
         for b in (bound, -bound):
             ax.axhline(b, ls="--", color="#d62728", lw=1.0)
         ax.set_ylabel(label)
-        ax.set_xlabel("time (s)")
         ax.grid(True, alpha=0.3)
         ax.set_ylim(-1.15 * bound, 1.15 * bound)
+    _rate_panels(axes.flat[8:10], sc, traj)
     fig.suptitle(traj.title)
     return fig
+
+
+def _rate_panels(axes: Sequence[Axes], sc: Scenario, traj: Trajectory) -> None:
+    """The inputs' rates of change, ``(u[k] - u[k-1]) / dt`` (from
+    ``start_inputs`` at the first step when the scenario gives it), with
+    the rate limits dashed where the scenario sets them."""
+    limits = sc.limits
+    names = [("dF/dt (N/s)", "thrust_rate"), ("d delta/dt (rad/s)", "thrust_angle_rate")]
+    t = traj.times
+    for j, (label, key) in enumerate(names):
+        ax = axes[j]
+        if traj.inputs is not None and len(traj.inputs) and len(t) > 1:
+            dt = float(t[1] - t[0])
+            u = np.asarray(traj.inputs[:, j], dtype=float)
+            start = sc.start_inputs
+            prev = np.concatenate(([start[j]], u[:-1])) if start is not None else np.concatenate(([u[0]], u[:-1]))
+            rate = (u - prev) / dt
+            ax.stairs(rate, t[: len(u) + 1], color="#08306b", lw=1.3, baseline=None)
+        bound = limits.get(key)
+        if bound is not None:
+            for b in (bound, -bound):
+                ax.axhline(b, ls="--", color="#d62728", lw=1.0, label=f"{key} {bound:g}" if b > 0 else None)
+            ax.legend(loc="best", fontsize=8)
+        ax.set_ylabel(label)
+        ax.set_xlabel("time (s)")
+        ax.grid(True, alpha=0.3)
 
 
 # ---------------------------------------------------------------- animation

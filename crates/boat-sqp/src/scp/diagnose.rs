@@ -23,6 +23,7 @@ pub(super) fn diagnose(ctx: &Ctx, e: &Evaluation) -> Vec<Violation> {
     obstacles(ctx, e, &mut out);
     dynamics(ctx, e, &mut out);
     limits(ctx, e, &mut out);
+    rates(ctx, e, &mut out);
     out
 }
 
@@ -123,6 +124,22 @@ fn limits(ctx: &Ctx, e: &Evaluation, out: &mut Vec<Violation>) {
                 "an input bound is exceeded by {:.3e} at knot {}",
                 e.limit_excess, e.limit_knot
             ),
+        });
+    }
+}
+
+/// A rate limit exceeded (only a trajectory that was never projected onto
+/// the rates, such as a run stopped before its first step, can).
+fn rates(ctx: &Ctx, e: &Evaluation, out: &mut Vec<Violation>) {
+    let r = e.rate_excess;
+    if r.size > ctx.set.feasibility_tolerance {
+        let field = ["limits.thrust_rate", "limits.thrust_angle_rate"][r.input];
+        out.push(Violation {
+            kind: ViolationKind::Rate,
+            index: r.input,
+            knots: [r.knot, r.knot],
+            size: r.size,
+            message: format!("{field} is exceeded by {:.3e} at step {}", r.size, r.knot),
         });
     }
 }

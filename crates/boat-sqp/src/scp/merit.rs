@@ -80,6 +80,7 @@ impl Ctx<'_> {
             && e.goal_violation() <= tol
             && e.clearance_violation(self.p.scenario.clearance) <= tol
             && e.limit_excess <= tol
+            && e.rate_excess.size <= tol
     }
 
     /// Largest violation of any constraint.
@@ -88,5 +89,6 @@ impl Ctx<'_> {
             .max(e.goal_violation())
             .max(e.clearance_violation(self.p.scenario.clearance))
             .max(e.limit_excess)
+            .max(e.rate_excess.size)
     }
 }

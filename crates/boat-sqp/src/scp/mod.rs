@@ -23,14 +23,15 @@
 //! comes next, `trust` moves the weights, `restore` regains feasibility
 //! near a costed optimum, `sailable` turns an infeasible verdict's
 //! minimum-violation point into a plan the boat can sail and `diagnose`
-//! explains a failure. `auto` runs
-//! several starts.
+//! explains a failure; `binding` tells whether rate limits make a problem
+//! infeasible. `auto` runs several starts.
 //!
 //! Owns: the public entry points ([`solve`], [`solve_with_guess`],
 //! [`solve_cancellable`], [`first_subproblem`]) and one start (the user's
 //! guess, a constructed guess, or the two-phase solve).
 
 mod auto;
+mod binding;
 mod context;
 mod curvature;
 mod diagnose;
@@ -98,6 +99,7 @@ pub fn solve_cancellable(
     );
     let from_one_start = guess.is_some() || scenario.solver.initial_guess != InitialGuess::Auto;
     let mut r = solve_within(scenario, guess, started, budget)?;
+    binding::name_binding_rates(scenario, started, budget, &mut r);
     if from_one_start && r.status == SolveStatus::Infeasible {
         // the verdict of one start: say so, and what else there is
         r.message = format!(

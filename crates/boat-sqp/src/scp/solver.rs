@@ -144,7 +144,10 @@ impl<'a, 'c> Run<'a, 'c> {
             (Some((lo, hi)), Some(dt)) => dt.clamp(lo, hi),
             _ => p.dt(),
         };
-        let cur = Iterate::new(&ctx, init.states, init.inputs, dt);
+        // the rates are hard: a guess that breaks them starts where it keeps them
+        let mut inputs = init.inputs;
+        crate::rates::project(&p.scenario, &mut inputs, dt);
+        let cur = Iterate::new(&ctx, init.states, inputs, dt);
         let rows = clearance_rows(&cur.eval);
         Run {
             ctx,

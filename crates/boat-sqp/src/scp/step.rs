@@ -174,7 +174,7 @@ fn candidate(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64], w: &Weights) -> (I
 }
 
 /// The trajectory and step length in a QP solution, in physical units,
-/// inputs and step length clamped to their (hard) bounds and the first
+/// inputs and step length clamped to their (hard) bounds and rates and the first
 /// knot on the start.
 fn unscale(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64]) -> (Vec<State>, Vec<Control>, f64) {
     let (p, lay) = (ctx.p, qp.layout);
@@ -200,6 +200,8 @@ fn unscale(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64]) -> (Vec<State>, Vec<
         (Some(v), Some((lo, hi))) => (zsol[v] * ctx.sc.sdt).clamp(lo, hi),
         _ => cur.dt,
     };
+    // so are the rates
+    crate::rates::project(&p.scenario, &mut un, dt);
     (xn, un, dt)
 }
 

@@ -85,6 +85,7 @@ impl Qp {
         let models = c.dynamics(ctx, cur);
         let nzero = c.row;
         c.input_bounds(ctx);
+        c.rate_bounds(ctx, cur.dt);
         c.slack_signs();
         c.goal(ctx);
         c.clearances(ctx, cur, rows);
@@ -102,6 +103,9 @@ impl Qp {
             o.fuel(ctx, cur.dt);
         }
         o.trust_and_distance(ctx, cur, w);
+        if w.with_cost && ctx.p.scenario.costs.smoothness > 0.0 {
+            o.smoothness(ctx, cur.dt);
+        }
         o.step_length(ctx, cur, w);
         let mut hess = Vec::new();
         if ctx.set.second_order && ctx.costed && w.with_cost {
@@ -266,6 +270,40 @@ impl Constraints {
                 self.end_row(high[m]);
                 self.a.push(self.row, self.lay.u(k, m), -1.0);
                 self.end_row(low[m]);
+            }
+        }
+    }
+
+    /// `|u[k][m] - u[k-1][m]| <= rate[m] dt` for every step and each rate
+    /// limit, from `start_inputs` at the first step when given. Linear in
+    /// the inputs and, with free time, in `dt` (the bound moves with it):
+    /// exact rows, nothing linearized.
+    fn rate_bounds(&mut self, ctx: &Ctx, dt: f64) {
+        let (sc, su, lay) = (&ctx.p.scenario, ctx.sc.su, self.lay);
+        for (m, rate) in sc.limits.rates().iter().enumerate() {
+            let Some(rate) = *rate else { continue };
+            for k in 0..ctx.p.steps() {
+                let prev = if k == 0 {
+                    match sc.start_inputs {
+                        Some(s) => Err(s[m] / su[m]),
+                        None => continue,
+                    }
+                } else {
+                    Ok(lay.u(k - 1, m))
+                };
+                for sign in [1.0, -1.0] {
+                    self.a.push(self.row, lay.u(k, m), sign);
+                    let mut b = 0.0;
+                    match prev {
+                        Ok(v) => self.a.push(self.row, v, -sign),
+                        Err(start) => b += sign * start,
+                    }
+                    match lay.dt {
+                        Some(v) => self.a.push(self.row, v, -rate * ctx.sc.sdt / su[m]),
+                        None => b += rate * dt / su[m],
+                    }
+                    self.end_row(b);
+                }
             }
         }
     }
@@ -469,8 +507,26 @@ impl Objective {
         }
     }
 
+    /// The smoothness cost `smoothness / dt * sum ((u[k+1] - u[k]) / scale)^2`
+    /// at the reference's `dt`: exactly quadratic in the inputs (with free
+    /// time its change in `dt` is in [`Objective::step_length`]).
+    fn smoothness(&mut self, ctx: &Ctx, dt: f64) {
+        let (sc, su, lay) = (&ctx.p.scenario, ctx.sc.su, self.lay);
+        for m in 0..NU {
+            let r = su[m] / crate::rates::smoothness_scale(sc, m);
+            let c = 2.0 * sc.costs.smoothness / dt * r * r;
+            for k in 0..ctx.p.steps().saturating_sub(1) {
+                let (a, b) = (lay.u(k, m), lay.u(k + 1, m));
+                self.p.push(a, a, c);
+                self.p.push(b, b, c);
+                self.p.push(a, b, -c);
+            }
+        }
+    }
+
     /// With free time, the step length's terms: the cost's gradient in `dt`
-    /// at the reference (`time N`, `fuel sum |F|`, `distance sum |v|^2`) and
+    /// at the reference (`time N`, `fuel sum |F|`, `distance sum |v|^2`,
+    /// `-smoothness sum (du / scale)^2 / dt^2`) and
     /// its trust term, `N trust` (a change of `dt` moves every knot).
     fn step_length(&mut self, ctx: &Ctx, cur: &Iterate, w: &Weights) {
         let Some(v) = self.lay.dt else {
@@ -481,7 +537,13 @@ impl Objective {
             let c = &ctx.p.scenario.costs;
             let fuel: f64 = cur.us.iter().map(|u| u[0].abs()).sum();
             let speed2: f64 = cur.xs[..n].iter().map(|x| x[3] * x[3] + x[4] * x[4]).sum();
-            self.q[v] += (c.time * n as f64 + c.fuel * fuel + c.distance * speed2) * s;
+            let smooth = if c.smoothness > 0.0 {
+                let d = cur.dt;
+                -c.smoothness * crate::rates::squared_changes(&ctx.p.scenario, &cur.us) / (d * d)
+            } else {
+                0.0
+            };
+            self.q[v] += (c.time * n as f64 + c.fuel * fuel + c.distance * speed2 + smooth) * s;
         }
         let trust = w.trust * n as f64;
         self.p.push(v, v, 2.0 * trust);
