@@ -95,6 +95,20 @@ fn every_feasible_scenario_is_listed() {
     }
 }
 
+/// The shipped scenarios with rate limits solve and verify (rates and, for
+/// harbor_polygons_rates, the smoothness cost included).
+#[test]
+fn shipped_rate_scenarios_solve() {
+    for name in check::RATES {
+        let (sc, v) = load(name);
+        assert!(sc.limits.has_rates(), "{name} has no rate limits");
+        let r = solve(&sc).expect("solve runs");
+        assert_eq!(r.status, SolveStatus::Converged, "{name}: {}", r.message);
+        let rep = assert_verified(&v, &r);
+        assert!(rep.rate_excess <= 1e-9, "{name}: {}", rep.rate_excess);
+    }
+}
+
 /// A rate the goal cannot be reached under (steering at 1e-4 rad/s from
 /// rest: the boat cannot turn toward the goal) gives an infeasible verdict
 /// that names the thrust-angle rate, with the rate a plan needs.

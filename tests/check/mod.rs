@@ -1399,6 +1399,11 @@ pub const FEASIBLE: [&str; 10] = [
 /// have a solution too (tests/free_time.rs).
 pub const FREE_TIME: [&str; 2] = ["mintime_docking", "mintime_slalom"];
 
+/// The shipped scenarios with actuator rate limits (`limits.thrust_rate`,
+/// `limits.thrust_angle_rate`, `start_inputs`): they have a solution too
+/// (tests/rates.rs).
+pub const RATES: [&str; 2] = ["fig7_slip_docking_rates", "harbor_polygons_rates"];
+
 /// The three shipped scenarios that have none (the goal's velocity cannot be met).
 pub const INFEASIBLE: [&str; 3] = ["crossing_uniform", "crossing_whirlpool", "fuel_whirlpool"];
 

@@ -24,11 +24,12 @@ SCENARIO_FILES = sorted(SCENARIO_DIR.glob("*.json"))
 # The shipped scenarios that have a solution, which the planner must find, and
 # those that have none (the boat cannot stop at the goal against the current
 # in the time given), which it must diagnose; mintime_* choose their duration
-# (horizon.free_time). Every shipped file is one or the
+# (horizon.free_time); *_rates hold actuator rate limits. Every shipped file is one or the
 # other (test_scenarios checks it).
 FEASIBLE = ("distance_obstacles", "fig4_uniform", "fig4_vortex", "fig4_whirlpool", "fig6_upstream_slalom",
             "fig7_slip_docking", "fig7_slip_docking_hull", "harbor_polygons", "moving_crossing",
-            "reference_default", "mintime_docking", "mintime_slalom")
+            "reference_default", "mintime_docking", "mintime_slalom",
+            "fig7_slip_docking_rates", "harbor_polygons_rates")
 INFEASIBLE = ("crossing_uniform", "crossing_whirlpool", "fuel_whirlpool")
 # quick solvable ones, for the command line and the API
 SOLVABLE = SCENARIO_DIR / "reference_default.json"

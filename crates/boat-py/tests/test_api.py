@@ -14,7 +14,7 @@ import pytest
 
 import boatsqp
 import checker
-from conftest import SCENARIO_FILES, UNSOLVABLE, assert_verified, largest_pause_while, result_content
+from conftest import SCENARIO_DIR, SCENARIO_FILES, UNSOLVABLE, assert_verified, largest_pause_while, result_content
 
 RESULT_KEYS = {"name", "status", "success", "message", "dt", "states", "inputs", "iterations",
                "solve_time", "cost", "max_defect", "min_clearance", "diagnosis"}
@@ -369,3 +369,35 @@ def test_the_astern_start_reaches_a_goal_behind_the_bow_stern_first() -> None:
     verdict = assert_verified(json.loads(path.read_text()), r)
     assert verdict.cost <= 39.97
     assert (np.asarray(r.inputs)[:, 0] < 0).mean() > 0.5
+
+
+def test_rate_limits_and_start_inputs() -> None:
+    """Rate limits hold in the plan (recomputed here), start_inputs reads
+    back, and a rate that makes the goal unreachable is named."""
+    sc = json.loads((SCENARIO_DIR / "fig4_uniform.json").read_text())
+    sc["limits"].update(thrust_rate=4000.0, thrust_angle_rate=0.5)
+    sc["start_inputs"] = [0.0, 0.0]
+    s = boatsqp.Scenario.from_dict(sc)
+    assert s.start_inputs == [0.0, 0.0] and s.limits["thrust_rate"] == 4000.0
+    r = boatsqp.solve(s)
+    assert r.success, r.message
+    u = np.vstack([[0.0, 0.0], r.inputs])
+    rate = np.abs(np.diff(u, axis=0)) / r.dt
+    assert rate[:, 0].max() <= 4000.0 * (1 + 1e-9) and rate[:, 1].max() <= 0.5 * (1 + 1e-9)
+    sc["limits"]["thrust_angle_rate"] = 1e-4
+    r = boatsqp.solve(sc)
+    assert r.status == "infeasible"
+    rates = [d for d in r.diagnosis if d["kind"] == "rate"]
+    angle = [d for d in rates if d["index"] == 1]
+    assert angle and "limits.thrust_angle_rate" in angle[0]["message"] and angle[0]["size"] > 0
+
+
+def test_bad_rate_is_named() -> None:
+    sc = json.loads((SCENARIO_DIR / "fig4_uniform.json").read_text())
+    sc["limits"]["thrust_rate"] = -3.0
+    with pytest.raises(ValueError, match=r"limits\.thrust_rate.*-3"):
+        boatsqp.Scenario.from_dict(sc)
+    sc["limits"]["thrust_rate"] = 3.0
+    sc["start_inputs"] = [0.0, 5.0]
+    with pytest.raises(ValueError, match=r"start_inputs\[1\]"):
+        boatsqp.Scenario.from_dict(sc)

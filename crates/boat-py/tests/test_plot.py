@@ -100,7 +100,7 @@ def test_plot_plan_png(tmp_path: Path, plan) -> None:
 def test_plot_timeseries_png(tmp_path: Path, plan) -> None:
     sc, r = plan
     fig = plot.plot_timeseries(sc, r)
-    assert len(fig.axes) == 8
+    assert len(fig.axes) == 10
     n = len(r.inputs)
     assert f"total time {n * r.dt:.6g} s ({r.dt:.6g} s x {n})" in fig.get_suptitle(), fig.get_suptitle()
     # a rollout given as (times, states): its duration from the times
@@ -198,3 +198,25 @@ def test_plot_sweep_of_a_sweep(tmp_path: Path, small_dict: dict) -> None:
     np.testing.assert_array_equal(fig.axes[0].lines[0].get_xdata(), sorted(ok))
     fig.savefig(tmp_path / "sweep.png")
     assert_picture(tmp_path / "sweep.png")
+
+
+def test_timeseries_rate_panels() -> None:
+    """The last row shows (u[k] - u[k-1]) / dt from start_inputs, with the
+    scenario's rate limits dashed."""
+    from conftest import SCENARIO_DIR
+
+    sc = boatsqp.Scenario.from_file(str(SCENARIO_DIR / "fig7_slip_docking_rates.json"))
+    r = boatsqp.solve(sc)
+    assert r.success, r.message
+    fig = plot.plot_timeseries(sc, r)
+    start = np.asarray(sc.start_inputs)
+    prev = np.vstack([start, r.inputs[:-1]])
+    expected = (r.inputs - prev) / r.dt
+    for j, key in enumerate(("thrust_rate", "thrust_angle_rate")):
+        ax = fig.axes[8 + j]
+        (stairs,) = ax.patches
+        np.testing.assert_allclose(stairs.get_data().values, expected[:, j], rtol=0, atol=1e-9)
+        bound = sc.limits[key]
+        assert np.abs(expected[:, j]).max() <= bound * (1 + 1e-9)
+        levels = sorted(line.get_ydata()[0] for line in ax.get_lines())
+        assert levels == [-bound, bound]
