@@ -352,3 +352,27 @@ def test_sweep_bad_scenario_and_settings_exit_2(tmp_path: Path, bad_scenario: Pa
     assert proc.returncode == 2 and "threads" in one_line_error(proc)
     proc = run("sweep", str(SOLVABLE), cwd=tmp_path)  # --dt is required
     assert proc.returncode == 2 and "--dt" in proc.stderr
+
+
+def test_solve_states_the_rates(tmp_path: Path) -> None:
+    """With rate limits the summary line gives the fastest change of each
+    input against its limit, recomputed here from the result file."""
+    path = SOLVABLE.parent / "fig7_slip_docking_rates.json"
+    proc = run("solve", str(path), "-o", "result.json", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads((tmp_path / "result.json").read_text())
+    u = np.vstack([[0.0, 0.0], np.asarray(data["inputs"])])
+    rate = np.abs(np.diff(u, axis=0)).max(axis=0) / data["dt"]
+    assert f"rates up to thrust_rate {rate[0]:.4g} of 4000 N/s, thrust_angle_rate {rate[1]:.4g} of 0.5 rad/s" \
+        in proc.stdout, proc.stdout
+    assert_verified(path, tmp_path / "result.json")
+
+
+def test_a_binding_rate_is_printed(tmp_path: Path) -> None:
+    sc = json.loads((SOLVABLE.parent / "fig4_uniform.json").read_text())
+    sc["limits"]["thrust_angle_rate"] = 1e-4
+    sc["start_inputs"] = [0.0, 0.0]
+    (tmp_path / "slow.json").write_text(json.dumps(sc))
+    proc = run("solve", "slow.json", cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    assert "limits.thrust_angle_rate = 0.0001 rad/s may bind" in proc.stderr, proc.stderr

@@ -175,7 +175,8 @@ def _solve(args: argparse.Namespace, out: Any) -> int:
     if result.success:
         duration = total_time_text(result.dt, len(result.inputs), scenario.horizon.get("free_time"))
         print(f"{name}: {result.status} in {result.iterations} iterations, {result.solve_time:.2f} s, "
-              f"cost {result.cost:.6g}, {duration}, max defect {result.max_defect:.2e}{clearance}", file=out)
+              f"cost {result.cost:.6g}, {duration}, max defect {result.max_defect:.2e}{clearance}"
+              f"{rates_text(scenario, result)}", file=out)
         return EXIT_OK
     if args.verbose:
         for v in result.diagnosis:
@@ -184,7 +185,32 @@ def _solve(args: argparse.Namespace, out: Any) -> int:
     print(f"{PROG}: no solution for {name} ({result.status}): {result.message}", file=sys.stderr)
     if result.status == "infeasible":  # a verdict, not a search cut short: its plan gives up the least
         _suggest(scenario, result, args)
+        _suggest_rates(result)
     return EXIT_NO_SOLUTION
+
+
+def rates_text(scenario: Scenario, result: Result) -> str:
+    """``, rates up to ... of ...`` for a scenario with rate limits: the
+    fastest change of each limited input (from ``start_inputs`` at the first
+    step) against its limit; empty without rate limits."""
+    limits, start = scenario.limits, scenario.start_inputs
+    inputs = np.asarray(result.inputs, dtype=float)
+    if not len(inputs):
+        return ""
+    prev = np.vstack([start if start is not None else inputs[0], inputs[:-1]])
+    rate = np.abs(inputs - prev).max(axis=0) / result.dt
+    parts = [f"{key} {rate[j]:.4g} of {limits[key]:g} {unit}"
+             for j, (key, unit) in enumerate((("thrust_rate", "N/s"), ("thrust_angle_rate", "rad/s")))
+             if limits.get(key) is not None]
+    return f", rates up to {', '.join(parts)}" if parts else ""
+
+
+def _suggest_rates(result: Result) -> None:
+    """Print the rate limits an infeasible verdict names (a plan exists
+    without them)."""
+    for v in result.diagnosis:
+        if v["kind"] == "rate":
+            print(f"{PROG}: {v['message']}", file=sys.stderr)
 
 
 def _suggest(scenario: Scenario, result: Result, args: argparse.Namespace) -> None:
