@@ -1,0 +1,232 @@
+//! Rate limits, measured (issue 18): `cargo run --release --example rates -- [COUNT] [SEED]`.
+//!
+//! 1. Every feasible shipped scenario (fixed and free time, not the
+//!    `*_rates` variants) and COUNT random problems (examples/shared, seed
+//!    SEED) solved as they are and with an outboard's rates (thrust 4000
+//!    N/s, thrust angle 0.5 rad/s, from rest): status, checker verdict
+//!    (rates included), iterations, wall time, and how fast the rate-free
+//!    plan swings its inputs.
+//! 2. The plans of fig7_slip_docking and harbor_polygons, planned with and
+//!    without the rates, sent to an actuator that has those rates (each
+//!    command reached as fast as the rate allows, held over its step) and
+//!    sailed by RK4 (20 substeps) in the same water: where the boat ends and
+//!    how close it comes to the obstacles. Open loop, no noise: it isolates
+//!    what ignoring the actuator costs.
+//!
+//! Output: markdown on stdout.
+
+use std::time::Instant;
+
+use boatsqp::dynamics::{
+    simulate::{simulate, Integrator},
+    Control, State,
+};
+use boatsqp::sqp::verify::evaluate;
+use boatsqp::sqp::{solve, Scenario, SolveResult, Transcription};
+
+#[path = "../tests/check/mod.rs"]
+mod check;
+
+#[path = "shared/random.rs"]
+mod random;
+use random::{random_scenario, Rng};
+
+const THRUST_RATE: f64 = 4000.0;
+const ANGLE_RATE: f64 = 0.5;
+
+/// `sc` with the outboard's rates, from rest.
+fn with_rates(sc: &Scenario) -> Scenario {
+    let mut s = sc.clone();
+    s.limits.thrust_rate = Some(THRUST_RATE);
+    s.limits.thrust_angle_rate = Some(ANGLE_RATE);
+    s.start_inputs = Some([0.0, 0.0]);
+    s
+}
+
+/// One solve: the result, whether the checker verifies it, the wall time.
+fn run(sc: &Scenario) -> (SolveResult, bool, f64) {
+    let t = Instant::now();
+    let r = solve(sc).expect("solve runs");
+    let wall = t.elapsed().as_secs_f64();
+    let rep = check::check(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
+    let ok = r.success && rep.verdict(check::Tol::default()).ok();
+    (r, ok, wall)
+}
+
+/// The fastest change of thrust and angle in a plan (from rest), per second.
+fn fastest(inputs: &[[f64; 2]], dt: f64) -> [f64; 2] {
+    let mut prev = [0.0, 0.0];
+    let mut m: [f64; 2] = [0.0, 0.0];
+    for u in inputs {
+        for c in 0..2 {
+            m[c] = m[c].max((u[c] - prev[c]).abs() / dt);
+        }
+        prev = *u;
+    }
+    m
+}
+
+/// Median of a list (0 when empty).
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Totals of one column of the table.
+#[derive(Default)]
+struct Column {
+    verified: usize,
+    iters: Vec<f64>,
+    times: Vec<f64>,
+}
+
+impl Column {
+    fn add(&mut self, r: &SolveResult, ok: bool, wall: f64) {
+        self.verified += usize::from(ok);
+        self.iters.push(r.iterations as f64);
+        self.times.push(wall);
+    }
+
+    fn words(&self, n: usize) -> String {
+        format!(
+            "{} of {n} verified, median {} iterations, median {:.3} s, total {:.1} s",
+            self.verified,
+            median(self.iters.clone()),
+            median(self.times.clone()),
+            self.times.iter().sum::<f64>()
+        )
+    }
+}
+
+/// Part 1: every problem with and without rates.
+fn with_and_without(problems: &[Scenario]) -> (Column, Column) {
+    println!("| problem | without rates | iters | time s | fastest dF/dt N/s | fastest ddelta/dt rad/s | with rates | iters | time s |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let (mut plain, mut rated) = (Column::default(), Column::default());
+    for sc in problems {
+        let (r0, ok0, w0) = run(sc);
+        let (r1, ok1, w1) = run(&with_rates(sc));
+        let f = fastest(&r0.inputs, r0.dt);
+        let word = |r: &SolveResult, ok: bool| {
+            format!(
+                "{}{}",
+                r.status.as_str(),
+                if ok { " (verified)" } else { "" }
+            )
+        };
+        println!(
+            "| {} | {} | {} | {:.3} | {:.0} | {:.2} | {} | {} | {:.3} |",
+            sc.name,
+            word(&r0, ok0),
+            r0.iterations,
+            w0,
+            f[0],
+            f[1],
+            word(&r1, ok1),
+            r1.iterations,
+            w1
+        );
+        plain.add(&r0, ok0, w0);
+        rated.add(&r1, ok1, w1);
+    }
+    (plain, rated)
+}
+
+/// `commands` as an actuator with the rates follows them: each step's
+/// value is the command, or as near to it as the rate allows from the
+/// previous step's value (from rest).
+fn actuated(commands: &[[f64; 2]], dt: f64) -> Vec<Control> {
+    let mut prev = [0.0, 0.0];
+    let rates = [THRUST_RATE, ANGLE_RATE];
+    commands
+        .iter()
+        .map(|u| {
+            for c in 0..2 {
+                prev[c] = u[c].clamp(prev[c] - rates[c] * dt, prev[c] + rates[c] * dt);
+            }
+            Control::new(prev[0], prev[1])
+        })
+        .collect()
+}
+
+/// Part 2: sail the plans through the rate-limited actuator.
+fn rollouts(names: &[&str]) {
+    println!("\n| scenario | plan | goal position error m | heading error rad | speed at the end m/s | min clearance m (plan's) |");
+    println!("|---|---|---|---|---|---|");
+    for name in names {
+        let sc = Scenario::from_json(&check::scenario_text(name)).expect("loads");
+        let rated = with_rates(&sc);
+        for (label, plan_sc) in [
+            ("planned without rates", &sc),
+            ("planned with rates", &rated),
+        ] {
+            let r = solve(plan_sc).expect("solve runs");
+            let sailed = actuated(&r.inputs, r.dt);
+            let start = State::from(sc.start);
+            let tr = simulate(
+                &sc.boat,
+                &sc.current,
+                &start,
+                &sailed,
+                r.dt,
+                Integrator::Rk4 { substeps: 20 },
+            )
+            .expect("simulates");
+            let p = sc.resolve().expect("resolves");
+            let e = evaluate(
+                &p,
+                &tr.states,
+                &sailed,
+                r.dt,
+                Transcription::ForwardEuler,
+                3.0,
+                true,
+            );
+            let last = tr.states.last().expect("states");
+            let (gx, gy) = (sc.goal[0].unwrap_or(last[0]), sc.goal[1].unwrap_or(last[1]));
+            let pos = ((last[0] - gx).powi(2) + (last[1] - gy).powi(2)).sqrt();
+            let head = (last[2] - sc.goal[2].unwrap_or(last[2])).abs();
+            let speed = (last[3].powi(2) + last[4].powi(2)).sqrt();
+            println!(
+                "| {name} | {label} ({}) | {pos:.3} | {head:.3} | {speed:.3} | {} ({}) |",
+                r.status.as_str(),
+                e.min_swept_clearance
+                    .map_or("-".into(), |c| format!("{c:.3}")),
+                r.min_clearance.map_or("-".into(), |c| format!("{c:.3}")),
+            );
+        }
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let count: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(30);
+    let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20261212);
+    let shipped: Vec<Scenario> = check::FEASIBLE
+        .iter()
+        .chain(check::FREE_TIME.iter())
+        .map(|n| Scenario::from_json(&check::scenario_text(n)).expect("loads"))
+        .collect();
+    let mut rng = Rng(seed.max(1));
+    let random: Vec<Scenario> = (0..count).map(|i| random_scenario(&mut rng, i)).collect();
+    println!("## With and without rates (thrust {THRUST_RATE} N/s, angle {ANGLE_RATE} rad/s, from rest)\n");
+    println!("### Shipped feasible scenarios\n");
+    let (p0, r0) = with_and_without(&shipped);
+    println!("\n### Random problems (seed {seed})\n");
+    let (p1, r1) = with_and_without(&random);
+    let (n0, n1) = (shipped.len(), random.len());
+    println!("\n- shipped, without rates: {}", p0.words(n0));
+    println!("- shipped, with rates: {}", r0.words(n0));
+    println!("- random, without rates: {}", p1.words(n1));
+    println!("- random, with rates: {}", r1.words(n1));
+    println!("\n## A rate-limited actuator sails the plans (RK4, open loop, same water)");
+    rollouts(&["fig7_slip_docking", "harbor_polygons"]);
+}
