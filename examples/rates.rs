@@ -12,17 +12,26 @@
 //!    sailed by RK4 (20 substeps) in the same water: where the boat ends and
 //!    how close it comes to the obstacles. Open loop, no noise: it isolates
 //!    what ignoring the actuator costs.
+//! 3. The same, closed loop: a time-varying LQR (discrete Riccati recursion
+//!    on the forward-Euler Jacobians along the plan) adds feedback on the
+//!    measured state to the planned inputs, saturated at the bounds and
+//!    then at the actuator's rates; in the nominal water and in a current
+//!    10 % weaker and stronger. A run succeeds when it ends without contact
+//!    and within 0.5 m, 0.1 rad, 0.2 m/s and 0.1 rad/s of the goal (or the
+//!    scenario's tolerance, if wider).
 //!
-//! Output: markdown on stdout.
+//! `-- COUNT SEED sailing` runs parts 2 and 3 only. Output: markdown on stdout.
 
 use std::time::Instant;
 
 use boatsqp::dynamics::{
+    discrete::euler_step_jacobians,
     simulate::{simulate, Integrator},
-    Control, State,
+    Control, CurrentField, State,
 };
 use boatsqp::sqp::verify::evaluate;
-use boatsqp::sqp::{solve, Scenario, SolveResult, Transcription};
+use boatsqp::sqp::{solve, Scenario, SolveResult, SolveStatus, Transcription};
+use nalgebra::{SMatrix, SVector};
 
 #[path = "../tests/check/mod.rs"]
 mod check;
@@ -84,6 +93,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 #[derive(Default)]
 struct Column {
     verified: usize,
+    converged: usize,
     iters: Vec<f64>,
     times: Vec<f64>,
 }
@@ -91,14 +101,16 @@ struct Column {
 impl Column {
     fn add(&mut self, r: &SolveResult, ok: bool, wall: f64) {
         self.verified += usize::from(ok);
+        self.converged += usize::from(ok && r.status == SolveStatus::Converged);
         self.iters.push(r.iterations as f64);
         self.times.push(wall);
     }
 
     fn words(&self, n: usize) -> String {
         format!(
-            "{} of {n} verified, median {} iterations, median {:.3} s, total {:.1} s",
+            "{} of {n} verified ({} converged, the others feasible at the iteration limit), median {} iterations, median {:.3} s, total {:.1} s",
             self.verified,
+            self.converged,
             median(self.iters.clone()),
             median(self.times.clone()),
             self.times.iter().sum::<f64>()
@@ -206,10 +218,145 @@ fn rollouts(names: &[&str]) {
     }
 }
 
+/// Time-varying LQR gains along a plan: `u = u_plan - K_k (x - x_plan)`.
+fn lqr_gains(sc: &Scenario, r: &SolveResult) -> Vec<SMatrix<f64, 2, 6>> {
+    let q = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from([1.0, 1.0, 10.0, 1.0, 1.0, 10.0]));
+    let thrust = sc.limits.thrust;
+    let rm = SMatrix::<f64, 2, 2>::from_diagonal(&SVector::from([100.0 / (thrust * thrust), 10.0]));
+    let n = r.inputs.len();
+    let mut p = q * 10.0;
+    let mut gains = vec![SMatrix::<f64, 2, 6>::zeros(); n];
+    for k in (0..n).rev() {
+        let x = State::from(r.states[k]);
+        let u = Control::from(r.inputs[k]);
+        let (_, a, b) = euler_step_jacobians(&sc.boat, &sc.current, &x, &u, k as f64 * r.dt, r.dt);
+        let s = rm + b.transpose() * p * b;
+        let Some(si) = s.try_inverse() else {
+            return gains;
+        };
+        let kk = si * b.transpose() * p * a;
+        p = q + a.transpose() * p * (a - b * kk);
+        p = 0.5 * (p + p.transpose());
+        gains[k] = kk;
+    }
+    gains
+}
+
+/// `current` scaled by `f` (uniform and river fields; others as they are).
+fn scaled(current: &CurrentField, f: f64) -> CurrentField {
+    let mut c = current.clone();
+    match &mut c {
+        CurrentField::Uniform { vx, vy } => {
+            *vx *= f;
+            *vy *= f;
+        }
+        CurrentField::River { vmax, .. } => *vmax *= f,
+        _ => {}
+    }
+    c
+}
+
+/// Sail the plan `r` with LQR feedback through the rate-limited actuator in
+/// `water`; returns the sailed states and actuator values.
+fn closed_loop(sc: &Scenario, r: &SolveResult, water: &CurrentField) -> (Vec<State>, Vec<Control>) {
+    let gains = lqr_gains(sc, r);
+    let (lim, dt) = (&sc.limits, r.dt);
+    let rates = [THRUST_RATE * dt, ANGLE_RATE * dt];
+    let mut x = State::from(sc.start);
+    let mut prev = [0.0, 0.0];
+    let (mut xs, mut us) = (vec![x], Vec::new());
+    for (k, gain) in gains.iter().enumerate() {
+        let dx = x - State::from(r.states[k]);
+        let mut dx = dx;
+        dx[2] = (dx[2] + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
+        let cmd = Control::from(r.inputs[k]) - gain * dx;
+        let bounds = [
+            (-lim.astern(), lim.thrust),
+            (-lim.thrust_angle, lim.thrust_angle),
+        ];
+        for c in 0..2 {
+            let v = cmd[c].clamp(bounds[c].0, bounds[c].1);
+            prev[c] = v.clamp(prev[c] - rates[c], prev[c] + rates[c]);
+        }
+        let u = Control::new(prev[0], prev[1]);
+        let tr = simulate(
+            &sc.boat,
+            water,
+            &x,
+            &[u],
+            dt,
+            Integrator::Rk4 { substeps: 20 },
+        )
+        .expect("simulates");
+        x = tr.states[1];
+        xs.push(x);
+        us.push(u);
+    }
+    (xs, us)
+}
+
+/// Whether a sailed run succeeds: no contact, and within the arrival
+/// tolerance of every goal component. Returns the verdict and a note.
+fn arrived(sc: &Scenario, xs: &[State], us: &[Control], dt: f64) -> (bool, String) {
+    let p = sc.resolve().expect("resolves");
+    let e = evaluate(&p, xs, us, dt, Transcription::ForwardEuler, 3.0, true);
+    let floor = [0.5, 0.5, 0.1, 0.2, 0.2, 0.1];
+    let last = xs.last().expect("states");
+    let mut worst: f64 = 0.0;
+    let mut ok = e.min_swept_clearance.is_none_or(|c| c >= 0.0);
+    for i in 0..6 {
+        if let Some(g) = sc.goal[i] {
+            let tol = sc.goal_tolerance[i].max(floor[i]);
+            let err = (last[i] - g).abs();
+            ok &= err <= tol;
+            worst = worst.max(err / tol);
+        }
+    }
+    let clear = e
+        .min_swept_clearance
+        .map_or("-".into(), |c| format!("{c:.2}"));
+    (
+        ok,
+        format!(
+            "{} (goal error {worst:.2}x arrival, clearance {clear})",
+            if ok { "success" } else { "FAIL" }
+        ),
+    )
+}
+
+/// Part 3: closed loop, nominal and perturbed water.
+fn tracking(names: &[&str]) {
+    println!("\n| scenario | plan | current x0.9 | nominal | current x1.1 |");
+    println!("|---|---|---|---|---|");
+    for name in names {
+        let sc = Scenario::from_json(&check::scenario_text(name)).expect("loads");
+        let rated = with_rates(&sc);
+        for (label, plan_sc) in [
+            ("planned without rates", &sc),
+            ("planned with rates", &rated),
+        ] {
+            let r = solve(plan_sc).expect("solve runs");
+            let cells: Vec<String> = [0.9, 1.0, 1.1]
+                .iter()
+                .map(|&f| {
+                    let (xs, us) = closed_loop(&sc, &r, &scaled(&sc.current, f));
+                    arrived(&sc, &xs, &us, r.dt).1
+                })
+                .collect();
+            println!("| {name} | {label} | {} |", cells.join(" | "));
+        }
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let count: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(30);
     let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20261212);
+    if args.get(2).is_some_and(|a| a == "sailing") {
+        sailing();
+        return;
+    }
     let shipped: Vec<Scenario> = check::FEASIBLE
         .iter()
         .chain(check::FREE_TIME.iter())
@@ -227,6 +374,13 @@ fn main() {
     println!("- shipped, with rates: {}", r0.words(n0));
     println!("- random, without rates: {}", p1.words(n1));
     println!("- random, with rates: {}", r1.words(n1));
+    sailing();
+}
+
+/// Parts 2 and 3: the plans sailed through the rate-limited actuator.
+fn sailing() {
     println!("\n## A rate-limited actuator sails the plans (RK4, open loop, same water)");
     rollouts(&["fig7_slip_docking", "harbor_polygons"]);
+    println!("\n## The same with LQR tracking through the rate-limited actuator");
+    tracking(&["fig7_slip_docking", "harbor_polygons"]);
 }
