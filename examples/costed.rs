@@ -1,0 +1,100 @@
+//! Costed problems, iterations and cost (issue 13's measurement):
+//! `cargo run --release --example costed -- [COUNT] [THREADS]`.
+//!
+//! The costed feasible shipped scenarios and the costed random problems of
+//! seeds 20261212 and 7 (COUNT each, default 30), solved with default
+//! settings on THREADS threads (default 1: timings are per solve and only
+//! meaningful on a quiet machine; iterations and costs do not depend on
+//! it). Each result is judged by the independent checker; prints one line
+//! per problem and the medians, the maximum and the summed cost.
+
+use std::time::Instant;
+
+use boatsqp::sqp::{solve, Scenario};
+use rayon::prelude::*;
+
+#[path = "../tests/check/mod.rs"]
+mod check;
+
+#[path = "shared/random.rs"]
+mod random;
+use random::{random_scenario, Rng};
+
+/// One solved problem: name, verified, iterations, cost, wall time.
+type Line = (String, bool, usize, f64, f64);
+
+fn solve_one(sc: &Scenario) -> Line {
+    // no time limit in play: the same iterations on a loaded machine
+    let mut sc = sc.clone();
+    sc.solver.time_limit = 600.0;
+    let sc = &sc;
+    let t = Instant::now();
+    let r = solve(sc).expect("solve runs");
+    let wall = t.elapsed().as_secs_f64();
+    let rep = check::check(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
+    let ok = r.success && rep.verdict(check::Tol::default()).ok();
+    let starts = r
+        .message
+        .rsplit_once('(')
+        .map_or(String::new(), |(_, m)| m.trim_end_matches(')').to_string());
+    (
+        format!("{} [{starts}]", sc.name),
+        ok,
+        r.iterations,
+        rep.cost,
+        wall,
+    )
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let count: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(30);
+    let threads: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(1);
+    let mut problems: Vec<Scenario> = check::FEASIBLE
+        .iter()
+        .map(|n| Scenario::from_json(&check::scenario_text(n)).expect("loads"))
+        .filter(|s| s.costs.any())
+        .collect();
+    for seed in [20261212u64, 7] {
+        let mut rng = Rng(seed);
+        for i in 0..count {
+            let mut sc = random_scenario(&mut rng, i);
+            if sc.costs.any() {
+                sc.name = format!("seed{seed}/{}", sc.name);
+                problems.push(sc);
+            }
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .expect("thread pool");
+    let lines: Vec<Line> = pool.install(|| problems.par_iter().map(solve_one).collect());
+    println!("| problem | verified | iterations | cost | time s |");
+    println!("|---|---|---|---|---|");
+    for (name, ok, it, cost, wall) in &lines {
+        println!("| {name} | {ok} | {it} | {cost:.4} | {wall:.3} |");
+    }
+    let iters: Vec<f64> = lines.iter().map(|l| l.2 as f64).collect();
+    let verified = lines.iter().filter(|l| l.1).count();
+    let cost: f64 = lines.iter().map(|l| l.3).sum();
+    println!(
+        "\n{} costed problems: {verified} verified, median {} iterations, max {}, summed cost {cost:.2}, median time {:.3} s",
+        lines.len(),
+        median(iters.clone()),
+        iters.iter().copied().fold(0.0, f64::max),
+        median(lines.iter().map(|l| l.4).collect()),
+    );
+}
