@@ -22,18 +22,17 @@ fn grid() -> CurrentField {
             -(0.03 * y).cos() * 0.8,
         )
     };
-    CurrentField::Grid(GridField {
+    CurrentField::Grid(GridField::steady(
         origin,
         spacing,
-        shape: [nx, ny],
-        vx: (0..ny)
+        (0..ny)
             .map(|j| (0..nx).map(|i| sample(i, j).0).collect())
             .collect(),
-        vy: (0..ny)
+        (0..ny)
             .map(|j| (0..nx).map(|i| sample(i, j).1).collect())
             .collect(),
-        interpolation: Interpolation::Bicubic,
-    })
+        Interpolation::Bicubic,
+    ))
 }
 
 fn currents() -> Vec<(&'static str, CurrentField)> {

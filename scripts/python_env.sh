@@ -20,10 +20,15 @@ if [ ! -x "$venv/bin/python" ]; then
     "$python" -m venv "$venv"
 fi
 
-# Only install what is missing: no network when everything is there.
+# Only install what is missing: no network when everything is there. The
+# module's own dependencies and its `plot`, `data` and `test` extras (as
+# crates/boat-py/pyproject.toml lists them), and maturin to build it.
 pip_quiet=(--disable-pip-version-check --quiet)
 "$venv/bin/python" -m pip install "${pip_quiet[@]}" \
-    "maturin>=1.9,<2" "numpy>=1.23" "matplotlib>=3.7" "pytest>=7" "mypy>=1.8" "pillow>=9" "shapely>=2"
+    "maturin>=1.9,<2" "numpy>=1.23" \
+    "matplotlib>=3.7" \
+    "xarray>=2023.1" "netCDF4>=1.6" "pyproj>=3.5" \
+    "pytest>=7" "mypy>=1.8" "pillow>=9" "shapely>=2"
 
 echo "python_env: building boatsqp (release)"
 # maturin develop installs into the active environment: activate ours for it.

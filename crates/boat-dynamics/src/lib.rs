@@ -22,7 +22,7 @@ pub mod model;
 pub mod params;
 pub mod simulate;
 
-pub use current::{CurrentField, GridField, Interpolation};
+pub use current::{Constituent, CurrentField, GridField, Interpolation, Samples};
 pub use error::ModelError;
 pub use model::{dynamics, dynamics_and_jacobians, Control, InputJacobian, State, StateJacobian};
 pub use params::BoatParams;

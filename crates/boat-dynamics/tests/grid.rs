@@ -41,14 +41,7 @@ fn grid_with(
             vy[j][i] = b;
         }
     }
-    CurrentField::Grid(GridField {
-        origin,
-        spacing,
-        shape,
-        vx,
-        vy,
-        interpolation,
-    })
+    CurrentField::Grid(GridField::steady(origin, spacing, vx, vy, interpolation))
 }
 
 /// Irregular samples in [-1, 1] (no structure for an interpolator to exploit).

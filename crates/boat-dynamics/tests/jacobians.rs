@@ -8,7 +8,8 @@ use boat_dynamics::discrete::{
 };
 use boat_dynamics::model::dynamics_time_derivative;
 use boat_dynamics::{
-    dynamics, dynamics_and_jacobians, BoatParams, Control, GridField, Interpolation, State,
+    dynamics, dynamics_and_jacobians, BoatParams, Constituent, Control, GridField, Interpolation,
+    State,
 };
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
 use proptest::prelude::*;
@@ -190,14 +191,7 @@ fn build_grid(
             vy[j][i] = b;
         }
     }
-    GridField {
-        origin,
-        spacing,
-        shape,
-        vx,
-        vy,
-        interpolation,
-    }
+    GridField::steady(origin, spacing, vx, vy, interpolation)
 }
 
 /// Where a point lies along one grid axis.
@@ -287,6 +281,53 @@ fn grid_case(interpolation: Interpolation) -> impl Strategy<Value = Case> {
         )
 }
 
+/// A tidal factor: a mean and one to three constituents, with periods from
+/// 100 s (the tide turns within a horizon) to beyond the M2 tide's 44714 s.
+fn tide() -> impl Strategy<Value = (f64, Vec<Constituent>)> {
+    (
+        -1.0f64..1.0,
+        prop::collection::vec((-1.5f64..1.5, 100.0f64..50_000.0, -3.2f64..3.2), 1..4),
+    )
+        .prop_map(|(mean, cs)| {
+            let constituents = cs
+                .into_iter()
+                .map(|(amplitude, period, phase)| Constituent {
+                    amplitude,
+                    period,
+                    phase,
+                })
+                .collect();
+            (mean, constituents)
+        })
+}
+
+fn tidal_over(base: impl Strategy<Value = Case>) -> impl Strategy<Value = Case> {
+    (base, tide()).prop_map(|((b, pos), (mean, constituents))| {
+        (
+            CurrentField::Tidal {
+                base: Box::new(b),
+                mean,
+                constituents,
+            },
+            pos,
+        )
+    })
+}
+
+/// A tidal field over any steady field, at a point where the base is smooth
+/// (the tidal factor is smooth at every time).
+fn tidal_case() -> impl Strategy<Value = Case> {
+    tidal_over(prop_oneof![
+        uniform_case(),
+        whirlpool_case(),
+        vortex_case(),
+        river_inside_case(),
+        river_outside_case(),
+        grid_case(Interpolation::Bicubic),
+        grid_case(Interpolation::Bilinear),
+    ])
+}
+
 fn any_case() -> impl Strategy<Value = Case> {
     prop_oneof![
         none_case(),
@@ -297,6 +338,85 @@ fn any_case() -> impl Strategy<Value = Case> {
         river_outside_case(),
         grid_case(Interpolation::Bicubic),
         grid_case(Interpolation::Bilinear),
+        tidal_case(),
+    ]
+}
+
+/// A field that varies in time, a point and a time where it is smooth.
+type TimeCase = (CurrentField, [f64; 2], f64);
+
+/// `grid_case`'s grid and point, with `nt` frames in time that differ
+/// smoothly and nonlinearly (the pattern drifts and swells), and a time
+/// inside a frame interval (kept off its ends) or before the first frame or
+/// after the last (held there), always after `t = 0`.
+fn grid_time_case(interpolation: Interpolation) -> impl Strategy<Value = TimeCase> {
+    (
+        grid_case(interpolation),
+        prop::array::uniform6(-2.0f64..2.0),
+        (3usize..8, 5.0f64..60.0, 20.0f64..80.0),
+        // 0: before the first frame, 1: after the last, else inside
+        (0u8..6, 0.5f64..20.0, 0usize..64, 0.02f64..0.98),
+    )
+        .prop_map(
+            move |((g, pos), c, (nt, step, t0), (mode, off, cell, frac))| {
+                let CurrentField::Grid(g) = g else {
+                    unreachable!("grid_case gives grids")
+                };
+                let (nx, ny) = (g.shape[0], g.shape[1]);
+                let frame = |n: usize, comp: usize| -> Vec<Vec<f64>> {
+                    (0..ny)
+                        .map(|j| {
+                            (0..nx)
+                                .map(|i| {
+                                    let x = g.origin[0] + i as f64 * g.spacing[0] + 9.0 * n as f64;
+                                    let y = g.origin[1] + j as f64 * g.spacing[1] - 4.0 * n as f64;
+                                    let (a, b) = smooth_sample(&c, x, y);
+                                    let swell = 1.0 + 0.3 * (n as f64 * 1.3).sin();
+                                    swell * if comp == 0 { a } else { b }
+                                })
+                                .collect()
+                        })
+                        .collect()
+                };
+                let grid = GridField::in_time(
+                    g.origin,
+                    g.spacing,
+                    t0,
+                    step,
+                    (0..nt).map(|n| frame(n, 0)).collect(),
+                    (0..nt).map(|n| frame(n, 1)).collect(),
+                    interpolation,
+                );
+                let t = match mode {
+                    0 => t0 - off,
+                    1 => t0 + (nt - 1) as f64 * step + off,
+                    _ => t0 + ((cell % (nt - 1)) as f64 + frac) * step,
+                };
+                (CurrentField::Grid(grid), pos, t)
+            },
+        )
+}
+
+fn time_case() -> impl Strategy<Value = TimeCase> {
+    let tidal_grid = (grid_time_case(Interpolation::Bicubic), tide()).prop_map(
+        |((b, pos, t), (mean, constituents))| {
+            (
+                CurrentField::Tidal {
+                    base: Box::new(b),
+                    mean,
+                    constituents,
+                },
+                pos,
+                t,
+            )
+        },
+    );
+    let tidal = (tidal_case(), 0.0f64..100_000.0).prop_map(|((c, pos), t)| (c, pos, t));
+    prop_oneof![
+        grid_time_case(Interpolation::Bicubic),
+        grid_time_case(Interpolation::Bilinear),
+        tidal_grid,
+        tidal,
     ]
 }
 
@@ -311,6 +431,12 @@ fn rk4_case() -> impl Strategy<Value = Case> {
         vortex_case(),
         river_at(-0.5f64..0.5, 20.0f64..50.0),
         grid_interior_case(),
+        tidal_over(prop_oneof![
+            uniform_case(),
+            whirlpool_case(),
+            vortex_case(),
+            grid_interior_case(),
+        ]),
     ]
 }
 
@@ -384,6 +510,31 @@ fn check_model(cur: &CurrentField, pos: [f64; 2], m: Motion) -> Result<(), TestC
     check("A", &a, &fd_a, &STATE_TYP)?;
     check("B", &b, &fd_b, &INPUT_TYP)?;
     check_current(cur, pos, t)
+}
+
+/// `df/dt` and `dc/dt` at `(pos, t)` against central differences in `t`.
+fn check_time_derivatives(
+    cur: &CurrentField,
+    pos: [f64; 2],
+    m: Motion,
+) -> Result<(), TestCaseError> {
+    let p = BoatParams::default();
+    let (x, u, t) = state_input(pos, m);
+    let h = 1e-4;
+    let fd = (dynamics(&p, cur, &x, &u, t + h) - dynamics(&p, cur, &x, &u, t - h)) / (2.0 * h);
+    let d = dynamics_time_derivative(&p, cur, &x, &u, t);
+    prop_assert!(
+        (d - fd).amax() <= ABS_TOL + REL_TOL * fd.amax(),
+        "df/dt {d:?} vs {fd:?}"
+    );
+    let fdc =
+        (cur.velocity(pos[0], pos[1], t + h) - cur.velocity(pos[0], pos[1], t - h)) / (2.0 * h);
+    let dc = cur.velocity_time_derivative(pos[0], pos[1], t);
+    prop_assert!(
+        (dc - fdc).amax() <= ABS_TOL + REL_TOL * fdc.amax(),
+        "dc/dt {dc:?} vs {fdc:?}"
+    );
+    Ok(())
 }
 
 /// Straight transcription of the equations of MODEL.md, given the current velocity.
@@ -514,19 +665,47 @@ proptest! {
         check("B", &b, &fd_b, &INPUT_TYP)?;
     }
 
-    /// `df/dt` and `dc/dt` against central differences in `t` (every field
-    /// of today is steady: both are zero, and so must the differences be).
+    /// `df/dt` and `dc/dt` against central differences in `t` (zero for
+    /// the steady fields, and so must the differences be).
     #[test]
     fn time_derivatives_match((cur, pos) in any_case(), m in motion()) {
+        check_time_derivatives(&cur, pos, m)?;
+    }
+
+    /// Fields that vary in time (grids with frames, tidal fields over any
+    /// field): the Jacobians of the model and the current in `(x, y)`, and
+    /// `dc/dt`, `df/dt`, against central differences at their time.
+    #[test]
+    fn time_varying_fields_match((cur, pos, t) in time_case(), m in motion()) {
+        let m = (m.0, m.1, m.2, m.3, m.4, m.5, t);
+        check_model(&cur, pos, m)?;
+        check_time_derivatives(&cur, pos, m)?;
+        prop_assert!(!cur.is_steady(), "{cur:?} claims to be steady");
+    }
+
+    /// The free-time step derivatives in a field that varies in time: knot
+    /// `k` at `t = k dt` moves with `dt`.
+    #[test]
+    fn euler_dt_derivatives_match_in_time(
+        (cur, pos, t) in time_case(),
+        m in motion(),
+        k in 1usize..200,
+    ) {
         let p = BoatParams::default();
-        let (x, u, t) = state_input(pos, m);
-        let h = 1e-4;
-        let fd = (dynamics(&p, &cur, &x, &u, t + h) - dynamics(&p, &cur, &x, &u, t - h)) / (2.0 * h);
-        let d = dynamics_time_derivative(&p, &cur, &x, &u, t);
-        prop_assert!((d - fd).amax() <= ABS_TOL + REL_TOL * fd.amax(), "df/dt {d:?} vs {fd:?}");
-        let fdc = (cur.velocity(pos[0], pos[1], t + h) - cur.velocity(pos[0], pos[1], t - h)) / (2.0 * h);
-        let dc = cur.velocity_time_derivative(pos[0], pos[1], t);
-        prop_assert!((dc - fdc).amax() <= ABS_TOL + REL_TOL * fdc.amax(), "dc/dt {dc:?} vs {fdc:?}");
+        let (x, u, _) = state_input(pos, m);
+        let dt = t / k as f64;
+        let h = 1e-6 * dt;
+        let fe = |d: f64| euler_step(&p, &cur, &x, &u, k as f64 * d, d);
+        let fd = (fe(dt + h) - fe(dt - h)) / (2.0 * h);
+        let an = euler_step_dt_derivative(&p, &cur, &x, &u, k, dt);
+        prop_assert!((an - fd).amax() <= ABS_TOL + REL_TOL * fd.amax(), "euler d/ddt {an:?} vs {fd:?}");
+        // the backward residual evaluates at knot k + 1: (k + 1) dt must stay in t's interval
+        let x1 = x + dynamics(&p, &cur, &x, &u, t) * 0.3;
+        let kb = k - 1;
+        let be = |d: f64| backward_euler_residual(&p, &cur, &x, &x1, &u, kb as f64 * d, d);
+        let fd = (be(dt + h) - be(dt - h)) / (2.0 * h);
+        let an = backward_euler_residual_dt_derivative(&p, &cur, &x1, &u, kb, dt);
+        prop_assert!((an - fd).amax() <= ABS_TOL + REL_TOL * fd.amax(), "backward d/ddt {an:?} vs {fd:?}");
     }
 
     /// The step-length derivatives of the Euler transcriptions on the grid

@@ -1,7 +1,7 @@
 //! Invalid boat and current parameters are rejected naming the field; scenario JSON parses strictly with Table I defaults.
 
 use boat_dynamics::current::CurrentField;
-use boat_dynamics::{BoatParams, GridField, Interpolation, ModelError};
+use boat_dynamics::{BoatParams, GridField, Interpolation, ModelError, Samples};
 
 const BAD: [f64; 5] = [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
 
@@ -82,10 +82,20 @@ fn grid(nx: usize, ny: usize) -> GridField {
     GridField {
         origin: [0.0, 0.0],
         spacing: [1.0, 2.0],
-        shape: [nx, ny],
-        vx: vec![vec![0.5; nx]; ny],
-        vy: vec![vec![-0.5; nx]; ny],
+        shape: vec![nx, ny],
+        vx: Samples::Steady(vec![vec![0.5; nx]; ny]),
+        vy: Samples::Steady(vec![vec![-0.5; nx]; ny]),
         interpolation: Interpolation::Bicubic,
+        time_origin: None,
+        time_step: None,
+    }
+}
+
+/// The rows of a steady grid's samples.
+fn rows(s: &mut Samples) -> &mut Vec<Vec<f64>> {
+    match s {
+        Samples::Steady(r) => r,
+        Samples::Frames(_) => panic!("not a steady grid"),
     }
 }
 
@@ -232,18 +242,24 @@ fn every_invalid_current_field_is_named() {
         (CurrentField::Grid(grid(0, 3)), "current.shape[0]"),
         (CurrentField::Grid(grid(3, 1)), "current.shape[1]"),
         // shape disagrees with the data: row count, then row length
-        (with_grid(|g| g.shape = [4, 4]), "current.vx"),
+        (with_grid(|g| g.shape = vec![4, 4]), "current.vx"),
         (
-            with_grid(|g| g.vy.pop().map(drop).unwrap_or(())),
+            with_grid(|g| rows(&mut g.vy).pop().map(drop).unwrap_or(())),
             "current.vy",
         ),
-        (with_grid(|g| g.vx[1].push(0.0)), "current.vx[1]"),
-        (with_grid(|g| g.vy[2].truncate(2)), "current.vy[2]"),
-        (with_grid(|g| g.shape = [5, 3]), "current.vx[0]"),
-        // non-finite samples name the sample
-        (with_grid(|g| g.vx[1][2] = f64::NAN), "current.vx[1][2]"),
+        (with_grid(|g| rows(&mut g.vx)[1].push(0.0)), "current.vx[1]"),
         (
-            with_grid(|g| g.vy[2][3] = f64::INFINITY),
+            with_grid(|g| rows(&mut g.vy)[2].truncate(2)),
+            "current.vy[2]",
+        ),
+        (with_grid(|g| g.shape = vec![5, 3]), "current.vx[0]"),
+        // non-finite samples name the sample
+        (
+            with_grid(|g| rows(&mut g.vx)[1][2] = f64::NAN),
+            "current.vx[1][2]",
+        ),
+        (
+            with_grid(|g| rows(&mut g.vy)[2][3] = f64::INFINITY),
             "current.vy[2][3]",
         ),
     ];
@@ -399,14 +415,14 @@ const GRID_JSON: &str = r#"{
 #[test]
 fn grid_json_parses_into_grid_variant() {
     let c = parse(GRID_JSON).unwrap();
-    let CurrentField::Grid(g) = &c else {
+    let CurrentField::Grid(mut g) = c.clone() else {
         panic!("not a grid: {c:?}")
     };
     assert_eq!(g.shape, [3, 2]);
     approx::assert_relative_eq!(g.origin[0], -10.0);
     approx::assert_relative_eq!(g.spacing[1], 4.0);
-    approx::assert_relative_eq!(g.vx[1][2], 2.0);
-    approx::assert_relative_eq!(g.vy[0][1], -1.0);
+    approx::assert_relative_eq!(rows(&mut g.vx)[1][2], 2.0);
+    approx::assert_relative_eq!(rows(&mut g.vy)[0][1], -1.0);
     assert_eq!(
         g.interpolation,
         Interpolation::Bicubic,

@@ -14,7 +14,7 @@ mod robustness_support;
 
 use std::time::Duration;
 
-use boat_dynamics::{number, CurrentField, GridField, Interpolation, ModelError};
+use boat_dynamics::{number, CurrentField, GridField, Interpolation, ModelError, Samples};
 use boat_sqp::scenario::{Hull, HullShape, Obstacle, ObstacleShape};
 use boat_sqp::{PlanError, Scenario, SolveResult};
 use proptest::prelude::*;
@@ -251,10 +251,12 @@ fn grid(origin: f64, spacing: f64, sample: f64) -> CurrentField {
     CurrentField::Grid(GridField {
         origin: [origin, 0.0],
         spacing: [spacing, 10.0],
-        shape: [2, 2],
-        vx: vec![vec![0.0, 0.0], vec![sample, 0.0]],
-        vy: vec![vec![0.0, 0.0], vec![0.0, 0.0]],
+        shape: vec![2, 2],
+        vx: Samples::Steady(vec![vec![0.0, 0.0], vec![sample, 0.0]]),
+        vy: Samples::Steady(vec![vec![0.0, 0.0], vec![0.0, 0.0]]),
         interpolation: Interpolation::Bilinear,
+        time_origin: None,
+        time_step: None,
     })
 }
 
@@ -664,10 +666,12 @@ fn wrong_array_lengths_are_rejected() {
     sc.current = CurrentField::Grid(GridField {
         origin: [0.0, 0.0],
         spacing: [10.0, 10.0],
-        shape: [3, 2],
-        vx: vec![vec![0.0; 3], vec![0.0; 2]],
-        vy: vec![vec![0.0; 3], vec![0.0; 3]],
+        shape: vec![3, 2],
+        vx: Samples::Steady(vec![vec![0.0; 3], vec![0.0; 2]]),
+        vy: Samples::Steady(vec![vec![0.0; 3], vec![0.0; 3]]),
         interpolation: Interpolation::Bicubic,
+        time_origin: None,
+        time_step: None,
     });
     assert_rejected(&sc, "current.vx[1]", "2 samples");
 }
