@@ -35,6 +35,7 @@ fn the_lists_cover_every_shipped_scenario() {
         .iter()
         .chain(check::INFEASIBLE.iter())
         .chain(check::FREE_TIME.iter())
+        .chain(check::TIDAL.iter())
         .map(|s| s.to_string())
         .collect();
     listed.sort();

@@ -1399,6 +1399,10 @@ pub const FEASIBLE: [&str; 10] = [
 /// have a solution too (tests/free_time.rs).
 pub const FREE_TIME: [&str; 2] = ["mintime_docking", "mintime_slalom"];
 
+/// The shipped scenarios whose current varies in time, made from the
+/// NetCDF sample in data/ (tests/tidal.rs); they have a solution.
+pub const TIDAL: [&str; 1] = ["estuary"];
+
 /// The three shipped scenarios that have none (the goal's velocity cannot be met).
 pub const INFEASIBLE: [&str; 3] = ["crossing_uniform", "crossing_whirlpool", "fuel_whirlpool"];
 
