@@ -30,6 +30,10 @@ FEASIBLE = ("distance_obstacles", "fig4_uniform", "fig4_vortex", "fig4_whirlpool
             "fig7_slip_docking", "fig7_slip_docking_hull", "harbor_polygons", "moving_crossing",
             "reference_default", "mintime_docking", "mintime_slalom")
 INFEASIBLE = ("crossing_uniform", "crossing_whirlpool", "fuel_whirlpool")
+# Made from the NetCDF sample in data/ (currents varying in time, which
+# checker.py does not model): solved and checked in test_currents.py, verified
+# by the Rust checker in tests/tidal.rs.
+DATA = ("estuary",)
 # quick solvable ones, for the command line and the API
 SOLVABLE = SCENARIO_DIR / "reference_default.json"
 SOLVABLE_DOCKING = SCENARIO_DIR / "fig7_slip_docking.json"

@@ -14,12 +14,12 @@ import pytest
 
 import boatsqp
 import checker
-from conftest import FEASIBLE, INFEASIBLE, SCENARIO_DIR, SCENARIO_FILES, assert_verified, result_content
+from conftest import DATA, FEASIBLE, INFEASIBLE, SCENARIO_DIR, SCENARIO_FILES, assert_verified, result_content
 
 
 def test_every_shipped_scenario_is_classified() -> None:
-    # a new scenario must be added to FEASIBLE or INFEASIBLE, so that no file goes untested
-    assert {p.stem for p in SCENARIO_FILES} == set(FEASIBLE) | set(INFEASIBLE)
+    # a new scenario must be added to FEASIBLE, INFEASIBLE or DATA, so that no file goes untested
+    assert {p.stem for p in SCENARIO_FILES} == set(FEASIBLE) | set(INFEASIBLE) | set(DATA)
     assert not set(FEASIBLE) & set(INFEASIBLE)
 
 

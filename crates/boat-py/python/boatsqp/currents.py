@@ -300,6 +300,18 @@ def _bilinear(src_x: Array, src_y: Array, data: Array, qx: Array, qy: Array) -> 
     return out
 
 
+def _water_bilinear(src_x: Array, src_y: Array, data: Array, land: NDArray[np.bool_], qx: Array,
+                    qy: Array) -> Array:
+    """Bilinear interpolation over the water samples only (normalized: the
+    weights of land corners are dropped and the rest rescaled), so that the
+    coast does not pull the current toward zero; 0 where every corner is land."""
+    water = (~land).astype(float)
+    num = _bilinear(src_x, src_y, np.where(land, 0.0, data), qx, qy)
+    den = _bilinear(src_x, src_y, water, qx, qy)
+    out: Array = np.where(den > 1e-12, num / np.where(den > 1e-12, den, 1.0), 0.0)
+    return out
+
+
 def _increasing(axis: Array, data: Array, dim: int, name: str) -> Tuple[Array, Array]:
     if len(axis) < 2:
         raise CurrentDataError(f"{name}: {len(axis)} value(s); a grid needs >= 2 along each axis")
@@ -391,6 +403,11 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
         raise CurrentDataError(f"interpolation = {interpolation!r}: must be 'bicubic' or 'bilinear'")
     if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
         raise CurrentDataError(f"spacing = {spacing}: must be finite and > 0 (m)")
+    try:
+        # times, _FillValue and packing of a dataset built in memory (files are decoded on opening)
+        ds = xarray.decode_cf(ds)
+    except (ValueError, TypeError) as e:
+        raise CurrentDataError(f"ds: its CF attributes cannot be decoded ({e})") from e
     un = _find(ds, u, _EAST_NAMES, _U_VARS, "u")
     vn = _find(ds, v, _NORTH_NAMES, _V_VARS, "v")
     ua, va = ds[un], ds[vn]
@@ -477,8 +494,8 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
         qlon = frame._wrap(qlon)
         mask_src = ~(np.isfinite(ud) & np.isfinite(vd))
         land_mask = _nearest(hx, hy, mask_src.any(axis=0), qlon, qlat)
-        ue = _bilinear(hx, hy, np.where(mask_src, 0.0, ud), qlon, qlat)
-        vn_ = _bilinear(hx, hy, np.where(mask_src, 0.0, vd), qlon, qlat)
+        ue = _water_bilinear(hx, hy, ud, mask_src, qlon, qlat)
+        vn_ = _water_bilinear(hx, hy, vd, mask_src, qlon, qlat)
         east, north = frame.axes_at(qlon, qlat)
         fx = ue * east[..., 0] + vn_ * north[..., 0]
         fy = ue * east[..., 1] + vn_ * north[..., 1]
@@ -503,8 +520,8 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
             gx = np.arange(hx[0], hx[-1] + 1e-9 * step, step) - origin[0]
             gy = np.arange(hy[0], hy[-1] + 1e-9 * step, step) - origin[1]
             qx, qy = np.meshgrid(gx + origin[0], gy + origin[1])
-            fx = _bilinear(hx, hy, np.where(mask_src, 0.0, ud), qx, qy)
-            fy = _bilinear(hx, hy, np.where(mask_src, 0.0, vd), qx, qy)
+            fx = _water_bilinear(hx, hy, ud, mask_src, qx, qy)
+            fy = _water_bilinear(hx, hy, vd, mask_src, qx, qy)
             land_mask = _nearest(hx, hy, mask_src.any(axis=0), qx, qy)
             dx = dy = float(step)
     fx = np.where(land_mask[None], 0.0, fx)
