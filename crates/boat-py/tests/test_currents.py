@@ -403,3 +403,62 @@ def test_shipped_estuary_scenario_solves() -> None:
     assert worst <= 1e-6, worst
     cx, cy = currents.series_at(sc.current, r.states, r.times)
     assert cx.shape == (len(r.states),) and np.hypot(cx, cy).max() > 0.1
+
+
+# ---------------------------------------------------------------- pictures
+
+TIDE = {"kind": "tidal", "base": {"kind": "river", "vmax": 1.0, "half_width": 80.0, "angle": math.pi / 2},
+        "constituents": [{"amplitude": 1.0, "period": 100.0}]}
+
+
+def crossing(current: Any) -> Tuple[Any, Tuple[np.ndarray, np.ndarray]]:
+    """A scenario across the tidal river and a straight, steady crossing (no solve)."""
+    sc = boatsqp.Scenario.from_dict({"name": "tidal_turn", "current": current, "start": [0, -60, 0, 0, 0, 0],
+                                     "goal": [0, 60, 0, 0, 0, 0], "horizon": {"steps": 75, "dt": 1.0}})
+    t = np.arange(76.0)
+    states = np.zeros((76, 6))
+    states[:, 1] = -60.0 + 1.6 * t
+    states[:, 4] = 1.6
+    return sc, (t, states)
+
+
+def test_current_at_the_boat_is_plotted_at_each_knots_time() -> None:
+    plot = pytest.importorskip("boatsqp.plot")
+    sc, traj = crossing(TIDE)
+    fig = plot.plot_current_at_boat(sc, traj)
+    top = fig.axes[0]
+    east = next(line for line in top.get_lines() if line.get_label() == "east (cx)")
+    want = [float(boatsqp.current_at(TIDE, s[0], s[1], t)[0]) for t, s in zip(*traj)]
+    np.testing.assert_allclose(east.get_ydata(), want)
+    assert max(want) > 0.3 and min(want) < -0.3  # the tide turns under the boat
+    # the plan: the quiver at the chosen time, and arrows at the boat at the knots' times
+    ax = plot.plot_plan(sc, traj, current_time=50.0)
+    quivers = [c for c in ax.collections if c.__class__.__name__ == "Quiver"]
+    assert len(quivers) == 2
+    labels = [q.get_label() for q in quivers]
+    assert any("at t = 50 s" in lab for lab in labels) and any("knot's time" in lab for lab in labels)
+    # a steady field draws no knot arrows
+    steady = plot.plot_plan(crossing({"kind": "uniform", "vx": 0.5})[0], traj)
+    assert len([c for c in steady.collections if c.__class__.__name__ == "Quiver"]) == 1
+
+
+def test_animation_arrows_move_with_the_tide(tmp_path: Path) -> None:
+    plot = pytest.importorskip("boatsqp.plot")
+    image = pytest.importorskip("PIL.Image")
+
+    def changed_pixels(current: Any, name: str) -> np.ndarray:
+        sc, traj = crossing(current)
+        path = plot.animate(sc, traj, tmp_path / name, max_frames=6, dpi=50)
+        with image.open(path) as gif:
+            gif.seek(0)
+            first = np.asarray(gif.convert("RGB"), dtype=int)
+            gif.seek(gif.n_frames - 1)
+            last = np.asarray(gif.convert("RGB"), dtype=int)
+        return np.asarray(np.abs(first - last).sum(axis=-1) > 30)
+
+    # the same tide frozen at its t = 0 strength: the first frames are alike
+    frozen = dict(TIDE, constituents=[], mean=1.0)
+    moving, still = changed_pixels(TIDE, "tide.gif"), changed_pixels(frozen, "frozen.gif")
+    # the boat, its trail and the clock change in both; the arrows only in the tide
+    only_tide = int((moving & ~still).sum())
+    assert only_tide > 300, (only_tide, int(moving.sum()), int(still.sum()))

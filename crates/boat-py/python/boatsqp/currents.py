@@ -34,7 +34,8 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from dataclasses import field as _field
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -102,7 +103,8 @@ class LocalFrame:
     def _wrap(self, lon: Any) -> Array:
         # longitudes as the source writes them (0..360 for HYCOM) near the origin's
         lon = np.asarray(lon, dtype=float)
-        return (lon - self.origin[0] + 180.0) % 360.0 - 180.0 + self.origin[0]
+        out: Array = (lon - self.origin[0] + 180.0) % 360.0 - 180.0 + self.origin[0]
+        return out
 
     def xy(self, lon: Any, lat: Any) -> Tuple[Array, Array]:
         """Metres east and north of the origin of longitudes and latitudes (arrays broadcast)."""
@@ -202,17 +204,19 @@ class GriddedCurrent:
     land: NDArray[np.bool_]
     times: Array
     departure: np.datetime64
-    obstacles: List[Obstacle] = field(default_factory=list)
+    obstacles: List[Obstacle] = _field(default_factory=list)
 
     def x(self) -> Array:
         """Sample x coordinates, m."""
         g = self.field
-        return g["origin"][0] + g["spacing"][0] * np.arange(g["shape"][0])
+        out: Array = g["origin"][0] + g["spacing"][0] * np.arange(g["shape"][0], dtype=float)
+        return out
 
     def y(self) -> Array:
         """Sample y coordinates, m."""
         g = self.field
-        return g["origin"][1] + g["spacing"][1] * np.arange(g["shape"][1])
+        out: Array = g["origin"][1] + g["spacing"][1] * np.arange(g["shape"][1], dtype=float)
+        return out
 
 
 def _find(ds: Any, given: Optional[str], standard: Sequence[str], names: Sequence[str], what: str) -> str:
@@ -260,7 +264,7 @@ def _as_datetime64(t: Any, what: str) -> np.datetime64:
     try:
         if isinstance(t, _dt.datetime) and t.tzinfo is not None:
             t = t.astimezone(_dt.timezone.utc).replace(tzinfo=None)
-        out = np.datetime64(t, "ns")
+        out: np.datetime64 = np.datetime64(t, "ns")
     except (ValueError, TypeError) as e:
         raise CurrentDataError(f"{what} = {t!r}: not a date and time ({e})") from e
     if np.isnat(out):
@@ -273,7 +277,8 @@ def _times(da: Any, tdim: Optional[str]) -> NDArray[Any]:
         return np.array([], dtype="datetime64[ns]")
     vals = da[tdim].values
     if np.issubdtype(vals.dtype, np.datetime64):
-        return vals.astype("datetime64[ns]")
+        stamps: NDArray[Any] = vals.astype("datetime64[ns]")
+        return stamps
     # cftime objects (a non-standard calendar) or undecoded numbers
     try:
         return np.array([np.datetime64(v.isoformat(), "ns") for v in vals])
@@ -493,7 +498,7 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
         qlon, qlat = frame.lonlat(qx, qy)
         qlon = frame._wrap(qlon)
         mask_src = ~(np.isfinite(ud) & np.isfinite(vd))
-        land_mask = _nearest(hx, hy, mask_src.any(axis=0), qlon, qlat)
+        land_mask = _nearest(hx, hy, np.asarray(mask_src.any(axis=0), dtype=bool), qlon, qlat)
         ue = _water_bilinear(hx, hy, ud, mask_src, qlon, qlat)
         vn_ = _water_bilinear(hx, hy, vd, mask_src, qlon, qlat)
         east, north = frame.axes_at(qlon, qlat)
@@ -514,7 +519,7 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
             gx, gy = hx - origin[0], hy - origin[1]
             dx, dy = float(np.diff(gx).mean()), float(np.diff(gy).mean())
             fx, fy = np.where(mask_src, 0.0, ud), np.where(mask_src, 0.0, vd)
-            land_mask = mask_src.any(axis=0)
+            land_mask = np.asarray(mask_src.any(axis=0), dtype=bool)
         else:
             step = spacing if spacing is not None else float(max(np.diff(hx).min(), np.diff(hy).min()))
             gx = np.arange(hx[0], hx[-1] + 1e-9 * step, step) - origin[0]
@@ -522,7 +527,7 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
             qx, qy = np.meshgrid(gx + origin[0], gy + origin[1])
             fx = _water_bilinear(hx, hy, ud, mask_src, qx, qy)
             fy = _water_bilinear(hx, hy, vd, mask_src, qx, qy)
-            land_mask = _nearest(hx, hy, mask_src.any(axis=0), qx, qy)
+            land_mask = _nearest(hx, hy, np.asarray(mask_src.any(axis=0), dtype=bool), qx, qy)
             dx = dy = float(step)
     fx = np.where(land_mask[None], 0.0, fx)
     fy = np.where(land_mask[None], 0.0, fy)
@@ -544,8 +549,8 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
                       vx=np.round(fx, 6).tolist(), vy=np.round(fy, 6).tolist())
     else:
         field_.update(shape=[nxg, nyg], vx=np.round(fx[0], 6).tolist(), vy=np.round(fy[0], 6).tolist())
-    xs = float(gx[0]) + dx * np.arange(nxg)
-    ys = float(gy[0]) + dy * np.arange(nyg)
+    xs = np.asarray(float(gx[0]) + dx * np.arange(nxg), dtype=np.float64)
+    ys = np.asarray(float(gy[0]) + dy * np.arange(nyg), dtype=np.float64)
     obstacles = _land_rectangles(land_mask, xs, ys, dx, dy) if land == "obstacles" else []
     return GriddedCurrent(field=field_, frame=frame, land=land_mask, times=np.asarray(secs, dtype=float),
                           departure=dep, obstacles=obstacles)

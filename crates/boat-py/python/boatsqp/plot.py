@@ -24,7 +24,11 @@ from dataclasses import dataclass, field
 from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
-from matplotlib import animation, colormaps
+
+try:
+    from matplotlib import animation, colormaps
+except ImportError as e:  # pragma: no cover - the tests install the extra
+    raise ImportError(f"boatsqp.plot needs matplotlib ({e}): pip install 'boatsqp[plot]'") from e
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.cm import ScalarMappable
@@ -33,10 +37,13 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 from numpy.typing import NDArray
 
+from matplotlib.quiver import Quiver
+
 from ._boatsqp import Result, Scenario, current_at
+from .currents import series_at, varies_in_time
 from .durations import Sweep, total_time_text
 
-__all__ = ["plot_plan", "plot_timeseries", "animate", "plot_sweep"]
+__all__ = ["plot_plan", "plot_timeseries", "plot_current_at_boat", "animate", "plot_sweep"]
 
 Array = NDArray[np.float64]
 ScenarioLike = Union[Scenario, Dict[str, Any], str, "os.PathLike[str]"]
@@ -238,24 +245,31 @@ def _bounds(sc: Scenario, traj: Trajectory, times: Sequence[float]) -> Tuple[flo
 
 
 def _quiver(ax: Axes, sc: Scenario, box: Tuple[float, float, float, float], t: float, n: int = 22,
-            width: float = 0.0025) -> None:
+            width: float = 0.0025, times: Sequence[float] = ()) -> Optional[Tuple[Quiver, Array, Array]]:
+    """The current at time ``t`` as arrows on a grid over ``box``, scaled by
+    the fastest arrow over ``t`` and ``times`` (so that an animation's arrows
+    keep one scale); returns the quiver and its grid, to move the arrows."""
     current = sc.current
     if current.get("kind", "none") == "none":
-        return
+        return None
     x0, x1, y0, y1 = box
     spacing = max(x1 - x0, y1 - y0) / n
     xs = np.arange(x0 + spacing / 2, x1, spacing)
     ys = np.arange(y0 + spacing / 2, y1, spacing)
     gx, gy = np.meshgrid(xs, ys)
     cx, cy = current_at(current, gx, gy, t)
-    speed = np.hypot(cx, cy)
-    vmax = float(speed.max())
+    vmax = float(np.hypot(cx, cy).max())
+    for other in times:
+        ox, oy = current_at(current, gx, gy, float(other))
+        vmax = max(vmax, float(np.hypot(ox, oy).max()))
     if vmax <= 0.0:
-        return
+        return None
+    when = f" at t = {t:g} s" if varies_in_time(current) else ""
     # the fastest arrow spans 0.9 grid cells
-    ax.quiver(gx, gy, cx, cy, color=CURRENT_COLOR, angles="xy", scale_units="xy",
-              scale=vmax / (0.9 * spacing), width=width, zorder=0,
-              label=f"current (up to {vmax:.2g} m/s)")
+    q = ax.quiver(gx, gy, cx, cy, color=CURRENT_COLOR, angles="xy", scale_units="xy",
+                  scale=vmax / (0.9 * spacing), width=width, zorder=0,
+                  label=f"current{when} (up to {vmax:.2g} m/s)")
+    return q, gx, gy
 
 
 def _draw_hull(ax: Axes, body: Array, state: Array, color: Any, alpha: float = 1.0, zorder: int = 4) -> Tuple[Polygon, Any]:
@@ -271,10 +285,12 @@ def _draw_hull(ax: Axes, body: Array, state: Array, color: Any, alpha: float = 1
 
 
 def plot_plan(scenario: ScenarioLike, result: Any, ax: Optional[Axes] = None, *,
-              snapshots: int = 12, quiver: bool = True) -> Axes:
+              snapshots: int = 12, quiver: bool = True, current_time: float = 0.0) -> Axes:
     """The plan seen from above.
 
-    The current as a quiver underneath; static obstacles in grey; moving
+    The current as a quiver underneath, at ``current_time`` (s); when the
+    current varies in time, also an arrow at each snapshot of the boat for
+    the current there at that knot's time; static obstacles in grey; moving
     obstacles drawn at the snapshot times, fading with time, their edges
     coloured by time like the hull outlines; the hull with a line to its bow
     at ``snapshots`` evenly spaced knots; the path; start and goal (with the
@@ -298,7 +314,7 @@ def plot_plan(scenario: ScenarioLike, result: Any, ax: Optional[Axes] = None, *,
         _, ax = _new_axes(box, 7.0, 1.8)
 
     if quiver:
-        _quiver(ax, sc, box, 0.0)
+        _quiver(ax, sc, box, current_time)
 
     labelled_static = labelled_moving = False
     for o in sc.obstacles:
@@ -322,6 +338,8 @@ def plot_plan(scenario: ScenarioLike, result: Any, ax: Optional[Axes] = None, *,
     body = hull_outline(sc)
     for k in knots:
         _draw_hull(ax, body, traj.states[k], colour(float(traj.times[k])))
+    if quiver and varies_in_time(sc.current):
+        _current_at_knots(ax, sc, traj, knots, box)
 
     ax.plot(*sc.start[:2], marker="o", ms=8, color="#2ca02c", zorder=6, ls="none", label="start")
     g = sc.goal
@@ -342,6 +360,49 @@ def plot_plan(scenario: ScenarioLike, result: Any, ax: Optional[Axes] = None, *,
     ax.legend(loc="best", fontsize=8, framealpha=0.85)
     ax.figure.colorbar(cmap, ax=ax, label="time (s)", shrink=0.8)
     return ax
+
+
+def _current_at_knots(ax: Axes, sc: Scenario, traj: Trajectory, knots: Any,
+                      box: Tuple[float, float, float, float]) -> None:
+    """Arrows of the current at the boat, each at its knot's time."""
+    states = traj.states[knots]
+    cx, cy = series_at(sc.current, states, traj.times[knots])
+    vmax = float(np.hypot(cx, cy).max())
+    if vmax <= 0.0:
+        return
+    length = 0.06 * max(box[1] - box[0], box[3] - box[2])
+    ax.quiver(states[:, 0], states[:, 1], cx, cy, color="#08519c", angles="xy", scale_units="xy",
+              scale=vmax / length, width=0.004, zorder=5,
+              label=f"current at the boat, at the knot's time (up to {vmax:.2g} m/s)")
+
+
+def plot_current_at_boat(scenario: ScenarioLike, result: Any) -> Figure:
+    """The current the boat sails in against time: its east and north
+    components, its speed, and its component along the boat's heading, each
+    at the knot's position and time."""
+    sc = as_scenario(scenario)
+    traj = as_trajectory(result, sc)
+    cx, cy = series_at(sc.current, traj.states, traj.times)
+    th = traj.states[:, 2]
+    fig = Figure(figsize=(8.0, 5.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    t = traj.times
+    top.plot(t, cx, label="east (cx)", color="#08519c")
+    top.plot(t, cy, label="north (cy)", color="#a50f15")
+    top.plot(t, np.hypot(cx, cy), label="speed", color="#252525", ls="--")
+    top.axhline(0.0, color="0.6", lw=0.8)
+    top.set_ylabel("current (m/s)")
+    top.legend(loc="best", fontsize=8)
+    top.grid(True, alpha=0.3)
+    bottom.plot(t, cx * np.sin(th) + cy * np.cos(th), color="#08306b", label="along the heading (+: from astern)")
+    bottom.axhline(0.0, color="0.6", lw=0.8)
+    bottom.set_ylabel("along heading (m/s)")
+    bottom.set_xlabel("time (s)")
+    bottom.legend(loc="best", fontsize=8)
+    bottom.grid(True, alpha=0.3)
+    fig.suptitle(f"{traj.title}: the current at the boat")
+    return fig
 
 
 # ---------------------------------------------------------------- time series
@@ -391,7 +452,8 @@ def animate(scenario: ScenarioLike, result: Any, path: Union[str, "os.PathLike[s
     """Write a GIF of the boat and the moving obstacles over the plan; returns the path.
 
     One frame per knot (every few knots when there are more than
-    ``max_frames``), the path so far as a trail, the current underneath.
+    ``max_frames``), the path so far as a trail, the current underneath (at
+    each frame's time: the arrows move when the current varies in time).
     """
     sc = as_scenario(scenario)
     traj = as_trajectory(result, sc)
@@ -399,7 +461,10 @@ def animate(scenario: ScenarioLike, result: Any, path: Union[str, "os.PathLike[s
     frames = np.unique(np.linspace(0, n, min(n + 1, max_frames)).round().astype(int))
     box = _bounds(sc, traj, [float(traj.times[k]) for k in frames])
     fig, ax = _new_axes(box, 6.0, 0.8)
-    _quiver(ax, sc, box, 0.0, n=18, width=0.004)
+    # the arrows move with a current that varies in time, on one scale
+    moving_current = varies_in_time(sc.current)
+    arrows = _quiver(ax, sc, box, 0.0, n=18, width=0.004,
+                     times=[float(traj.times[k]) for k in frames] if moving_current else ())
     moving = []
     for o in sc.obstacles:
         patch = Polygon(obstacle_outline(o, 0.0), closed=True, facecolor=OBSTACLE_FACE,
@@ -438,7 +503,13 @@ def animate(scenario: ScenarioLike, result: Any, path: Union[str, "os.PathLike[s
         for o, patch in moving:
             patch.set_xy(obstacle_outline(o, t))
         clock.set_text(f"t = {t:5.1f} s")
-        return [hull, bow, trail, clock] + [p for _, p in moving]
+        changed = [hull, bow, trail, clock] + [p for _, p in moving]
+        if arrows is not None and moving_current:
+            q, gx, gy = arrows
+            cx, cy = current_at(sc.current, gx, gy, t)
+            q.set_UVC(cx, cy)
+            changed.append(q)
+        return changed
 
     anim = animation.FuncAnimation(fig, draw, frames=[int(k) for k in frames], blit=False)
     out = os.fspath(path)
