@@ -159,6 +159,8 @@ def make_scenario(sample: Path) -> dict:
         "obstacles": g.obstacles,
         "clearance": 2.0,
         "costs": {"fuel": 0.0001},
+        # 5 s alone on the CI machine kind; room for a loaded one
+        "solver": {"time_limit": 120.0},
     }
 
 

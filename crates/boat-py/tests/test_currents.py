@@ -391,7 +391,7 @@ def test_shipped_estuary_scenario_is_what_the_sample_gives() -> None:
 def test_shipped_estuary_scenario_solves() -> None:
     sc = boatsqp.Scenario.from_file(ESTUARY)
     assert currents.varies_in_time(sc.current)
-    r = boatsqp.solve(sc)
+    r = boatsqp.solve(sc, time_limit=600.0)
     assert r.success, r.message
     # the plan's forward-Euler defects with the field at each knot's time
     # (tests/tidal.rs has the independent checker verify it too)
@@ -462,3 +462,15 @@ def test_animation_arrows_move_with_the_tide(tmp_path: Path) -> None:
     # the boat, its trail and the clock change in both; the arrows only in the tide
     only_tide = int((moving & ~still).sum())
     assert only_tide > 300, (only_tide, int(moving.sum()), int(still.sum()))
+
+
+def test_the_core_import_needs_numpy_only() -> None:
+    # matplotlib (plot extra) and xarray/pyproj/netCDF4 (data extra) load on first use only
+    import subprocess
+    import sys
+
+    code = ("import sys, boatsqp; boatsqp.currents.varies_in_time({'kind': 'none'}); "
+            "print(sorted(m for m in ('matplotlib', 'xarray', 'pyproj', 'netCDF4') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"

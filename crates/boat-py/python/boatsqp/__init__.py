@@ -19,8 +19,10 @@ including a scenario file that cannot be read; a failure inside the planner
 raises :class:`SolverError` (a ``RuntimeError``). :func:`solve_many` plans a
 list of scenarios in parallel, and :func:`sweep` one scenario at several fixed
 durations (a :class:`Sweep`); Ctrl-C interrupts a solve at once. Pictures are in
-:mod:`boatsqp.plot`, the command line in :mod:`boatsqp.cli`
-(``python -m boatsqp --help``).
+:mod:`boatsqp.plot` (the ``plot`` extra: matplotlib), currents read from
+ocean-model NetCDF files in :mod:`boatsqp.currents` (the ``data`` extra:
+xarray, pyproj, netCDF4), the command line in :mod:`boatsqp.cli`
+(``python -m boatsqp --help``). The core install needs numpy only.
 """
 
 from __future__ import annotations
@@ -62,7 +64,8 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    # matplotlib is slow to import: load the pictures and the command line on first use.
-    if name in ("plot", "cli"):
+    # matplotlib, xarray and pyproj are slow to import (and optional): load the
+    # pictures, the data readers and the command line on first use.
+    if name in ("plot", "cli", "currents"):
         return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
