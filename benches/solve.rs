@@ -238,7 +238,9 @@ fn full_solve(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(100));
     for sc in scenarios() {
         let name = sc.name.as_str();
-        let must_solve = check::FEASIBLE.contains(&name) || check::FREE_TIME.contains(&name);
+        let must_solve = check::FEASIBLE.contains(&name)
+            || check::FREE_TIME.contains(&name)
+            || check::TIDAL.contains(&name);
         assert!(
             must_solve || check::INFEASIBLE.contains(&sc.name.as_str()),
             "shipped scenario {} is in neither list of tests/check",
