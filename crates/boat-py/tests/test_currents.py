@@ -474,3 +474,15 @@ def test_the_core_import_needs_numpy_only() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+def test_irregular_times_are_resampled_linearly() -> None:
+    ds = projected_dataset().isel(time=[0, 4, 12])  # 0, 1 and 3 hours after 12:00
+    f = currents.from_xarray(ds, origin=(0.0, 0.0)).field
+    assert f["shape"][2] == 4 and f["time_step"] == pytest.approx(3600.0) and f["time_origin"] == 0.0
+    x, y = 120.0, -40.0
+    u1 = float(at(f, x, y, 3600.0)[0])
+    u3 = float(at(f, x, y, 3 * 3600.0)[0])
+    # the new frame at 2 h is the mean of its neighbours at 1 h and 3 h
+    assert float(at(f, x, y, 2 * 3600.0)[0]) == pytest.approx(0.5 * (u1 + u3), abs=1e-5)
+    assert u1 == pytest.approx(float(analytic(x, y, 3600.0)[0]), abs=BETWEEN_TOL)
