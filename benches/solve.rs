@@ -240,7 +240,8 @@ fn full_solve(c: &mut Criterion) {
         let name = sc.name.as_str();
         let must_solve = check::FEASIBLE.contains(&name)
             || check::FREE_TIME.contains(&name)
-            || check::RATES.contains(&name);
+            || check::RATES.contains(&name)
+            || check::TIDAL.contains(&name);
         assert!(
             must_solve || check::INFEASIBLE.contains(&sc.name.as_str()),
             "shipped scenario {} is in neither list of tests/check",

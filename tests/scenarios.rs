@@ -36,6 +36,7 @@ fn the_lists_cover_every_shipped_scenario() {
         .chain(check::INFEASIBLE.iter())
         .chain(check::FREE_TIME.iter())
         .chain(check::RATES.iter())
+        .chain(check::TIDAL.iter())
         .map(|s| s.to_string())
         .collect();
     listed.sort();
