@@ -482,6 +482,61 @@ pub fn route_until(p: &Problem, stop: &dyn Fn() -> bool) -> Vec<(f64, f64)> {
     shortest_path_until(p, stop).unwrap_or_else(|| vec![s, goal_xy(p)])
 }
 
+/// The route toward the goal through the free water: [`route_until`] when
+/// the goal can be reached, else the shortest path to the reachable grid
+/// cell nearest the goal (a goal shut in by obstacles: the closest plan of
+/// an infeasible problem starts along it). `None` when the search was
+/// stopped.
+pub fn reachable_route_until(p: &Problem, stop: &dyn Fn() -> bool) -> Option<Vec<(f64, f64)>> {
+    let s = (p.start[0], p.start[1]);
+    let g = goal_xy(p);
+    let inflate = half_width(&p.hull_shape) + p.scenario.clearance + 0.5;
+    let Some((statics, bounds)) = search_window(p, s, g, inflate) else {
+        return Some(vec![s, g]);
+    };
+    let mut grid = Grid::covering(bounds, inflate);
+    grid.block(&statics, inflate, stop)?;
+    if grid.segment_clear(s, g) {
+        return Some(vec![s, g]);
+    }
+    let nx = grid.nx;
+    let (si, sj) = grid.cell(s.0, s.1);
+    grid.blocked[sj * nx + si] = false;
+    let end = grid.nearest_reachable(sj * nx + si, g);
+    let cells = grid.astar(sj * nx + si, end, stop)?;
+    let mut pts: Vec<(f64, f64)> = cells.iter().map(|&c| grid.center(c % nx, c / nx)).collect();
+    pts[0] = s;
+    if grid.cell(g.0, g.1) == (end % nx, end / nx) {
+        let last = pts.len() - 1;
+        pts[last] = g;
+    }
+    grid.shorten(&pts, stop)
+}
+
+impl Grid {
+    /// The free cell reachable from `start` (8-connected) nearest the point `g`.
+    fn nearest_reachable(&self, start: usize, g: (f64, f64)) -> usize {
+        let mut seen = vec![false; self.blocked.len()];
+        let mut todo = vec![start];
+        seen[start] = true;
+        let mut best = (f64::INFINITY, start);
+        while let Some(idx) = todo.pop() {
+            let c = self.center(idx % self.nx, idx / self.nx);
+            let d = (c.0 - g.0).hypot(c.1 - g.1);
+            if d < best.0 {
+                best = (d, idx);
+            }
+            for (n, _) in self.neighbours(idx) {
+                if !seen[n] {
+                    seen[n] = true;
+                    todo.push(n);
+                }
+            }
+        }
+        best.1
+    }
+}
+
 /// The astern guess: the obstacle-aware path with the bow kept pointing
 /// away from the direction of travel, so that the boat backs along it
 /// (inputs by inverse dynamics, reverse thrust). When the goal lies behind

@@ -47,6 +47,9 @@ pub enum ViolationKind {
     Dynamics,
     /// An input bound (index 0 thrust, 1 thrust angle).
     Limit,
+    /// A fixed horizon too short: `size` is the seconds missing, found by a
+    /// free-time solve (index 0, knots `[N, N]`).
+    Horizon,
 }
 
 /// One constraint that the trajectory does not meet.
@@ -150,8 +153,9 @@ impl SolveResult {
     /// the closest plan gave up, as a scenario that it solves. A successful
     /// result, or one whose diagnosis names no goal component, gives the
     /// scenario back unchanged. Only goal components are relaxed: the
-    /// dynamics and the limits are the boat's, and an obstacle is where it
-    /// is (the diagnosis names it, with the knots and the depth).
+    /// dynamics and the limits are the boat's, an obstacle is where it
+    /// is (the diagnosis names it, with the knots and the depth), and a
+    /// longer horizon is a suggestion of its own ([`Self::feasible_horizon`]).
     pub fn relaxed_scenario(&self, scenario: &crate::Scenario) -> crate::Scenario {
         let mut relaxed = scenario.clone();
         for v in &self.diagnosis {
@@ -164,6 +168,17 @@ impl SolveResult {
             relaxed.name = format!("{}_relaxed", scenario.name);
         }
         relaxed
+    }
+
+    /// The duration (seconds) at which a fixed-horizon problem without a
+    /// solution solves, when the diagnosis found one: this result's
+    /// horizon plus what its `horizon` entry says is missing.
+    pub fn feasible_horizon(&self) -> Option<f64> {
+        let have = self.dt * self.inputs.len() as f64;
+        self.diagnosis
+            .iter()
+            .find(|v| v.kind == ViolationKind::Horizon)
+            .map(|v| have + v.size)
     }
 
     /// JSON text in the result format.

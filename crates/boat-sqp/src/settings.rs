@@ -71,7 +71,17 @@ pub struct SolverSettings {
     pub check_between_knots: bool,
     /// Print each iteration to standard error.
     pub verbose: bool,
+    /// When the problem has no solution: the price of missing each goal
+    /// component (`x, y, theta, vx, vy, omega`) by one unit of its own
+    /// (per m, rad, m/s, rad/s), each finite and > 0. The plan returned
+    /// gives up the least weighted sum of the misses; the default puts
+    /// position before heading before velocities.
+    pub goal_weights: [f64; 6],
 }
+
+/// The default [`SolverSettings::goal_weights`]: a metre of position
+/// weighs as ten radians of heading or a hundred m/s (rad/s) of velocity.
+pub const GOAL_WEIGHTS: [f64; 6] = [100.0, 100.0, 10.0, 1.0, 1.0, 1.0];
 
 impl Default for SolverSettings {
     fn default() -> Self {
@@ -87,6 +97,7 @@ impl Default for SolverSettings {
             second_order: true,
             check_between_knots: true,
             verbose: false,
+            goal_weights: GOAL_WEIGHTS,
         }
     }
 }
@@ -103,6 +114,9 @@ impl SolverSettings {
             check_positive("optimality_tolerance", self.optimality_tolerance)?;
             check_positive("trust_weight", self.trust_weight)?;
             check_positive("penalty", self.penalty)?;
+            for (i, w) in self.goal_weights.iter().enumerate() {
+                check_positive(&format!("goal_weights[{i}]"), *w)?;
+            }
             Ok(())
         })();
         r.map_err(|e| PlanError::Scenario(e.within("solver")))

@@ -32,6 +32,10 @@ pub(super) struct Weights<'d> {
     pub with_cost: bool,
     /// Dynamics multipliers for the Lagrangian's curvature, if used.
     pub duals: Option<&'d [f64]>,
+    /// The closest plan of an infeasible problem: goal slack `i` costs
+    /// `goal_prices[i] * lambda` instead of `soft * lambda` (clearance
+    /// slacks keep `soft * lambda`).
+    pub goal_prices: Option<[f64; NX]>,
 }
 
 impl Weights<'_> {
@@ -43,7 +47,13 @@ impl Weights<'_> {
             soft: SOFT_SOLVE,
             with_cost: false,
             duals: None,
+            goal_prices: None,
         }
+    }
+
+    /// The price of goal slack `i` (scaled), as a fraction of `lambda`.
+    pub fn goal_price(&self, i: usize) -> f64 {
+        self.goal_prices.map_or(self.soft, |g| g[i])
     }
 
     /// The l1 merit of `e`: the cost (when in the objective), the scaled
@@ -68,6 +78,10 @@ impl Weights<'_> {
             .sum::<f64>()
             / sx[0];
         let cost = if self.with_cost { e.cost } else { 0.0 };
+        if let Some(g) = self.goal_prices {
+            let goal_pen: f64 = (0..NX).map(|i| g[i] * e.goal_excess[i] / sx[i]).sum();
+            return cost + lambda * dyn_pen + lambda * (goal_pen + soft * obs_pen);
+        }
         cost + lambda * dyn_pen + soft * lambda * (goal_pen + obs_pen)
     }
 }

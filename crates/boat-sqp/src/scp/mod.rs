@@ -31,9 +31,11 @@
 //! guess, a constructed guess, or the two-phase solve).
 
 mod auto;
+mod closest;
 mod context;
 mod curvature;
 mod diagnose;
+mod horizon;
 mod merit;
 mod phases;
 mod qp;
@@ -104,6 +106,12 @@ pub fn solve_cancellable(
             "{}; only this start was tried (initial_guess \"auto\" tries three)",
             r.message
         );
+    }
+    if r.status == SolveStatus::Infeasible {
+        sailable::settle(scenario, &mut r, started, &budget);
+    }
+    if !r.success && !r.diagnosis.is_empty() {
+        r.message = diagnose::explain(&r.message, &r.diagnosis);
     }
     r.solve_time = started.elapsed().as_secs_f64();
     Ok(r)

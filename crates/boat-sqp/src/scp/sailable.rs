@@ -1,27 +1,39 @@
 //! The closest plan the boat can sail, after an infeasible verdict
-//! (SCENARIO.md): the minimum-violation point of the diagnosis phase still
-//! breaks the dynamics a little (its l1 penalty trades defects against the
-//! goal), so no boat could follow it. From it, the problem with every
-//! missed goal component's tolerance widened by the amount it was missed
-//! (plus a margin) is restored to feasibility: dynamics, limits and
-//! clearances then hold, and the goal is given up by about what the
-//! minimum-violation point gave up. When that point is too far from the
-//! dynamics for the restoration, its inputs sailed from the start are the
-//! plan (if they keep clear of the obstacles).
+//! (SCENARIO.md): dynamics exact, limits held, every obstacle cleared where
+//! that is possible, and the least weighted shortfall of the goal.
 //!
-//! Owns: [`sailable`], the relaxed problem it restores ([`relaxed_problem`])
-//! and its step count ([`SAIL_STEPS`]). It reads the run's reference and
-//! records its steps in the history; the run decides what to do with it.
+//! Each start's run already turns its minimum-violation point (whose l1
+//! penalty trades defects against the goal) into a plan that can be sailed:
+//! the problem with every missed goal component's tolerance widened by the
+//! amount missed (plus a margin) is restored to feasibility ([`sailable`]),
+//! or, when that point is too far from the dynamics, its inputs sailed from
+//! the start are the plan. On the verdict itself, [`settle`] then runs the
+//! closest phase (`closest`: the goal cheap, weighted by the settings, the
+//! clearances dear) from that plan and, when it does not keep clear, from a
+//! start that does (the route through the free water toward the goal, cut
+//! to what the horizon can make); each result is restored the same way and
+//! the plan that keeps clearest, then gives up the least weighted goal, is
+//! the result. With a fixed horizon that the route says is too short,
+//! `horizon` looks for the duration that would do.
+//!
+//! Owns: [`sailable`], [`settle`], the relaxed problem they restore
+//! ([`relaxed_problem`]), the clear start and the choice among plans.
 
-use boat_dynamics::{discrete::euler_step, NX};
+use std::time::Instant;
 
+use boat_dynamics::{discrete::euler_step, Control, State, NX};
+
+use super::closest::{closest, weighted_miss, Closest};
 use super::context::Ctx;
+use super::diagnose::diagnose;
+use super::horizon::shortest_horizon;
 use super::qp::QpSolver;
 use super::restore::{restore_in, Steps};
 use super::step::Iterate;
 use crate::budget::Budget;
-use crate::result::{widened, IterationRecord};
-use crate::scenario::Problem;
+use crate::guess;
+use crate::result::{widened, IterationRecord, SolveResult, SolveStatus};
+use crate::scenario::{Problem, Scenario};
 use crate::settings::Transcription;
 use crate::verify::Evaluation;
 
@@ -79,6 +91,16 @@ pub(super) fn sailable(
 /// clear of the obstacles. It gives up more of the goal than a restored
 /// plan would, and says by how much.
 fn rollout(ctx: &Ctx, cur: &Iterate) -> Option<Iterate> {
+    let sailed = sailed(ctx, cur)?;
+    let relaxed = relaxed_problem(ctx, &sailed.eval);
+    let rctx = Ctx::new(&relaxed, ctx.set);
+    rctx.feasible(&rctx.eval(&sailed.xs, &sailed.us, sailed.dt))
+        .then_some(sailed)
+}
+
+/// The inputs of `cur` sailed from the start (forward Euler only): the
+/// dynamics hold exactly, wherever that takes the boat.
+fn sailed(ctx: &Ctx, cur: &Iterate) -> Option<Iterate> {
     if ctx.set.transcription != Transcription::ForwardEuler {
         return None;
     }
@@ -89,9 +111,203 @@ fn rollout(ctx: &Ctx, cur: &Iterate) -> Option<Iterate> {
         let x = euler_step(&sc.boat, &sc.current, &xs[k], u, k as f64 * cur.dt, cur.dt);
         xs.push(x);
     }
-    let sailed = Iterate::new(ctx, xs, cur.us.clone(), cur.dt);
-    let relaxed = relaxed_problem(ctx, &sailed.eval);
+    Some(Iterate::new(ctx, xs, cur.us.clone(), cur.dt))
+}
+
+/// After an infeasible verdict `r` of `scenario`: the closest plan the
+/// boat can sail becomes the result's trajectory, with the diagnosis of
+/// what it gives up (and, with a fixed horizon too short, the one that
+/// would do), within `budget` (`r.iterations` of it spent).
+pub(super) fn settle(scenario: &Scenario, r: &mut SolveResult, started: Instant, budget: &Budget) {
+    let Ok(mut problem) = scenario.resolve() else {
+        return;
+    };
+    if problem.free_time().is_some() {
+        problem.scenario.horizon.dt = r.dt;
+    }
+    let ctx = Ctx::new(&problem, &scenario.solver);
+    let states = r.states.iter().map(|x| State::from(*x)).collect();
+    let inputs = r.inputs.iter().map(|u| Control::from(*u)).collect();
+    let cur = Iterate::new(&ctx, states, inputs, r.dt);
+    let mut used = r.iterations;
+    let mut qp = QpSolver::default();
+    let mut run = Closest {
+        solver: &mut qp,
+        budget,
+        used: &mut used,
+        history: &mut r.history,
+    };
+    let plan = closest_plan(&ctx, &cur, &mut run).unwrap_or(cur);
+    let horizon = shortest_horizon(scenario, &ctx, started, budget, &mut used, &mut r.history);
+    r.iterations = used;
+    report(&ctx, &plan, horizon, r);
+}
+
+/// The closest plan: from the verdict's plan `cur` and, if that does not
+/// keep clear, from a clear start; the plan keeping clearest, then giving
+/// up the least (`None`: no plan that the boat can sail was found).
+fn closest_plan(ctx: &Ctx, cur: &Iterate, run: &mut Closest) -> Option<Iterate> {
+    let mut plans: Vec<Iterate> = Vec::new();
+    plans.extend(sailable_now(ctx, cur));
+    plans.extend(sail_from(ctx, &closest(ctx, cur, run), run));
+    if !plans.iter().any(|p| clear(ctx, &p.eval)) && !ctx.p.obstacles.is_empty() {
+        if let Some(start) = clear_start(ctx, run.budget) {
+            plans.extend(sail_from(ctx, &closest(ctx, &start, run), run));
+        }
+    }
+    if plans.is_empty() {
+        plans.extend(sailed(ctx, cur));
+    }
+    plans.into_iter().min_by(|a, b| rank(ctx, a).total_cmp_pair(&rank(ctx, b)))
+}
+
+/// `cur` itself when the boat can sail it (dynamics and limits hold).
+fn sailable_now(ctx: &Ctx, cur: &Iterate) -> Option<Iterate> {
+    let tol = ctx.set.feasibility_tolerance;
+    (cur.eval.max_defect <= tol && cur.eval.limit_excess <= tol).then(|| cur.clone())
+}
+
+/// A plan the boat can sail next to `plan`: `plan` restored on the problem
+/// relaxed by what it gives up, else its inputs sailed from the start.
+fn sail_from(ctx: &Ctx, plan: &Iterate, run: &mut Closest) -> Option<Iterate> {
+    let relaxed = relaxed_problem(ctx, &plan.eval);
     let rctx = Ctx::new(&relaxed, ctx.set);
-    rctx.feasible(&rctx.eval(&sailed.xs, &sailed.us, sailed.dt))
-        .then_some(sailed)
+    let start = Iterate::new(&rctx, plan.xs.clone(), plan.us.clone(), plan.dt);
+    let steps = Steps {
+        most: SAIL_STEPS,
+        label: "sailable plan",
+    };
+    let restored = if rctx.feasible(&start.eval) {
+        Some(start)
+    } else {
+        restore_in(&rctx, &start, steps, run.solver, run.budget, run.used, run.history)
+    };
+    match restored {
+        Some(p) => Some(Iterate::new(ctx, p.xs, p.us, p.dt)),
+        None => sailed(ctx, plan),
+    }
+}
+
+/// Whether `e` keeps clear of every obstacle.
+fn clear(ctx: &Ctx, e: &Evaluation) -> bool {
+    e.clearance_violation(ctx.p.scenario.clearance) <= ctx.set.feasibility_tolerance
+}
+
+/// How a plan ranks: the depth inside an obstacle (zero when clear), then
+/// the weighted goal shortfall.
+fn rank(ctx: &Ctx, p: &Iterate) -> (f64, f64) {
+    let depth = if clear(ctx, &p.eval) {
+        0.0
+    } else {
+        p.eval.clearance_violation(ctx.p.scenario.clearance)
+    };
+    (depth, weighted_miss(ctx, &p.eval))
+}
+
+/// Lexicographic total order of `(depth, miss)` pairs.
+trait PairOrder {
+    fn total_cmp_pair(&self, o: &Self) -> std::cmp::Ordering;
+}
+
+impl PairOrder for (f64, f64) {
+    fn total_cmp_pair(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&o.0).then(self.1.total_cmp(&o.1))
+    }
+}
+
+/// A start that keeps clear of the static obstacles: the route through the
+/// free water toward the goal (to the reachable point nearest it when the
+/// goal is shut in), cut to what the boat can make in the horizon, timed
+/// along it and ending there.
+fn clear_start(ctx: &Ctx, budget: &Budget) -> Option<Iterate> {
+    let stop = || budget.interrupted().is_some();
+    let route = guess::reachable_route_until(ctx.p, &stop)?;
+    let route = makeable_part(ctx.p, &route);
+    let end = *route.last()?;
+    let mut sub = ctx.p.clone();
+    sub.scenario.goal[0] = Some(end.0);
+    sub.scenario.goal[1] = Some(end.1);
+    let g = guess::timed_path(&sub, &route);
+    Some(Iterate::new(ctx, g.states, g.inputs, ctx.p.dt()))
+}
+
+/// The longest beginning of `route` that the boat can make in the
+/// horizon ([`guess::makeable_duration`]), by bisection on its length.
+fn makeable_part(p: &Problem, route: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let horizon = p.steps() as f64 * p.dt();
+    if guess::makeable_duration(p, route) <= horizon {
+        return route.to_vec();
+    }
+    let (mut lo, mut hi) = (0.0, path_length(route));
+    for _ in 0..30 {
+        let mid = 0.5 * (lo + hi);
+        if guess::makeable_duration(p, &prefix(route, mid)) <= horizon {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    prefix(route, lo)
+}
+
+/// The length of a polyline.
+fn path_length(path: &[(f64, f64)]) -> f64 {
+    path.windows(2)
+        .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+        .sum()
+}
+
+/// The first `len` metres of `path`.
+fn prefix(path: &[(f64, f64)], len: f64) -> Vec<(f64, f64)> {
+    let mut out = vec![path[0]];
+    let mut left = len;
+    for w in path.windows(2) {
+        let d = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
+        if d >= left {
+            let s = if d > 0.0 { left / d } else { 0.0 };
+            out.push((w[0].0 + s * (w[1].0 - w[0].0), w[0].1 + s * (w[1].1 - w[0].1)));
+            return out;
+        }
+        left -= d;
+        out.push(w[1]);
+    }
+    out
+}
+
+/// Write `plan` into `r` with its diagnosis (and the horizon found) and
+/// the note on what the plan is.
+fn report(ctx: &Ctx, plan: &Iterate, horizon: Option<crate::result::Violation>, r: &mut SolveResult) {
+    let e = &plan.eval;
+    let n = ctx.p.steps();
+    r.dt = plan.dt;
+    r.times = (0..=n).map(|k| k as f64 * plan.dt).collect();
+    r.states = plan.xs.iter().map(|x| [x[0], x[1], x[2], x[3], x[4], x[5]]).collect();
+    r.inputs = plan.us.iter().map(|u| [u[0], u[1]]).collect();
+    r.cost = e.cost;
+    r.max_defect = e.max_defect;
+    r.min_clearance = e.min_clearance;
+    r.min_swept_clearance = e.min_swept_clearance;
+    if ctx.feasible(e) {
+        r.status = SolveStatus::Converged;
+        r.success = true;
+        r.diagnosis.clear();
+        r.message = format!("{}; the closest-plan phase then found a solution", r.message);
+        return;
+    }
+    r.diagnosis = diagnose(ctx, e);
+    r.diagnosis.extend(horizon);
+    r.message = format!("{}; {}", r.message, note(ctx, plan));
+}
+
+/// What the returned plan is, for the message.
+fn note(ctx: &Ctx, plan: &Iterate) -> &'static str {
+    let tol = ctx.set.feasibility_tolerance;
+    let e = &plan.eval;
+    if e.max_defect > tol || e.limit_excess > tol {
+        "no plan the boat can sail was found: the plan returned is the minimum-violation one"
+    } else if clear(ctx, e) {
+        "the plan returned can be sailed (dynamics, limits and clearances hold)"
+    } else {
+        "no plan found keeps clear of every obstacle: the plan returned can be sailed (dynamics and limits hold) and goes least deep into them"
+    }
 }

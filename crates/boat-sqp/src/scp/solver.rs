@@ -17,7 +17,7 @@ use std::time::Instant;
 use clarabel::solver::SolverStatus;
 
 use super::context::Ctx;
-use super::diagnose::{diagnose, explain};
+use super::diagnose::diagnose;
 use super::merit::Weights;
 use super::phases::{Filter, Phase, Progress, Verdict};
 use super::qp::QpSolver;
@@ -125,6 +125,7 @@ fn weights<'d>(
         soft: phase.soft(),
         with_cost,
         duals: if with_cost { duals } else { None },
+        goal_prices: None,
     }
 }
 
@@ -484,7 +485,7 @@ impl<'a, 'c> Run<'a, 'c> {
             mut message,
         } = end;
         if status == SolveStatus::Infeasible {
-            message = self.sail(message);
+            self.sail();
         }
         let success = self.ctx.feasible(&self.cur.eval);
         if status == SolveStatus::Converged && !success {
@@ -496,9 +497,8 @@ impl<'a, 'c> Run<'a, 'c> {
         } else {
             diagnose(&self.ctx, &self.cur.eval)
         };
-        if !success && !diagnosis.is_empty() {
-            message = explain(&message, &diagnosis);
-        } else if success && status != SolveStatus::Converged {
+        // the diagnosis is explained once, by the solve that returns it
+        if success && status != SolveStatus::Converged {
             message =
                 format!("{message}; the returned trajectory is feasible but not proven optimal");
         }
@@ -530,9 +530,9 @@ impl<'a, 'c> Run<'a, 'c> {
     }
 
     /// After an infeasible verdict: replace the minimum-violation point by
-    /// the closest plan the boat can sail, if one is found next to it, and
-    /// say which one the result holds.
-    fn sail(&mut self, message: String) -> String {
+    /// a plan the boat can sail, if one is found next to it (the solve
+    /// that returns the verdict then looks for the closest one).
+    fn sail(&mut self) {
         let plan = sailable(
             &self.ctx,
             &self.cur,
@@ -541,14 +541,8 @@ impl<'a, 'c> Run<'a, 'c> {
             &mut self.used,
             &mut self.history,
         );
-        match plan {
-            Some(p) => {
-                self.cur = p;
-                format!("{message}; the plan returned can be sailed (dynamics, limits and clearances hold)")
-            }
-            None => format!(
-                "{message}; no plan meeting every constraint but the goal was found next to it: the plan returned is the minimum-violation one"
-            ),
+        if let Some(p) = plan {
+            self.cur = p;
         }
     }
 

@@ -154,14 +154,22 @@ fn candidate(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64], w: &Weights) -> (I
         .map(|v| v.max(0.0))
         .sum::<f64>()
         * w.lambda;
-    let slack: f64 = (0..2 * NX)
-        .filter(|&i| sc.goal[i % NX].is_some())
-        .map(|i| zsol[lay.g0 + i].max(0.0))
-        .sum::<f64>()
-        + zsol[lay.s0..lay.t0].iter().map(|v| v.max(0.0)).sum::<f64>();
+    let clear: f64 = zsol[lay.s0..lay.t0].iter().map(|v| v.max(0.0)).sum();
     let curv = curvature_term(ctx, cur, qp, &xn, &un);
     let cost = if w.with_cost { e_new.cost } else { 0.0 };
-    let model = cost + pen + w.soft * w.lambda * slack + curv;
+    let goal = |i: usize| zsol[lay.g0 + i].max(0.0);
+    let given = |i: &usize| sc.goal[i % NX].is_some();
+    let slacks = match w.goal_prices {
+        None => {
+            let goal: f64 = (0..2 * NX).filter(given).map(goal).sum();
+            w.soft * w.lambda * (goal + clear)
+        }
+        Some(g) => {
+            let goal: f64 = (0..2 * NX).filter(given).map(|i| g[i % NX] * goal(i)).sum();
+            w.lambda * (goal + w.soft * clear)
+        }
+    };
+    let model = cost + pen + slacks + curv;
     (
         Iterate {
             xs: xn,

@@ -429,8 +429,9 @@ impl Objective {
         }
         for i in 0..NX {
             if ctx.p.scenario.goal[i].is_some() {
-                self.q[lay.g0 + i] = soft * lambda;
-                self.q[lay.g0 + NX + i] = soft * lambda;
+                let price = w.goal_price(i) * lambda;
+                self.q[lay.g0 + i] = price;
+                self.q[lay.g0 + NX + i] = price;
             }
         }
         for r in 0..nrows {

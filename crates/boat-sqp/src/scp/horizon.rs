@@ -1,0 +1,93 @@
+//! The shortest horizon at which a fixed-time problem without a solution
+//! becomes feasible: one free-time solve with a time cost, its step length
+//! free from the scenario's up to [`STRETCH`] times it, bounded to
+//! [`HORIZON_ITERATIONS`] and half the time left, so that the verdict stays
+//! comparable to a solve. It is tried only when the route to the goal is
+//! longer than the boat can make in the horizon ([`guess::makeable_duration`]):
+//! a goal shut in by obstacles, or one the boat cannot hold against the
+//! current, is not reached with more time either.
+//!
+//! Owns: [`shortest_horizon`] and its bounds. It changes nothing of the run
+//! but the iterations used and the history.
+
+use std::time::Instant;
+
+use super::context::Ctx;
+use super::solve_within;
+use crate::budget::Budget;
+use crate::guess;
+use crate::result::{IterationRecord, Violation, ViolationKind};
+use crate::scenario::{Costs, FreeTime, Scenario};
+use crate::settings::InitialGuess;
+
+/// The longest horizon searched, as a multiple of the scenario's.
+const STRETCH: f64 = 4.0;
+/// Most iterations of the search.
+const HORIZON_ITERATIONS: usize = 120;
+
+/// The shortest horizon a free-time solve of `scenario` finds, as a
+/// diagnosis entry (`size`: the seconds missing), within `budget` after
+/// `used` iterations; its steps join `history`.
+pub(super) fn shortest_horizon(
+    scenario: &Scenario,
+    ctx: &Ctx,
+    started: Instant,
+    budget: &Budget,
+    used: &mut usize,
+    history: &mut Vec<IterationRecord>,
+) -> Option<Violation> {
+    let (n, dt) = (scenario.horizon.steps, scenario.horizon.dt);
+    if scenario.horizon.free_time.is_some() || !too_far(ctx, budget) {
+        return None;
+    }
+    let left = budget.iterations.saturating_sub(*used).min(HORIZON_ITERATIONS);
+    if left == 0 || budget.stop(*used).is_some() {
+        return None;
+    }
+    let mut sc = scenario.clone();
+    sc.horizon.free_time = Some(FreeTime {
+        min_dt: dt,
+        max_dt: dt * STRETCH,
+    });
+    sc.costs = Costs {
+        time: 1.0,
+        ..Costs::default()
+    };
+    sc.solver.initial_guess = InitialGuess::ObstacleAware;
+    let b = budget.with_iterations(left).with_time_fraction(0.5);
+    let r = solve_within(&sc, None, started, b).ok()?;
+    *used += r.iterations;
+    history.extend(r.history);
+    if !r.success {
+        return None;
+    }
+    let (have, need) = (n as f64 * dt, n as f64 * r.dt);
+    Some(Violation {
+        kind: ViolationKind::Horizon,
+        index: 0,
+        knots: [n, n],
+        size: need - have,
+        message: format!(
+            "feasible with {need:.1} s instead of {have:.1} s (horizon.dt {:.4} instead of {dt}, found by a free-time solve)",
+            r.dt
+        ),
+    })
+}
+
+/// Whether the route to the goal, when there is one, is longer than the
+/// boat can make in the horizon.
+fn too_far(ctx: &Ctx, budget: &Budget) -> bool {
+    let stop = || budget.interrupted().is_some();
+    let Some(route) = guess::reachable_route_until(ctx.p, &stop) else {
+        return false;
+    };
+    let p = ctx.p;
+    let goal = (
+        p.scenario.goal[0].unwrap_or(p.start[0]),
+        p.scenario.goal[1].unwrap_or(p.start[1]),
+    );
+    let reached = route
+        .last()
+        .is_some_and(|e| (e.0 - goal.0).hypot(e.1 - goal.1) <= 1e-9);
+    reached && guess::makeable_duration(p, &route) > p.steps() as f64 * p.dt()
+}
