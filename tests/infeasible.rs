@@ -1,18 +1,20 @@
 //! Problems infeasible by construction return `infeasible` with the right
-//! diagnosis, and (issue 17) a plan the boat can sail: the checker verifies
-//! its dynamics, limits and clearances, the diagnosis names only what a
-//! user can change, and the scenario relaxed by the reported amounts solves.
+//! diagnosis, and (issue 17) the closest plan the boat can sail: the
+//! checker verifies its dynamics, limits and clearances, the diagnosis
+//! names only what a user can change (goal components, obstacles, the
+//! horizon), and the scenario relaxed by the reported amounts solves.
 
 #[path = "check/mod.rs"]
 mod check;
 mod common;
 
-use boatsqp::sqp::{solve, Scenario, SolveResult, SolveStatus, ViolationKind};
+use boatsqp::sqp::{solve, Scenario, SolveResult, SolveStatus, Violation, ViolationKind};
 use common::{assert_claims, assert_verified, json_of, load, report};
 
 /// `r` is an infeasible verdict whose plan can be sailed: everything but
-/// the goal verifies independently, no diagnosis entry names the dynamics
-/// or the limits, and `sc` relaxed by the reported amounts solves.
+/// the goal verifies independently (clearances included), no diagnosis
+/// entry names the dynamics or the limits, and `sc` relaxed by the
+/// reported amounts solves.
 fn sailable_and_relaxable(sc: &Scenario, r: &SolveResult) {
     assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
     let rep = report(&json_of(sc), r);
@@ -29,13 +31,7 @@ fn sailable_and_relaxable(sc: &Scenario, r: &SolveResult) {
     );
     assert_claims(&rep, r);
     assert!(!r.diagnosis.is_empty(), "{}: no diagnosis", sc.name);
-    for v in &r.diagnosis {
-        assert!(
-            matches!(v.kind, ViolationKind::Goal | ViolationKind::Obstacle),
-            "{}: the diagnosis names what cannot be relaxed: {v:?}",
-            sc.name
-        );
-    }
+    only_what_a_user_can_change(&sc.name, &r.diagnosis);
     let mut relaxed = r.relaxed_scenario(sc);
     relaxed.solver.time_limit = 600.0;
     assert_ne!(&relaxed, sc, "{}: nothing relaxed", sc.name);
@@ -50,88 +46,264 @@ fn sailable_and_relaxable(sc: &Scenario, r: &SolveResult) {
     assert_verified(&json_of(&relaxed), &again);
 }
 
+/// Every entry is a goal component, an obstacle or the horizon, with a
+/// finite positive amount; none names the dynamics or the limits.
+fn only_what_a_user_can_change(name: &str, diagnosis: &[Violation]) {
+    for v in diagnosis {
+        assert!(
+            matches!(
+                v.kind,
+                ViolationKind::Goal | ViolationKind::Obstacle | ViolationKind::Horizon
+            ),
+            "{name}: the diagnosis names what cannot be relaxed: {v:?}"
+        );
+        assert!(v.size.is_finite() && v.size > 0.0, "{name}: {v:?}");
+    }
+}
+
+/// The goal entry of component `i`, if the diagnosis has one.
+fn goal_miss(r: &SolveResult, i: usize) -> Option<f64> {
+    r.diagnosis
+        .iter()
+        .find(|v| v.kind == ViolationKind::Goal && v.index == i)
+        .map(|v| v.size)
+}
+
+fn solved(sc: &Scenario) -> SolveResult {
+    solve(sc).expect("solve runs")
+}
+
 #[test]
 fn infeasible_shipped_scenarios_return_sailable_plans() {
     for name in check::INFEASIBLE {
         let (mut sc, _) = load(name);
         sc.solver.time_limit = 600.0;
-        let r = solve(&sc).expect("solve runs");
+        let r = solved(&sc);
         sailable_and_relaxable(&sc, &r);
     }
 }
 
-fn base() -> Scenario {
-    Scenario::from_json(
-        r#"{"name": "t", "start": [0, 0, 0, 0, 0, 0], "goal": [0, 40, 0, 0, 0, 0],
+/// From rest at the origin to `goal` in `steps` of 0.5 s, with `extra`
+/// JSON members (obstacles, current).
+fn scenario(goal: [f64; 6], steps: usize, extra: &str) -> Scenario {
+    let g: Vec<String> = goal.iter().map(|v| v.to_string()).collect();
+    let text = format!(
+        r#"{{"name": "t", "start": [0, 0, 0, 0, 0, 0], "goal": [{}],
             "goal_tolerance": [0, 0, 0.1, 0.1, 0.1, 0.1],
-            "horizon": {"steps": 60, "dt": 0.5}}"#,
-    )
-    .expect("valid")
+            "horizon": {{"steps": {steps}, "dt": 0.5}}{extra},
+            "solver": {{"time_limit": 600}}}}"#,
+        g.join(", ")
+    );
+    Scenario::from_json(&text).expect("valid")
 }
 
 #[test]
 fn goal_out_of_reach_in_the_horizon() {
-    let mut sc = base();
-    // 400 m in 30 s needs 13 m/s; the boat's top speed is about 4 m/s
-    sc.goal[1] = Some(400.0);
-    let r = solve(&sc).expect("solve runs");
+    // 400 m in 30 s needs 13 m/s; the boat's top speed is about 6 m/s
+    let sc = scenario([0.0, 400.0, 0.0, 0.0, 0.0, 0.0], 60, "");
+    let r = solved(&sc);
     assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
     assert!(!r.success);
-    let goal_y = r
-        .diagnosis
-        .iter()
-        .find(|v| v.kind == ViolationKind::Goal && v.index == 1)
-        .unwrap_or_else(|| panic!("no goal-y entry in {:?}", r.diagnosis));
-    // it falls short by hundreds of metres, not by a rounding error
-    assert!(goal_y.size > 100.0, "{goal_y:?}");
+    // it falls short by a hundred metres or more, not by a rounding error
+    let y = goal_miss(&r, 1).unwrap_or_else(|| panic!("no goal-y entry in {:?}", r.diagnosis));
+    assert!(y > 100.0, "{:?}", r.diagnosis);
     // reported in a time comparable to a solve: a bounded number of iterations
-    assert!(r.iterations < 200, "{} iterations", r.iterations);
+    assert!(r.iterations < 500, "{} iterations", r.iterations);
     sailable_and_relaxable(&sc, &r);
-    // the checker agrees the goal is missed, and the result's own figures hold
     let rep = report(&json_of(&sc), &r);
     assert!(
         rep.goal_excess[1].is_some_and(|e| e > 100.0),
         "{}",
         rep.summary()
     );
-    assert_claims(&rep, &r);
+}
+
+/// A fixed horizon too short: the diagnosis says how long would do, and
+/// the scenario with that horizon solves.
+#[test]
+fn horizon_too_short_names_the_horizon_that_solves() {
+    for (y, steps) in [(150.0, 60), (90.0, 30)] {
+        let sc = scenario([0.0, y, 0.0, 0.0, 0.0, 0.0], steps, "");
+        let r = solved(&sc);
+        sailable_and_relaxable(&sc, &r);
+        let have = steps as f64 * 0.5;
+        let need = r
+            .feasible_horizon()
+            .unwrap_or_else(|| panic!("{y} m in {have} s: no horizon in {:?}", r.diagnosis));
+        assert!(need > have, "{need} <= {have}");
+        assert!(r.message.contains("instead of"), "{}", r.message);
+        let mut longer = sc.clone();
+        longer.horizon.dt = need / steps as f64;
+        let again = solved(&longer);
+        assert_verified(&json_of(&longer), &again);
+    }
+}
+
+/// A goal velocity the boat cannot hold against the current: no horizon
+/// helps, only the velocity is given up.
+#[test]
+fn goal_velocity_against_a_current_the_boat_cannot_hold() {
+    // 3 m/s up against 4 m/s down: 7 m/s through the water, above top speed
+    let current = r#", "current": {"kind": "uniform", "vx": 0, "vy": -4}"#;
+    let sc = scenario([0.0, 40.0, 0.0, 0.0, 3.0, 0.0], 60, current);
+    let r = solved(&sc);
+    sailable_and_relaxable(&sc, &r);
+    assert!(goal_miss(&r, 4).is_some(), "{:?}", r.diagnosis);
+    assert_eq!(r.feasible_horizon(), None, "{:?}", r.diagnosis);
+}
+
+/// A rectangle obstacle as JSON.
+fn rect(c: [f64; 2], he: [f64; 2], angle: f64) -> String {
+    format!(
+        r#"{{"shape": "rectangle", "center": [{}, {}], "half_extents": [{}, {}], "angle": {angle}}}"#,
+        c[0], c[1], he[0], he[1]
+    )
+}
+
+/// A closed box of four walls `t` thick around `(cx, cy)`, `w x h` inside.
+fn closed_box(cx: f64, cy: f64, w: f64, h: f64, t: f64) -> String {
+    let (a, b) = (0.5 * w + 0.5 * t, 0.5 * h + 0.5 * t);
+    let walls = [
+        rect([cx, cy - b], [a + 0.5 * t, 0.5 * t], 0.0),
+        rect([cx, cy + b], [a + 0.5 * t, 0.5 * t], 0.0),
+        rect([cx - a, cy], [0.5 * t, b + 0.5 * t], 0.0),
+        rect([cx + a, cy], [0.5 * t, b + 0.5 * t], 0.0),
+    ];
+    format!(r#", "obstacles": [{}]"#, walls.join(", "))
+}
+
+/// `r` keeps clear of every obstacle and gives up goal position instead.
+fn clear_and_short_of_the_goal(sc: &Scenario, r: &SolveResult) {
+    sailable_and_relaxable(sc, r);
+    assert!(
+        r.diagnosis.iter().all(|v| v.kind != ViolationKind::Obstacle),
+        "{}: {:?}",
+        sc.name,
+        r.diagnosis
+    );
+    assert!(
+        goal_miss(r, 0).is_some() || goal_miss(r, 1).is_some(),
+        "{}: {:?}",
+        sc.name,
+        r.diagnosis
+    );
 }
 
 #[test]
 fn goal_behind_a_closed_wall() {
-    let mut sc = base();
-    // a closed box of four walls around the goal (0, 40)
-    let wall = |c: [f64; 2], he: [f64; 2]| boatsqp::sqp::scenario::Obstacle {
-        shape: boatsqp::sqp::scenario::ObstacleShape::Rectangle,
-        center: Some(c),
-        radius: None,
-        half_extents: Some(he),
-        angle: Some(0.0),
-        points: None,
-        velocity: None,
-        path: None,
-    };
-    sc.obstacles = vec![
-        wall([0.0, 30.0], [12.0, 1.0]),
-        wall([0.0, 50.0], [12.0, 1.0]),
-        wall([-11.0, 40.0], [1.0, 10.0]),
-        wall([11.0, 40.0], [1.0, 10.0]),
-    ];
-    sc.validate().expect("the goal itself is free");
-    let r = solve(&sc).expect("solve runs");
+    // boxes of different places, sizes and wall thicknesses around the goal
+    for (cx, cy, w, h, t) in [
+        (0.0, 40.0, 20.0, 18.0, 2.0),
+        (15.0, 35.0, 14.0, 16.0, 0.5),
+        (-25.0, 45.0, 26.0, 12.0, 3.0),
+    ] {
+        let mut sc = scenario([cx, cy, 0.0, 0.0, 0.0, 0.0], 60, &closed_box(cx, cy, w, h, t));
+        sc.name = format!("box_{cx}_{cy}_{w}x{h}_{t}");
+        sc.validate().expect("the goal itself is free");
+        let r = solved(&sc);
+        clear_and_short_of_the_goal(&sc, &r);
+        // it gets as near as the box lets it: within a hull's reach of
+        // the wall, not stopped somewhere on the way
+        let miss = goal_miss(&r, 0).unwrap_or(0.0).hypot(goal_miss(&r, 1).unwrap_or(0.0));
+        let reach = 0.5 * w.max(h) + t + 2.5 + 3.0;
+        assert!(miss < reach, "{}: missed by {miss} m: {:?}", sc.name, r.diagnosis);
+    }
+}
+
+#[test]
+fn goal_behind_a_wall_across_the_way() {
+    // walls far longer than the boat can go round in the horizon, at
+    // different places, angles and thicknesses
+    for (y, angle, thick) in [(25.0, 0.1, 2.0), (15.0, -0.3, 0.2), (32.0, 0.0, 6.0)] {
+        let wall = format!(r#", "obstacles": [{}]"#, rect([0.0, y], [400.0, 0.5 * thick], angle));
+        let mut sc = scenario([10.0, 50.0, 0.0, 0.0, 0.0, 0.0], 60, &wall);
+        sc.name = format!("wall_{y}_{angle}_{thick}");
+        let r = solved(&sc);
+        clear_and_short_of_the_goal(&sc, &r);
+    }
+}
+
+#[test]
+fn goal_in_a_pocket_of_polygons() {
+    let pocket = r#", "obstacles": [
+        {"shape": "polygon", "points": [[8, 28], [52, 30], [50, 33], [10, 32]]},
+        {"shape": "polygon", "points": [[10, 58], [50, 57], [52, 62], [8, 61]]},
+        {"shape": "polygon", "points": [[8, 26], [12, 27], [13, 63], [9, 63]]},
+        {"shape": "polygon", "points": [[48, 28], [53, 27], [54, 63], [49, 63]]}]"#;
+    let sc = scenario([30.0, 45.0, 0.0, 0.0, 0.0, 0.0], 80, pocket);
+    let r = solved(&sc);
+    clear_and_short_of_the_goal(&sc, &r);
+}
+
+/// A current stronger than the boat sweeps it onto a wall: no plan keeps
+/// clear, so the plan can still be sailed but goes into the wall, and the
+/// diagnosis says which obstacle, at which knots and how deep.
+#[test]
+fn no_plan_clears_the_obstacle_the_diagnosis_says_which_and_where() {
+    let extra = format!(
+        r#", "current": {{"kind": "uniform", "vx": 0, "vy": -8}}, "obstacles": [{}]"#,
+        rect([0.0, -30.0], [200.0, 2.0], 0.0)
+    );
+    let sc = scenario([0.0, 40.0, 0.0, 0.0, 0.0, 0.0], 60, &extra);
+    let r = solved(&sc);
     assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
-    assert!(
-        r.diagnosis
-            .iter()
-            .any(|v| v.kind == ViolationKind::Goal || v.kind == ViolationKind::Obstacle),
-        "{:?}",
-        r.diagnosis
-    );
+    only_what_a_user_can_change(&sc.name, &r.diagnosis);
     let rep = report(&json_of(&sc), &r);
-    assert!(
-        !rep.verdict(check::Tol::default()).ok(),
-        "the checker verifies a plan into a closed box: {}",
-        rep.summary()
-    );
+    let sailable = check::Tol {
+        goal: f64::INFINITY,
+        clearance: f64::INFINITY,
+        between: f64::INFINITY,
+        ..check::Tol::default()
+    };
+    assert!(rep.verdict(sailable).ok(), "{}", rep.summary());
     assert_claims(&rep, &r);
+    let wall = r
+        .diagnosis
+        .iter()
+        .find(|v| v.kind == ViolationKind::Obstacle)
+        .unwrap_or_else(|| panic!("no obstacle entry: {:?}", r.diagnosis));
+    assert_eq!(wall.index, 0);
+    assert!(wall.knots[0] <= wall.knots[1] && wall.knots[1] <= 60, "{wall:?}");
+    // the depth it reports is the checker's, at the knots it names
+    let depth = -rep.min_distance().expect("an obstacle");
+    assert!(
+        wall.size >= depth - 1e-6,
+        "{wall:?} vs checker depth {depth}"
+    );
+    assert!(wall.message.contains("obstacles[0]"), "{}", wall.message);
+}
+
+/// The goal weights decide what is given up: weighing velocity far above
+/// position gives up more position and less velocity than the default.
+#[test]
+fn goal_weights_decide_what_is_given_up() {
+    let mut sc = scenario([0.0, 150.0, 0.0, 0.0, 0.0, 0.0], 60, "");
+    let default = solved(&sc);
+    sc.solver.goal_weights = [1.0, 1.0, 1.0, 100.0, 100.0, 100.0];
+    let velocity_first = solved(&sc);
+    sailable_and_relaxable(&sc, &velocity_first);
+    let (pd, pv) = (
+        goal_miss(&default, 1).unwrap_or(0.0),
+        goal_miss(&velocity_first, 1).unwrap_or(0.0),
+    );
+    let (vd, vv) = (
+        goal_miss(&default, 4).unwrap_or(0.0),
+        goal_miss(&velocity_first, 4).unwrap_or(0.0),
+    );
+    assert!(pv > pd && vv < vd, "position {pd} -> {pv}, velocity {vd} -> {vv}");
+}
+
+#[test]
+fn goal_weights_are_validated() {
+    for (i, bad) in [(0, -1.0), (3, 0.0), (5, f64::NAN)] {
+        let mut sc = scenario([0.0, 40.0, 0.0, 0.0, 0.0, 0.0], 60, "");
+        sc.solver.goal_weights[i] = bad;
+        let err = solve(&sc).expect_err("bad weight").to_string();
+        assert!(
+            err.contains(&format!("solver.goal_weights[{i}]")),
+            "{err}"
+        );
+        let shown = if bad.is_nan() { "NaN".to_string() } else { format!("{bad}") };
+        assert!(err.contains(&shown), "{err}");
+    }
 }

@@ -315,6 +315,14 @@ impl PyPlan {
         self.inner.min_clearance
     }
 
+    /// With no solution and a fixed horizon too short: the duration in
+    /// seconds at which the problem solves, found by a free-time solve
+    /// (the diagnosis' ``horizon`` entry); else None.
+    #[getter]
+    fn feasible_horizon(&self) -> Option<f64> {
+        self.inner.feasible_horizon()
+    }
+
     /// Smallest distance over the motion between knots, when checked.
     #[getter]
     fn min_swept_clearance(&self) -> Option<f64> {

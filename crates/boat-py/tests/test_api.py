@@ -200,6 +200,41 @@ def test_infeasible_result_is_sailable_and_relaxes() -> None:
     assert_verified(relaxed.to_dict(), again)
     # a solved result relaxes nothing
     assert again.relaxed_scenario(relaxed) == relaxed
+    # no horizon helps a goal velocity the current forbids
+    assert r.feasible_horizon is None
+
+
+SHORT = {"name": "short", "start": [0, 0, 0, 0, 0, 0], "goal": [0, 150, 0, 0, 0, 0],
+         "goal_tolerance": [0, 0, 0.1, 0.1, 0.1, 0.1], "horizon": {"steps": 60, "dt": 0.5}}
+
+
+def test_too_short_a_horizon_says_how_long_would_do() -> None:
+    # 150 m from rest to rest in 30 s is beyond the boat: the diagnosis says
+    # which duration a free-time solve found, and that horizon solves
+    r = boatsqp.solve(SHORT)
+    assert r.status == "infeasible"
+    need = r.feasible_horizon
+    assert need is not None and need > 30.0, r.diagnosis
+    entry = [d for d in r.diagnosis if d["kind"] == "horizon"]
+    assert len(entry) == 1 and entry[0]["size"] == pytest.approx(need - 30.0)
+    assert f"feasible with {need:.1f} s instead of 30.0 s" in entry[0]["message"]
+    longer = copy.deepcopy(SHORT)
+    longer["horizon"]["dt"] = need / 60
+    again = boatsqp.solve(longer)
+    assert_verified(longer, again)
+    assert again.feasible_horizon is None
+
+
+def test_goal_weights_are_a_validated_setting() -> None:
+    with pytest.raises(boatsqp.ScenarioError) as info:
+        boatsqp.solve(SHORT, goal_weights=[1, 1, 1, -2, 1, 1])
+    assert "solver.goal_weights[3]" in str(info.value) and "-2" in str(info.value)
+    # weighing velocity far above position gives up position instead
+    r = boatsqp.solve(SHORT, goal_weights=[1, 1, 1, 100, 100, 100])
+    default = boatsqp.solve(SHORT)
+    miss = {(res is r, d["index"]): d["size"] for res in (r, default) for d in res.diagnosis if d["kind"] == "goal"}
+    assert miss.get((True, 1), 0.0) > miss.get((False, 1), 0.0), miss
+    assert miss.get((True, 4), 0.0) < miss.get((False, 4), 0.0), miss
 
 
 # ---------------------------------------------------------------- errors

@@ -119,6 +119,19 @@ def test_no_solution_exits_1_and_still_writes_the_diagnosis(tmp_path: Path) -> N
     assert (tmp_path / "far.png").stat().st_size > 0
 
 
+def test_too_short_a_horizon_prints_the_one_that_solves(tmp_path: Path) -> None:
+    (tmp_path / "short.json").write_text(json.dumps({
+        "name": "short", "start": [0, 0, 0, 0, 0, 0], "goal": [0, 150, 0, 0, 0, 0],
+        "goal_tolerance": [0, 0, 0.1, 0.1, 0.1, 0.1], "horizon": {"steps": 60, "dt": 0.5}}))
+    proc = run("solve", "short.json", "-o", "out.json", cwd=tmp_path)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
+    data = json.loads((tmp_path / "out.json").read_text())
+    entry = [d for d in data["diagnosis"] if d["kind"] == "horizon"]
+    assert len(entry) == 1, data["diagnosis"]
+    need = 30.0 + entry[0]["size"]
+    assert f"python -m boatsqp: feasible with {need:.1f} s instead of 30.0 s" in proc.stderr, proc.stderr
+
+
 def test_bad_file_exits_2_naming_the_field(tmp_path: Path, bad_scenario: Path) -> None:
     proc = run("solve", str(bad_scenario), "-o", "out.json", cwd=tmp_path)
     assert proc.returncode == 2

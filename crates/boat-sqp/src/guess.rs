@@ -229,6 +229,16 @@ pub fn shortest_path(p: &Problem) -> Option<Vec<(f64, f64)>> {
 /// so: the search on a fine grid around many obstacles must not outlast the
 /// solve's time limit.
 pub fn shortest_path_until(p: &Problem, stop: &dyn Fn() -> bool) -> Option<Vec<(f64, f64)>> {
+    path_search(p, stop, false)
+}
+
+/// [`shortest_path_until`]; when no path reaches the goal and `nearest`,
+/// the shortest path to the reachable cell nearest the goal instead.
+fn path_search(
+    p: &Problem,
+    stop: &dyn Fn() -> bool,
+    nearest: bool,
+) -> Option<Vec<(f64, f64)>> {
     let s = (p.start[0], p.start[1]);
     let g = goal_xy(p);
     let inflate = half_width(&p.hull_shape) + p.scenario.clearance + 0.5;
@@ -244,11 +254,21 @@ pub fn shortest_path_until(p: &Problem, stop: &dyn Fn() -> bool) -> Option<Vec<(
     let (gi, gj) = grid.cell(g.0, g.1);
     grid.blocked[sj * nx + si] = false;
     grid.blocked[gj * nx + gi] = false;
-    let cells = grid.astar(sj * nx + si, gj * nx + gi, stop)?;
+    let goal = gj * nx + gi;
+    let cells = match grid.astar(sj * nx + si, goal, stop) {
+        Some(cells) => cells,
+        None if nearest && !stop() => {
+            let end = grid.nearest_reachable(sj * nx + si, g);
+            grid.astar(sj * nx + si, end, stop)?
+        }
+        None => return None,
+    };
     let mut pts: Vec<(f64, f64)> = cells.iter().map(|&c| grid.center(c % nx, c / nx)).collect();
     pts[0] = s;
-    let last = pts.len() - 1;
-    pts[last] = g;
+    if cells.last() == Some(&goal) {
+        let last = pts.len() - 1;
+        pts[last] = g;
+    }
     grid.shorten(&pts, stop)
 }
 
@@ -476,41 +496,18 @@ pub fn obstacle_aware_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
 
 /// The shortest path around the obstacles, or the straight segment from
 /// start to goal when there is none in the way (or the search was stopped).
-/// It goes around the static obstacles only, so it does not depend on `dt`.
+/// When the obstacles shut the goal in, the path ends at the reachable
+/// point nearest it. It goes around the static obstacles only, so it does
+/// not depend on `dt`.
 pub fn route_until(p: &Problem, stop: &dyn Fn() -> bool) -> Vec<(f64, f64)> {
     let s = (p.start[0], p.start[1]);
-    shortest_path_until(p, stop).unwrap_or_else(|| vec![s, goal_xy(p)])
+    path_search(p, stop, true).unwrap_or_else(|| vec![s, goal_xy(p)])
 }
 
-/// The route toward the goal through the free water: [`route_until`] when
-/// the goal can be reached, else the shortest path to the reachable grid
-/// cell nearest the goal (a goal shut in by obstacles: the closest plan of
-/// an infeasible problem starts along it). `None` when the search was
-/// stopped.
+/// [`route_until`], `None` when the search was stopped.
 pub fn reachable_route_until(p: &Problem, stop: &dyn Fn() -> bool) -> Option<Vec<(f64, f64)>> {
-    let s = (p.start[0], p.start[1]);
-    let g = goal_xy(p);
-    let inflate = half_width(&p.hull_shape) + p.scenario.clearance + 0.5;
-    let Some((statics, bounds)) = search_window(p, s, g, inflate) else {
-        return Some(vec![s, g]);
-    };
-    let mut grid = Grid::covering(bounds, inflate);
-    grid.block(&statics, inflate, stop)?;
-    if grid.segment_clear(s, g) {
-        return Some(vec![s, g]);
-    }
-    let nx = grid.nx;
-    let (si, sj) = grid.cell(s.0, s.1);
-    grid.blocked[sj * nx + si] = false;
-    let end = grid.nearest_reachable(sj * nx + si, g);
-    let cells = grid.astar(sj * nx + si, end, stop)?;
-    let mut pts: Vec<(f64, f64)> = cells.iter().map(|&c| grid.center(c % nx, c / nx)).collect();
-    pts[0] = s;
-    if grid.cell(g.0, g.1) == (end % nx, end / nx) {
-        let last = pts.len() - 1;
-        pts[last] = g;
-    }
-    grid.shorten(&pts, stop)
+    let route = route_until(p, stop);
+    (!stop()).then_some(route)
 }
 
 impl Grid {
@@ -680,6 +677,14 @@ fn timed_path_facing(p: &Problem, path: &[(f64, f64)], astern: bool) -> Guess {
     }
     states[0] = p.start;
     apply_goal(p, &mut states[n]);
+    if let Some(&end) = path.last() {
+        // a route that stops short of a shut-in goal: the guess stops there too
+        let g = goal_xy(p);
+        if (end.0 - g.0).hypot(end.1 - g.1) > 0.0 {
+            states[n][0] = end.0;
+            states[n][1] = end.1;
+        }
+    }
     let inputs = inverse_inputs(p, &states);
     Guess {
         states,

@@ -189,12 +189,19 @@ def _solve(args: argparse.Namespace, out: Any) -> int:
 
 def _suggest(scenario: Scenario, result: Result, args: argparse.Namespace) -> None:
     """Print what the scenario must give up for the returned plan to be a
-    solution (the goal tolerances the diagnosis names), and write it with ``--relaxed``."""
+    solution (the goal tolerances the diagnosis names) and, for a fixed
+    horizon too short, the duration that solves; write the relaxed scenario
+    with ``--relaxed``."""
     relaxed = result.relaxed_scenario(scenario)
     old, new = scenario.goal_tolerance, relaxed.goal_tolerance
     changes = [f"goal_tolerance[{i}] {old[i]:.6g} -> {new[i]:.6g}" for i in range(6) if new[i] != old[i]]
     if changes:
         print(f"{PROG}: it solves with " + ", ".join(changes), file=sys.stderr)
+    horizon = result.feasible_horizon
+    if horizon is not None:
+        steps = len(result.inputs)
+        print(f"{PROG}: feasible with {horizon:.1f} s instead of {result.dt * steps:.1f} s "
+              f"(horizon.dt {horizon / steps:.4g})", file=sys.stderr)
     if getattr(args, "relaxed", None):
         _write(args.relaxed, relaxed.to_json())
 

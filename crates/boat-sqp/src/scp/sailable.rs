@@ -158,7 +158,10 @@ fn closest_plan(ctx: &Ctx, cur: &Iterate, run: &mut Closest) -> Option<Iterate> 
     if plans.is_empty() {
         plans.extend(sailed(ctx, cur));
     }
-    plans.into_iter().min_by(|a, b| rank(ctx, a).total_cmp_pair(&rank(ctx, b)))
+    plans.into_iter().min_by(|a, b| {
+        let (ra, rb) = (rank(ctx, a), rank(ctx, b));
+        ra.0.total_cmp(&rb.0).then(ra.1.total_cmp(&rb.1))
+    })
 }
 
 /// `cur` itself when the boat can sail it (dynamics and limits hold).
@@ -202,17 +205,6 @@ fn rank(ctx: &Ctx, p: &Iterate) -> (f64, f64) {
         p.eval.clearance_violation(ctx.p.scenario.clearance)
     };
     (depth, weighted_miss(ctx, &p.eval))
-}
-
-/// Lexicographic total order of `(depth, miss)` pairs.
-trait PairOrder {
-    fn total_cmp_pair(&self, o: &Self) -> std::cmp::Ordering;
-}
-
-impl PairOrder for (f64, f64) {
-    fn total_cmp_pair(&self, o: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&o.0).then(self.1.total_cmp(&o.1))
-    }
 }
 
 /// A start that keeps clear of the static obstacles: the route through the
