@@ -7,9 +7,15 @@
 //! diagnosis), then the scenario relaxed by what the diagnosis reports
 //! solved from scratch (and, with a horizon suggested, the scenario with
 //! that horizon). Times are the median of `REPEAT` solves (default 3).
+//! `RANDOM` (default 0) random walled problems follow, one solve each:
+//! closed boxes of random place, size, wall thickness and angle around the
+//! goal, and walls across the way of random place, angle and thickness,
+//! some in a uniform current; each counts as handled when its verdict is
+//! infeasible, its plan verifies for everything but the goal and keeps
+//! clear, and its relaxed scenario solves and verifies.
 //!
-//! `cargo run --release --example verdict -- [REPEAT] [OUT.md]`
-//! (default `benches/results/verdict.md`).
+//! `cargo run --release --example verdict -- [REPEAT] [OUT.md] [RANDOM] [SEED]`
+//! (default `benches/results/verdict.md`, seed 17).
 
 use std::fmt::Write as _;
 
@@ -17,6 +23,12 @@ use boatsqp::sqp::{solve, Scenario, SolveResult, ViolationKind};
 
 #[path = "../tests/check/mod.rs"]
 mod check;
+
+// only its generator is used here
+#[allow(dead_code)]
+#[path = "shared/random.rs"]
+mod random;
+use random::Rng;
 
 /// From rest at the origin to `goal` in `steps` of 0.5 s, with `extra` JSON.
 fn built(name: &str, goal: &str, steps: usize, extra: &str) -> Scenario {
@@ -102,6 +114,86 @@ fn diagnosis(r: &SolveResult) -> String {
     entries.join("; ")
 }
 
+/// A rectangle obstacle rotated by `a` about `(cx, cy)`, centred at `d`
+/// from it before the rotation (the scenario's convention: from +y toward
+/// +x, `Pose::transform_point`).
+fn wall_at(cx: f64, cy: f64, d: [f64; 2], he: [f64; 2], a: f64) -> String {
+    let (s, c) = a.sin_cos();
+    let (x, y) = (cx + c * d[0] + s * d[1], cy - s * d[0] + c * d[1]);
+    format!(
+        r#"{{"shape": "rectangle", "center": [{x}, {y}], "half_extents": [{}, {}], "angle": {a}}}"#,
+        he[0], he[1]
+    )
+}
+
+/// Random walled problem `i`: a closed box around the goal (even `i`) or a
+/// wall across the way (odd), a current in every third.
+fn random_walled(rng: &mut Rng, i: usize) -> Scenario {
+    let (gx, gy) = (rng.range(-30.0, 30.0), rng.range(35.0, 60.0));
+    let (t, a) = (rng.range(0.3, 3.0), rng.range(-0.5, 0.5));
+    let walls = if i % 2 == 0 {
+        let (w, h) = (rng.range(8.0, 30.0), rng.range(8.0, 30.0));
+        let (hw, hh) = (0.5 * w + 0.5 * t, 0.5 * h + 0.5 * t);
+        vec![
+            wall_at(gx, gy, [0.0, -hh], [hw + 0.5 * t, 0.5 * t], a),
+            wall_at(gx, gy, [0.0, hh], [hw + 0.5 * t, 0.5 * t], a),
+            wall_at(gx, gy, [-hw, 0.0], [0.5 * t, hh + 0.5 * t], a),
+            wall_at(gx, gy, [hw, 0.0], [0.5 * t, hh + 0.5 * t], a),
+        ]
+    } else {
+        let y = rng.range(12.0, gy - 8.0);
+        vec![wall_at(0.0, y, [0.0, 0.0], [500.0, 0.5 * t], a)]
+    };
+    let current = if i % 3 == 2 {
+        let (v, d) = (rng.range(0.2, 0.8), rng.range(0.0, std::f64::consts::TAU));
+        format!(r#", "current": {{"kind": "uniform", "vx": {}, "vy": {}}}"#, v * d.cos(), v * d.sin())
+    } else {
+        String::new()
+    };
+    let extra = format!(r#"{current}, "obstacles": [{}]"#, walls.join(", "));
+    let steps = 60 + 10 * (i % 5);
+    built(&format!("walled_{i}"), &format!("[{gx}, {gy}, 0, 0, 0, 0]"), steps, &extra)
+}
+
+/// Solve `count` random walled problems from `seed`: one table line each
+/// and the number handled.
+fn random_table(count: usize, seed: u64, md: &mut String) -> usize {
+    let mut rng = Rng(seed);
+    let mut handled = 0;
+    let _ = writeln!(
+        md,
+        "\n## Random walled problems (seed {seed})\n\n| problem | verdict | s | iterations | plan (checker, goal excluded) | keeps clear | diagnosis | relaxed | s | checker |\n|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for i in 0..count {
+        let sc = random_walled(&mut rng, i);
+        if sc.validate().is_err() {
+            continue;
+        }
+        let r = solve(&sc).expect("solve runs");
+        let plan = checked(&sc, &r, true);
+        let clear = r.diagnosis.iter().all(|v| v.kind != ViolationKind::Obstacle);
+        let relaxed = r.relaxed_scenario(&sc);
+        let rr = solve(&relaxed).expect("solve runs");
+        let rcheck = checked(&relaxed, &rr, false);
+        let ok = r.status.as_str() == "infeasible" && plan == "verified" && clear && rcheck == "verified";
+        handled += usize::from(ok);
+        let line = format!(
+            "| {} | {} | {:.3} | {} | {plan} | {clear} | {} | {} | {:.3} | {rcheck} |",
+            sc.name,
+            r.status.as_str(),
+            r.solve_time,
+            r.iterations,
+            diagnosis(&r),
+            rr.status.as_str(),
+            rr.solve_time,
+        );
+        println!("{line}");
+        let _ = writeln!(md, "{line}");
+    }
+    let _ = writeln!(md, "\n{handled} of {count} handled.");
+    handled
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let repeat: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(3);
@@ -147,6 +239,12 @@ fn main() {
         );
         println!("{line}");
         let _ = writeln!(md, "{line}");
+    }
+    let count: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(0);
+    let seed: u64 = args.get(3).and_then(|a| a.parse().ok()).unwrap_or(17);
+    if count > 0 {
+        let handled = random_table(count, seed, &mut md);
+        println!("{handled} of {count} random walled problems handled");
     }
     if let Err(e) = std::fs::write(&out, md) {
         eprintln!("cannot write {out}: {e}");
