@@ -59,11 +59,29 @@ fn problems() -> Vec<Scenario> {
         wall([11.0, 40.0], [1.0, 10.0], 0.0),
     ];
     let current = r#", "current": {"kind": "uniform", "vx": 0, "vy": -4}"#;
-    out.push(built("velocity_against_current", "[0, 40, 0, 0, 3, 0]", 60, current));
+    out.push(built(
+        "velocity_against_current",
+        "[0, 40, 0, 0, 3, 0]",
+        60,
+        current,
+    ));
     let closed = format!(r#", "obstacles": [{}]"#, walls.join(", "));
-    out.push(built("goal_in_closed_box", "[0, 40, 0, 0, 0, 0]", 60, &closed));
-    let across = format!(r#", "obstacles": [{}]"#, wall([0.0, 25.0], [400.0, 1.0], 0.1));
-    out.push(built("goal_behind_wall", "[10, 50, 0, 0, 0, 0]", 60, &across));
+    out.push(built(
+        "goal_in_closed_box",
+        "[0, 40, 0, 0, 0, 0]",
+        60,
+        &closed,
+    ));
+    let across = format!(
+        r#", "obstacles": [{}]"#,
+        wall([0.0, 25.0], [400.0, 1.0], 0.1)
+    );
+    out.push(built(
+        "goal_behind_wall",
+        "[10, 50, 0, 0, 0, 0]",
+        60,
+        &across,
+    ));
     out.push(built("horizon_too_short", "[0, 150, 0, 0, 0, 0]", 60, ""));
     out
 }
@@ -131,7 +149,7 @@ fn wall_at(cx: f64, cy: f64, d: [f64; 2], he: [f64; 2], a: f64) -> String {
 fn random_walled(rng: &mut Rng, i: usize) -> Scenario {
     let (gx, gy) = (rng.range(-30.0, 30.0), rng.range(35.0, 60.0));
     let (t, a) = (rng.range(0.3, 3.0), rng.range(-0.5, 0.5));
-    let walls = if i % 2 == 0 {
+    let walls = if i.is_multiple_of(2) {
         let (w, h) = (rng.range(8.0, 30.0), rng.range(8.0, 30.0));
         let (hw, hh) = (0.5 * w + 0.5 * t, 0.5 * h + 0.5 * t);
         vec![
@@ -146,13 +164,22 @@ fn random_walled(rng: &mut Rng, i: usize) -> Scenario {
     };
     let current = if i % 3 == 2 {
         let (v, d) = (rng.range(0.2, 0.8), rng.range(0.0, std::f64::consts::TAU));
-        format!(r#", "current": {{"kind": "uniform", "vx": {}, "vy": {}}}"#, v * d.cos(), v * d.sin())
+        format!(
+            r#", "current": {{"kind": "uniform", "vx": {}, "vy": {}}}"#,
+            v * d.cos(),
+            v * d.sin()
+        )
     } else {
         String::new()
     };
     let extra = format!(r#"{current}, "obstacles": [{}]"#, walls.join(", "));
     let steps = 60 + 10 * (i % 5);
-    built(&format!("walled_{i}"), &format!("[{gx}, {gy}, 0, 0, 0, 0]"), steps, &extra)
+    built(
+        &format!("walled_{i}"),
+        &format!("[{gx}, {gy}, 0, 0, 0, 0]"),
+        steps,
+        &extra,
+    )
 }
 
 /// Solve `count` random walled problems from `seed`: one table line each
@@ -171,11 +198,17 @@ fn random_table(count: usize, seed: u64, md: &mut String) -> usize {
         }
         let r = solve(&sc).expect("solve runs");
         let plan = checked(&sc, &r, true);
-        let clear = r.diagnosis.iter().all(|v| v.kind != ViolationKind::Obstacle);
+        let clear = r
+            .diagnosis
+            .iter()
+            .all(|v| v.kind != ViolationKind::Obstacle);
         let relaxed = r.relaxed_scenario(&sc);
         let rr = solve(&relaxed).expect("solve runs");
         let rcheck = checked(&relaxed, &rr, false);
-        let ok = r.status.as_str() == "infeasible" && plan == "verified" && clear && rcheck == "verified";
+        let ok = r.status.as_str() == "infeasible"
+            && plan == "verified"
+            && clear
+            && rcheck == "verified";
         handled += usize::from(ok);
         let line = format!(
             "| {} | {} | {:.3} | {} | {plan} | {clear} | {} | {} | {:.3} | {rcheck} |",

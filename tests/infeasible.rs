@@ -176,7 +176,9 @@ fn closed_box(cx: f64, cy: f64, w: f64, h: f64, t: f64) -> String {
 fn clear_and_short_of_the_goal(sc: &Scenario, r: &SolveResult) {
     sailable_and_relaxable(sc, r);
     assert!(
-        r.diagnosis.iter().all(|v| v.kind != ViolationKind::Obstacle),
+        r.diagnosis
+            .iter()
+            .all(|v| v.kind != ViolationKind::Obstacle),
         "{}: {:?}",
         sc.name,
         r.diagnosis
@@ -197,16 +199,27 @@ fn goal_behind_a_closed_wall() {
         (15.0, 35.0, 14.0, 16.0, 0.5),
         (-25.0, 45.0, 26.0, 12.0, 3.0),
     ] {
-        let mut sc = scenario([cx, cy, 0.0, 0.0, 0.0, 0.0], 60, &closed_box(cx, cy, w, h, t));
+        let mut sc = scenario(
+            [cx, cy, 0.0, 0.0, 0.0, 0.0],
+            60,
+            &closed_box(cx, cy, w, h, t),
+        );
         sc.name = format!("box_{cx}_{cy}_{w}x{h}_{t}");
         sc.validate().expect("the goal itself is free");
         let r = solved(&sc);
         clear_and_short_of_the_goal(&sc, &r);
         // it gets as near as the box lets it: within a hull's reach of
         // the wall, not stopped somewhere on the way
-        let miss = goal_miss(&r, 0).unwrap_or(0.0).hypot(goal_miss(&r, 1).unwrap_or(0.0));
+        let miss = goal_miss(&r, 0)
+            .unwrap_or(0.0)
+            .hypot(goal_miss(&r, 1).unwrap_or(0.0));
         let reach = 0.5 * w.max(h) + t + 2.5 + 3.0;
-        assert!(miss < reach, "{}: missed by {miss} m: {:?}", sc.name, r.diagnosis);
+        assert!(
+            miss < reach,
+            "{}: missed by {miss} m: {:?}",
+            sc.name,
+            r.diagnosis
+        );
     }
 }
 
@@ -215,7 +228,10 @@ fn goal_behind_a_wall_across_the_way() {
     // walls far longer than the boat can go round in the horizon, at
     // different places, angles and thicknesses
     for (y, angle, thick) in [(25.0, 0.1, 2.0), (15.0, -0.3, 0.2), (32.0, 0.0, 6.0)] {
-        let wall = format!(r#", "obstacles": [{}]"#, rect([0.0, y], [400.0, 0.5 * thick], angle));
+        let wall = format!(
+            r#", "obstacles": [{}]"#,
+            rect([0.0, y], [400.0, 0.5 * thick], angle)
+        );
         let mut sc = scenario([10.0, 50.0, 0.0, 0.0, 0.0, 0.0], 60, &wall);
         sc.name = format!("wall_{y}_{angle}_{thick}");
         let r = solved(&sc);
@@ -263,7 +279,10 @@ fn no_plan_clears_the_obstacle_the_diagnosis_says_which_and_where() {
         .find(|v| v.kind == ViolationKind::Obstacle)
         .unwrap_or_else(|| panic!("no obstacle entry: {:?}", r.diagnosis));
     assert_eq!(wall.index, 0);
-    assert!(wall.knots[0] <= wall.knots[1] && wall.knots[1] <= 60, "{wall:?}");
+    assert!(
+        wall.knots[0] <= wall.knots[1] && wall.knots[1] <= 60,
+        "{wall:?}"
+    );
     // the depth it reports is the checker's, at the knots it names
     let depth = -rep.min_distance().expect("an obstacle");
     assert!(
@@ -290,7 +309,10 @@ fn goal_weights_decide_what_is_given_up() {
         goal_miss(&default, 4).unwrap_or(0.0),
         goal_miss(&velocity_first, 4).unwrap_or(0.0),
     );
-    assert!(pv > pd && vv < vd, "position {pd} -> {pv}, velocity {vd} -> {vv}");
+    assert!(
+        pv > pd && vv < vd,
+        "position {pd} -> {pv}, velocity {vd} -> {vv}"
+    );
 }
 
 #[test]
@@ -299,11 +321,12 @@ fn goal_weights_are_validated() {
         let mut sc = scenario([0.0, 40.0, 0.0, 0.0, 0.0, 0.0], 60, "");
         sc.solver.goal_weights[i] = bad;
         let err = solve(&sc).expect_err("bad weight").to_string();
-        assert!(
-            err.contains(&format!("solver.goal_weights[{i}]")),
-            "{err}"
-        );
-        let shown = if bad.is_nan() { "NaN".to_string() } else { format!("{bad}") };
+        assert!(err.contains(&format!("solver.goal_weights[{i}]")), "{err}");
+        let shown = if bad.is_nan() {
+            "NaN".to_string()
+        } else {
+            format!("{bad}")
+        };
         assert!(err.contains(&shown), "{err}");
     }
 }

@@ -234,11 +234,7 @@ pub fn shortest_path_until(p: &Problem, stop: &dyn Fn() -> bool) -> Option<Vec<(
 
 /// [`shortest_path_until`]; when no path reaches the goal and `nearest`,
 /// the shortest path to the reachable cell nearest the goal instead.
-fn path_search(
-    p: &Problem,
-    stop: &dyn Fn() -> bool,
-    nearest: bool,
-) -> Option<Vec<(f64, f64)>> {
+fn path_search(p: &Problem, stop: &dyn Fn() -> bool, nearest: bool) -> Option<Vec<(f64, f64)>> {
     let s = (p.start[0], p.start[1]);
     let g = goal_xy(p);
     let inflate = half_width(&p.hull_shape) + p.scenario.clearance + 0.5;

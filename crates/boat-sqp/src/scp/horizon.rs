@@ -40,7 +40,10 @@ pub(super) fn shortest_horizon(
     if scenario.horizon.free_time.is_some() || !too_far(ctx, budget) {
         return None;
     }
-    let left = budget.iterations.saturating_sub(*used).min(HORIZON_ITERATIONS);
+    let left = budget
+        .iterations
+        .saturating_sub(*used)
+        .min(HORIZON_ITERATIONS);
     if left == 0 || budget.stop(*used).is_some() {
         return None;
     }

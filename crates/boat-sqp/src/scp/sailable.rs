@@ -139,8 +139,10 @@ pub(super) fn settle(scenario: &Scenario, r: &mut SolveResult, started: Instant,
     };
     let plan = closest_plan(&ctx, &cur, &mut run).unwrap_or(cur);
     let horizon = shortest_horizon(scenario, &ctx, started, budget, &mut used, &mut r.history);
+    let more = used - r.iterations;
     r.iterations = used;
     report(&ctx, &plan, horizon, r);
+    r.message = format!("{} ({more} iterations after the verdict)", r.message);
 }
 
 /// The closest plan: from the verdict's plan `cur` and, if that does not
@@ -183,7 +185,15 @@ fn sail_from(ctx: &Ctx, plan: &Iterate, run: &mut Closest) -> Option<Iterate> {
     let restored = if rctx.feasible(&start.eval) {
         Some(start)
     } else {
-        restore_in(&rctx, &start, steps, run.solver, run.budget, run.used, run.history)
+        restore_in(
+            &rctx,
+            &start,
+            steps,
+            run.solver,
+            run.budget,
+            run.used,
+            run.history,
+        )
     };
     match restored {
         Some(p) => Some(Iterate::new(ctx, p.xs, p.us, p.dt)),
@@ -257,7 +267,10 @@ fn prefix(path: &[(f64, f64)], len: f64) -> Vec<(f64, f64)> {
         let d = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
         if d >= left {
             let s = if d > 0.0 { left / d } else { 0.0 };
-            out.push((w[0].0 + s * (w[1].0 - w[0].0), w[0].1 + s * (w[1].1 - w[0].1)));
+            out.push((
+                w[0].0 + s * (w[1].0 - w[0].0),
+                w[0].1 + s * (w[1].1 - w[0].1),
+            ));
             return out;
         }
         left -= d;
@@ -268,12 +281,21 @@ fn prefix(path: &[(f64, f64)], len: f64) -> Vec<(f64, f64)> {
 
 /// Write `plan` into `r` with its diagnosis (and the horizon found) and
 /// the note on what the plan is.
-fn report(ctx: &Ctx, plan: &Iterate, horizon: Option<crate::result::Violation>, r: &mut SolveResult) {
+fn report(
+    ctx: &Ctx,
+    plan: &Iterate,
+    horizon: Option<crate::result::Violation>,
+    r: &mut SolveResult,
+) {
     let e = &plan.eval;
     let n = ctx.p.steps();
     r.dt = plan.dt;
     r.times = (0..=n).map(|k| k as f64 * plan.dt).collect();
-    r.states = plan.xs.iter().map(|x| [x[0], x[1], x[2], x[3], x[4], x[5]]).collect();
+    r.states = plan
+        .xs
+        .iter()
+        .map(|x| [x[0], x[1], x[2], x[3], x[4], x[5]])
+        .collect();
     r.inputs = plan.us.iter().map(|u| [u[0], u[1]]).collect();
     r.cost = e.cost;
     r.max_defect = e.max_defect;
@@ -283,7 +305,10 @@ fn report(ctx: &Ctx, plan: &Iterate, horizon: Option<crate::result::Violation>, 
         r.status = SolveStatus::Converged;
         r.success = true;
         r.diagnosis.clear();
-        r.message = format!("{}; the closest-plan phase then found a solution", r.message);
+        r.message = format!(
+            "{}; the closest-plan phase then found a solution",
+            r.message
+        );
         return;
     }
     r.diagnosis = diagnose(ctx, e);
