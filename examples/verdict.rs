@@ -237,8 +237,10 @@ fn main() {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Time to verdict against time to solve\n\n`cargo run --release --example verdict -- {repeat}`: \
-         median of {repeat} solves each, on one machine; iterations are the last solve's.\n"
+        "# Time to verdict against time to solve\n\n`cargo run --release --example verdict -- {}`: \
+         median of {repeat} solves each (the random problems: one), on one machine; iterations are \
+         the last solve's. Verdict times include the closest plan and any horizon search.\n",
+        args.join(" ")
     );
     let _ = writeln!(
         md,

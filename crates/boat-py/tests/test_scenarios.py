@@ -42,7 +42,7 @@ def test_infeasible_scenario_is_diagnosed(name: str, solved) -> None:
     assert r.status == "infeasible", (r.status, r.message)
     assert r.diagnosis, "a failed solve must say which constraints stay violated"
     for d in r.diagnosis:
-        assert d["kind"] in {"goal", "obstacle", "dynamics", "limit"}
+        assert d["kind"] in {"goal", "obstacle", "dynamics", "limit", "horizon"}
         assert d["message"] and d["size"] > 0
     goals = [d for d in r.diagnosis if d["kind"] == "goal"]
     assert goals and all("goal" in d["message"] for d in goals)
