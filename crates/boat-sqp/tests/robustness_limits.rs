@@ -270,11 +270,19 @@ fn auto_reports_the_limit_that_cut_its_starts_short() {
     sc.solver.initial_guess = InitialGuess::ObstacleAware;
     let (first, _) = solve_clean(&sc);
     assert_eq!(first.status, SolveStatus::Infeasible, "{}", first.message);
+    // the start's own iterations, without the closest plan the verdict then gets
+    let after = first
+        .history
+        .iter()
+        .filter(|h| h.subproblem_status.contains("closest plan"))
+        .count();
+    assert!(after > 0, "no closest-plan steps in the history");
+    let own = first.iterations - after;
     sc.solver.initial_guess = InitialGuess::Auto;
-    sc.solver.max_iterations = first.iterations + 3;
+    sc.solver.max_iterations = own + 3;
     let (r, _) = solve_clean(&sc);
     assert!(!r.success, "{}", r.message);
-    assert_eq!(r.iterations, first.iterations + 3, "{}", r.message);
+    assert_eq!(r.iterations, own + 3, "{}", r.message);
     assert_eq!(r.status, SolveStatus::MaxIterations, "{}", r.message);
     assert!(
         r.message

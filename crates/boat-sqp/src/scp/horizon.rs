@@ -8,7 +8,8 @@
 //! current, is not reached with more time either.
 //!
 //! Owns: [`shortest_horizon`] and its bounds. It changes nothing of the run
-//! but the iterations used and the history.
+//! but the iterations used and the history (its steps marked "horizon
+//! search").
 
 use std::time::Instant;
 
@@ -60,7 +61,10 @@ pub(super) fn shortest_horizon(
     let b = budget.with_iterations(left).with_time_fraction(0.5);
     let r = solve_within(&sc, None, started, b).ok()?;
     *used += r.iterations;
-    history.extend(r.history);
+    history.extend(r.history.into_iter().map(|mut h| {
+        h.subproblem_status = format!("{} (horizon search)", h.subproblem_status);
+        h
+    }));
     if !r.success {
         return None;
     }

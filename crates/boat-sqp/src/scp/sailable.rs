@@ -180,7 +180,7 @@ fn sail_from(ctx: &Ctx, plan: &Iterate, run: &mut Closest) -> Option<Iterate> {
     let start = Iterate::new(&rctx, plan.xs.clone(), plan.us.clone(), plan.dt);
     let steps = Steps {
         most: SAIL_STEPS,
-        label: "sailable plan",
+        label: "closest plan, restored",
     };
     let restored = if rctx.feasible(&start.eval) {
         Some(start)
