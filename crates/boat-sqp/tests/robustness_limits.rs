@@ -270,11 +270,19 @@ fn auto_reports_the_limit_that_cut_its_starts_short() {
     sc.solver.initial_guess = InitialGuess::ObstacleAware;
     let (first, _) = solve_clean(&sc);
     assert_eq!(first.status, SolveStatus::Infeasible, "{}", first.message);
+    // the start's own iterations, without the closest plan the verdict then gets
+    let after = first
+        .history
+        .iter()
+        .filter(|h| h.subproblem_status.contains("closest plan"))
+        .count();
+    assert!(after > 0, "no closest-plan steps in the history");
+    let own = first.iterations - after;
     sc.solver.initial_guess = InitialGuess::Auto;
-    sc.solver.max_iterations = first.iterations + 3;
+    sc.solver.max_iterations = own + 3;
     let (r, _) = solve_clean(&sc);
     assert!(!r.success, "{}", r.message);
-    assert_eq!(r.iterations, first.iterations + 3, "{}", r.message);
+    assert_eq!(r.iterations, own + 3, "{}", r.message);
     assert_eq!(r.status, SolveStatus::MaxIterations, "{}", r.message);
     assert!(
         r.message
@@ -282,8 +290,15 @@ fn auto_reports_the_limit_that_cut_its_starts_short() {
         "{}",
         r.message
     );
-    // the first start's diagnosis is kept
-    assert_eq!(r.diagnosis, first.diagnosis);
+    // the first start's diagnosis is kept (the verdict alone goes on to
+    // the closest plan, which may give up a little of other components
+    // instead): both name the goal vy
+    let names_vy = |d: &[boat_sqp::Violation]| {
+        d.iter()
+            .any(|v| v.kind == ViolationKind::Goal && v.index == 4)
+    };
+    assert!(names_vy(&r.diagnosis), "{:?}", r.diagnosis);
+    assert!(names_vy(&first.diagnosis), "{:?}", first.diagnosis);
 }
 
 /// Costed `auto` runs two starts side by side: one thread or two, the same

@@ -32,9 +32,11 @@
 
 mod auto;
 mod binding;
+mod closest;
 mod context;
 mod curvature;
 mod diagnose;
+mod horizon;
 mod merit;
 mod phases;
 mod qp;
@@ -99,13 +101,20 @@ pub fn solve_cancellable(
     );
     let from_one_start = guess.is_some() || scenario.solver.initial_guess != InitialGuess::Auto;
     let mut r = solve_within(scenario, guess, started, budget)?;
-    binding::name_binding_rates(scenario, started, budget, &mut r);
     if from_one_start && r.status == SolveStatus::Infeasible {
         // the verdict of one start: say so, and what else there is
         r.message = format!(
             "{}; only this start was tried (initial_guess \"auto\" tries three)",
             r.message
         );
+    }
+    if r.status == SolveStatus::Infeasible {
+        sailable::settle(scenario, &mut r, started, &budget);
+    }
+    // after the closest plan, whose diagnosis it adds to
+    binding::name_binding_rates(scenario, started, budget, &mut r);
+    if !r.success && !r.diagnosis.is_empty() {
+        r.message = diagnose::explain(&r.message, &r.diagnosis);
     }
     r.solve_time = started.elapsed().as_secs_f64();
     Ok(r)
