@@ -2,7 +2,11 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::{current::CurrentField, params::BoatParams, NU, NX};
+use crate::{
+    current::{CurrentField, CurrentSample},
+    params::BoatParams,
+    NU, NX,
+};
 
 /// State `[x, y, theta, vx, vy, omega]`.
 pub type State = SVector<f64, NX>;
@@ -33,9 +37,21 @@ pub fn dynamics_and_jacobians(
     u: &Control,
     t: f64,
 ) -> (State, StateJacobian, InputJacobian) {
+    dynamics_in_water(p, &current.velocity_and_jacobian(x[0], x[1], t), x, u)
+}
+
+/// `f`, `A = df/dx` and `B = df/du` in water whose velocity and Jacobian
+/// `d(cx, cy)/d(x, y)` at the boat's position are `water` (any field, for
+/// instance a noisy realization sampled by the caller).
+pub fn dynamics_in_water(
+    p: &BoatParams,
+    water: &CurrentSample,
+    x: &State,
+    u: &Control,
+) -> (State, StateJacobian, InputJacobian) {
     let (theta, vx, vy, omega) = (x[2], x[3], x[4], x[5]);
     let (force, delta) = (u[0], u[1]);
-    let (cv, cj) = current.velocity_and_jacobian(x[0], x[1], t);
+    let (cv, cj) = (&water.0, &water.1);
 
     let (s, c) = theta.sin_cos();
     let (s2, c2, sc) = (s * s, c * c, s * c);

@@ -11,13 +11,17 @@
 pub mod budget;
 pub mod error;
 pub mod geometry;
+pub mod montecarlo;
 pub mod guess;
+pub mod noise;
 pub mod rates;
 pub mod result;
+pub mod rollout;
 pub mod scenario;
 pub mod scp;
 pub mod settings;
 pub mod sparse;
+pub mod tracking;
 pub mod verify;
 
 pub use budget::CancelToken;

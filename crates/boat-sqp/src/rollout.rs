@@ -1,0 +1,404 @@
+//! Sailing a plan through one realization of noisy water, under a controller.
+//!
+//! The one idea: the boat, its actuator and its sensor are simulated apart
+//! from the controller. At each plan knot `k` the controller sees the
+//! measured state (true state, heading plus its measurement error) and
+//! commands an input; the actuator saturates it at the limits, moves toward
+//! it no faster than the scenario's rates allow, and the propeller delivers
+//! the thrust times the run's thrust factor; RK4 with `substeps` steps per
+//! plan step carries the true state through the water to knot `k + 1`.
+//! With `sigma = 0`, no thrust or heading noise and the open-loop
+//! controller, this is exactly `simulate` with RK4 on the plan's inputs.
+
+use std::time::Instant;
+
+use boat_dynamics::model::dynamics_in_water;
+use boat_dynamics::{number, BoatParams, Control, State};
+use serde::{Deserialize, Serialize};
+
+use crate::noise::{Draws, NoisyWater};
+use crate::tracking::{deviation, lqr_gains, Gain};
+use crate::{solve_with_guess, Guess, PlanError, Scenario, SolveResult};
+
+/// Fewest remaining steps a replan is attempted over: below it the plan
+/// in hand is finished as it is.
+pub const MIN_REPLAN_STEPS: usize = 4;
+
+/// How the boat follows the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind", deny_unknown_fields)]
+pub enum Controller {
+    /// The planned inputs as they are.
+    OpenLoop,
+    /// The plan plus time-varying LQR feedback, saturated at the limits.
+    Lqr,
+    /// Replan every `replan_every` seconds from the measured state over the
+    /// remaining horizon, warm-started from the shifted previous plan.
+    Mpc {
+        /// Seconds between replans, > 0 (rounded to whole plan steps, at
+        /// least one).
+        replan_every: f64,
+    },
+}
+
+impl Controller {
+    /// The controller called `name` (`open_loop`, `lqr`, `mpc`); `replan_every`
+    /// is used by `mpc` only. Errors name the field and the value.
+    pub fn parse(name: &str, replan_every: f64) -> Result<Controller, PlanError> {
+        let c = match name {
+            "open_loop" => Controller::OpenLoop,
+            "lqr" => Controller::Lqr,
+            "mpc" => Controller::Mpc { replan_every },
+            other => {
+                return Err(PlanError::invalid(
+                    "controller",
+                    format!("{other:?}"),
+                    "must be one of \"open_loop\", \"lqr\", \"mpc\"",
+                ))
+            }
+        };
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Reject a non-positive or non-finite `replan_every`.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        if let Controller::Mpc { replan_every } = self {
+            boat_dynamics::check_positive("replan_every", *replan_every)?;
+        }
+        Ok(())
+    }
+
+    /// Its name as [`Controller::parse`] reads it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Controller::OpenLoop => "open_loop",
+            Controller::Lqr => "lqr",
+            Controller::Mpc { .. } => "mpc",
+        }
+    }
+}
+
+/// One replan of the MPC controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Replan {
+    /// Time of the measured state it started from, s.
+    pub time: f64,
+    /// Steps it planned over.
+    pub steps: usize,
+    /// SCP iterations.
+    pub iterations: usize,
+    /// Wall time, ms.
+    pub millis: f64,
+    /// Whether it succeeded and replaced the plan in hand.
+    pub accepted: bool,
+}
+
+/// A sailed run: `states` at the plan's knots, the inputs the actuator
+/// delivered over each step, and the replans.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rollout {
+    /// True states at `t = k dt`, `k = 0 ..= N`.
+    pub states: Vec<State>,
+    /// Delivered `[F, delta]` over step `k` (thrust after its noise).
+    pub inputs: Vec<Control>,
+    /// Plan step, s.
+    pub dt: f64,
+    /// MPC replans (empty for the other controllers).
+    pub replans: Vec<Replan>,
+}
+
+/// The boat, its actuator and its sensor in one realization.
+struct Vessel<'a> {
+    boat: &'a BoatParams,
+    water: &'a NoisyWater,
+    draws: &'a Draws,
+    bounds: [(f64, f64); 2],
+    /// Largest change of each input per step (`None`: free).
+    rates: [Option<f64>; 2],
+    /// The actuator's position (`None` before the first command when the
+    /// scenario gives no `start_inputs`).
+    actuator: Option<[f64; 2]>,
+    x: State,
+    dt: f64,
+    substeps: usize,
+}
+
+impl<'a> Vessel<'a> {
+    fn new(sc: &'a Scenario, draws: &'a Draws, dt: f64, substeps: usize) -> Self {
+        let lim = &sc.limits;
+        Vessel {
+            boat: &sc.boat,
+            water: &draws.water,
+            draws,
+            bounds: [
+                (-lim.astern(), lim.thrust),
+                (-lim.thrust_angle, lim.thrust_angle),
+            ],
+            rates: lim.rates().map(|r| r.map(|r| r * dt)),
+            actuator: sc.start_inputs,
+            x: State::from(sc.start),
+            dt,
+            substeps,
+        }
+    }
+
+    /// What the sensor reports at knot `k`.
+    fn measure(&self, k: usize) -> State {
+        let mut m = self.x;
+        m[2] += self.draws.heading_error[k];
+        m
+    }
+
+    /// The actuator's position after command `cmd`: saturated, then
+    /// rate-limited from where it was.
+    fn actuate(&mut self, cmd: &Control) -> [f64; 2] {
+        let mut next = [0.0; 2];
+        for c in 0..2 {
+            let v = cmd[c].clamp(self.bounds[c].0, self.bounds[c].1);
+            next[c] = match (self.actuator, self.rates[c]) {
+                (Some(prev), Some(r)) => v.clamp(prev[c] - r, prev[c] + r),
+                _ => v,
+            };
+        }
+        self.actuator = Some(next);
+        next
+    }
+
+    /// Carry the boat over step `k` with actuator position `a`; returns the
+    /// delivered input.
+    fn advance(&mut self, k: usize, a: [f64; 2]) -> Control {
+        let u = Control::new(a[0] * self.draws.thrust_factor[k], a[1]);
+        let h = self.dt / self.substeps as f64;
+        let t0 = k as f64 * self.dt;
+        for i in 0..self.substeps {
+            self.x = rk4(self.boat, self.water, &self.x, &u, t0 + i as f64 * h, h);
+        }
+        u
+    }
+}
+
+/// `f(x, u, t)` in the realization.
+fn flow(p: &BoatParams, water: &NoisyWater, x: &State, u: &Control, t: f64) -> State {
+    dynamics_in_water(p, &water.sample(x[0], x[1], t), x, u).0
+}
+
+/// Classic RK4 in the realization, in the operation order of
+/// `boat_dynamics::discrete::rk4_step`.
+fn rk4(p: &BoatParams, water: &NoisyWater, x: &State, u: &Control, t: f64, dt: f64) -> State {
+    let h2 = 0.5 * dt;
+    let k1 = flow(p, water, x, u, t);
+    let k2 = flow(p, water, &(x + k1 * h2), u, t + h2);
+    let k3 = flow(p, water, &(x + k2 * h2), u, t + h2);
+    let k4 = flow(p, water, &(x + k3 * dt), u, t + dt);
+    x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)
+}
+
+/// A plan in hand: its states and inputs from knot `first` of the run on.
+struct Segment {
+    first: usize,
+    states: Vec<State>,
+    inputs: Vec<Control>,
+}
+
+impl Segment {
+    fn of(r: &SolveResult, first: usize) -> Self {
+        Segment {
+            first,
+            states: r.states.iter().map(|s| State::from(*s)).collect(),
+            inputs: r.inputs.iter().map(|u| Control::from(*u)).collect(),
+        }
+    }
+
+    /// The planned input at run step `k` (the last one past its end).
+    fn input(&self, k: usize) -> Control {
+        let i = (k - self.first).min(self.inputs.len() - 1);
+        self.inputs[i]
+    }
+
+    /// The plan from run knot `k` on, as a warm start (`None` when it ends).
+    fn shifted(&self, k: usize) -> Option<Guess> {
+        let i = k - self.first;
+        (i < self.inputs.len()).then(|| Guess {
+            states: self.states[i..].to_vec(),
+            inputs: self.inputs[i..].to_vec(),
+            dt: None,
+        })
+    }
+}
+
+/// `sc` as seen at run knot `k` from measured state `x`: the remaining
+/// `steps` steps of the fixed `dt`, moving obstacles where they then are,
+/// the actuator's position as `start_inputs` when there are rates.
+pub fn remaining_scenario(
+    sc: &Scenario,
+    x: &State,
+    t0: f64,
+    steps: usize,
+    dt: f64,
+    actuator: Option<[f64; 2]>,
+) -> Scenario {
+    let mut s = sc.clone();
+    s.start = (*x).into();
+    s.horizon.steps = steps;
+    s.horizon.dt = dt;
+    s.horizon.free_time = None;
+    if sc.limits.has_rates() {
+        s.start_inputs = actuator.or(sc.start_inputs);
+    }
+    for o in &mut s.obstacles {
+        if let Some(v) = o.velocity {
+            if let Some(c) = &mut o.center {
+                c[0] += v[0] * t0;
+                c[1] += v[1] * t0;
+            }
+            if let Some(points) = &mut o.points {
+                for p in points {
+                    p[0] += v[0] * t0;
+                    p[1] += v[1] * t0;
+                }
+            }
+        }
+        if let Some(path) = &mut o.path {
+            for p in path.iter_mut() {
+                p[0] -= t0;
+            }
+        }
+    }
+    s
+}
+
+/// Sail `plan` (a solve of `sc`) through `draws` under `controller`, with
+/// `substeps` RK4 steps per plan step (>= 1).
+pub fn rollout(
+    sc: &Scenario,
+    plan: &SolveResult,
+    draws: &Draws,
+    controller: &Controller,
+    substeps: usize,
+) -> Result<Rollout, PlanError> {
+    controller.validate()?;
+    if substeps == 0 {
+        return Err(PlanError::invalid("substeps", 0, "must be >= 1"));
+    }
+    let n = plan.inputs.len();
+    if n == 0 || draws.thrust_factor.len() < n {
+        return Err(PlanError::invalid(
+            "plan.inputs",
+            n,
+            &format!(
+                "must be between 1 and the {} steps the noise was drawn for",
+                draws.thrust_factor.len()
+            ),
+        ));
+    }
+    let dt = plan.dt;
+    let mut vessel = Vessel::new(sc, draws, dt, substeps);
+    let mut pilot = Pilot::new(sc, plan, controller);
+    let mut states = Vec::with_capacity(n + 1);
+    let mut inputs = Vec::with_capacity(n);
+    states.push(vessel.x);
+    for k in 0..n {
+        let measured = vessel.measure(k);
+        let cmd = pilot.command(k, &measured, vessel.actuator);
+        let a = vessel.actuate(&cmd);
+        inputs.push(vessel.advance(k, a));
+        states.push(vessel.x);
+    }
+    Ok(Rollout {
+        states,
+        inputs,
+        dt,
+        replans: pilot.replans,
+    })
+}
+
+/// The controller's state along a run.
+struct Pilot<'a> {
+    sc: &'a Scenario,
+    controller: Controller,
+    gains: Vec<Gain>,
+    segment: Segment,
+    /// Plan steps between replans.
+    every: usize,
+    steps: usize,
+    dt: f64,
+    replans: Vec<Replan>,
+}
+
+impl<'a> Pilot<'a> {
+    fn new(sc: &'a Scenario, plan: &SolveResult, controller: &Controller) -> Self {
+        let gains = match controller {
+            Controller::Lqr => lqr_gains(sc, plan),
+            _ => Vec::new(),
+        };
+        let every = match controller {
+            Controller::Mpc { replan_every } => ((replan_every / plan.dt).round() as usize).max(1),
+            _ => usize::MAX,
+        };
+        Pilot {
+            sc,
+            controller: *controller,
+            gains,
+            segment: Segment::of(plan, 0),
+            every,
+            steps: plan.inputs.len(),
+            dt: plan.dt,
+            replans: Vec::new(),
+        }
+    }
+
+    /// The command at knot `k` from the measured state.
+    fn command(&mut self, k: usize, measured: &State, actuator: Option<[f64; 2]>) -> Control {
+        match self.controller {
+            Controller::OpenLoop => self.segment.input(k),
+            Controller::Lqr => {
+                let dx = deviation(measured, &self.segment.states[k]);
+                self.segment.input(k) - self.gains[k] * dx
+            }
+            Controller::Mpc { .. } => {
+                if k > 0 && k % self.every == 0 && self.steps - k >= MIN_REPLAN_STEPS {
+                    self.replan(k, measured, actuator);
+                }
+                self.segment.input(k)
+            }
+        }
+    }
+
+    /// Replan from `measured` at knot `k`; keep the plan in hand if the
+    /// replan fails.
+    fn replan(&mut self, k: usize, measured: &State, actuator: Option<[f64; 2]>) {
+        let steps = self.steps - k;
+        let t0 = k as f64 * self.dt;
+        let sc = remaining_scenario(self.sc, measured, t0, steps, self.dt, actuator);
+        let guess = self.segment.shifted(k).map(|mut g| {
+            g.states[0] = *measured;
+            g
+        });
+        let clock = Instant::now();
+        let result = solve_with_guess(&sc, guess);
+        let millis = clock.elapsed().as_secs_f64() * 1e3;
+        let (iterations, accepted) = match &result {
+            Ok(r) => (r.iterations, r.success && r.inputs.len() == steps),
+            Err(_) => (0, false),
+        };
+        if let (Ok(r), true) = (&result, accepted) {
+            self.segment = Segment::of(r, k);
+        }
+        self.replans.push(Replan {
+            time: t0,
+            steps,
+            iterations,
+            millis,
+            accepted,
+        });
+    }
+}
+
+/// A short description of a controller for messages and reports.
+pub fn describe(c: &Controller) -> String {
+    match c {
+        Controller::Mpc { replan_every } => format!("mpc every {} s", number(*replan_every)),
+        other => other.name().to_string(),
+    }
+}
