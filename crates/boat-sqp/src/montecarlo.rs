@@ -48,6 +48,12 @@ pub struct Campaign {
     pub arrival: Option<[f64; 6]>,
     /// RK4 steps per plan step, >= 1.
     pub substeps: usize,
+    /// Extra clearance the plan and every replan keep beyond the
+    /// scenario's, m, >= 0 (contact is still judged at the scenario's).
+    pub margin: f64,
+    /// The plan and every replan aim within this fraction of the arrival
+    /// tolerance (in place of the scenario's goal tolerance), 0 < aim <= 1.
+    pub aim: f64,
     /// Keep each run's sailed positions (for pictures; costs 16 bytes a knot).
     pub keep_paths: bool,
 }
@@ -61,6 +67,8 @@ impl Default for Campaign {
             seed: 0,
             arrival: None,
             substeps: 10,
+            margin: 0.25,
+            aim: 0.7,
             keep_paths: false,
         }
     }
@@ -81,12 +89,33 @@ impl Campaign {
         if self.substeps == 0 {
             return Err(PlanError::invalid("substeps", 0, "must be >= 1"));
         }
+        boat_dynamics::check_nonnegative("margin", self.margin)?;
+        if !(self.aim > 0.0 && self.aim <= 1.0) {
+            return Err(PlanError::invalid(
+                "aim",
+                number(self.aim),
+                "must be within (0, 1]",
+            ));
+        }
         if let Some(a) = &self.arrival {
             for (i, v) in a.iter().enumerate() {
                 boat_dynamics::check_nonnegative(&format!("arrival[{i}]"), *v)?;
             }
         }
         Ok(())
+    }
+
+    /// The scenario the plan and the replans are solved for: `sc` with
+    /// `margin` more clearance and each goal tolerance `aim` times the
+    /// arrival tolerance.
+    pub fn planning_scenario(&self, sc: &Scenario) -> Scenario {
+        let tol = self.tolerance(sc);
+        let mut s = sc.clone();
+        s.clearance += self.margin;
+        for i in 0..6 {
+            s.goal_tolerance[i] = self.aim * tol[i];
+        }
+        s
     }
 
     /// The arrival tolerance of each goal component for `sc`.
@@ -242,7 +271,9 @@ pub fn judge(problem: &Problem, run: u64, r: Rollout, tol: &[f64; 6], keep: bool
     }
 }
 
-/// Run `run` of `campaign` on `plan`, a solve of `problem`'s scenario.
+/// Run `run` of `campaign` on `plan`, a solve of the campaign's
+/// [`planning_scenario`](Campaign::planning_scenario) of `problem`'s
+/// scenario; judged against `problem`.
 pub fn run_once(
     problem: &Problem,
     plan: &SolveResult,
@@ -258,7 +289,14 @@ pub fn run_once(
         plan.inputs.len(),
         plan.dt,
     );
-    let r = rollout(sc, plan, &draws, &campaign.controller, campaign.substeps)?;
+    let planning = campaign.planning_scenario(sc);
+    let r = rollout(
+        &planning,
+        plan,
+        &draws,
+        &campaign.controller,
+        campaign.substeps,
+    )?;
     Ok(judge(
         problem,
         run,
@@ -313,6 +351,12 @@ pub struct MonteCarlo {
     pub summary: Summary,
 }
 
+/// The nominal plan of a campaign: a solve of its planning scenario.
+pub fn nominal_plan(sc: &Scenario, campaign: &Campaign) -> Result<SolveResult, PlanError> {
+    campaign.validate()?;
+    solve(&campaign.planning_scenario(sc))
+}
+
 /// Plan `sc` once and run `campaign` on it over `threads` rayon threads.
 pub fn monte_carlo(
     sc: &Scenario,
@@ -321,7 +365,7 @@ pub fn monte_carlo(
 ) -> Result<MonteCarlo, PlanError> {
     campaign.validate()?;
     let problem = sc.resolve()?;
-    let plan = solve(sc)?;
+    let plan = nominal_plan(sc, campaign)?;
     let runs: Vec<u64> = (0..campaign.runs as u64).collect();
     let outcomes = run_many(&problem, &plan, campaign, &runs, threads, &|_| {})?;
     let summary = summarize(&outcomes);

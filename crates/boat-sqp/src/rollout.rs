@@ -22,7 +22,7 @@ use crate::{solve_with_guess, Guess, PlanError, Scenario, SolveResult};
 
 /// Fewest remaining steps a replan is attempted over: below it the plan
 /// in hand is finished as it is.
-pub const MIN_REPLAN_STEPS: usize = 4;
+pub const MIN_REPLAN_STEPS: usize = 1;
 
 /// How the boat follows the plan.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
