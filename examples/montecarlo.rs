@@ -37,7 +37,8 @@ fn tuned(mut c: Campaign) -> Campaign {
         c.margin = m;
     }
     if let Some(a) = var("MC_AIM") {
-        c.aim = a;
+        c.aim[0] = a;
+        c.aim[1] = a;
     }
     c
 }

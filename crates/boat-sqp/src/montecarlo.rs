@@ -21,6 +21,12 @@ use crate::{solve, PlanError, Problem, Scenario, SolveResult, Transcription};
 /// turn rate (an exact goal cannot be met in noisy water).
 pub const ARRIVAL_FLOOR: [f64; 6] = [0.5, 0.5, 0.1, 0.2, 0.2, 0.1];
 
+/// Default fraction of the arrival tolerance the plans aim at: 0.3 in
+/// position (the forward-Euler plan's position at the end is off the
+/// sailed one by up to a few tenths of a metre after a hard stop), 0.7 in
+/// the rest.
+pub const AIM: [f64; 6] = [0.3, 0.3, 0.7, 0.7, 0.7, 0.7];
+
 /// Largest number of runs in one campaign.
 pub const MAX_RUNS: usize = 10_000_000;
 
@@ -53,7 +59,7 @@ pub struct Campaign {
     pub margin: f64,
     /// The plan and every replan aim within this fraction of the arrival
     /// tolerance (in place of the scenario's goal tolerance), 0 < aim <= 1.
-    pub aim: f64,
+    pub aim: [f64; 6],
     /// Keep each run's sailed positions (for pictures; costs 16 bytes a knot).
     pub keep_paths: bool,
 }
@@ -68,7 +74,7 @@ impl Default for Campaign {
             arrival: None,
             substeps: 10,
             margin: 0.25,
-            aim: 0.7,
+            aim: AIM,
             keep_paths: false,
         }
     }
@@ -90,12 +96,14 @@ impl Campaign {
             return Err(PlanError::invalid("substeps", 0, "must be >= 1"));
         }
         boat_dynamics::check_nonnegative("margin", self.margin)?;
-        if !(self.aim > 0.0 && self.aim <= 1.0) {
-            return Err(PlanError::invalid(
-                "aim",
-                number(self.aim),
-                "must be within (0, 1]",
-            ));
+        for (i, a) in self.aim.iter().enumerate() {
+            if !(*a > 0.0 && *a <= 1.0) {
+                return Err(PlanError::invalid(
+                    &format!("aim[{i}]"),
+                    number(*a),
+                    "must be within (0, 1]",
+                ));
+            }
         }
         if let Some(a) = &self.arrival {
             for (i, v) in a.iter().enumerate() {
@@ -113,7 +121,7 @@ impl Campaign {
         let mut s = sc.clone();
         s.clearance += self.margin;
         for i in 0..6 {
-            s.goal_tolerance[i] = self.aim * tol[i];
+            s.goal_tolerance[i] = self.aim[i] * tol[i];
         }
         s
     }
