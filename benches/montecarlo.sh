@@ -16,7 +16,7 @@ out="benches/results/montecarlo_$(date -u +%Y%m%d)_$(git rev-parse --short HEAD)
 {
     echo "# Monte Carlo campaigns (issue 16)"
     echo
-    echo "\`bash benches/montecarlo.sh $threads $fig6_mpc_runs\` at $(git rev-parse --short HEAD), $(nproc) cores, $threads campaign thread(s); seed 0; noise: length 20 m, tau 10 s, 32 modes, no thrust or heading noise; RK4 with 10 substeps per plan step; plan and replans with 0.25 m extra clearance, aiming at 0.7 of the arrival tolerance; MPC replans every 2 s. Each row is its own process (peak RSS is that campaign's)."
+    echo "\`bash benches/montecarlo.sh $threads $fig6_mpc_runs\` at $(git rev-parse --short HEAD), $(nproc) cores, $threads campaign thread(s); seed 0; noise: length 20 m, tau 10 s, 32 modes, no thrust or heading noise; RK4 with 10 substeps per plan step; plan and replans with 0.25 m extra clearance, aiming at 0.3 of the arrival tolerance in position and 0.7 elsewhere; MPC replans every 2 s. Each row is its own process (peak RSS is that campaign's)."
     echo
     echo "## Open loop against sigma (1000 runs)"
     echo
