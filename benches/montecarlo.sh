@@ -11,7 +11,10 @@ cd "$root"
 threads="${1:-1}"
 fig6_mpc_runs="${2:-1000}"
 cargo build --release --example montecarlo >/dev/null 2>&1
-bin="${CARGO_TARGET_DIR:-target}/release/examples/montecarlo"
+# a copy, so that a rebuild during the campaigns does not change the program
+bin="$(mktemp /tmp/montecarlo.XXXXXX)"
+trap 'rm -f "$bin"' EXIT
+cp "${CARGO_TARGET_DIR:-target}/release/examples/montecarlo" "$bin"
 out="benches/results/montecarlo_$(date -u +%Y%m%d)_$(git rev-parse --short HEAD).md"
 {
     echo "# Monte Carlo campaigns (issue 16)"

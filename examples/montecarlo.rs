@@ -73,16 +73,25 @@ fn campaign(sc: &Scenario, controller: &str, runs: usize, sigma: f64, seed: u64,
     );
 }
 
+/// A shipped scenario by name, or a scenario file by path (`*.json`).
+fn load(name: &str) -> Scenario {
+    if name.ends_with(".json") {
+        Scenario::from_file(name).expect("loads")
+    } else {
+        Scenario::from_json(&check::scenario_text(name)).expect("loads")
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args[0] == "probe" {
-        let sc = Scenario::from_json(&check::scenario_text(&args[1])).expect("loads");
+        let sc = load(&args[1]);
         replan_probe(&sc, args[2].parse().expect("k"));
         return;
     }
     let sweep = args.first().is_some_and(|a| a == "sweep");
     let args = if sweep { &args[1..] } else { &args[..] };
-    let sc = Scenario::from_json(&check::scenario_text(&args[0])).expect("loads");
+    let sc = load(&args[0]);
     println!("| scenario | controller | sigma m/s | runs | outcome | replans | replan iterations median / max | replan ms median / p95 | wall s | peak RSS MB |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     if sweep {

@@ -25,13 +25,12 @@
 use std::time::Instant;
 
 use boatsqp::dynamics::{
-    discrete::euler_step_jacobians,
     simulate::{simulate, Integrator},
     Control, CurrentField, State,
 };
+use boatsqp::sqp::tracking::lqr_gains;
 use boatsqp::sqp::verify::evaluate;
 use boatsqp::sqp::{solve, Scenario, SolveResult, SolveStatus, Transcription};
-use nalgebra::{SMatrix, SVector};
 
 #[path = "../tests/check/mod.rs"]
 mod check;
@@ -216,30 +215,6 @@ fn rollouts(names: &[&str]) {
             );
         }
     }
-}
-
-/// Time-varying LQR gains along a plan: `u = u_plan - K_k (x - x_plan)`.
-fn lqr_gains(sc: &Scenario, r: &SolveResult) -> Vec<SMatrix<f64, 2, 6>> {
-    let q = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from([1.0, 1.0, 10.0, 1.0, 1.0, 10.0]));
-    let thrust = sc.limits.thrust;
-    let rm = SMatrix::<f64, 2, 2>::from_diagonal(&SVector::from([100.0 / (thrust * thrust), 10.0]));
-    let n = r.inputs.len();
-    let mut p = q * 10.0;
-    let mut gains = vec![SMatrix::<f64, 2, 6>::zeros(); n];
-    for k in (0..n).rev() {
-        let x = State::from(r.states[k]);
-        let u = Control::from(r.inputs[k]);
-        let (_, a, b) = euler_step_jacobians(&sc.boat, &sc.current, &x, &u, k as f64 * r.dt, r.dt);
-        let s = rm + b.transpose() * p * b;
-        let Some(si) = s.try_inverse() else {
-            return gains;
-        };
-        let kk = si * b.transpose() * p * a;
-        p = q + a.transpose() * p * (a - b * kk);
-        p = 0.5 * (p + p.transpose());
-        gains[k] = kk;
-    }
-    gains
 }
 
 /// `current` scaled by `f` (uniform and river fields; others as they are).

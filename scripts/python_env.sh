@@ -24,6 +24,7 @@ fi
 pip_quiet=(--disable-pip-version-check --quiet)
 "$venv/bin/python" -m pip install "${pip_quiet[@]}" \
     "maturin>=1.9,<2" "numpy>=1.23" "matplotlib>=3.7" "pytest>=7" "mypy>=1.8" "pillow>=9" "shapely>=2"
+"$venv/bin/python" -m pip install "${pip_quiet[@]}" "dask[distributed]>=2023.1" "tqdm>=4.60"  # extra mc
 
 echo "python_env: building boatsqp (release)"
 # maturin develop installs into the active environment: activate ours for it.

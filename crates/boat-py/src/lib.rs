@@ -13,6 +13,7 @@
 mod classes;
 mod convert;
 mod errors;
+mod montecarlo;
 
 use boat_dynamics::simulate::{simulate as rollout, Integrator};
 use boat_dynamics::{
@@ -461,6 +462,7 @@ fn _boatsqp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(jacobians, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(current_at, m)?)?;
+    montecarlo::register(m)?;
     // a test hook, kept out of `__all__`
     m.setattr("_panic", wrap_pyfunction!(_panic, m)?)?;
     Ok(())

@@ -187,8 +187,11 @@ pub struct Summary {
     pub fuel: f64,
     /// Replans over all runs.
     pub replans: usize,
-    /// Replans that failed (the plan in hand was kept).
+    /// Replans that did not succeed (their goal missed the planning
+    /// tolerance; the sailable ones still replaced the plan in hand).
     pub failed_replans: usize,
+    /// Replans that were not used (the plan in hand was kept).
+    pub rejected_replans: usize,
     /// Median and largest SCP iterations of a replan (0 without replans).
     pub replan_iterations: [f64; 2],
     /// Median and 95th percentile wall time of a replan, ms.
@@ -241,7 +244,8 @@ pub fn summarize(outcomes: &[RunOutcome]) -> Summary {
             .then(|| [quantile(&mut clear, 0.05), quantile(&mut clear, 0.5)]),
         fuel,
         replans: replans.len(),
-        failed_replans: replans.iter().filter(|r| !r.accepted).count(),
+        failed_replans: replans.iter().filter(|r| !r.success).count(),
+        rejected_replans: replans.iter().filter(|r| !r.accepted).count(),
         replan_iterations: [quantile(&mut iters, 0.5), quantile(&mut iters, 1.0)],
         replan_millis: [quantile(&mut millis, 0.5), quantile(&mut millis, 0.95)],
     }

@@ -90,7 +90,13 @@ pub struct Replan {
     pub iterations: usize,
     /// Wall time, ms.
     pub millis: f64,
-    /// Whether it succeeded and replaced the plan in hand.
+    /// Whether the solve succeeded (goal within the planning tolerance).
+    pub success: bool,
+    /// Whether it replaced the plan in hand: it succeeded, or it ended
+    /// infeasible with a plan that keeps the dynamics and the clearances
+    /// and only gives up part of the goal (the closest the boat can come
+    /// from where it is, better than the plan in hand, which was made
+    /// from elsewhere).
     pub accepted: bool,
 }
 
@@ -378,9 +384,13 @@ impl<'a> Pilot<'a> {
         let clock = Instant::now();
         let result = solve_with_guess(&sc, guess);
         let millis = clock.elapsed().as_secs_f64() * 1e3;
-        let (iterations, accepted) = match &result {
-            Ok(r) => (r.iterations, r.success && r.inputs.len() == steps),
-            Err(_) => (0, false),
+        let (iterations, success, accepted) = match &result {
+            Ok(r) => (
+                r.iterations,
+                r.success,
+                r.inputs.len() == steps && (r.success || sailable(r, &sc)),
+            ),
+            Err(_) => (0, false, false),
         };
         if let (Ok(r), true) = (&result, accepted) {
             self.segment = Segment::of(r, k);
@@ -390,9 +400,21 @@ impl<'a> Pilot<'a> {
             steps,
             iterations,
             millis,
+            success,
             accepted,
         });
     }
+}
+
+/// Whether an unsuccessful replan `r` of `sc` can be sailed: its defects
+/// within the feasibility tolerance and its swept clearance at least the
+/// scenario's (less that tolerance).
+fn sailable(r: &SolveResult, sc: &Scenario) -> bool {
+    let tol = sc.solver.feasibility_tolerance;
+    r.max_defect <= tol
+        && r
+            .min_swept_clearance
+            .is_none_or(|c| c >= sc.clearance - tol)
 }
 
 /// A short description of a controller for messages and reports.

@@ -42,6 +42,7 @@ from ._boatsqp import (
     solve_many,
 )
 from .durations import Sweep, SweepPoint, sweep
+from .montecarlo import MonteCarlo, monte_carlo
 
 __all__ = [
     "Result",
@@ -58,6 +59,8 @@ __all__ = [
     "sweep",
     "Sweep",
     "SweepPoint",
+    "monte_carlo",
+    "MonteCarlo",
 ]
 
 

@@ -178,3 +178,24 @@ def current_at(
     t: float = 0.0,
 ) -> Tuple[_Array, _Array]: ...
 def _panic(message: str, guard: str = "solve", threads: Optional[int] = None) -> None: ...
+def _campaign(
+    controller: str,
+    runs: int,
+    noise: Optional[dict[str, Any]],
+    seed: int,
+    replan_every: float,
+    arrival: Optional[list[float]],
+    substeps: int,
+    margin: float,
+    aim: Optional[list[float]],
+    keep_paths: bool,
+) -> str: ...
+def _monte_carlo_plan(scenario: Union[Scenario, dict[str, Any], str, os.PathLike[str]], campaign: str) -> Result: ...
+def _monte_carlo_runs(
+    scenario: Union[Scenario, dict[str, Any], str, os.PathLike[str]],
+    plan: Result,
+    campaign: str,
+    runs: list[int],
+    threads: Optional[int] = None,
+) -> str: ...
+def _monte_carlo_summary(outcomes: str) -> str: ...

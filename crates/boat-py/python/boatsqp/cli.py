@@ -8,6 +8,9 @@
         [--threads N] [--json sweep.json] [--plot sweep.png] [--set KEY=VALUE ...]
     python -m boatsqp simulate SCENARIO.json --inputs inputs.json|zero
         [-o trajectory.json] [--plot rollout.png] [--method rk4|dopri5]
+    python -m boatsqp montecarlo SCENARIO.json [--controller open_loop|lqr|mpc]
+        [--runs 1000] [--sigma 0.1] [--seed 0] [--threads N] [--scheduler ADDRESS]
+        [-o mc.json] [--plot fan.png]
 
 ``solve`` plans and prints one summary line, with the total time
 ``N * dt`` (and, for a scenario with ``horizon.free_time``, the step the
@@ -27,6 +30,11 @@ the duration.
 ``simulate`` rolls the scenario's start forward under given inputs: a JSON
 list of ``[F, delta]`` rows, a result file (its ``inputs``), or ``zero`` for
 the scenario's N steps without thrust (a drift, the paper's Fig. 3).
+
+``montecarlo`` plans the scenario once and sails the plan through
+``--runs`` realizations of noisy water (:func:`boatsqp.monte_carlo`), prints
+the success rate with its 95 % interval, and with ``--plot`` draws the fan of
+sailed paths with histograms of goal error and clearance.
 
 Exit status: 0 on success (for ``sweep``: at least one duration solved); 1
 when no solution was found (the result or sweep file is still written: it
@@ -96,6 +104,7 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("-o", "--output", metavar="TRAJECTORY.json", help="write the trajectory ('-': standard output)")
     m.add_argument("--plot", metavar="ROLLOUT.png", help="draw the rollout over the current")
     m.add_argument("--method", choices=["rk4", "dopri5"], default="rk4", help="integrator (default rk4)")
+    _montecarlo_parser(sub)
     return parser
 
 
@@ -293,6 +302,65 @@ def _simulate(args: argparse.Namespace, out: Any) -> int:
     return EXIT_OK
 
 
+# ------------------------------------------------------------- montecarlo
+
+
+def _montecarlo_parser(sub: Any) -> None:
+    c = sub.add_parser("montecarlo", help="sail a scenario's plan through many realizations of noisy water",
+                       description="Plan a scenario once and sail the plan through RUNS realizations of "
+                                   "noisy water under a controller; print the success rate with its 95 %% "
+                                   "Wilson interval (boatsqp.monte_carlo).")
+    c.add_argument("scenario", help="scenario file (JSON, SCENARIO.md)")
+    c.add_argument("--controller", choices=["open_loop", "lqr", "mpc"], default="mpc", help="default mpc")
+    c.add_argument("--runs", type=int, default=1000, help="number of runs (default 1000)")
+    c.add_argument("--sigma", type=float, default=0.1, help="current noise, m/s per component (default 0.1)")
+    c.add_argument("--length", type=float, default=20.0, help="its correlation length, m (default 20)")
+    c.add_argument("--tau", type=float, default=10.0, help="its time constant, s (default 10)")
+    c.add_argument("--thrust-noise", type=float, default=0.0, help="relative thrust noise (default 0)")
+    c.add_argument("--heading-noise", type=float, default=0.0, help="heading-measurement noise, rad (default 0)")
+    c.add_argument("--seed", type=int, default=0, help="seed of the campaign (default 0)")
+    c.add_argument("--replan-every", type=float, default=2.0, help="mpc: seconds between replans (default 2)")
+    c.add_argument("--threads", type=int, metavar="N", help="campaign threads (default: every core)")
+    c.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster of this scheduler")
+    c.add_argument("-o", "--output", metavar="MC.json", help="write the summary and every run ('-': standard output)")
+    c.add_argument("--plot", metavar="FAN.png", help="draw the fan of sailed paths with histograms")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar on standard error")
+
+
+def _montecarlo(args: argparse.Namespace, out: Any) -> int:
+    from .montecarlo import monte_carlo
+
+    client = None
+    if args.scheduler:
+        try:
+            from dask.distributed import Client
+        except ImportError as e:
+            raise BadInput("--scheduler needs dask.distributed: pip install 'boatsqp[mc]'") from e
+        client = Client(args.scheduler)
+    noise = {"sigma": args.sigma, "length": args.length, "tau": args.tau,
+             "thrust": args.thrust_noise, "heading": args.heading_noise}
+    mc = monte_carlo(Scenario.from_file(args.scenario), controller=args.controller, runs=args.runs,
+                     noise=noise, seed=args.seed, replan_every=args.replan_every, threads=args.threads,
+                     client=client, keep_paths=bool(args.plot), progress=False if args.no_progress else None)
+    s = mc.summary
+    lo, hi = mc.interval
+    line = (f"{mc.scenario.name or args.scenario}: {args.controller}, sigma {args.sigma:g} m/s: "
+            f"{s['successes']} of {s['runs']} succeeded ({100 * s['success_rate']:.1f} %, "
+            f"95 % interval {100 * lo:.1f}-{100 * hi:.1f} %), {s['collisions']} with contact, "
+            f"goal error median {s['goal_error'][0]:.3f} m")
+    if s["replans"]:
+        line += (f"; {s['replans']} replans, median {s['replan_iterations'][0]:g} iterations, "
+                 f"{s['replan_millis'][0]:.1f} ms")
+    print(line, file=out)
+    if args.output:
+        _write(args.output, json.dumps({"summary": s, "campaign": mc.campaign, "runs": mc.runs}))
+    if args.plot:
+        from .plot import plot_monte_carlo
+
+        plot_monte_carlo(mc).savefig(args.plot, dpi=110)
+    return EXIT_OK
+
+
 def _one_line(e: BaseException) -> str:
     return " ".join(str(e).split()) or type(e).__name__
 
@@ -308,6 +376,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             return _solve(args, out)
         if args.command == "sweep":
             return _sweep(args, out)
+        if args.command == "montecarlo":
+            return _montecarlo(args, out)
         return _simulate(args, out)
     except SolverError as e:
         print(f"{PROG}: planner failure: {_one_line(e)}", file=sys.stderr)

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from ._boatsqp import Result, Scenario, current_at
 from .durations import Sweep, total_time_text
 
-__all__ = ["plot_plan", "plot_timeseries", "animate", "plot_sweep"]
+__all__ = ["plot_plan", "plot_timeseries", "animate", "plot_sweep", "plot_monte_carlo"]
 
 Array = NDArray[np.float64]
 ScenarioLike = Union[Scenario, Dict[str, Any], str, "os.PathLike[str]"]
@@ -530,4 +530,68 @@ def plot_sweep(sweep: Union[Sweep, Dict[str, Any]]) -> Figure:
     if ok.any() or weight > 0.0:
         top.legend(loc="best", fontsize=8)
     fig.suptitle(title)
+    return fig
+
+
+# ---------------------------------------------------------------- monte carlo
+
+
+def plot_monte_carlo(mc: Any, max_paths: int = 400) -> Figure:
+    """The fan of a Monte Carlo campaign (:func:`boatsqp.monte_carlo` with ``keep_paths=True``).
+
+    Left, the sailed paths (green: success, red: failure; at most
+    ``max_paths`` of them, the first in run order) over the nominal plan
+    (black) and the obstacles at t = 0; right, histograms of the goal
+    position error (the arrival tolerance dashed) and of the minimum
+    clearance (contact at 0 dashed).
+    """
+    runs = list(mc.runs)
+    paths = [r for r in runs if r.get("path")]
+    if not paths:
+        raise ValueError("plot_monte_carlo needs the sailed paths: run monte_carlo(..., keep_paths=True)")
+    sc = mc.scenario
+    fig = Figure(figsize=(11.0, 6.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(2, 2, width_ratios=[1.6, 1.0])
+    ax = fig.add_subplot(grid[:, 0])
+    for o in sc.obstacles:
+        ax.add_patch(Polygon(obstacle_outline(o, 0.0), closed=True, facecolor=OBSTACLE_FACE,
+                             edgecolor="black", lw=0.6, alpha=0.8, zorder=2))
+    for r in paths[:max_paths]:
+        p = np.asarray(r["path"], dtype=float)
+        ax.plot(p[:, 0], p[:, 1], color="#2ca02c" if r["success"] else "#d62728", lw=0.6, alpha=0.25,
+                zorder=3)
+    plan = np.asarray(mc.plan.states, dtype=float)
+    ax.plot(plan[:, 0], plan[:, 1], color="black", lw=1.6, label="plan", zorder=4)
+    goal = sc.goal
+    if goal[0] is not None and goal[1] is not None:
+        ax.plot([goal[0]], [goal[1]], marker="*", color="gold", markeredgecolor="black", ms=12, zorder=5)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+    s = mc.summary
+    camp = mc.campaign
+    err = np.array([float(r["goal_error"]) for r in runs])
+    h1 = fig.add_subplot(grid[0, 1])
+    h1.hist(err, bins=30, color="#08306b", alpha=0.8)
+    arrival = camp.get("arrival") or [max(float(sc.goal_tolerance[0]), 0.5)]
+    h1.axvline(float(arrival[0]), ls="--", color="black", lw=1.0, label="arrival tolerance (x)")
+    h1.set_xlabel("goal position error at the end (m)")
+    h1.set_ylabel("runs")
+    h1.legend(fontsize=8)
+    h2 = fig.add_subplot(grid[1, 1])
+    clear = np.array([float(r["min_clearance"]) for r in runs if r["min_clearance"] is not None])
+    if clear.size:
+        h2.hist(clear, bins=30, color="#6baed6", alpha=0.9)
+    h2.axvline(0.0, ls="--", color="#d62728", lw=1.0, label="contact")
+    h2.set_xlabel("minimum clearance (m)")
+    h2.set_ylabel("runs")
+    h2.legend(fontsize=8)
+    lo, hi = s["interval"]
+    sigma = camp["noise"]["sigma"]
+    fig.suptitle(f"{sc.name or 'scenario'}: {camp['controller']['kind']}, sigma {sigma:g} m/s, "
+                 f"{s['successes']} of {s['runs']} succeeded (95 % interval {100 * lo:.1f}-{100 * hi:.1f} %)")
     return fig

@@ -1,0 +1,224 @@
+//! Rollouts and Monte Carlo campaigns in noisy water (issue 16): the
+//! seeded water, the open-loop rollout against the plain simulator, the
+//! controllers against each other, determinism across thread counts, the
+//! replanning scenario's moving obstacles, and the errors of bad fields.
+
+use boatsqp::dynamics::simulate::{simulate, Integrator};
+use boatsqp::dynamics::{Control, State};
+use boatsqp::sqp::montecarlo::{monte_carlo, run_many, summarize, wilson, Campaign, RunOutcome};
+use boatsqp::sqp::noise::{Draws, NoiseSpec};
+use boatsqp::sqp::rollout::{remaining_scenario, rollout, Controller};
+use boatsqp::sqp::{solve, Scenario};
+
+/// A short crossing (30 steps of 0.5 s) in a 0.4 m/s cross current past a
+/// pile and a boat that moves across the route.
+fn crossing() -> Scenario {
+    Scenario::from_json(
+        r#"{
+        "name": "short_crossing",
+        "current": {"kind": "uniform", "vx": 0.4, "vy": 0.0},
+        "start": [0, 0, 0, 0, 0, 0],
+        "goal": [0, 30, 0, 0, 0, 0],
+        "goal_tolerance": [0.2, 0.2, 0.1, 0.1, 0.1, 0.1],
+        "horizon": {"steps": 30, "dt": 0.5},
+        "limits": {"thrust": 10000.0, "thrust_angle": 1.2566370614359172},
+        "obstacles": [
+            {"shape": "circle", "center": [-6, 14], "radius": 2.0},
+            {"shape": "circle", "center": [25, 22], "radius": 1.5, "velocity": [-1.0, 0.0]}
+        ]
+    }"#,
+    )
+    .expect("the test scenario is valid")
+}
+
+fn campaign(controller: Controller, runs: usize, sigma: f64) -> Campaign {
+    Campaign {
+        controller,
+        runs,
+        noise: NoiseSpec::with_sigma(sigma),
+        seed: 3,
+        ..Campaign::default()
+    }
+}
+
+/// The outcomes without the wall times of the replans (which differ from
+/// run to run).
+fn timeless(outcomes: &[RunOutcome]) -> Vec<RunOutcome> {
+    outcomes
+        .iter()
+        .cloned()
+        .map(|mut o| {
+            for r in &mut o.replans {
+                r.millis = 0.0;
+            }
+            o
+        })
+        .collect()
+}
+
+/// With sigma = 0 and the open-loop controller, a rollout is exactly the
+/// plain RK4 simulation of the plan's inputs; it departs from the
+/// forward-Euler plan by the transcription's error, measured here.
+#[test]
+fn open_loop_without_noise_is_the_rk4_simulation_of_the_plan() {
+    let sc = crossing();
+    let plan = solve(&sc).expect("solves");
+    assert!(plan.success, "{}", plan.message);
+    let n = plan.inputs.len();
+    let draws = Draws::new(&sc.current, &NoiseSpec::with_sigma(0.0), 0, 0, n, plan.dt);
+    let r = rollout(&sc, &plan, &draws, &Controller::OpenLoop, 10).expect("rolls out");
+    let inputs: Vec<Control> = plan.inputs.iter().map(|u| Control::from(*u)).collect();
+    let sim = simulate(
+        &sc.boat,
+        &sc.current,
+        &State::from(sc.start),
+        &inputs,
+        plan.dt,
+        Integrator::Rk4 { substeps: 10 },
+    )
+    .expect("simulates");
+    assert_eq!(r.states, sim.states);
+    assert_eq!(r.inputs, inputs);
+    // RK4 against forward Euler at dt = 0.5 s: the largest position gap
+    // over the 15 s crossing (measured 0.27 m at the end: docs/robustness.md)
+    let gap = r
+        .states
+        .iter()
+        .zip(&plan.states)
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .fold(0.0, f64::max);
+    eprintln!("open loop, sigma 0: largest RK4-vs-Euler position gap {gap:.3} m");
+    assert!(gap > 1e-3 && gap < 0.5, "gap {gap}");
+}
+
+#[test]
+fn same_seed_same_statistics_on_one_and_two_threads() {
+    let sc = crossing();
+    let c = campaign(Controller::Mpc { replan_every: 2.0 }, 6, 0.1);
+    let problem = sc.resolve().expect("resolves");
+    let plan = boatsqp::sqp::montecarlo::nominal_plan(&sc, &c).expect("plans");
+    let runs: Vec<u64> = (0..6).collect();
+    let one = run_many(&problem, &plan, &c, &runs, Some(1), &|_| {}).expect("runs");
+    let two = run_many(&problem, &plan, &c, &runs, Some(2), &|_| {}).expect("runs");
+    assert_eq!(timeless(&one), timeless(&two));
+    // and in chunks, in any order, as a cluster would run them
+    let mut chunks = run_many(&problem, &plan, &c, &[4, 5, 0], Some(2), &|_| {}).expect("runs");
+    chunks.extend(run_many(&problem, &plan, &c, &[1, 2, 3], Some(1), &|_| {}).expect("runs"));
+    chunks.sort_by_key(|o| o.run);
+    assert_eq!(timeless(&chunks), timeless(&one));
+    let (s1, s2) = (summarize(&timeless(&one)), summarize(&timeless(&chunks)));
+    assert_eq!(s1, s2);
+    // another seed is other water
+    let other = Campaign { seed: 4, ..c.clone() };
+    let three = run_many(&problem, &plan, &other, &runs, Some(2), &|_| {}).expect("runs");
+    assert_ne!(timeless(&three), timeless(&one));
+}
+
+#[test]
+fn mpc_beats_lqr_beats_open_loop_in_noisy_water() {
+    let sc = crossing();
+    let rate = |controller| {
+        let mc = monte_carlo(&sc, &campaign(controller, 12, 0.15), Some(2)).expect("runs");
+        eprintln!("{:?}: {:?}", controller, mc.summary);
+        mc.summary
+    };
+    let open = rate(Controller::OpenLoop);
+    let lqr = rate(Controller::Lqr);
+    let mpc = rate(Controller::Mpc { replan_every: 2.0 });
+    assert!(mpc.successes > open.successes, "{mpc:?} {open:?}");
+    assert!(mpc.goal_error[0] < open.goal_error[0]);
+    assert!(lqr.goal_error[0] < open.goal_error[0]);
+    assert!(mpc.replans > 0 && open.replans == 0 && lqr.replans == 0);
+    assert_eq!(mpc.replans, 12 * 7, "replans at 2, 4, ..., 14 s");
+    assert!(mpc.replan_iterations[0] >= 1.0);
+}
+
+/// The replanning scenario at `t0` sees each moving obstacle where the
+/// original has it at `t0 + s`.
+#[test]
+fn replans_see_moving_obstacles_where_they_then_are() {
+    let mut sc = crossing();
+    sc.obstacles.push(
+        serde_json::from_str(
+            r#"{"shape": "circle", "radius": 1.0, "path": [[0, 10, 10], [10, 0, 10], [20, 0, 0]]}"#,
+        )
+        .expect("obstacle"),
+    );
+    let x = State::from(sc.start);
+    let t0 = 6.5;
+    let rest = remaining_scenario(&sc, &x, t0, 17, 0.5, None);
+    assert_eq!(rest.horizon.steps, 17);
+    let (a, b) = (sc.resolve().expect("ok"), rest.resolve().expect("ok"));
+    for (oa, ob) in a.obstacles.iter().zip(&b.obstacles) {
+        for s in [0.0, 1.0, 4.5, 20.0] {
+            let (pa, pb) = (oa.pose_at(t0 + s), ob.pose_at(s));
+            assert!((pa.x - pb.x).abs() < 1e-12 && (pa.y - pb.y).abs() < 1e-12);
+        }
+    }
+}
+
+/// The actuator keeps the scenario's rates, from `start_inputs`.
+#[test]
+fn the_actuator_keeps_the_rates() {
+    let mut sc = crossing();
+    sc.limits.thrust_rate = Some(4000.0);
+    sc.limits.thrust_angle_rate = Some(0.5);
+    sc.start_inputs = Some([0.0, 0.0]);
+    let plan = solve(&sc).expect("solves");
+    let n = plan.inputs.len();
+    let draws = Draws::new(&sc.current, &NoiseSpec::with_sigma(0.2), 1, 0, n, plan.dt);
+    let r = rollout(&sc, &plan, &draws, &Controller::Lqr, 4).expect("rolls out");
+    let mut prev = [0.0, 0.0];
+    for u in &r.inputs {
+        assert!((u[0] - prev[0]).abs() <= 4000.0 * plan.dt + 1e-9);
+        assert!((u[1] - prev[1]).abs() <= 0.5 * plan.dt + 1e-12);
+        prev = [u[0], u[1]];
+    }
+}
+
+#[test]
+fn wilson_interval() {
+    let [lo, hi] = wilson(95, 100);
+    assert!((lo - 0.8883).abs() < 1e-4 && (hi - 0.9785).abs() < 1e-4, "{lo} {hi}");
+    assert_eq!(wilson(0, 10)[0], 0.0);
+    assert!(wilson(10, 10)[1] > 0.9999);
+}
+
+#[test]
+fn bad_fields_are_named() {
+    let sc = crossing();
+    let err = |c: Campaign| monte_carlo(&sc, &c, Some(1)).unwrap_err().to_string();
+    let e = err(Campaign {
+        runs: 0,
+        ..Campaign::default()
+    });
+    assert!(e.contains("runs") && e.contains('0'), "{e}");
+    let e = err(Campaign {
+        noise: NoiseSpec::with_sigma(-0.1),
+        ..Campaign::default()
+    });
+    assert!(e.contains("noise.sigma") && e.contains("-0.1"), "{e}");
+    let e = err(Campaign {
+        controller: Controller::Mpc { replan_every: 0.0 },
+        ..Campaign::default()
+    });
+    assert!(e.contains("replan_every"), "{e}");
+    let e = Controller::parse("pid", 2.0).unwrap_err().to_string();
+    assert!(e.contains("controller") && e.contains("pid"), "{e}");
+    let e = err(Campaign {
+        aim: [0.0; 6],
+        ..Campaign::default()
+    });
+    assert!(e.contains("aim[0]"), "{e}");
+    let e = run_many(
+        &sc.resolve().expect("ok"),
+        &solve(&sc).expect("solves"),
+        &Campaign::default(),
+        &[0],
+        Some(0),
+        &|_| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("threads"), "{e}");
+}
