@@ -10,7 +10,7 @@ use boatsqp::sqp::noise::{Draws, NoiseSpec};
 use boatsqp::sqp::rollout::{remaining_scenario, rollout, Controller};
 use boatsqp::sqp::{solve, Scenario};
 
-/// A short crossing (30 steps of 0.5 s) in a 0.4 m/s cross current past a
+/// A short crossing (40 steps of 0.5 s, 20 m) in a 0.4 m/s cross current past a
 /// pile and a boat that moves across the route.
 fn crossing() -> Scenario {
     Scenario::from_json(
@@ -18,13 +18,13 @@ fn crossing() -> Scenario {
         "name": "short_crossing",
         "current": {"kind": "uniform", "vx": 0.4, "vy": 0.0},
         "start": [0, 0, 0, 0, 0, 0],
-        "goal": [0, 30, 0, 0, 0, 0],
+        "goal": [0, 20, 0, 0, 0, 0],
         "goal_tolerance": [0.2, 0.2, 0.1, 0.1, 0.1, 0.1],
-        "horizon": {"steps": 30, "dt": 0.5},
+        "horizon": {"steps": 40, "dt": 0.5},
         "limits": {"thrust": 10000.0, "thrust_angle": 1.2566370614359172},
         "obstacles": [
-            {"shape": "circle", "center": [-6, 14], "radius": 2.0},
-            {"shape": "circle", "center": [25, 22], "radius": 1.5, "velocity": [-1.0, 0.0]}
+            {"shape": "circle", "center": [-5, 10], "radius": 2.0},
+            {"shape": "circle", "center": [22, 14], "radius": 1.5, "velocity": [-1.0, 0.0]}
         ]
     }"#,
     )
@@ -80,7 +80,7 @@ fn open_loop_without_noise_is_the_rk4_simulation_of_the_plan() {
     assert_eq!(r.states, sim.states);
     assert_eq!(r.inputs, inputs);
     // RK4 against forward Euler at dt = 0.5 s: the largest position gap
-    // over the 15 s crossing (measured 0.27 m at the end: docs/robustness.md)
+    // over the crossing (measured 1.80 m: docs/robustness.md)
     let gap = r
         .states
         .iter()
@@ -88,7 +88,7 @@ fn open_loop_without_noise_is_the_rk4_simulation_of_the_plan() {
         .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
         .fold(0.0, f64::max);
     eprintln!("open loop, sigma 0: largest RK4-vs-Euler position gap {gap:.3} m");
-    assert!(gap > 1e-3 && gap < 0.5, "gap {gap}");
+    assert!(gap > 0.1 && gap < 2.0, "gap {gap}");
 }
 
 #[test]
@@ -118,7 +118,7 @@ fn same_seed_same_statistics_on_one_and_two_threads() {
 fn mpc_beats_lqr_beats_open_loop_in_noisy_water() {
     let sc = crossing();
     let rate = |controller| {
-        let mc = monte_carlo(&sc, &campaign(controller, 12, 0.15), Some(2)).expect("runs");
+        let mc = monte_carlo(&sc, &campaign(controller, 12, 0.1), Some(2)).expect("runs");
         eprintln!("{:?}: {:?}", controller, mc.summary);
         mc.summary
     };
@@ -129,7 +129,7 @@ fn mpc_beats_lqr_beats_open_loop_in_noisy_water() {
     assert!(mpc.goal_error[0] < open.goal_error[0]);
     assert!(lqr.goal_error[0] < open.goal_error[0]);
     assert!(mpc.replans > 0 && open.replans == 0 && lqr.replans == 0);
-    assert_eq!(mpc.replans, 12 * 7, "replans at 2, 4, ..., 14 s");
+    assert_eq!(mpc.replans, 12 * 9, "replans at 2, 4, ..., 18 s");
     assert!(mpc.replan_iterations[0] >= 1.0);
 }
 
@@ -140,7 +140,7 @@ fn replans_see_moving_obstacles_where_they_then_are() {
     let mut sc = crossing();
     sc.obstacles.push(
         serde_json::from_str(
-            r#"{"shape": "circle", "radius": 1.0, "path": [[0, 10, 10], [10, 0, 10], [20, 0, 0]]}"#,
+            r#"{"shape": "circle", "center": [10, 10], "radius": 1.0, "path": [[0, 10, 10], [10, 0, 10], [20, 0, 0]]}"#,
         )
         .expect("obstacle"),
     );

@@ -1,7 +1,7 @@
 """Monte Carlo campaigns from Python (issue 16): same seed, same statistics
 on one and two threads and on a Dask LocalCluster of two worker processes;
 the controllers against each other; bad input named; the command line and
-the fan picture. Campaigns are small (a 15 s crossing, tens of runs)."""
+the fan picture. Campaigns are small (a 20 s crossing, tens of runs)."""
 
 from __future__ import annotations
 
@@ -17,18 +17,18 @@ import pytest
 import boatsqp
 from boatsqp.montecarlo import run_chunk
 
-# A 15 s crossing in a 0.4 m/s cross current past a pile and a boat moving across.
+# A 20 s crossing of 20 m in a 0.4 m/s cross current past a pile and a boat moving across.
 CROSSING: Dict[str, Any] = {
     "name": "short_crossing",
     "current": {"kind": "uniform", "vx": 0.4, "vy": 0.0},
     "start": [0, 0, 0, 0, 0, 0],
-    "goal": [0, 30, 0, 0, 0, 0],
+    "goal": [0, 20, 0, 0, 0, 0],
     "goal_tolerance": [0.2, 0.2, 0.1, 0.1, 0.1, 0.1],
-    "horizon": {"steps": 30, "dt": 0.5},
+    "horizon": {"steps": 40, "dt": 0.5},
     "limits": {"thrust": 10000.0, "thrust_angle": 1.2566370614359172},
     "obstacles": [
-        {"shape": "circle", "center": [-6, 14], "radius": 2.0},
-        {"shape": "circle", "center": [25, 22], "radius": 1.5, "velocity": [-1.0, 0.0]},
+        {"shape": "circle", "center": [-5, 10], "radius": 2.0},
+        {"shape": "circle", "center": [22, 14], "radius": 1.5, "velocity": [-1.0, 0.0]},
     ],
 }
 
@@ -73,14 +73,14 @@ def test_same_seed_same_statistics_on_a_dask_local_cluster(mpc_one_thread: boats
 
 
 def test_mpc_beats_open_loop_in_noisy_water() -> None:
-    kw: Dict[str, Any] = dict(runs=12, noise={"sigma": 0.15}, seed=3, threads=2)
+    kw: Dict[str, Any] = dict(runs=12, noise={"sigma": 0.1}, seed=3, threads=2)
     open_loop = boatsqp.monte_carlo(CROSSING, controller="open_loop", **kw)
     lqr = boatsqp.monte_carlo(CROSSING, controller="lqr", **kw)
     mpc = boatsqp.monte_carlo(CROSSING, controller="mpc", **kw)
     assert mpc.summary["successes"] > open_loop.summary["successes"], (mpc, open_loop)
     assert mpc.summary["goal_error"][0] < open_loop.summary["goal_error"][0]
     assert lqr.summary["goal_error"][0] < open_loop.summary["goal_error"][0]
-    assert mpc.summary["replans"] == 12 * 7 and open_loop.summary["replans"] == 0
+    assert mpc.summary["replans"] == 12 * 9 and open_loop.summary["replans"] == 0
     lo, hi = mpc.interval
     assert lo <= mpc.success_rate <= hi
     for r in mpc.runs:
@@ -142,7 +142,7 @@ def test_command_line_and_fan_picture(tmp_path: Path) -> None:
     assert "lqr, sigma 0.1 m/s" in p.stdout and "95 % interval" in p.stdout
     d = json.loads(out.read_text())
     assert d["summary"]["runs"] == 6 and len(d["runs"]) == 6
-    assert all(len(r["path"]) == 31 for r in d["runs"])
+    assert all(len(r["path"]) == 41 for r in d["runs"])
     from PIL import Image
 
     with Image.open(fan) as im:

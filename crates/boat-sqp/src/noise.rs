@@ -300,8 +300,11 @@ mod tests {
         assert_ne!(pa, water(7, 4).sample(3.0, -4.0, 12.3));
     }
 
-    /// The stream is pinned: these digits are ChaCha8's under seed 7, run 3
-    /// (a change of generator, distribution or draw order changes them).
+    /// The stream is pinned, so that "the same seed gives the same water on
+    /// every machine" is checked on every machine CI runs on: these digits
+    /// were recorded on x86_64 Linux when the model was written (seed 7,
+    /// run 3); a change of generator, distribution or draw order, or a
+    /// platform whose arithmetic differs, changes them.
     #[test]
     fn stream_is_pinned() {
         let v = water(7, 3).perturbation(3.0, -4.0, 12.3).0;
@@ -309,7 +312,7 @@ mod tests {
         assert_eq!(text, PINNED);
     }
 
-    const PINNED: &str = "?";
+    const PINNED: &str = "-0.245777864234 0.033312990101";
 
     #[test]
     fn jacobian_matches_differences() {
