@@ -118,11 +118,11 @@ fn _monte_carlo_summary(outcomes: &str) -> PyResult<String> {
     serde_json::to_string(&summarize(&o)).map_err(|e| SolverError::new_err(e.to_string()))
 }
 
-/// Register the functions on the module.
+/// Register the functions on the module (as attributes: private, out of `__all__`).
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(_campaign, m)?)?;
-    m.add_function(wrap_pyfunction!(_monte_carlo_plan, m)?)?;
-    m.add_function(wrap_pyfunction!(_monte_carlo_runs, m)?)?;
-    m.add_function(wrap_pyfunction!(_monte_carlo_summary, m)?)?;
+    m.setattr("_campaign", wrap_pyfunction!(_campaign, m)?)?;
+    m.setattr("_monte_carlo_plan", wrap_pyfunction!(_monte_carlo_plan, m)?)?;
+    m.setattr("_monte_carlo_runs", wrap_pyfunction!(_monte_carlo_runs, m)?)?;
+    m.setattr("_monte_carlo_summary", wrap_pyfunction!(_monte_carlo_summary, m)?)?;
     Ok(())
 }

@@ -117,16 +117,9 @@ def test_bad_input_names_the_field(kwargs: Dict[str, Any], field: str) -> None:
 
 
 def test_client_without_dask_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    import builtins
-
-    real = builtins.__import__
-
-    def no_dask(name: str, *args: Any, **kwargs: Any) -> Any:
-        if name.startswith("dask"):
-            raise ImportError("no dask here")
-        return real(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_dask)
+    # a None entry in sys.modules makes the import fail as if dask were not installed
+    monkeypatch.setitem(sys.modules, "dask", None)
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)
     with pytest.raises(ImportError, match=r"boatsqp\[mc\]"):
         boatsqp.monte_carlo(CROSSING, controller="open_loop", runs=2, client=object())
 

@@ -332,11 +332,13 @@ def _montecarlo(args: argparse.Namespace, out: Any) -> int:
 
     client = None
     if args.scheduler:
+        import importlib
+
         try:
-            from dask.distributed import Client
+            distributed = importlib.import_module("dask.distributed")
         except ImportError as e:
             raise BadInput("--scheduler needs dask.distributed: pip install 'boatsqp[mc]'") from e
-        client = Client(args.scheduler)
+        client = distributed.Client(args.scheduler)
     noise = {"sigma": args.sigma, "length": args.length, "tau": args.tau,
              "thrust": args.thrust_noise, "heading": args.heading_noise}
     mc = monte_carlo(Scenario.from_file(args.scenario), controller=args.controller, runs=args.runs,

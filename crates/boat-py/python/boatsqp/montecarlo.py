@@ -16,9 +16,11 @@ drawn on standard error for campaigns of 50 runs or more when tqdm is there.
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import os
+import sys
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, List, Optional, Sequence, Union
 
@@ -99,10 +101,10 @@ def _progress(total: int, progress: Optional[bool]) -> Any:
     if progress is False or (progress is None and total < PROGRESS_FROM):
         return None
     try:
-        from tqdm import tqdm
+        tqdm = importlib.import_module("tqdm").tqdm
     except ImportError:
         return None
-    return tqdm(total=total, desc="monte carlo", unit="run", file=__import__("sys").stderr)
+    return tqdm(total=total, desc="monte carlo", unit="run", file=sys.stderr)
 
 
 def run_chunk(scenario_json: str, plan: Result, campaign: str, runs: List[int],
@@ -124,8 +126,8 @@ def _local(sc: Scenario, plan: Result, campaign: str, indices: List[int], thread
 def _dask(client: Any, sc: Scenario, plan: Result, campaign: str, indices: List[int],
           tick: Callable[[int], None]) -> List[Dict[str, Any]]:
     try:
-        from dask.distributed import as_completed
-    except ImportError as e:  # pragma: no cover - depends on the environment
+        as_completed = importlib.import_module("dask.distributed").as_completed
+    except ImportError as e:
         raise ImportError("client= needs dask.distributed: pip install 'boatsqp[mc]'") from e
     workers = max(len(client.scheduler_info().get("workers", {})), 1)
     size = max(1, min(25, math.ceil(len(indices) / (4 * workers))))
