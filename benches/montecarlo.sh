@@ -15,6 +15,7 @@ cargo build --release --example montecarlo >/dev/null 2>&1
 bin="$(mktemp /tmp/montecarlo.XXXXXX)"
 trap 'rm -f "$bin"' EXIT
 cp "${CARGO_TARGET_DIR:-target}/release/examples/montecarlo" "$bin"
+chmod +x "$bin"
 out="benches/results/montecarlo_$(date -u +%Y%m%d)_$(git rev-parse --short HEAD).md"
 {
     echo "# Monte Carlo campaigns (issue 16)"
