@@ -44,7 +44,14 @@ fn replan_case(planning: &Scenario, plan: &SolveResult, run: u64) -> (Scenario, 
     short.inputs = plan.inputs[k0..k0 + BETWEEN].to_vec();
     let start = State::from(plan.states[k0]);
     let sub = remaining_scenario(planning, &start, k0 as f64 * dt, BETWEEN, dt, None);
-    let draws = Draws::new(&sub.current, &NoiseSpec::with_sigma(0.05), 7, run, BETWEEN, dt);
+    let draws = Draws::new(
+        &sub.current,
+        &NoiseSpec::with_sigma(0.05),
+        7,
+        run,
+        BETWEEN,
+        dt,
+    );
     let sailed = rollout(&sub, &short, &draws, &Controller::OpenLoop, 10).expect("sails");
     let x = sailed.states[BETWEEN];
     let k = k0 + BETWEEN;

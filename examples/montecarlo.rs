@@ -27,7 +27,10 @@ fn peak_rss_mb() -> f64 {
 
 /// Seconds between replans: `MC_EVERY`, else 2.
 fn every() -> f64 {
-    std::env::var("MC_EVERY").ok().and_then(|v| v.parse().ok()).unwrap_or(2.0)
+    std::env::var("MC_EVERY")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(2.0)
 }
 
 /// `MC_MARGIN` and `MC_AIM` override the campaign's margin and aim.
@@ -43,7 +46,14 @@ fn tuned(mut c: Campaign) -> Campaign {
     c
 }
 
-fn campaign(sc: &Scenario, controller: &str, runs: usize, sigma: f64, seed: u64, threads: Option<usize>) {
+fn campaign(
+    sc: &Scenario,
+    controller: &str,
+    runs: usize,
+    sigma: f64,
+    seed: u64,
+    threads: Option<usize>,
+) {
     let c = tuned(Campaign {
         controller: Controller::parse(controller, every()).expect("controller"),
         runs,
@@ -56,7 +66,16 @@ fn campaign(sc: &Scenario, controller: &str, runs: usize, sigma: f64, seed: u64,
     let s = &mc.summary;
     if std::env::var_os("MC_DUMP").is_some() {
         for o in &mc.outcomes {
-            eprintln!("{} {:?} {:?} {:?}", o.run, o.goal_errors.map(|e| (e * 1e3).round() / 1e3), o.min_clearance, o.replans.iter().map(|r| (r.iterations, r.accepted, r.millis.round())).collect::<Vec<_>>());
+            eprintln!(
+                "{} {:?} {:?} {:?}",
+                o.run,
+                o.goal_errors.map(|e| (e * 1e3).round() / 1e3),
+                o.min_clearance,
+                o.replans
+                    .iter()
+                    .map(|r| (r.iterations, r.accepted, r.millis.round()))
+                    .collect::<Vec<_>>()
+            );
         }
     }
     println!(
@@ -115,9 +134,21 @@ pub fn replan_probe(sc: &Scenario, k: usize) {
     use boatsqp::sqp::{solve, solve_with_guess, Guess};
     let p = tuned(Campaign::default()).planning_scenario(sc);
     let plan = solve(&p).expect("plan");
-    println!("plan {} {} iters {}", plan.status.as_str(), plan.message, plan.iterations);
+    println!(
+        "plan {} {} iters {}",
+        plan.status.as_str(),
+        plan.message,
+        plan.iterations
+    );
     let x = State::from(plan.states[k]);
-    let rest = boatsqp::sqp::rollout::remaining_scenario(&p, &x, k as f64 * plan.dt, plan.inputs.len() - k, plan.dt, None);
+    let rest = boatsqp::sqp::rollout::remaining_scenario(
+        &p,
+        &x,
+        k as f64 * plan.dt,
+        plan.inputs.len() - k,
+        plan.dt,
+        None,
+    );
     let g = Guess {
         states: plan.states[k..].iter().map(|s| State::from(*s)).collect(),
         inputs: plan.inputs[k..].iter().map(|u| Control::from(*u)).collect(),
@@ -125,5 +156,12 @@ pub fn replan_probe(sc: &Scenario, k: usize) {
     };
     let t = Instant::now();
     let r = solve_with_guess(&rest, Some(g)).expect("replan");
-    println!("replan {} {} iters {} {:.1} ms success {}", r.status.as_str(), r.message, r.iterations, t.elapsed().as_secs_f64() * 1e3, r.success);
+    println!(
+        "replan {} {} iters {} {:.1} ms success {}",
+        r.status.as_str(),
+        r.message,
+        r.iterations,
+        t.elapsed().as_secs_f64() * 1e3,
+        r.success
+    );
 }

@@ -109,7 +109,10 @@ fn same_seed_same_statistics_on_one_and_two_threads() {
     let (s1, s2) = (summarize(&timeless(&one)), summarize(&timeless(&chunks)));
     assert_eq!(s1, s2);
     // another seed is other water
-    let other = Campaign { seed: 4, ..c.clone() };
+    let other = Campaign {
+        seed: 4,
+        ..c.clone()
+    };
     let three = run_many(&problem, &plan, &other, &runs, Some(2), &|_| {}).expect("runs");
     assert_ne!(timeless(&three), timeless(&one));
 }
@@ -179,8 +182,11 @@ fn the_actuator_keeps_the_rates() {
 #[test]
 fn wilson_interval() {
     let [lo, hi] = wilson(95, 100);
-    assert!((lo - 0.8883).abs() < 1e-4 && (hi - 0.9785).abs() < 1e-4, "{lo} {hi}");
-    assert_eq!(wilson(0, 10)[0], 0.0);
+    assert!(
+        (lo - 0.8883).abs() < 1e-4 && (hi - 0.9785).abs() < 1e-4,
+        "{lo} {hi}"
+    );
+    assert!(wilson(0, 10)[0].abs() < 1e-12);
     assert!(wilson(10, 10)[1] > 0.9999);
 }
 

@@ -47,9 +47,8 @@ fn _campaign(
             .map_err(|m| ScenarioError::new_err(format!("noise.{m}")))?,
         _ => NoiseSpec::default(),
     };
-    let count = |field: &str, v: i64| {
-        usize::try_from(v).map_err(|_| bad(py, field, v, "must be >= 0"))
-    };
+    let count =
+        |field: &str, v: i64| usize::try_from(v).map_err(|_| bad(py, field, v, "must be >= 0"));
     let seed = u64::try_from(seed).map_err(|_| bad(py, "seed", seed, "must be >= 0"))?;
     let c = Campaign {
         controller,
@@ -123,6 +122,9 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.setattr("_campaign", wrap_pyfunction!(_campaign, m)?)?;
     m.setattr("_monte_carlo_plan", wrap_pyfunction!(_monte_carlo_plan, m)?)?;
     m.setattr("_monte_carlo_runs", wrap_pyfunction!(_monte_carlo_runs, m)?)?;
-    m.setattr("_monte_carlo_summary", wrap_pyfunction!(_monte_carlo_summary, m)?)?;
+    m.setattr(
+        "_monte_carlo_summary",
+        wrap_pyfunction!(_monte_carlo_summary, m)?,
+    )?;
     Ok(())
 }

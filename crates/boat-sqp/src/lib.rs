@@ -11,8 +11,8 @@
 pub mod budget;
 pub mod error;
 pub mod geometry;
-pub mod montecarlo;
 pub mod guess;
+pub mod montecarlo;
 pub mod noise;
 pub mod rates;
 pub mod result;

@@ -128,9 +128,8 @@ impl Campaign {
 
     /// The arrival tolerance of each goal component for `sc`.
     pub fn tolerance(&self, sc: &Scenario) -> [f64; 6] {
-        self.arrival.unwrap_or_else(|| {
-            std::array::from_fn(|i| sc.goal_tolerance[i].max(ARRIVAL_FLOOR[i]))
-        })
+        self.arrival
+            .unwrap_or_else(|| std::array::from_fn(|i| sc.goal_tolerance[i].max(ARRIVAL_FLOOR[i])))
     }
 }
 

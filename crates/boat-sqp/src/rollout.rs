@@ -363,7 +363,7 @@ impl<'a> Pilot<'a> {
                 self.segment.input(k) - self.gains[k] * dx
             }
             Controller::Mpc { .. } => {
-                if k > 0 && k % self.every == 0 && self.steps - k >= MIN_REPLAN_STEPS {
+                if k > 0 && k.is_multiple_of(self.every) && self.steps - k >= MIN_REPLAN_STEPS {
                     self.replan(k, measured, actuator);
                 }
                 self.segment.input(k)
@@ -412,8 +412,7 @@ impl<'a> Pilot<'a> {
 fn sailable(r: &SolveResult, sc: &Scenario) -> bool {
     let tol = sc.solver.feasibility_tolerance;
     r.max_defect <= tol
-        && r
-            .min_swept_clearance
+        && r.min_swept_clearance
             .is_none_or(|c| c >= sc.clearance - tol)
 }
 
