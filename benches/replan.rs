@@ -2,7 +2,7 @@
 //! replan over the last N = 50 steps, `cargo bench --bench replan`.
 //!
 //! For each cost-free feasible shipped scenario (and, for the costed
-//! figure, harbor_polygons): the campaign's nominal plan; its knot
+//! figure, harbor_polygons): its plan; the plan's knot
 //! `N - 54` sailed open loop for 2 s (4 steps) through noisy water
 //! (sigma 0.05 m/s), as between two replans; then the replan from there
 //! over the remaining 50 steps, warm-started from the shifted plan, is
@@ -12,10 +12,9 @@
 use std::time::{Duration, Instant};
 
 use boatsqp::dynamics::State;
-use boatsqp::sqp::montecarlo::{nominal_plan, Campaign};
 use boatsqp::sqp::noise::{Draws, NoiseSpec};
 use boatsqp::sqp::rollout::{remaining_scenario, rollout, Controller};
-use boatsqp::sqp::{solve_with_guess, Guess, Scenario, SolveResult};
+use boatsqp::sqp::{solve, solve_with_guess, Guess, Scenario, SolveResult};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 #[path = "../tests/check/mod.rs"]
@@ -79,10 +78,9 @@ fn bench_replans(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(500));
     for name in COST_FREE.iter().chain(COSTED.iter()) {
         let sc = Scenario::from_json(&check::scenario_text(name)).expect("loads");
-        let campaign = Campaign::default();
-        let planning = campaign.planning_scenario(&sc);
-        let plan = nominal_plan(&sc, &campaign).expect("plans");
-        assert!(plan.success, "{name}: the nominal plan: {}", plan.message);
+        let plan = solve(&sc).expect("plans");
+        assert!(plan.success, "{name}: the plan: {}", plan.message);
+        let planning = sc.clone();
         let (mut iters, mut ms, mut failed) = (Vec::new(), Vec::new(), 0);
         for run in 0..20 {
             let (rest, guess) = replan_case(&planning, &plan, run);
