@@ -1,7 +1,12 @@
 //! Monte Carlo campaigns, measured (issue 16):
 //! `cargo run --release --example montecarlo -- SCENARIO CONTROLLER RUNS SIGMA [SEED] [THREADS]`
 //! prints one markdown line: the summary, the replanning figures, wall
-//! time and peak RSS; `-- sweep SCENARIO RUNS SIGMA...` runs open loop at each sigma.
+//! time and peak RSS; `-- sweep SCENARIO RUNS SIGMA...` runs open loop at each sigma;
+//! `-- probe SCENARIO K` plans and replans once from the plan's own knot K.
+//! SCENARIO is a shipped scenario's name or a path ending in `.json`.
+//! Environment: `MC_EVERY` (seconds between replans, default 2),
+//! `MC_MARGIN` and `MC_AIM` (the campaign's margin and position aim),
+//! `MC_DUMP` (each run's goal errors, clearance and replans on stderr).
 
 use std::time::Instant;
 
