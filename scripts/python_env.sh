@@ -21,7 +21,7 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 
 # Only install what is missing: no network when everything is there. The
-# module's own dependencies and its `plot`, `data` and `test` extras (as
+# module's own dependencies and its `plot`, `data`, `test` and `mc` extras (as
 # crates/boat-py/pyproject.toml lists them), and maturin to build it.
 pip_quiet=(--disable-pip-version-check --quiet)
 "$venv/bin/python" -m pip install "${pip_quiet[@]}" \
@@ -29,6 +29,7 @@ pip_quiet=(--disable-pip-version-check --quiet)
     "matplotlib>=3.7" \
     "xarray>=2023.1" "netCDF4>=1.6" "pyproj>=3.5" \
     "pytest>=7" "mypy>=1.8" "pillow>=9" "shapely>=2"
+"$venv/bin/python" -m pip install "${pip_quiet[@]}" "dask[distributed]>=2023.1" "tqdm>=4.60"
 
 echo "python_env: building boatsqp (release)"
 # maturin develop installs into the active environment: activate ours for it.

@@ -12,12 +12,16 @@ pub mod budget;
 pub mod error;
 pub mod geometry;
 pub mod guess;
+pub mod montecarlo;
+pub mod noise;
 pub mod rates;
 pub mod result;
+pub mod rollout;
 pub mod scenario;
 pub mod scp;
 pub mod settings;
 pub mod sparse;
+pub mod tracking;
 pub mod verify;
 
 pub use budget::CancelToken;

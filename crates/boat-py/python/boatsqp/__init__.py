@@ -44,6 +44,7 @@ from ._boatsqp import (
     solve_many,
 )
 from .durations import Sweep, SweepPoint, sweep
+from .montecarlo import MonteCarlo, monte_carlo
 
 __all__ = [
     "Result",
@@ -60,6 +61,8 @@ __all__ = [
     "sweep",
     "Sweep",
     "SweepPoint",
+    "monte_carlo",
+    "MonteCarlo",
 ]
 
 
