@@ -389,3 +389,9 @@ def test_a_binding_rate_is_printed(tmp_path: Path) -> None:
     proc = run("solve", "slow.json", cwd=tmp_path)
     assert proc.returncode == 1, proc.stderr
     assert "limits.thrust_angle_rate = 0.0001 rad/s may bind" in proc.stderr, proc.stderr
+
+
+def test_solve_draws_the_current_at_the_boat(tmp_path: Path) -> None:
+    proc = run("solve", str(SOLVABLE.parent / "estuary.json"), "--current-at-boat", "current.png", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert_picture(tmp_path / "current.png")

@@ -3,7 +3,8 @@
 ::
 
     python -m boatsqp solve SCENARIO.json [-o result.json] [--plot plan.png]
-        [--timeseries series.png] [--animate plan.gif] [--set KEY=VALUE ...] [-v]
+        [--timeseries series.png] [--current-at-boat current.png] [--animate plan.gif]
+        [--set KEY=VALUE ...] [-v]
     python -m boatsqp sweep SCENARIO.json --dt START:STOP:COUNT|DT,DT,...
         [--threads N] [--json sweep.json] [--plot sweep.png] [--set KEY=VALUE ...]
     python -m boatsqp simulate SCENARIO.json --inputs inputs.json|zero
@@ -77,6 +78,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", metavar="RESULT.json", help="write the result ('-': standard output)")
     s.add_argument("--plot", metavar="PLAN.png", help="draw the plan over the current")
     s.add_argument("--timeseries", metavar="SERIES.png", help="draw states and inputs against time")
+    s.add_argument("--current-at-boat", metavar="CURRENT.png", dest="current_at_boat",
+                   help="draw the current at the boat against time (at each knot's position and time)")
     s.add_argument("--animate", metavar="PLAN.gif", help="write an animation of the plan")
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
                    help="override a solver setting (repeatable)")
@@ -152,7 +155,8 @@ def _steps(text: str) -> list[float]:
 
 
 def _pictures(scenario: Scenario, trajectory: Any, args: argparse.Namespace) -> None:
-    if not (getattr(args, "plot", None) or getattr(args, "timeseries", None) or getattr(args, "animate", None)):
+    wanted = ("plot", "timeseries", "current_at_boat", "animate")
+    if not any(getattr(args, name, None) for name in wanted):
         return
     import matplotlib
 
@@ -166,6 +170,8 @@ def _pictures(scenario: Scenario, trajectory: Any, args: argparse.Namespace) -> 
         cast(Figure, ax.figure).savefig(args.plot, dpi=110)  # plot_plan made a Figure of its own
     if getattr(args, "timeseries", None):
         plot.plot_timeseries(scenario, trajectory).savefig(args.timeseries, dpi=100)
+    if getattr(args, "current_at_boat", None):
+        plot.plot_current_at_boat(scenario, trajectory).savefig(args.current_at_boat, dpi=100)
     if getattr(args, "animate", None):
         plot.animate(scenario, trajectory, args.animate)
 
