@@ -1,7 +1,10 @@
 //! Rollouts and Monte Carlo campaigns in noisy water (issue 16): the
 //! seeded water, the open-loop rollout against the plain simulator, the
 //! controllers against each other, determinism across thread counts, the
-//! replanning scenario's moving obstacles, and the errors of bad fields.
+//! replanning scenario's moving obstacles and tide, and the errors of bad fields.
+
+#[path = "check/mod.rs"]
+mod check;
 
 use boatsqp::dynamics::simulate::{simulate, Integrator};
 use boatsqp::dynamics::{Control, State};
@@ -157,6 +160,34 @@ fn replans_see_moving_obstacles_where_they_then_are() {
             let (pa, pb) = (oa.pose_at(t0 + s), ob.pose_at(s));
             assert!((pa.x - pb.x).abs() < 1e-12 && (pa.y - pb.y).abs() < 1e-12);
         }
+    }
+}
+
+/// A replan `t0` seconds in sees the tide `t0` seconds on (the shipped
+/// estuary: a tide over a grid with hourly frames).
+#[test]
+fn replans_see_the_tide_later() {
+    let sc = Scenario::from_json(&check::scenario_text("estuary")).expect("loads");
+    assert!(!sc.current.is_steady());
+    let x = State::from(sc.start);
+    for t0 in [90.0, 1800.0] {
+        let rest = remaining_scenario(&sc, &x, t0, 50, sc.horizon.dt, None);
+        for s in [0.0, 15.0, 60.0] {
+            let (a, b) = (
+                sc.current.velocity(sc.start[0], sc.start[1], t0 + s),
+                rest.current.velocity(sc.start[0], sc.start[1], s),
+            );
+            assert!((a - b).norm() < 1e-9, "t0 {t0}, s {s}: {a:?} against {b:?}");
+        }
+        // and the water really changes over that time
+        let (now, later) = (
+            sc.current.velocity(sc.start[0], sc.start[1], 0.0),
+            sc.current.velocity(sc.start[0], sc.start[1], t0),
+        );
+        assert!(
+            (now - later).norm() > 1e-4,
+            "t0 {t0}: the tide does not move"
+        );
     }
 }
 

@@ -323,6 +323,37 @@ impl CurrentField {
         }
     }
 
+    /// The same water on a clock advanced by `t0`: `shifted(t0)` at time
+    /// `t` is this field at `t + t0` (a plan that starts `t0` seconds into
+    /// the scenario, as a replan does). A tidal field's phases move by
+    /// `2 pi t0 / period`, a grid's frames by `t0`; a steady field is
+    /// itself.
+    pub fn shifted(&self, t0: f64) -> CurrentField {
+        match self {
+            CurrentField::Grid(g) if !g.is_steady() => {
+                let mut g = g.clone();
+                g.time_origin = Some(g.time_origin.unwrap_or(0.0) - t0);
+                CurrentField::Grid(g)
+            }
+            CurrentField::Tidal {
+                base,
+                mean,
+                constituents,
+            } => CurrentField::Tidal {
+                base: Box::new(base.shifted(t0)),
+                mean: *mean,
+                constituents: constituents
+                    .iter()
+                    .map(|c| Constituent {
+                        phase: c.phase - 2.0 * std::f64::consts::PI * t0 / c.period,
+                        ..c.clone()
+                    })
+                    .collect(),
+            },
+            other => other.clone(),
+        }
+    }
+
     /// `d(cx, cy)/dt` at `(x, y, t)`: zero for a steady field. A planner
     /// that chooses `dt` moves every knot in time, so it needs this.
     pub fn velocity_time_derivative(&self, x: f64, y: f64, t: f64) -> Vector2<f64> {

@@ -594,3 +594,38 @@ fn malformed_time_fields_are_parse_errors_that_say_why() {
         assert!(err.contains(says), "{err:?} does not say {says:?}");
     }
 }
+
+/// `shifted(t0)` at `t` is the field at `t + t0`: a tide over a grid in
+/// time (both clocks move), a grid alone, and a steady field.
+#[test]
+fn a_shifted_field_is_the_field_later() {
+    let grid = grid_in_time(Interpolation::Bicubic, |_, _, _, i, j, n| rough(i, j, n));
+    let tide = CurrentField::Tidal {
+        base: Box::new(grid.clone()),
+        mean: 0.3,
+        constituents: vec![m2(1.0, 0.4), m2(0.2, -1.1)],
+    };
+    let steady = CurrentField::Uniform { vx: 0.4, vy: -0.2 };
+    for field in [&grid, &tide, &steady] {
+        for &t0 in &[0.0, 37.5, 900.0, 20_000.0] {
+            let later = field.shifted(t0);
+            later.validate().expect("a shifted field is valid");
+            for &(x, y) in &[
+                (ORIGIN[0] + 4.0, ORIGIN[1] + 3.0),
+                (ORIGIN[0] + 10.1, ORIGIN[1] + 7.7),
+            ] {
+                for &t in &[0.0, 13.0, 700.0, 3000.0] {
+                    let a = later.velocity_and_jacobian(x, y, t);
+                    let b = field.velocity_and_jacobian(x, y, t + t0);
+                    assert_abs_diff_eq!(a.0, b.0, epsilon = 1e-9);
+                    assert_abs_diff_eq!(a.1, b.1, epsilon = 1e-9);
+                    let (ra, rb) = (
+                        later.velocity_time_derivative(x, y, t),
+                        field.velocity_time_derivative(x, y, t + t0),
+                    );
+                    assert_abs_diff_eq!(ra, rb, epsilon = 1e-9);
+                }
+            }
+        }
+    }
+}

@@ -246,6 +246,8 @@ pub fn remaining_scenario(
 ) -> Scenario {
     let mut s = sc.clone();
     s.start = (*x).into();
+    // the water's clock too: a tide t0 seconds on
+    s.current = sc.current.shifted(t0);
     s.horizon.steps = steps;
     s.horizon.dt = dt;
     s.horizon.free_time = None;
