@@ -85,12 +85,14 @@ rate_variant_solves!(
     harbor_polygons,
     mintime_docking,
     mintime_slalom,
+    estuary,
 );
 
-/// Every feasible shipped scenario, fixed and free time, is in the list.
+/// Every feasible shipped scenario (fixed and free time, tidal) is in the list.
 #[test]
 fn every_feasible_scenario_is_listed() {
-    for name in check::FEASIBLE.iter().chain(check::FREE_TIME.iter()) {
+    let all = check::FEASIBLE.iter().chain(check::FREE_TIME.iter());
+    for name in all.chain(check::TIDAL.iter()) {
         assert!(LISTED.contains(name), "{name} is not tested with rates");
     }
 }
