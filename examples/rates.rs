@@ -28,7 +28,7 @@ use boatsqp::dynamics::{
     simulate::{simulate, Integrator},
     Control, CurrentField, State,
 };
-use boatsqp::sqp::tracking::lqr_gains;
+use boatsqp::sqp::tracking::{deviation, lqr_gains};
 use boatsqp::sqp::verify::evaluate;
 use boatsqp::sqp::{solve, Scenario, SolveResult, SolveStatus, Transcription};
 
@@ -151,35 +151,50 @@ fn with_and_without(problems: &[Scenario]) -> (Column, Column) {
     (plain, rated)
 }
 
-/// `commands` as an actuator with the rates follows them: each step's
-/// value is the command, or as near to it as the rate allows from the
-/// previous step's value (from rest).
+/// One step of an actuator with the rates: each input moves from `prev`
+/// toward `target`, no further than its rate allows in `dt`.
+fn actuator_step(prev: &mut [f64; 2], target: [f64; 2], dt: f64) -> Control {
+    let rates = [THRUST_RATE, ANGLE_RATE];
+    for c in 0..2 {
+        prev[c] = target[c].clamp(prev[c] - rates[c] * dt, prev[c] + rates[c] * dt);
+    }
+    Control::new(prev[0], prev[1])
+}
+
+/// `commands` as an actuator with the rates follows them (from rest).
 fn actuated(commands: &[[f64; 2]], dt: f64) -> Vec<Control> {
     let mut prev = [0.0, 0.0];
-    let rates = [THRUST_RATE, ANGLE_RATE];
     commands
         .iter()
-        .map(|u| {
-            for c in 0..2 {
-                prev[c] = u[c].clamp(prev[c] - rates[c] * dt, prev[c] + rates[c] * dt);
-            }
-            Control::new(prev[0], prev[1])
-        })
+        .map(|u| actuator_step(&mut prev, *u, dt))
         .collect()
 }
 
+/// A shipped scenario and its two plans, each with its label.
+type Plans = (Scenario, [(&'static str, SolveResult); 2]);
+
+/// The plans of `name`, without and with the rates: the scenario as
+/// shipped, and each plan with its label.
+fn plans(name: &str) -> Plans {
+    let sc = Scenario::from_json(&check::scenario_text(name)).expect("loads");
+    let plain = solve(&sc).expect("solve runs");
+    let rated = solve(&with_rates(&sc)).expect("solve runs");
+    (
+        sc,
+        [
+            ("planned without rates", plain),
+            ("planned with rates", rated),
+        ],
+    )
+}
+
 /// Part 2: sail the plans through the rate-limited actuator.
-fn rollouts(names: &[&str]) {
+fn rollouts(all: &[Plans]) {
     println!("\n| scenario | plan | goal position error m | heading error rad | speed at the end m/s | min clearance m (plan's) |");
     println!("|---|---|---|---|---|---|");
-    for name in names {
-        let sc = Scenario::from_json(&check::scenario_text(name)).expect("loads");
-        let rated = with_rates(&sc);
-        for (label, plan_sc) in [
-            ("planned without rates", &sc),
-            ("planned with rates", &rated),
-        ] {
-            let r = solve(plan_sc).expect("solve runs");
+    for (sc, plans) in all {
+        let name = &sc.name;
+        for (label, r) in plans {
             let sailed = actuated(&r.inputs, r.dt);
             let start = State::from(sc.start);
             let tr = simulate(
@@ -236,25 +251,18 @@ fn scaled(current: &CurrentField, f: f64) -> CurrentField {
 fn closed_loop(sc: &Scenario, r: &SolveResult, water: &CurrentField) -> (Vec<State>, Vec<Control>) {
     let gains = lqr_gains(sc, r);
     let (lim, dt) = (&sc.limits, r.dt);
-    let rates = [THRUST_RATE * dt, ANGLE_RATE * dt];
     let mut x = State::from(sc.start);
     let mut prev = [0.0, 0.0];
     let (mut xs, mut us) = (vec![x], Vec::new());
     for (k, gain) in gains.iter().enumerate() {
-        let dx = x - State::from(r.states[k]);
-        let mut dx = dx;
-        dx[2] = (dx[2] + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
-            - std::f64::consts::PI;
+        let dx = deviation(&x, &State::from(r.states[k]));
         let cmd = Control::from(r.inputs[k]) - gain * dx;
         let bounds = [
             (-lim.astern(), lim.thrust),
             (-lim.thrust_angle, lim.thrust_angle),
         ];
-        for c in 0..2 {
-            let v = cmd[c].clamp(bounds[c].0, bounds[c].1);
-            prev[c] = v.clamp(prev[c] - rates[c], prev[c] + rates[c]);
-        }
-        let u = Control::new(prev[0], prev[1]);
+        let target = [0, 1].map(|c| cmd[c].clamp(bounds[c].0, bounds[c].1));
+        let u = actuator_step(&mut prev, target, dt);
         let tr = simulate(
             &sc.boat,
             water,
@@ -301,22 +309,17 @@ fn arrived(sc: &Scenario, xs: &[State], us: &[Control], dt: f64) -> (bool, Strin
 }
 
 /// Part 3: closed loop, nominal and perturbed water.
-fn tracking(names: &[&str]) {
+fn tracking(all: &[Plans]) {
     println!("\n| scenario | plan | current x0.9 | nominal | current x1.1 |");
     println!("|---|---|---|---|---|");
-    for name in names {
-        let sc = Scenario::from_json(&check::scenario_text(name)).expect("loads");
-        let rated = with_rates(&sc);
-        for (label, plan_sc) in [
-            ("planned without rates", &sc),
-            ("planned with rates", &rated),
-        ] {
-            let r = solve(plan_sc).expect("solve runs");
+    for (sc, plans) in all {
+        let name = &sc.name;
+        for (label, r) in plans {
             let cells: Vec<String> = [0.9, 1.0, 1.1]
                 .iter()
                 .map(|&f| {
-                    let (xs, us) = closed_loop(&sc, &r, &scaled(&sc.current, f));
-                    arrived(&sc, &xs, &us, r.dt).1
+                    let (xs, us) = closed_loop(sc, r, &scaled(&sc.current, f));
+                    arrived(sc, &xs, &us, r.dt).1
                 })
                 .collect();
             println!("| {name} | {label} | {} |", cells.join(" | "));
@@ -355,7 +358,11 @@ fn main() {
 /// Parts 2 and 3: the plans sailed through the rate-limited actuator.
 fn sailing() {
     println!("\n## A rate-limited actuator sails the plans (RK4, open loop, same water)");
-    rollouts(&["fig7_slip_docking", "harbor_polygons"]);
+    let all: Vec<_> = ["fig7_slip_docking", "harbor_polygons"]
+        .iter()
+        .map(|n| plans(n))
+        .collect();
+    rollouts(&all);
     println!("\n## The same with LQR tracking through the rate-limited actuator");
-    tracking(&["fig7_slip_docking", "harbor_polygons"]);
+    tracking(&all);
 }
