@@ -10,7 +10,7 @@ mod check;
 mod common;
 
 use boatsqp::sqp::{solve, FreeTime, PlanError, Scenario, SolveResult, SolveStatus};
-use common::{assert_verified, json_of, load};
+use common::{assert_converged, assert_verified, json_of, load};
 use rayon::prelude::*;
 
 /// `name` with `free_time` {0.2 dt, 2 dt} and `costs.time` = 1 added (the
@@ -41,14 +41,7 @@ fn free_time_scenario(name: &str) -> Scenario {
 /// Solve `sc`, expect a verified solution with `dt` within its bounds.
 fn solves_free(sc: &Scenario) -> SolveResult {
     let r = solve(sc).expect("solve runs");
-    assert_eq!(
-        r.status,
-        SolveStatus::Converged,
-        "{}: {}",
-        sc.name,
-        r.message
-    );
-    assert_verified(&json_of(sc), &r);
+    assert_converged(&json_of(sc), &r);
     let ft = sc.horizon.free_time.as_ref().expect("free time");
     assert!(
         r.dt >= ft.min_dt && r.dt <= ft.max_dt,

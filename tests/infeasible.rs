@@ -9,7 +9,7 @@ mod check;
 mod common;
 
 use boatsqp::sqp::{solve, Scenario, SolveResult, SolveStatus, Violation, ViolationKind};
-use common::{assert_claims, assert_verified, json_of, load, report};
+use common::{assert_claims, assert_converged, assert_verified, json_of, load, report};
 
 /// `r` is an infeasible verdict whose plan can be sailed: everything but
 /// the goal verifies independently (clearances included), no diagnosis
@@ -36,14 +36,7 @@ fn sailable_and_relaxable(sc: &Scenario, r: &SolveResult) {
     relaxed.solver.time_limit = 600.0;
     assert_ne!(&relaxed, sc, "{}: nothing relaxed", sc.name);
     let again = solve(&relaxed).expect("solve runs");
-    assert_eq!(
-        again.status,
-        SolveStatus::Converged,
-        "{}: relaxed: {}",
-        sc.name,
-        again.message
-    );
-    assert_verified(&json_of(&relaxed), &again);
+    assert_converged(&json_of(&relaxed), &again);
 }
 
 /// Every entry is a goal component, an obstacle, the horizon or a rate

@@ -11,7 +11,7 @@ mod common;
 use boatsqp::dynamics::Control;
 use boatsqp::sqp::rates::{excess, project, squared_changes};
 use boatsqp::sqp::{solve, Scenario, SolveStatus, ViolationKind};
-use common::{assert_verified, json_of, load, report};
+use common::{assert_converged, assert_verified, json_of, load, report};
 use proptest::prelude::*;
 
 /// An outboard's rates: thrust 4000 N/s, steering 0.5 rad/s (the issue's).
@@ -54,8 +54,7 @@ fn solves_with_rates(name: &str) {
         });
         assert!(named, "{name}: no rate in the diagnosis {:?}", r.diagnosis);
     } else {
-        assert_eq!(r.status, SolveStatus::Converged, "{name}: {}", r.message);
-        assert_verified(&json_of(&sc), &r);
+        assert_converged(&json_of(&sc), &r);
     }
 }
 
@@ -105,8 +104,7 @@ fn shipped_rate_scenarios_solve() {
         let (sc, v) = load(name);
         assert!(sc.limits.has_rates(), "{name} has no rate limits");
         let r = solve(&sc).expect("solve runs");
-        assert_eq!(r.status, SolveStatus::Converged, "{name}: {}", r.message);
-        let rep = assert_verified(&v, &r);
+        let rep = assert_converged(&v, &r);
         assert!(rep.rate_excess <= 1e-9, "{name}: {}", rep.rate_excess);
     }
 }
@@ -172,8 +170,7 @@ fn rates_with_free_time_and_smoothness() {
     let mut sc = with_rates("mintime_docking");
     sc.costs.smoothness = 1.0;
     let r = solve(&sc).expect("solve runs");
-    assert_eq!(r.status, SolveStatus::Converged, "{}", r.message);
-    let rep = assert_verified(&json_of(&sc), &r);
+    let rep = assert_converged(&json_of(&sc), &r);
     assert!(rep.rate_excess <= 1e-9);
 }
 
@@ -189,8 +186,7 @@ fn a_wild_guess_is_made_to_keep_the_rates() {
         *u = Control::new(s * 9000.0, s * 1.0);
     }
     let r = boatsqp::sqp::solve_with_guess(&sc, Some(g)).expect("solve runs");
-    assert_eq!(r.status, SolveStatus::Converged, "{}", r.message);
-    assert_verified(&json_of(&sc), &r);
+    assert_converged(&json_of(&sc), &r);
 }
 
 /// A change to a scenario.

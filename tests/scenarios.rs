@@ -7,15 +7,14 @@ mod check;
 mod common;
 
 use boatsqp::sqp::{solve, SolveStatus, ViolationKind};
-use common::{assert_claims, assert_verified, json_of, load, report};
+use common::{assert_claims, assert_converged, assert_verified, json_of, load, report};
 
 fn solves(name: &str) -> check::Report {
     let (mut sc, v) = load(name);
     // tests check correctness, not speed: keep the wall clock out of the verdict
     sc.solver.time_limit = 600.0;
     let r = solve(&sc).expect("solve runs");
-    assert_eq!(r.status, SolveStatus::Converged, "{name}: {}", r.message);
-    assert_verified(&v, &r)
+    assert_converged(&v, &r)
 }
 
 #[test]

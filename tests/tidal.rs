@@ -10,9 +10,9 @@ mod common;
 
 use boatsqp::dynamics::simulate::{simulate, Integrator};
 use boatsqp::dynamics::{Constituent, Control, CurrentField, GridField, Interpolation, State};
-use boatsqp::sqp::{solve, FreeTime, Scenario, SolveResult, SolveStatus};
+use boatsqp::sqp::{solve, FreeTime, Scenario, SolveResult};
 use check::Tol;
-use common::{assert_verified, json_of, load, report};
+use common::{assert_converged, json_of, load, report};
 
 /// Period of the synthetic tide, s: short enough that it turns within a
 /// 75 s horizon (a real M2 tide takes 12.42 h; the planner only sees `s(t)`).
@@ -66,14 +66,7 @@ fn crossing(current: CurrentField) -> Scenario {
 
 fn solved(sc: &Scenario) -> SolveResult {
     let r = solve(sc).expect("solve runs");
-    assert_eq!(
-        r.status,
-        SolveStatus::Converged,
-        "{}: {}",
-        sc.name,
-        r.message
-    );
-    assert_verified(&json_of(sc), &r);
+    assert_converged(&json_of(sc), &r);
     r
 }
 
@@ -239,7 +232,6 @@ fn the_estuary_scenario_solves() {
         );
         sc.solver.time_limit = 600.0;
         let r = solve(&sc).expect("solve runs");
-        assert_eq!(r.status, SolveStatus::Converged, "{name}: {}", r.message);
-        assert_verified(&v, &r);
+        assert_converged(&v, &r);
     }
 }

@@ -43,3 +43,16 @@ pub fn assert_verified(v: &Value, r: &SolveResult) -> Report {
     assert_claims(&rep, r);
     rep
 }
+
+/// `r` converged, the checker verifies it against `v`, and its claimed
+/// figures agree: the plain "this solves" of a test.
+pub fn assert_converged(v: &Value, r: &SolveResult) -> Report {
+    assert_eq!(
+        r.status,
+        boatsqp::sqp::SolveStatus::Converged,
+        "{}: {}",
+        r.name,
+        r.message
+    );
+    assert_verified(v, r)
+}

@@ -647,6 +647,14 @@ impl GridField {
         check_finite("origin[1]", self.origin[1])?;
         check_positive("spacing[0]", self.spacing[0])?;
         check_positive("spacing[1]", self.spacing[1])?;
+        let (nx, ny, nt) = self.check_shape()?;
+        self.check_time_axis(nt)?;
+        self.check_samples(nx, ny, nt)
+    }
+
+    /// `shape` is `[nx, ny]` or `[nx, ny, nt]` with at least 2 samples per
+    /// row and 2 rows: `(nx, ny, nt)`.
+    fn check_shape(&self) -> Result<(usize, usize, Option<usize>), ModelError> {
         let (nx, ny, nt) = match self.shape[..] {
             [nx, ny] => (nx, ny, None),
             [nx, ny, nt] => (nx, ny, Some(nt)),
@@ -672,6 +680,12 @@ impl GridField {
                 "a grid needs >= 2 rows",
             ));
         }
+        Ok((nx, ny, nt))
+    }
+
+    /// A steady grid has no time axis; one in time has >= 2 frames, a
+    /// finite origin and a positive step.
+    fn check_time_axis(&self, nt: Option<usize>) -> Result<(), ModelError> {
         match nt {
             None => {
                 for (name, v) in [
@@ -708,6 +722,12 @@ impl GridField {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// `vx` and `vy` hold rows (steady) or frames of rows (in time) of the
+    /// shape's sizes, every sample finite.
+    fn check_samples(&self, nx: usize, ny: usize, nt: Option<usize>) -> Result<(), ModelError> {
         for (name, data) in [("vx", &self.vx), ("vy", &self.vy)] {
             match (data, nt) {
                 (Samples::Steady(rows), None) => check_rows(name, rows, nx, ny)?,

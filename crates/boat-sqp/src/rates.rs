@@ -27,7 +27,7 @@ pub struct RateExcess {
 
 /// The input before step `k`: `inputs[k - 1]`, or the start's actuator
 /// state at `k = 0` (`None` when the scenario leaves it free).
-fn before(sc: &Scenario, inputs: &[Control], k: usize, m: usize) -> Option<f64> {
+pub fn before(sc: &Scenario, inputs: &[Control], k: usize, m: usize) -> Option<f64> {
     if k == 0 {
         sc.start_inputs.map(|s| s[m])
     } else {

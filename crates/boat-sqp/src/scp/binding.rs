@@ -12,6 +12,7 @@ use boat_dynamics::Control;
 
 use super::solve_within;
 use crate::budget::Budget;
+use crate::rates;
 use crate::result::{SolveResult, SolveStatus, Violation, ViolationKind};
 use crate::scenario::Scenario;
 
@@ -66,13 +67,8 @@ fn binding(sc: &Scenario, inputs: &[Control], dt: f64) -> Vec<Violation> {
         let mut used: f64 = 0.0;
         let mut knots: Option<[usize; 2]> = None;
         for k in 0..inputs.len() {
-            let prev = if k == 0 {
-                match sc.start_inputs {
-                    Some(s) => s[m],
-                    None => continue,
-                }
-            } else {
-                inputs[k - 1][m]
+            let Some(prev) = rates::before(sc, inputs, k, m) else {
+                continue;
             };
             let r = (inputs[k][m] - prev).abs() / dt;
             used = used.max(r);

@@ -118,17 +118,12 @@ pub(super) fn closest(ctx: &Ctx, start: &Iterate, run: &mut Closest) -> Iterate 
 
 /// Add a closest-phase step to the history.
 fn record(ctx: &Ctx, history: &mut Vec<IterationRecord>, st: &super::step::Step, w: &Weights) {
-    history.push(IterationRecord {
-        iteration: history.len() + 1,
-        cost: st.cand.eval.cost,
-        defect: st.cand.eval.max_defect,
-        violation: ctx.violation(&st.cand.eval),
-        trust_weight: w.trust,
-        penalty: w.lambda,
-        ratio: st.ratio,
-        accepted: true,
-        subproblem_status: format!("{:?} (closest plan)", st.qstatus),
-        subproblem_time: st.qtime,
-        stationarity: st.stationarity,
-    });
+    let entry = st.record(
+        ctx,
+        history.len() + 1,
+        (w.trust, w.lambda),
+        true,
+        Some("closest plan"),
+    );
+    history.push(entry);
 }

@@ -75,19 +75,14 @@ pub(super) fn restore_in(
             Ok(Outcome::Step(st)) => *st,
             _ => return None,
         };
-        history.push(IterationRecord {
-            iteration: history.len() + 1,
-            cost: st.cand.eval.cost,
-            defect: st.cand.eval.max_defect,
-            violation: ctx.violation(&st.cand.eval),
-            trust_weight: w.trust,
-            penalty: w.lambda,
-            ratio: st.ratio,
-            accepted: true,
-            subproblem_status: format!("{:?} ({})", st.qstatus, steps.label),
-            subproblem_time: st.qtime,
-            stationarity: st.stationarity,
-        });
+        let entry = st.record(
+            ctx,
+            history.len() + 1,
+            (w.trust, w.lambda),
+            true,
+            Some(steps.label),
+        );
+        history.push(entry);
         it = st.cand;
         if ctx.feasible(&it.eval) {
             return Some(it);

@@ -335,20 +335,15 @@ impl<'a, 'c> Run<'a, 'c> {
 
     /// Add the step to the history (and the verbose log).
     fn record(&mut self, it: usize, st: &Step, accepted: bool) {
-        let viol = self.ctx.violation(&st.cand.eval);
-        self.history.push(IterationRecord {
-            iteration: it,
-            cost: st.cand.eval.cost,
-            defect: st.cand.eval.max_defect,
-            violation: viol,
-            trust_weight: self.trust.weight,
-            penalty: self.penalty.lambda,
-            ratio: st.ratio,
+        let entry = st.record(
+            &self.ctx,
+            it,
+            (self.trust.weight, self.penalty.lambda),
             accepted,
-            subproblem_status: format!("{:?}", st.qstatus),
-            subproblem_time: st.qtime,
-            stationarity: st.stationarity,
-        });
+            None,
+        );
+        let viol = entry.violation;
+        self.history.push(entry);
         if self.ctx.set.verbose {
             eprintln!(
                 "iter {it:3} {:11} cost {:12.6e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  penalty {:9.2e}  ratio {:8.3}  {}  stationarity {:9.2e}  qp {:.1} ms",

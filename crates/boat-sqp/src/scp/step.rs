@@ -14,6 +14,7 @@ use super::context::Ctx;
 use super::merit::Weights;
 use super::qp::QpSolver;
 use super::subproblem::{ClearanceRow, Qp};
+use crate::result::IterationRecord;
 use crate::verify::Evaluation;
 
 /// A trajectory, its step length and what is known about it.
@@ -48,6 +49,38 @@ pub(super) struct Step {
     pub qtime: f64,
     /// The candidate's first-order residual (optimality phase).
     pub stationarity: Option<f64>,
+}
+
+impl Step {
+    /// The history's entry for this step, iteration `iteration`, solved
+    /// with `trust` and `penalty`; `note` follows the subproblem status in
+    /// parentheses (the phase that took it, for the extra phases).
+    pub fn record(
+        &self,
+        ctx: &Ctx,
+        iteration: usize,
+        (trust, penalty): (f64, f64),
+        accepted: bool,
+        note: Option<&str>,
+    ) -> IterationRecord {
+        let status = match note {
+            Some(n) => format!("{:?} ({n})", self.qstatus),
+            None => format!("{:?}", self.qstatus),
+        };
+        IterationRecord {
+            iteration,
+            cost: self.cand.eval.cost,
+            defect: self.cand.eval.max_defect,
+            violation: ctx.violation(&self.cand.eval),
+            trust_weight: trust,
+            penalty,
+            ratio: self.ratio,
+            accepted,
+            subproblem_status: status,
+            subproblem_time: self.qtime,
+            stationarity: self.stationarity,
+        }
+    }
 }
 
 /// What one subproblem gave.
