@@ -304,4 +304,59 @@ mod tests {
             );
         }
     }
+
+    /// The Lagrangian's Hessian blocks equal the second differences of
+    /// `sum z_i c_i` (the dynamics rows' duals times the scaled defects)
+    /// along random directions in scaled variables: the sign and the
+    /// scaling of the curvature the subproblem gets are those of the rows.
+    #[test]
+    fn lagrangian_blocks_match_second_differences_of_the_weighted_defects() {
+        let (p, set, g) = fixture("distance_obstacles");
+        let ctx = Ctx::new(&p, &set);
+        let n = p.steps();
+        let dt = ctx.p.dt();
+        let mut seed = 42u64;
+        let z: Vec<f64> = (0..NX * (n + 1)).map(|_| uniform(&mut seed)).collect();
+        let s8 = ctx.sc.knot();
+        let weighted = |xs: &[State], us: &[Control]| -> f64 {
+            let e = ctx.eval(xs, us, dt);
+            let mut sum = 0.0;
+            for k in 0..n {
+                for i in 0..NX {
+                    sum += z[NX + k * NX + i] * e.defects[k][i] / ctx.sc.sx[i];
+                }
+            }
+            sum
+        };
+        for _ in 0..4 {
+            let v: Vec<[f64; 8]> = (0..n)
+                .map(|_| std::array::from_fn(|_| uniform(&mut seed)))
+                .collect();
+            let eps = 1e-3;
+            let shifted = |t: f64| {
+                let mut xs = g.states.clone();
+                let mut us = g.inputs.clone();
+                for k in 0..n {
+                    for j in 0..NX {
+                        xs[k][j] += t * v[k][j] * s8[j];
+                    }
+                    for m in 0..2 {
+                        us[k][m] += t * v[k][NX + m] * s8[NX + m];
+                    }
+                }
+                weighted(&xs, &us)
+            };
+            let fd = (shifted(eps) + shifted(-eps) - 2.0 * shifted(0.0)) / (eps * eps);
+            let model: f64 = (0..n)
+                .map(|k| {
+                    let vk = nalgebra::SVector::<f64, 8>::from(v[k]);
+                    quad(&scaled_hessian(&ctx, &g.states, &g.inputs, dt, k, &z), &vk)
+                })
+                .sum();
+            assert!(
+                (fd - model).abs() <= 1e-4 * (1.0 + model.abs()),
+                "second differences {fd} against the blocks {model}"
+            );
+        }
+    }
 }
