@@ -6,7 +6,11 @@
 //! settings on THREADS threads (default 1: timings are per solve and only
 //! meaningful on a quiet machine; iterations and costs do not depend on
 //! it). Each result is judged by the independent checker; prints one line
-//! per problem and the medians, the maximum and the summed cost.
+//! per problem and the medians, the maximum and the summed cost. The
+//! `residual` column is the first-order (KKT) residual of the returned
+//! start's last accepted step (`stationarity` in its history) and `ratios`
+//! how it fell over the last five accepted steps (each residual over the
+//! one before): a superlinear tail has ratios falling towards 0.
 
 use std::time::Instant;
 
@@ -20,8 +24,23 @@ mod check;
 mod random;
 use random::{random_scenario, Rng};
 
-/// One solved problem: name, verified, iterations, cost, wall time.
-type Line = (String, bool, usize, f64, f64);
+/// One solved problem: name, verified, iterations, cost, wall time, last
+/// residual, the last five residual ratios.
+type Line = (String, bool, usize, f64, f64, f64, Vec<f64>);
+
+/// The last accepted residual and the ratios of the last six.
+fn tail(r: &boatsqp::sqp::SolveResult) -> (f64, Vec<f64>) {
+    let s: Vec<f64> = r
+        .history
+        .iter()
+        .filter(|h| h.accepted)
+        .filter_map(|h| h.stationarity)
+        .collect();
+    let last = s.last().copied().unwrap_or(f64::NAN);
+    let from = s.len().saturating_sub(6);
+    let ratios = s[from..].windows(2).map(|w| w[1] / w[0]).collect();
+    (last, ratios)
+}
 
 fn solve_one(sc: &Scenario) -> Line {
     // no time limit in play: the same iterations on a loaded machine
@@ -37,12 +56,15 @@ fn solve_one(sc: &Scenario) -> Line {
         .message
         .rsplit_once('(')
         .map_or(String::new(), |(_, m)| m.trim_end_matches(')').to_string());
+    let (residual, ratios) = tail(&r);
     (
         format!("{} [{starts}]", sc.name),
         ok,
         r.iterations,
         rep.cost,
         wall,
+        residual,
+        ratios,
     )
 }
 
@@ -82,10 +104,14 @@ fn main() {
         .build()
         .expect("thread pool");
     let lines: Vec<Line> = pool.install(|| problems.par_iter().map(solve_one).collect());
-    println!("| problem | verified | iterations | cost | time s |");
-    println!("|---|---|---|---|---|");
-    for (name, ok, it, cost, wall) in &lines {
-        println!("| {name} | {ok} | {it} | {cost:.4} | {wall:.3} |");
+    println!("| problem | verified | iterations | cost | time s | residual | ratios |");
+    println!("|---|---|---|---|---|---|---|");
+    for (name, ok, it, cost, wall, res, ratios) in &lines {
+        let ratios: Vec<String> = ratios.iter().map(|q| format!("{q:.2}")).collect();
+        println!(
+            "| {name} | {ok} | {it} | {cost:.4} | {wall:.3} | {res:.1e} | {} |",
+            ratios.join(" ")
+        );
     }
     let iters: Vec<f64> = lines.iter().map(|l| l.2 as f64).collect();
     let verified = lines.iter().filter(|l| l.1).count();
@@ -96,5 +122,12 @@ fn main() {
         median(iters.clone()),
         iters.iter().copied().fold(0.0, f64::max),
         median(lines.iter().map(|l| l.4).collect()),
+    );
+    let all: Vec<f64> = lines.iter().flat_map(|l| l.6.iter().copied()).collect();
+    println!(
+        "residual: median {:.1e}, max {:.1e}; residual ratios over the last five steps: median {:.2}",
+        median(lines.iter().map(|l| l.5).collect()),
+        lines.iter().map(|l| l.5).fold(0.0, f64::max),
+        median(all),
     );
 }
