@@ -50,6 +50,8 @@ CURRENT_PARAMS = {
     "whirlpool": (set(), {"scale", "center"}),
     "vortex": (set(), {"scale", "center"}),
     "river": ({"vmax", "half_width"}, {"center", "angle"}),
+    "grid": ({"origin", "spacing", "shape", "vx", "vy"}, {"interpolation", "time_origin", "time_step"}),
+    "tidal": ({"base", "constituents"}, {"mean"}),
 }
 
 Json = Dict[str, Any]
@@ -106,8 +108,89 @@ def boat_parameters(boat: Optional[Json]) -> Dict[str, float]:
     return {k: float(boat.get(k, v)) for k, v in TABLE_I.items()}
 
 
-def current_velocity(current: Optional[Json], x: np.ndarray, y: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """(cx, cy) of MODEL.md's analytic fields at arrays of points (time-invariant fields only)."""
+def _catmull_rom(u: np.ndarray) -> np.ndarray:
+    """Weights of samples i-1, i, i+1, i+2 at fraction u of the cell [i, i+1] (rows: points)."""
+    u2, u3 = u * u, u * u * u
+    return 0.5 * np.stack([-u + 2 * u2 - u3, 2 - 5 * u2 + 3 * u3, u + 4 * u2 - 3 * u3, -u2 + u3], axis=-1)
+
+
+def _axis(c: np.ndarray, n: int, cubic: bool) -> Tuple[np.ndarray, np.ndarray]:
+    """Sample indices (-1 and n are ghosts) and weights along one axis of ``n`` samples at grid
+    coordinates ``c``; outside [0, n-1] the edge value holds."""
+    c = np.clip(c, 0.0, n - 1.0)
+    i = np.minimum(np.floor(c), n - 2).astype(int)
+    u = c - i
+    if cubic:
+        return i[..., None] + np.arange(-1, 3), _catmull_rom(u)
+    return i[..., None] + np.arange(2), np.stack([1.0 - u, u], axis=-1)
+
+
+def _ghost(k: np.ndarray, n: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Index ``k`` on an axis of ``n`` samples: the nearest real sample, its inner neighbour,
+    and how far beyond the end ``k`` lies (0 inside, 1 for a ghost)."""
+    k0 = np.clip(k, 0, n - 1)
+    inner = np.where(k < 0, 1, np.where(k > n - 1, n - 2, k0))
+    return k0, inner, np.abs(k - k0).astype(float)
+
+
+def _grid_velocity(g: Json, x: np.ndarray, y: np.ndarray, t: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """MODEL.md's grid field: Catmull-Rom or bilinear in x, y and, with frames, in t; the edge
+    values hold outside the grid and its time span. A ghost sample beyond an end is extrapolated
+    linearly from the nearest real sample, ``p0 + sum over the axes it lies beyond of (p0 - p1)``
+    (``2 p0 - p1`` beyond one end; at corners the corrections add, the rule tests/check and
+    boat-dynamics follow, since MODEL.md does not single corners out)."""
+    shape = [int(v) for v in g["shape"]]
+    interpolation = g.get("interpolation", "bicubic")
+    if interpolation not in ("bicubic", "bilinear") or len(shape) not in (2, 3) or min(shape) < 2:
+        raise Unsupported(f"grid interpolation {interpolation!r} or shape {shape}")
+    cubic = interpolation == "bicubic"
+    timed = len(shape) == 3
+    if timed != ("time_step" in g):
+        raise Unsupported(f"grid shape {shape} with time_step {g.get('time_step')}")
+    x0, y0 = (float(v) for v in g["origin"])
+    dx, dy = (float(v) for v in g["spacing"])
+    nx, ny = shape[0], shape[1]
+    nt = shape[2] if timed else 1
+    ix, wx = _axis((x - x0) / dx, nx, cubic)
+    iy, wy = _axis((y - y0) / dy, ny, cubic)
+    if timed:
+        it, wt = _axis((t - float(g.get("time_origin", 0.0))) / float(g["time_step"]), nt, cubic)
+    else:
+        it, wt = np.zeros(x.shape + (1,), dtype=int), np.ones(x.shape + (1,))
+    out = []
+    for name in ("vx", "vy"):
+        a = np.asarray(g[name], dtype=float)
+        a = a if timed else a[None]
+        if a.shape != (nt, ny, nx):
+            raise Unsupported(f"grid {name} of shape {a.shape} for shape {shape}")
+        v = np.zeros(x.shape)
+        for p in range(it.shape[-1]):
+            n0, n1, gt = _ghost(it[..., p], nt)
+            for q in range(iy.shape[-1]):
+                j0, j1, gj = _ghost(iy[..., q], ny)
+                for r in range(ix.shape[-1]):
+                    i0, i1, gi = _ghost(ix[..., r], nx)
+                    base = a[n0, j0, i0]
+                    sample = (base + gi * (base - a[n0, j0, i1]) + gj * (base - a[n0, j1, i0])
+                              + gt * (base - a[n1, j0, i0]))
+                    v = v + wt[..., p] * wy[..., q] * wx[..., r] * sample
+        out.append(v)
+    return out[0], out[1]
+
+
+def _tidal_factor(current: Json, t: np.ndarray) -> np.ndarray:
+    """s(t) = mean + sum_i amplitude_i cos(2 pi t / period_i - phase_i)."""
+    s = np.zeros(t.shape) + float(current.get("mean", 0.0))
+    for c in current["constituents"]:
+        if set(c) - {"amplitude", "period", "phase"}:
+            raise Unsupported(f"tidal constituent keys {sorted(c)}")
+        s = s + float(c["amplitude"]) * np.cos(2 * math.pi * t / float(c["period"]) - float(c.get("phase", 0.0)))
+    return s
+
+
+def current_velocity(current: Optional[Json], x: np.ndarray, y: np.ndarray,
+                     t: Any = 0.0) -> Tuple[np.ndarray, np.ndarray]:
+    """(cx, cy) of MODEL.md's fields at arrays of points and times ``t`` (scenario time, broadcast)."""
     current = current or {"kind": "none"}
     kind = current.get("kind")
     if kind not in CURRENT_PARAMS:
@@ -118,9 +201,17 @@ def current_velocity(current: Optional[Json], x: np.ndarray, y: np.ndarray) -> T
         raise Unsupported(f"current parameters {sorted(given - required - optional)} of {kind}")
     if required - given:
         raise Unsupported(f"current {kind} without {sorted(required - given)} (MODEL.md gives no default)")
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    zero = np.zeros(np.broadcast(x, y).shape)
+    x, y, t = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, t)))
+    zero = np.zeros(x.shape)
+    if kind == "grid":
+        return _grid_velocity(current, x, y, t)
+    if kind == "tidal":
+        base = current["base"]
+        if not isinstance(base, dict) or base.get("kind") == "tidal":
+            raise Unsupported(f"tidal base {base!r}")
+        bx, by = current_velocity(base, x, y, t)
+        s = _tidal_factor(current, t)
+        return s * bx, s * by
     if kind == "none":
         return zero, zero.copy()
     if kind == "uniform":
@@ -143,8 +234,8 @@ def current_velocity(current: Optional[Json], x: np.ndarray, y: np.ndarray) -> T
 
 
 def derivative(states: np.ndarray, inputs: np.ndarray, boat: Dict[str, float],
-               current: Optional[Json]) -> np.ndarray:
-    """dx/dt of MODEL.md for rows of states and inputs (same number of rows)."""
+               current: Optional[Json], t: Any = 0.0) -> np.ndarray:
+    """dx/dt of MODEL.md for rows of states and inputs (same number of rows) at times ``t``."""
     states = np.atleast_2d(np.asarray(states, dtype=float))
     inputs = np.atleast_2d(np.asarray(inputs, dtype=float))
     x, y, th, vx, vy, om = states.T
@@ -156,7 +247,7 @@ def derivative(states: np.ndarray, inputs: np.ndarray, boat: Dict[str, float],
     area_x = w * h * s**2 + 2 * l * h * c**2
     coef_y = cf * c**2 + cs * s**2
     coef_x = cf * s**2 + cs * c**2
-    cx, cy = current_velocity(current, x, y)
+    cx, cy = current_velocity(current, x, y, t)
     rx, ry = vx - cx, vy - cy
     drag_x = -0.5 * rho * coef_x * area_x * rx * np.sqrt(rx**2 + eps)
     drag_y = -0.5 * rho * coef_y * area_y * ry * np.sqrt(ry**2 + eps)
@@ -392,8 +483,10 @@ def _check(sc: Json, res: Json, v: Verdict, defect_tol: float, tol: float) -> No
     v.start_error = _amax(states[0] - np.asarray(sc["start"], dtype=float))
     if not v.start_error <= tol:
         v.failures.append(f"start: states[0] differs from the start by {v.start_error:.3g}")
-    at = states[1:] if transcription == "backward_euler" else states[:-1]
-    defects = states[1:] - states[:-1] - dt * derivative(at, inputs, boat, current)
+    backward = transcription == "backward_euler"
+    at = states[1:] if backward else states[:-1]
+    t_at = dt * (np.arange(n) + (1.0 if backward else 0.0))
+    defects = states[1:] - states[:-1] - dt * derivative(at, inputs, boat, current, t_at)
     v.max_defect = _amax(defects)
     if not v.max_defect <= defect_tol:
         worst = np.unravel_index(np.nanargmax(np.where(np.isnan(defects), np.inf, np.abs(defects))), defects.shape)

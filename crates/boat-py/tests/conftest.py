@@ -31,9 +31,9 @@ FEASIBLE = ("distance_obstacles", "fig4_uniform", "fig4_vortex", "fig4_whirlpool
             "reference_default", "mintime_docking", "mintime_slalom",
             "fig7_slip_docking_rates", "harbor_polygons_rates")
 INFEASIBLE = ("crossing_uniform", "crossing_whirlpool", "fuel_whirlpool")
-# Made from the NetCDF sample in data/ (currents varying in time, which
-# checker.py does not model): solved and checked in test_currents.py, verified
-# by the Rust checker in tests/tidal.rs.
+# Made from the NetCDF sample in data/ (a grid that varies in time): solved in
+# test_currents.py and verified there by checker.py, and by the Rust checker in
+# tests/tidal.rs.
 DATA = ("estuary",)
 # quick solvable ones, for the command line and the API
 SOLVABLE = SCENARIO_DIR / "reference_default.json"

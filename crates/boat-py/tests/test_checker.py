@@ -266,8 +266,10 @@ def test_moving_obstacles_are_where_they_move_to() -> None:
     "change, words",
     [
         (lambda d: d.update(current={"kind": "grid", "origin": [0, 0], "spacing": [1, 1], "shape": [2, 2],
-                                     "vx": [[0, 0], [0, 0]], "vy": [[0, 0], [0, 0]]}), "grid"),
-        (lambda d: d.update(current={"kind": "tidal", "base": {"kind": "uniform", "vx": 1, "vy": 0},
+                                     "vx": [[0, 0], [0, 0]], "vy": [[0, 0], [0, 0]],
+                                     "interpolation": "spline"}), "spline"),
+        (lambda d: d.update(current={"kind": "tidal", "base": {"kind": "tidal", "base": None,
+                                                                "constituents": []},
                                      "constituents": []}), "tidal"),
         (lambda d: d.update(current={"kind": "uniform", "vx": 1.0}), "without"),
         (lambda d: d.update(current={"kind": "vortex", "sclae": 1.0}), "sclae"),
@@ -283,7 +285,7 @@ def test_moving_obstacles_are_where_they_move_to() -> None:
         (lambda d: d["obstacles"].append({"shape": "ellipse", "center": [0, 90]}), "ellipse"),
         (lambda d: d.update(hull={"shape": "ellipse"}), "ellipse"),
     ],
-    ids=["grid", "tidal", "missing_parameter", "unknown_parameter", "unknown_key", "boat_key", "cost_key",
+    ids=["grid_interpolation", "tidal_of_tidal", "missing_parameter", "unknown_parameter", "unknown_key", "boat_key", "cost_key",
          "transcription", "non_convex", "polygon_path", "obstacle_shape", "hull_shape"],
 )
 def test_what_it_cannot_check_is_unsupported(reference, change, words: str) -> None:
@@ -304,3 +306,57 @@ def test_shapes_must_match_the_horizon(reference) -> None:
     other = copy.deepcopy(res)
     other["dt"] = 0.25
     assert checker.check(sc, other).violated("dt")
+
+
+# ---------------------------------------------------------------- grids and tides
+
+def _fields(rng: np.random.Generator) -> Dict[str, Dict[str, Any]]:
+    """A steady and a time-varying grid (each bicubic and bilinear) and a tide over the latter."""
+    nx, ny, nt = 5, 4, 3
+    steady = {"kind": "grid", "origin": [-2.0, 1.0], "spacing": [4.0, 5.0], "shape": [nx, ny],
+              "vx": rng.normal(size=(ny, nx)).tolist(), "vy": rng.normal(size=(ny, nx)).tolist()}
+    timed = {"kind": "grid", "origin": [-2.0, 1.0], "spacing": [4.0, 5.0], "shape": [nx, ny, nt],
+             "vx": rng.normal(size=(nt, ny, nx)).tolist(), "vy": rng.normal(size=(nt, ny, nx)).tolist(),
+             "time_origin": 3.0, "time_step": 20.0}
+    tide = {"kind": "tidal", "base": timed, "mean": 0.2,
+            "constituents": [{"amplitude": 1.0, "period": 90.0, "phase": 0.3}, {"amplitude": 0.4, "period": 40.0}]}
+    return {"steady_bicubic": steady, "steady_bilinear": dict(steady, interpolation="bilinear"),
+            "timed_bicubic": timed, "timed_bilinear": dict(timed, interpolation="bilinear"), "tidal": tide}
+
+
+@pytest.mark.parametrize("name", ["steady_bicubic", "steady_bilinear", "timed_bicubic", "timed_bilinear", "tidal"])
+def test_grid_and_tidal_fields_agree_with_the_planner(name: str) -> None:
+    # two implementations of MODEL.md's grid and tidal fields, inside the grid, beyond its
+    # edges and corners (ghost samples, held values) and before and after its frames
+    rng = np.random.default_rng(11)
+    field = _fields(rng)[name]
+    x, y, t = rng.uniform(-8, 22, 400), rng.uniform(-4, 22, 400), rng.uniform(-15, 70, 400)
+    cx, cy = checker.current_velocity(field, x, y, t)
+    ours = np.array([boatsqp.current_at(field, x[i], y[i], t[i]) for i in range(len(x))], dtype=float)
+    assert np.abs(cx - ours[:, 0]).max() <= 1e-12 and np.abs(cy - ours[:, 1]).max() <= 1e-12
+    # the field does vary where the points are (the comparison is not of constants)
+    assert np.ptp(cx) > 0.5
+
+
+def test_catmull_rom_with_linear_ghosts_reproduces_a_linear_field() -> None:
+    # an analytic property, independent of the planner: bicubic Catmull-Rom with ghost samples
+    # 2 p0 - p1 is exact for a field linear in x, y and t, in every cell up to the edges
+    xs, ys, ts = np.arange(6) * 3.0, np.arange(5) * 2.0, np.arange(4) * 10.0
+    lin = lambda x, y, t: 0.3 + 0.05 * x - 0.02 * y + 0.01 * t  # noqa: E731
+    frames = [[[lin(x, y, t) for x in xs] for y in ys] for t in ts]
+    g = {"kind": "grid", "origin": [0.0, 0.0], "spacing": [3.0, 2.0], "shape": [6, 5, 4], "vx": frames,
+         "vy": frames, "time_origin": 0.0, "time_step": 10.0}
+    rng = np.random.default_rng(3)
+    x, y, t = rng.uniform(0, 15, 300), rng.uniform(0, 8, 300), rng.uniform(0, 30, 300)
+    cx, _ = checker.current_velocity(g, x, y, t)
+    assert np.abs(cx - lin(x, y, t)).max() <= 1e-12
+    # outside the grid and its time span the edge values hold
+    hx, _ = checker.current_velocity(g, np.array([-5.0, 40.0]), np.array([-3.0, 20.0]), np.array([-9.0, 99.0]))
+    assert hx == pytest.approx([lin(0, 0, 0), lin(15, 8, 30)], abs=1e-12)
+
+
+def test_the_tide_turns_the_current() -> None:
+    tide = {"kind": "tidal", "base": {"kind": "uniform", "vx": 1.0, "vy": -0.5}, "mean": 0.1,
+            "constituents": [{"amplitude": 1.0, "period": 100.0, "phase": 0.0}]}
+    cx, cy = checker.current_velocity(tide, np.zeros(3), np.zeros(3), np.array([0.0, 25.0, 50.0]))
+    assert cx == pytest.approx([1.1, 0.1, -0.9], abs=1e-12) and cy == pytest.approx([-0.55, -0.05, 0.45], abs=1e-12)

@@ -20,6 +20,8 @@ import numpy as np
 import pytest
 
 import boatsqp
+import checker
+from conftest import assert_verified, result_content
 
 xr = pytest.importorskip("xarray", reason="the data extra (bash scripts/python_env.sh installs it)")
 pyproj = pytest.importorskip("pyproj")
@@ -393,8 +395,15 @@ def test_shipped_estuary_scenario_solves() -> None:
     assert currents.varies_in_time(sc.current)
     r = boatsqp.solve(sc, time_limit=600.0)
     assert r.success, r.message
-    # the plan's forward-Euler defects with the field at each knot's time
-    # (tests/tidal.rs has the independent checker verify it too)
+    # the independent checker, with the field at each knot's time (tests/tidal.rs has the Rust
+    # checker verify it too) ...
+    assert_verified(ESTUARY, r)
+    # ... and the same plan in the tide of an hour later does not keep the dynamics: the checker
+    # reads the field at each knot's time, not at t = 0
+    later = json.loads(ESTUARY.read_text())
+    later["current"]["time_origin"] = later["current"].get("time_origin", 0.0) - 3600.0
+    v = checker.check(later, result_content(r))
+    assert not v.ok and v.violated("dynamics"), str(v)
     dt = r.dt
     worst = 0.0
     for k in range(len(r.inputs)):
