@@ -431,6 +431,9 @@ class Run:
     U: Optional[np.ndarray] = None
     error: Optional[str] = None
     check: Dict[str, Any] = field(default_factory=dict)
+    # solver-specific facts (acados: setup_time = code generation + compilation,
+    # time_tot = acados' own solve time, max_slack, residuals, acados_cost)
+    extra: Dict[str, Any] = field(default_factory=dict)
 
 
 def ipopt_options(T: float) -> Dict[str, Any]:
@@ -723,12 +726,21 @@ def solve_drake_snopt_limited(P: Problem, T: float, X0, U0, run: Run) -> None:
      run.error) = got
 
 
+def solve_acados(P: Problem, T: float, X0, U0, run: Run) -> None:
+    """acados (acados_solver.py): SQP, exact Hessian, HPIPM, generated C."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import acados_solver
+
+    acados_solver.solve_acados(P, T, X0, U0, run, sys.modules[__name__])
+
+
 SOLVERS: Dict[str, Callable[[Problem, float, Any, Any, Run], None]] = {
     "drake-ipopt": lambda P, T, X0, U0, run: solve_drake(P, "ipopt", T, X0, U0, run),
     "drake-snopt": solve_drake_snopt_limited,
     "casadi-ipopt": solve_casadi,
     "ours": lambda P, T, X0, U0, run: solve_ours(P, T, X0, U0, run, False),
     "ours-paper": lambda P, T, X0, U0, run: solve_ours(P, T, X0, U0, run, True),
+    "acados": solve_acados,
 }
 
 DISC_SCENARIOS = [
@@ -774,11 +786,11 @@ def fmt(v, spec) -> str:
     return format(v, spec)
 
 
-def versions(boatsqp_source: Optional[str] = None) -> str:
+def versions(boatsqp_source: Optional[str] = None, acados_source: Optional[str] = None) -> str:
     from importlib import metadata
 
     out = []
-    for dist in ("drake", "casadi", "numpy", "boatsqp"):
+    for dist in ("drake", "casadi", "numpy", "boatsqp", "acados_template"):
         try:
             out.append(f"{dist} {metadata.version(dist)}")
         except metadata.PackageNotFoundError:
@@ -793,13 +805,16 @@ def versions(boatsqp_source: Optional[str] = None) -> str:
         pass
     if boatsqp_source:
         out.append(f"boatsqp built from {boatsqp_source}")
+    if acados_source:
+        out.append(f"acados built from {acados_source}")
     return ", ".join(out)
 
 
 def report(runs: List[Run], problems: Dict[str, Problem], solvers: Sequence[str],
            skipped: Dict[str, str], meta: Dict[str, Any]) -> str:
     lines = []
-    lines.append("# Side-by-side: boatsqp against Drake (IPOPT, SNOPT) and CasADi (IPOPT)")
+    lines.append("# Side-by-side: boatsqp against Drake (IPOPT, SNOPT) and CasADi (IPOPT)"
+                 + (" and acados (SQP, HPIPM)" if "acados" in solvers else ""))
     lines.append("")
     lines.append(f"Regenerate (from the repository root): `{meta['command']}`")
     lines.append("")
@@ -866,6 +881,8 @@ def report(runs: List[Run], problems: Dict[str, Problem], solvers: Sequence[str]
     if skipped:
         lines.append("")
         lines.append("Skipped: " + "; ".join(f"{k} ({v})" for k, v in skipped.items()) + ".")
+    if "acados" in solvers:
+        lines.extend(acados_report(runs, problems))
     lines.append("")
     lines.append("Problem statement (identical for all solvers; see compare.py `Problem`, "
                  "`dynamics_generic`, `build_drake`, `solve_casadi`): MODEL.md dynamics in closed "
@@ -889,8 +906,43 @@ def report(runs: List[Run], problems: Dict[str, Problem], solvers: Sequence[str]
     return "\n".join(lines) + "\n"
 
 
+def acados_report(runs: List[Run], problems: Dict[str, Problem]) -> List[str]:
+    """acados' own figures: code generation + compilation apart from the solve."""
+    rs = [r for r in runs if r.solver == "acados"]
+    if not rs:
+        return []
+    ex = next((r.extra for r in rs if r.extra.get("formulation")), {})
+    out = ["", "## acados", "",
+           "acados (acados_solver.py): SQP with exact Hessians, HPIPM (partial condensing), "
+           "generated C, from the paper's guess; end box and clearances soft (l1 slack "
+           "penalties), judged hard by the checker. Options: "
+           + ", ".join(f"{k} {v}" for k, v in ex.get("options", {}).items())
+           + "; formulation: " + ", ".join(f"{k} {v}" for k, v in ex.get("formulation", {}).items())
+           + (f"; overrides {ex['option_overrides']}" if ex.get("option_overrides") else "")
+           + ". solve = wall clock of `AcadosOcpSolver.solve()`; acados time_tot = acados' own "
+           "timer of the same call; setup = code generation + compilation + loading, once per "
+           "scenario (not in solve). Max slack = largest soft-constraint slack acados "
+           "returned (0 when the soft constraints hold as hard ones).", "",
+           "| scenario | repeat | status | SQP iterations | solve (s) | acados time_tot (s) | "
+           "setup (s) | verified | cost | max slack | residuals (stat, eq, ineq, comp) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rs:
+        c, e = r.check, r.extra
+        res = e.get("residuals")
+        viol = "yes" if c.get("verified") else ("no (" + "; ".join(c.get("violations", []))[:60] + ")")
+        status = r.status if not r.error or r.status else f"error: {r.error}"
+        out.append(
+            f"| {r.scenario} | {r.repeat} | {status.replace('|', '/')[:60]} | "
+            f"{r.iterations if r.iterations is not None else '-'} | {fmt(r.time, '.3f')} | "
+            f"{fmt(e.get('time_tot'), '.3f')} | {fmt(e.get('setup_time'), '.1f')}"
+            f"{' (cached)' if e.get('cached') else ''} | {viol} | {fmt(c.get('cost'), '.4g')} | "
+            f"{fmt(e.get('max_slack'), '.1e')} | "
+            + (", ".join(f"{v:.1e}" for v in res) if res else "-") + " |")
+    return out
+
+
 RUN_FIELDS = ("scenario", "solver", "repeat", "status", "solver_success", "time", "cpu",
-              "iterations", "error", "check")
+              "iterations", "error", "check", "extra")
 
 
 def run_record(r: Run) -> Dict[str, Any]:
@@ -997,6 +1049,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--out", default=os.path.join(ROOT, "benches", "results", "compare.md"))
     ap.add_argument("--boatsqp-source", metavar="TEXT",
                     help="where the installed boatsqp was built from (recorded in the report)")
+    ap.add_argument("--acados-source", metavar="TEXT",
+                    help="where the acados in ACADOS_SOURCE_DIR was built from (recorded)")
     ap.add_argument("--report-from", metavar="JSON",
                     help="only rewrite the markdown from the raw runs of an earlier run")
     args = ap.parse_args(argv)
@@ -1015,6 +1069,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         boatsqp = None
         if any(s.startswith("ours") for s in solvers):
             ap.error("boatsqp is not importable in this interpreter (see README.md)")
+    if "acados" in solvers:
+        try:
+            import acados_template  # noqa: F401
+        except ImportError:
+            ap.error("acados_template is not importable in this interpreter: set up acados "
+                     "(benches/compare/README.md) or leave `acados` out of --solvers")
+        if not os.environ.get("ACADOS_SOURCE_DIR"):
+            ap.error("ACADOS_SOURCE_DIR is not set (benches/compare/README.md, acados)")
 
     problems: Dict[str, Problem] = {}
     skipped: Dict[str, str] = {}
@@ -1031,7 +1093,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     wall0 = time.perf_counter()
     runs = solve_all(problems, solvers, args.time_limit, args.repeats)
     wall = time.perf_counter() - wall0
-    meta = {"command": command, "machine": machine(), "versions": versions(args.boatsqp_source),
+    meta = {"command": command, "machine": machine(), "versions": versions(args.boatsqp_source, args.acados_source),
             "time_limit": args.time_limit, "repeats": args.repeats, "solvers": solvers,
             "load_start": args.load_start, "load_end": loadavg(), "wall": wall,
             "skipped": skipped}
