@@ -4,9 +4,10 @@ The problem is compare.py's `Problem`, stated for acados' OCP interface
 (acados_template, Python; generated C, SQP with exact Hessians, HPIPM):
 
 - states x (6), inputs u = (F / thrust, delta): the thrust enters scaled to
-  [-1, 1] (FORMULATION thrust_unit; with F in newtons every QP of the
-  sweep failed, see below), plus u[2] = s (the fuel epigraph variable, in
-  the same unit) when the scenario has a fuel cost;
+  [-1, 1] (FORMULATION thrust_unit; with F in newtons acados_sweep.py
+  verified 3 of the 11 scenarios, against 6 with F / thrust at the same
+  penalties), plus u[2] = s (the fuel epigraph variable, in the same unit)
+  when the scenario has a fuel cost;
 - discrete dynamics, forward Euler: x_{k+1} = x_k + dt f(x_k, u_k, t_k) with
   compare.py's `dynamics_generic` in CasADi symbolics; t_k = k dt is the
   stage parameter p (every shipped current is time-independent, so t_k only
@@ -30,7 +31,7 @@ The problem is compare.py's `Problem`, stated for acados' OCP interface
 
 Solver options (OPTIONS): nlp_solver_type SQP, hessian_approx EXACT,
 regularize_method PROJECT (CONVEXIFY, the first choice, ended in QP failures
-on 8 of the 11 scenarios in the sweep), globalization MERIT_BACKTRACKING,
+on 7 of the 11 scenarios in the sweep and verified 2), globalization MERIT_BACKTRACKING,
 qp_solver PARTIAL_CONDENSING_HPIPM (HPIPM's Riccati recursion; acados'
 default condensing horizon and HPIPM mode), tol_stat 1e-6,
 tol_eq = tol_ineq = tol_comp 1e-7 (the IPOPTs' constr_viol_tol),

@@ -965,6 +965,23 @@ def run_stats(runs: Sequence["Run"], name: str, solver: str
     return rs, nver, rs[-1], med, cpu, it
 
 
+def random_problems(spec: str) -> Tuple[Dict[str, Problem], Dict[str, str]]:
+    """The benchmark's random problems COUNT:SEED (random_problems.py, draw for
+    draw as examples/shared/random.rs), and those compare.py cannot state."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import random_problems as rp
+
+    count, seed = (int(v) for v in spec.split(":"))
+    problems: Dict[str, Problem] = {}
+    skipped: Dict[str, str] = {}
+    for sc in rp.random_scenarios(count, seed):
+        try:
+            problems[sc["name"]] = problem_from_scenario(sc, sc["name"])
+        except Unsupported as e:
+            skipped[sc["name"]] = str(e)
+    return problems, skipped
+
+
 def report_from(path: str, scenario_dir: str, out: str) -> int:
     """Rewrite the markdown from the raw runs (no solving)."""
     with open(path) as fh:
@@ -973,7 +990,9 @@ def report_from(path: str, scenario_dir: str, out: str) -> int:
     for r in runs:  # json has no NaN for a missing cpu time of a killed run
         r.cpu = float("nan") if r.cpu is None else r.cpu
     names = list(dict.fromkeys(r.scenario for r in runs))
-    problems = {n: load_problem(os.path.join(scenario_dir, n + ".json")) for n in names}
+    drawn = random_problems(data["random"])[0] if data.get("random") else {}
+    problems = {n: drawn[n] if n in drawn else load_problem(os.path.join(scenario_dir, n + ".json"))
+                for n in names}
     solvers = data.get("solvers") or list(dict.fromkeys(r.solver for r in runs))
     md = report(runs, problems, solvers, data.get("skipped", {}), data)
     with open(out, "w") as fh:
@@ -1049,6 +1068,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--out", default=os.path.join(ROOT, "benches", "results", "compare.md"))
     ap.add_argument("--boatsqp-source", metavar="TEXT",
                     help="where the installed boatsqp was built from (recorded in the report)")
+    ap.add_argument("--random", metavar="COUNT:SEED",
+                    help="also the benchmark's random problems (examples/shared/random.rs) of "
+                         "that count and seed, those compare.py can state")
     ap.add_argument("--acados-source", metavar="TEXT",
                     help="where the acados in ACADOS_SOURCE_DIR was built from (recorded)")
     ap.add_argument("--report-from", metavar="JSON",
@@ -1086,6 +1108,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             problems[name] = load_problem(path)
         except Unsupported as e:
             skipped[name] = str(e)
+    if args.random:
+        drawn, unstated = random_problems(args.random)
+        problems.update(drawn)
+        skipped.update(unstated)
     if not check_inputs(problems, boatsqp):
         return 2
 
@@ -1096,7 +1122,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     meta = {"command": command, "machine": machine(), "versions": versions(args.boatsqp_source, args.acados_source),
             "time_limit": args.time_limit, "repeats": args.repeats, "solvers": solvers,
             "load_start": args.load_start, "load_end": loadavg(), "wall": wall,
-            "skipped": skipped}
+            "skipped": skipped, "random": args.random}
     md = report(runs, problems, solvers, skipped, meta)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as fh:
