@@ -33,8 +33,9 @@ Solver options (OPTIONS): nlp_solver_type SQP, hessian_approx EXACT,
 regularize_method PROJECT (CONVEXIFY, the first choice, ended in QP failures
 on 7 of the 11 scenarios in the sweep and verified 2), globalization MERIT_BACKTRACKING,
 qp_solver PARTIAL_CONDENSING_HPIPM (HPIPM's Riccati recursion; acados'
-default condensing horizon and HPIPM mode), tol_stat 1e-6,
-tol_eq = tol_ineq = tol_comp 1e-7 (the IPOPTs' constr_viol_tol),
+default condensing horizon and HPIPM mode), nlp_solver_tol_stat 1e-6,
+nlp_solver_tol_eq = _ineq = _comp 1e-7 (the IPOPTs' constr_viol_tol; so a
+converged defect lies inside the checker's 1e-6),
 nlp_solver_max_iter 1000, timeout_max_time T (acados stops when its next
 iteration is predicted to cross T). Everything else: acados' defaults.
 
@@ -81,10 +82,10 @@ OPTIONS = {
     "globalization": "MERIT_BACKTRACKING",
     "qp_solver": "PARTIAL_CONDENSING_HPIPM",
     "integrator_type": "DISCRETE",
-    "tol_stat": 1e-6,
-    "tol_eq": 1e-7,
-    "tol_ineq": 1e-7,
-    "tol_comp": 1e-7,
+    "nlp_solver_tol_stat": 1e-6,
+    "nlp_solver_tol_eq": 1e-7,
+    "nlp_solver_tol_ineq": 1e-7,
+    "nlp_solver_tol_comp": 1e-7,
     "nlp_solver_max_iter": 1000,
     "print_level": 0,
 }
@@ -246,6 +247,10 @@ def build_ocp(P, T: float, compare):
 
     so = ocp.solver_options
     for k, v in dict(OPTIONS, **_overrides()).items():
+        # only acados' own options: a misspelt name would otherwise become a
+        # plain attribute that nothing reads (as tol_eq did in a first run)
+        if not isinstance(getattr(type(so), k, None), property):
+            raise ValueError(f"{k!r} is not an AcadosOcpOptions option")
         setattr(so, k, v)
     so.timeout_max_time = float(T)
     # acados scales stage k's cost by time_steps[k] unless told otherwise; the
