@@ -31,7 +31,7 @@ The problem is compare.py's `Problem`, stated for acados' OCP interface
 
 Solver options (OPTIONS): nlp_solver_type SQP, hessian_approx EXACT,
 regularize_method PROJECT (CONVEXIFY, the first choice, ended in QP failures
-on 7 of the 11 scenarios in the sweep and verified 2), globalization MERIT_BACKTRACKING,
+on 9 of the 11 scenarios in the sweep, at penalties 1e3, and verified 1), globalization MERIT_BACKTRACKING,
 qp_solver PARTIAL_CONDENSING_HPIPM (HPIPM's Riccati recursion; acados'
 default condensing horizon and HPIPM mode), nlp_solver_tol_stat 1e-6,
 nlp_solver_tol_eq = _ineq = _comp 1e-7 (the IPOPTs' constr_viol_tol; so a

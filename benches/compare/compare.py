@@ -813,8 +813,9 @@ def versions(boatsqp_source: Optional[str] = None, acados_source: Optional[str] 
 def report(runs: List[Run], problems: Dict[str, Problem], solvers: Sequence[str],
            skipped: Dict[str, str], meta: Dict[str, Any]) -> str:
     lines = []
-    lines.append("# Side-by-side: boatsqp against Drake (IPOPT, SNOPT) and CasADi (IPOPT)"
-                 + (" and acados (SQP, HPIPM)" if "acados" in solvers else ""))
+    lines.append("# Side-by-side: boatsqp against Drake (IPOPT, SNOPT)"
+                 + (", CasADi (IPOPT) and acados (SQP, HPIPM)" if "acados" in solvers
+                    else " and CasADi (IPOPT)"))
     lines.append("")
     lines.append(f"Regenerate (from the repository root): `{meta['command']}`")
     lines.append("")
