@@ -12,6 +12,8 @@ cost, the paper's initial guess) and solved by
   ours          boatsqp.solve(scenario, time_limit=T)  (its default guess)
   ours-paper    boatsqp.solve(scenario, time_limit=T, initial_guess=(X0, U0))
                 with the very same paper guess arrays the others get
+  acados        acados (acados_solver.py): SQP, exact Hessian, HPIPM,
+                generated C, soft goal box and clearances (issue 13)
 
 with the same time limit T for all, round-robin within each scenario and
 repeat, and every returned trajectory is judged by ONE checker (`verify`,
@@ -30,7 +32,9 @@ Commands (from the repository root, /work/main):
   .venv-compare/bin/python benches/compare/compare.py --repeats 1
 
 Options: --repeats R, --time-limit T (30), --solvers a,b,..., --scenarios
-name,..., --out PATH (markdown; the raw runs go to PATH with .json).
+name,..., --random COUNT:SEED (the benchmark's random problems too),
+--out PATH (markdown; the raw runs go to PATH with .json). acados needs
+ACADOS_SOURCE_DIR and its lib/ on LD_LIBRARY_PATH (README.md).
 """
 from __future__ import annotations
 
