@@ -12,6 +12,8 @@ cost, the paper's initial guess) and solved by
   ours          boatsqp.solve(scenario, time_limit=T)  (its default guess)
   ours-paper    boatsqp.solve(scenario, time_limit=T, initial_guess=(X0, U0))
                 with the very same paper guess arrays the others get
+  acados        acados (acados_solver.py): SQP, exact Hessian, HPIPM,
+                generated C, soft goal box and clearances (issue 13)
 
 with the same time limit T for all, round-robin within each scenario and
 repeat, and every returned trajectory is judged by ONE checker (`verify`,
@@ -30,7 +32,9 @@ Commands (from the repository root, /work/main):
   .venv-compare/bin/python benches/compare/compare.py --repeats 1
 
 Options: --repeats R, --time-limit T (30), --solvers a,b,..., --scenarios
-name,..., --out PATH (markdown; the raw runs go to PATH with .json).
+name,..., --random COUNT:SEED (the benchmark's random problems too),
+--out PATH (markdown; the raw runs go to PATH with .json). acados needs
+ACADOS_SOURCE_DIR and its lib/ on LD_LIBRARY_PATH (README.md).
 """
 from __future__ import annotations
 
@@ -431,6 +435,9 @@ class Run:
     U: Optional[np.ndarray] = None
     error: Optional[str] = None
     check: Dict[str, Any] = field(default_factory=dict)
+    # solver-specific facts (acados: setup_time = code generation + compilation,
+    # time_tot = acados' own solve time, max_slack, residuals, acados_cost)
+    extra: Dict[str, Any] = field(default_factory=dict)
 
 
 def ipopt_options(T: float) -> Dict[str, Any]:
@@ -723,12 +730,21 @@ def solve_drake_snopt_limited(P: Problem, T: float, X0, U0, run: Run) -> None:
      run.error) = got
 
 
+def solve_acados(P: Problem, T: float, X0, U0, run: Run) -> None:
+    """acados (acados_solver.py): SQP, exact Hessian, HPIPM, generated C."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import acados_solver
+
+    acados_solver.solve_acados(P, T, X0, U0, run, sys.modules[__name__])
+
+
 SOLVERS: Dict[str, Callable[[Problem, float, Any, Any, Run], None]] = {
     "drake-ipopt": lambda P, T, X0, U0, run: solve_drake(P, "ipopt", T, X0, U0, run),
     "drake-snopt": solve_drake_snopt_limited,
     "casadi-ipopt": solve_casadi,
     "ours": lambda P, T, X0, U0, run: solve_ours(P, T, X0, U0, run, False),
     "ours-paper": lambda P, T, X0, U0, run: solve_ours(P, T, X0, U0, run, True),
+    "acados": solve_acados,
 }
 
 DISC_SCENARIOS = [
@@ -774,11 +790,11 @@ def fmt(v, spec) -> str:
     return format(v, spec)
 
 
-def versions(boatsqp_source: Optional[str] = None) -> str:
+def versions(boatsqp_source: Optional[str] = None, acados_source: Optional[str] = None) -> str:
     from importlib import metadata
 
     out = []
-    for dist in ("drake", "casadi", "numpy", "boatsqp"):
+    for dist in ("drake", "casadi", "numpy", "boatsqp", "acados_template"):
         try:
             out.append(f"{dist} {metadata.version(dist)}")
         except metadata.PackageNotFoundError:
@@ -793,13 +809,17 @@ def versions(boatsqp_source: Optional[str] = None) -> str:
         pass
     if boatsqp_source:
         out.append(f"boatsqp built from {boatsqp_source}")
+    if acados_source:
+        out.append(f"acados built from {acados_source}")
     return ", ".join(out)
 
 
 def report(runs: List[Run], problems: Dict[str, Problem], solvers: Sequence[str],
            skipped: Dict[str, str], meta: Dict[str, Any]) -> str:
     lines = []
-    lines.append("# Side-by-side: boatsqp against Drake (IPOPT, SNOPT) and CasADi (IPOPT)")
+    lines.append("# Side-by-side: boatsqp against Drake (IPOPT, SNOPT)"
+                 + (", CasADi (IPOPT) and acados (SQP, HPIPM)" if "acados" in solvers
+                    else " and CasADi (IPOPT)"))
     lines.append("")
     lines.append(f"Regenerate (from the repository root): `{meta['command']}`")
     lines.append("")
@@ -866,6 +886,8 @@ def report(runs: List[Run], problems: Dict[str, Problem], solvers: Sequence[str]
     if skipped:
         lines.append("")
         lines.append("Skipped: " + "; ".join(f"{k} ({v})" for k, v in skipped.items()) + ".")
+    if "acados" in solvers:
+        lines.extend(acados_report(runs, problems))
     lines.append("")
     lines.append("Problem statement (identical for all solvers; see compare.py `Problem`, "
                  "`dynamics_generic`, `build_drake`, `solve_casadi`): MODEL.md dynamics in closed "
@@ -889,8 +911,43 @@ def report(runs: List[Run], problems: Dict[str, Problem], solvers: Sequence[str]
     return "\n".join(lines) + "\n"
 
 
+def acados_report(runs: List[Run], problems: Dict[str, Problem]) -> List[str]:
+    """acados' own figures: code generation + compilation apart from the solve."""
+    rs = [r for r in runs if r.solver == "acados"]
+    if not rs:
+        return []
+    ex = next((r.extra for r in rs if r.extra.get("formulation")), {})
+    out = ["", "## acados", "",
+           "acados (acados_solver.py): SQP with exact Hessians, HPIPM (partial condensing), "
+           "generated C, from the paper's guess; end box and clearances soft (l1 slack "
+           "penalties), judged hard by the checker. Options: "
+           + ", ".join(f"{k} {v}" for k, v in ex.get("options", {}).items())
+           + "; formulation: " + ", ".join(f"{k} {v}" for k, v in ex.get("formulation", {}).items())
+           + (f"; overrides {ex['option_overrides']}" if ex.get("option_overrides") else "")
+           + ". solve = wall clock of `AcadosOcpSolver.solve()`; acados time_tot = acados' own "
+           "timer of the same call; setup = code generation + compilation + loading, once per "
+           "scenario (not in solve). Max slack = largest soft-constraint slack acados "
+           "returned (0 when the soft constraints hold as hard ones).", "",
+           "| scenario | repeat | status | SQP iterations | solve (s) | acados time_tot (s) | "
+           "setup (s) | verified | cost | max slack | residuals (stat, eq, ineq, comp) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rs:
+        c, e = r.check, r.extra
+        res = e.get("residuals")
+        viol = "yes" if c.get("verified") else ("no (" + "; ".join(c.get("violations", []))[:60] + ")")
+        status = r.status if not r.error or r.status else f"error: {r.error}"
+        out.append(
+            f"| {r.scenario} | {r.repeat} | {status.replace('|', '/')[:60]} | "
+            f"{r.iterations if r.iterations is not None else '-'} | {fmt(r.time, '.3f')} | "
+            f"{fmt(e.get('time_tot'), '.3f')} | {fmt(e.get('setup_time'), '.1f')}"
+            f"{' (cached)' if e.get('cached') else ''} | {viol} | {fmt(c.get('cost'), '.4g')} | "
+            f"{fmt(e.get('max_slack'), '.1e')} | "
+            + (", ".join(f"{v:.1e}" for v in res) if res else "-") + " |")
+    return out
+
+
 RUN_FIELDS = ("scenario", "solver", "repeat", "status", "solver_success", "time", "cpu",
-              "iterations", "error", "check")
+              "iterations", "error", "check", "extra")
 
 
 def run_record(r: Run) -> Dict[str, Any]:
@@ -913,6 +970,23 @@ def run_stats(runs: Sequence["Run"], name: str, solver: str
     return rs, nver, rs[-1], med, cpu, it
 
 
+def random_problems(spec: str) -> Tuple[Dict[str, Problem], Dict[str, str]]:
+    """The benchmark's random problems COUNT:SEED (random_problems.py, draw for
+    draw as examples/shared/random.rs), and those compare.py cannot state."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import random_problems as rp
+
+    count, seed = (int(v) for v in spec.split(":"))
+    problems: Dict[str, Problem] = {}
+    skipped: Dict[str, str] = {}
+    for sc in rp.random_scenarios(count, seed):
+        try:
+            problems[sc["name"]] = problem_from_scenario(sc, sc["name"])
+        except Unsupported as e:
+            skipped[sc["name"]] = str(e)
+    return problems, skipped
+
+
 def report_from(path: str, scenario_dir: str, out: str) -> int:
     """Rewrite the markdown from the raw runs (no solving)."""
     with open(path) as fh:
@@ -921,7 +995,9 @@ def report_from(path: str, scenario_dir: str, out: str) -> int:
     for r in runs:  # json has no NaN for a missing cpu time of a killed run
         r.cpu = float("nan") if r.cpu is None else r.cpu
     names = list(dict.fromkeys(r.scenario for r in runs))
-    problems = {n: load_problem(os.path.join(scenario_dir, n + ".json")) for n in names}
+    drawn = random_problems(data["random"])[0] if data.get("random") else {}
+    problems = {n: drawn[n] if n in drawn else load_problem(os.path.join(scenario_dir, n + ".json"))
+                for n in names}
     solvers = data.get("solvers") or list(dict.fromkeys(r.solver for r in runs))
     md = report(runs, problems, solvers, data.get("skipped", {}), data)
     with open(out, "w") as fh:
@@ -997,6 +1073,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--out", default=os.path.join(ROOT, "benches", "results", "compare.md"))
     ap.add_argument("--boatsqp-source", metavar="TEXT",
                     help="where the installed boatsqp was built from (recorded in the report)")
+    ap.add_argument("--random", metavar="COUNT:SEED",
+                    help="also the benchmark's random problems (examples/shared/random.rs) of "
+                         "that count and seed, those compare.py can state")
+    ap.add_argument("--acados-source", metavar="TEXT",
+                    help="where the acados in ACADOS_SOURCE_DIR was built from (recorded)")
     ap.add_argument("--report-from", metavar="JSON",
                     help="only rewrite the markdown from the raw runs of an earlier run")
     args = ap.parse_args(argv)
@@ -1015,6 +1096,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         boatsqp = None
         if any(s.startswith("ours") for s in solvers):
             ap.error("boatsqp is not importable in this interpreter (see README.md)")
+    if "acados" in solvers:
+        try:
+            import acados_template  # noqa: F401
+        except ImportError:
+            ap.error("acados_template is not importable in this interpreter: set up acados "
+                     "(benches/compare/README.md) or leave `acados` out of --solvers")
+        if not os.environ.get("ACADOS_SOURCE_DIR"):
+            ap.error("ACADOS_SOURCE_DIR is not set (benches/compare/README.md, acados)")
 
     problems: Dict[str, Problem] = {}
     skipped: Dict[str, str] = {}
@@ -1024,6 +1113,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             problems[name] = load_problem(path)
         except Unsupported as e:
             skipped[name] = str(e)
+    if args.random:
+        drawn, unstated = random_problems(args.random)
+        problems.update(drawn)
+        skipped.update(unstated)
     if not check_inputs(problems, boatsqp):
         return 2
 
@@ -1031,10 +1124,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     wall0 = time.perf_counter()
     runs = solve_all(problems, solvers, args.time_limit, args.repeats)
     wall = time.perf_counter() - wall0
-    meta = {"command": command, "machine": machine(), "versions": versions(args.boatsqp_source),
+    meta = {"command": command, "machine": machine(), "versions": versions(args.boatsqp_source, args.acados_source),
             "time_limit": args.time_limit, "repeats": args.repeats, "solvers": solvers,
             "load_start": args.load_start, "load_end": loadavg(), "wall": wall,
-            "skipped": skipped}
+            "skipped": skipped, "random": args.random}
     md = report(runs, problems, solvers, skipped, meta)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as fh:
