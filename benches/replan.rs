@@ -51,7 +51,8 @@ fn replan_case(planning: &Scenario, plan: &SolveResult, run: u64) -> (Scenario, 
         BETWEEN,
         dt,
     );
-    let sailed = rollout(&sub, &short, &draws, &Controller::OpenLoop, 10).expect("sails");
+    let sailed =
+        rollout(&sub, &short, &draws, &Controller::OpenLoop, 10, &[0.0; 6]).expect("sails");
     let x = sailed.states[BETWEEN];
     let k = k0 + BETWEEN;
     let rest = remaining_scenario(planning, &x, k as f64 * dt, STEPS, dt, None);

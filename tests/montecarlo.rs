@@ -8,9 +8,12 @@ mod check;
 
 use boatsqp::dynamics::simulate::{simulate, Integrator};
 use boatsqp::dynamics::{Control, State};
-use boatsqp::sqp::montecarlo::{monte_carlo, run_many, summarize, wilson, Campaign, RunOutcome};
+use boatsqp::sqp::montecarlo::{
+    monte_carlo, nominal_plan, run_many, run_once, summarize, wilson, Campaign, RunOutcome,
+};
 use boatsqp::sqp::noise::{Draws, NoiseSpec};
-use boatsqp::sqp::rollout::{remaining_scenario, rollout, Controller};
+use boatsqp::sqp::rollout::{remaining_scenario, rollout, Controller, Helm};
+use boatsqp::sqp::tracking::{deviation, lqr_gains};
 use boatsqp::sqp::{solve, Scenario};
 
 /// A short crossing (40 steps of 0.5 s, 20 m) in a 0.4 m/s cross current past a
@@ -69,7 +72,7 @@ fn open_loop_without_noise_is_the_rk4_simulation_of_the_plan() {
     assert!(plan.success, "{}", plan.message);
     let n = plan.inputs.len();
     let draws = Draws::new(&sc.current, &NoiseSpec::with_sigma(0.0), 0, 0, n, plan.dt);
-    let r = rollout(&sc, &plan, &draws, &Controller::OpenLoop, 10).expect("rolls out");
+    let r = rollout(&sc, &plan, &draws, &Controller::OpenLoop, 10, &[0.5; 6]).expect("rolls out");
     let inputs: Vec<Control> = plan.inputs.iter().map(|u| Control::from(*u)).collect();
     let sim = simulate(
         &sc.boat,
@@ -201,7 +204,7 @@ fn the_actuator_keeps_the_rates() {
     let plan = solve(&sc).expect("solves");
     let n = plan.inputs.len();
     let draws = Draws::new(&sc.current, &NoiseSpec::with_sigma(0.2), 1, 0, n, plan.dt);
-    let r = rollout(&sc, &plan, &draws, &Controller::Lqr, 4).expect("rolls out");
+    let r = rollout(&sc, &plan, &draws, &Controller::Lqr, 4, &[0.5; 6]).expect("rolls out");
     let mut prev = [0.0, 0.0];
     for u in &r.inputs {
         assert!((u[0] - prev[0]).abs() <= 4000.0 * plan.dt + 1e-9);
@@ -258,4 +261,160 @@ fn bad_fields_are_named() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("threads"), "{e}");
+}
+
+fn shipped(name: &str) -> Scenario {
+    Scenario::from_json(&check::scenario_text(name)).expect("loads")
+}
+
+/// A campaign of `runs` runs of `controller` at `sigma` with seed 0 (the
+/// campaigns of docs/robustness.md).
+fn shipped_campaign(controller: Controller, runs: usize, sigma: f64) -> Campaign {
+    Campaign {
+        controller,
+        runs,
+        noise: NoiseSpec::with_sigma(sigma),
+        seed: 0,
+        ..Campaign::default()
+    }
+}
+
+/// Sail `plan` of `sc` with the plain forward-Euler LQR of
+/// `tracking::lqr_gains` in nominal water (RK4, 10 substeps, saturated):
+/// the end state.
+fn euler_lqr_end(sc: &Scenario, plan: &boatsqp::sqp::SolveResult) -> State {
+    let gains = lqr_gains(sc, plan);
+    let lim = &sc.limits;
+    let mut x = State::from(sc.start);
+    for (k, g) in gains.iter().enumerate() {
+        let mut u = Control::from(plan.inputs[k]) - g * deviation(&x, &State::from(plan.states[k]));
+        u[0] = u[0].clamp(-lim.astern(), lim.thrust);
+        u[1] = u[1].clamp(-lim.thrust_angle, lim.thrust_angle);
+        let tr = simulate(
+            &sc.boat,
+            &sc.current,
+            &x,
+            &[u],
+            plan.dt,
+            Integrator::Rk4 { substeps: 10 },
+        )
+        .expect("simulates");
+        x = tr.states[1];
+    }
+    x
+}
+
+/// In nominal water the LQR tracker arrives within the arrival tolerance
+/// and without contact on the docking and the slalom; the plain
+/// forward-Euler LQR on the same plan (what the rollouts used before)
+/// ends outside it on the docking (lateral speed 0.23 m/s against 0.2).
+#[test]
+fn lqr_arrives_in_nominal_water() {
+    for name in ["fig7_slip_docking", "fig6_upstream_slalom"] {
+        let sc = shipped(name);
+        let c = shipped_campaign(Controller::Lqr, 1, 0.0);
+        let problem = sc.resolve().expect("resolves");
+        let plan = nominal_plan(&sc, &c).expect("plans");
+        assert!(plan.success, "{name}: {}", plan.message);
+        let o = run_once(&problem, &plan, &c, 0).expect("runs");
+        let tol = c.tolerance(&sc);
+        eprintln!(
+            "{name}: LQR goal errors {:?}, clearance {:?}",
+            o.goal_errors, o.min_clearance
+        );
+        assert!(
+            o.success,
+            "{name}: {:?} against {tol:?}, clearance {:?}",
+            o.goal_errors, o.min_clearance
+        );
+        if name == "fig7_slip_docking" {
+            let end = euler_lqr_end(&c.planning_scenario(&sc), &plan);
+            let miss = (0..6).any(|i| sc.goal[i].is_some_and(|g| (end[i] - g).abs() > tol[i]));
+            assert!(miss, "{name}: the forward-Euler LQR arrives too: {end:?}");
+        }
+    }
+}
+
+/// The tracker's reference is a motion of the sailed model: its inputs,
+/// within the limits, sailed by RK4 with the rollout's substeps in the
+/// nominal water give its states exactly; and a rollout at sigma 0 under
+/// LQR follows it (the commands are its inputs).
+#[test]
+fn the_trackers_reference_is_a_sailed_motion() {
+    let sc = shipped("fig7_slip_docking");
+    let c = shipped_campaign(Controller::Lqr, 1, 0.0);
+    let planning = c.planning_scenario(&sc);
+    let plan = nominal_plan(&sc, &c).expect("plans");
+    let helm = Helm::new(&planning, &plan, &Controller::Lqr, 10, &c.tolerance(&sc)).expect("helm");
+    let t = helm.tracker().expect("an LQR helm has a tracker");
+    let lim = &planning.limits;
+    for u in &t.inputs {
+        assert!(
+            u[0] >= -lim.astern() && u[0] <= lim.thrust && u[1].abs() <= lim.thrust_angle,
+            "{u:?}"
+        );
+    }
+    let sim = simulate(
+        &sc.boat,
+        &sc.current,
+        &State::from(sc.start),
+        &t.inputs,
+        plan.dt,
+        Integrator::Rk4 { substeps: 10 },
+    )
+    .expect("simulates");
+    assert_eq!(sim.states, t.states);
+    let n = plan.inputs.len();
+    let draws = Draws::new(&sc.current, &NoiseSpec::with_sigma(0.0), 0, 0, n, plan.dt);
+    let r = helm.sail(&draws).expect("sails");
+    let gap = r
+        .states
+        .iter()
+        .zip(&t.states)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(gap < 1e-9, "gap {gap}");
+    // and it is not the plan: the plan is no motion of the sailed model
+    let off = t
+        .states
+        .iter()
+        .zip(&plan.states)
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .fold(0.0, f64::max);
+    assert!(off > 0.05, "reference off the plan by {off} m");
+}
+
+/// The runs of a campaign share one helm (one tracker): each outcome is
+/// the one `run_once` gives alone.
+#[test]
+fn shared_helm_runs_as_run_once() {
+    let sc = crossing();
+    let c = campaign(Controller::Lqr, 3, 0.1);
+    let problem = sc.resolve().expect("resolves");
+    let plan = nominal_plan(&sc, &c).expect("plans");
+    let many = run_many(&problem, &plan, &c, &[0, 1, 2], Some(2), &|_| {}).expect("runs");
+    for o in &many {
+        assert_eq!(o, &run_once(&problem, &plan, &c, o.run).expect("runs"));
+    }
+}
+
+/// A campaign's plan and replans weigh each goal component's miss by one
+/// over its arrival tolerance: the last replans of the slalom, which
+/// cannot make the aimed tolerance, give up a little of everything rather
+/// than 0.3 m/s of speed (with the solver's default goal weights none of
+/// runs 0-9 arrived). One MPC run at sigma 0.01 arrives.
+#[test]
+fn mpc_replans_give_up_the_goal_by_the_arrival_tolerance() {
+    let sc = shipped("fig6_upstream_slalom");
+    let c = shipped_campaign(Controller::Mpc { replan_every: 2.0 }, 1, 0.01);
+    let tol = c.tolerance(&sc);
+    let w = c.planning_scenario(&sc).solver.goal_weights;
+    for i in 0..6 {
+        assert!((w[i] * tol[i] - 1.0).abs() < 1e-12, "{w:?} {tol:?}");
+    }
+    let problem = sc.resolve().expect("resolves");
+    let plan = nominal_plan(&sc, &c).expect("plans");
+    let o = run_once(&problem, &plan, &c, 0).expect("runs");
+    eprintln!("fig6 MPC run 0: {:?}", o.goal_errors);
+    assert!(o.success, "{:?} against {tol:?}", o.goal_errors);
 }

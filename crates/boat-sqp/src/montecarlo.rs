@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::noise::{Draws, NoiseSpec};
-use crate::rollout::{rollout, Controller, Replan, Rollout};
+use crate::rollout::{Controller, Helm, Replan, Rollout};
 use crate::verify::evaluate;
 use crate::{solve, PlanError, Problem, Scenario, SolveResult, Transcription};
 
@@ -26,6 +26,10 @@ pub const ARRIVAL_FLOOR: [f64; 6] = [0.5, 0.5, 0.1, 0.2, 0.2, 0.1];
 /// sailed one by up to a few tenths of a metre after a hard stop), 0.7 in
 /// the rest.
 pub const AIM: [f64; 6] = [0.3, 0.3, 0.7, 0.7, 0.7, 0.7];
+
+/// The least tolerance a goal weight is taken from (m, rad, m/s, rad/s):
+/// an exact arrival tolerance weighs `1 / GOAL_WEIGHT_FLOOR`.
+pub const GOAL_WEIGHT_FLOOR: f64 = 1e-3;
 
 /// Largest number of runs in one campaign.
 pub const MAX_RUNS: usize = 10_000_000;
@@ -114,14 +118,20 @@ impl Campaign {
     }
 
     /// The scenario the plan and the replans are solved for: `sc` with
-    /// `margin` more clearance and each goal tolerance `aim` times the
-    /// arrival tolerance.
+    /// `margin` more clearance, each goal tolerance `aim` times the arrival
+    /// tolerance, and goal weights one over the arrival tolerance (a replan
+    /// that cannot make the goal gives up as little of it as it can in
+    /// units of the tolerance the run is judged by; with the default
+    /// weights, a metre of position against a hundredth of a m/s, the
+    /// last replans of fig6_upstream_slalom kept the position and ended
+    /// 0.25-0.35 m/s off in speed).
     pub fn planning_scenario(&self, sc: &Scenario) -> Scenario {
         let tol = self.tolerance(sc);
         let mut s = sc.clone();
         s.clearance += self.margin;
         for i in 0..6 {
             s.goal_tolerance[i] = self.aim[i] * tol[i];
+            s.solver.goal_weights[i] = 1.0 / tol[i].max(GOAL_WEIGHT_FLOOR);
         }
         s
     }
@@ -292,6 +302,26 @@ pub fn run_once(
     run: u64,
 ) -> Result<RunOutcome, PlanError> {
     let sc = &problem.scenario;
+    let planning = campaign.planning_scenario(sc);
+    let helm = Helm::new(
+        &planning,
+        plan,
+        &campaign.controller,
+        campaign.substeps,
+        &campaign.tolerance(sc),
+    )?;
+    run_with(problem, &helm, campaign, run)
+}
+
+/// Run `run` with `helm`, the campaign's helm of its plan.
+fn run_with(
+    problem: &Problem,
+    helm: &Helm,
+    campaign: &Campaign,
+    run: u64,
+) -> Result<RunOutcome, PlanError> {
+    let sc = &problem.scenario;
+    let plan = helm.plan();
     let draws = Draws::new(
         &sc.current,
         &campaign.noise,
@@ -300,14 +330,7 @@ pub fn run_once(
         plan.inputs.len(),
         plan.dt,
     );
-    let planning = campaign.planning_scenario(sc);
-    let r = rollout(
-        &planning,
-        plan,
-        &draws,
-        &campaign.controller,
-        campaign.substeps,
-    )?;
+    let r = helm.sail(&draws)?;
     Ok(judge(
         problem,
         run,
@@ -319,7 +342,8 @@ pub fn run_once(
 
 /// The runs `runs` of a campaign, in that order, on `threads` rayon
 /// threads (`None`: one per core); `progress` is called with the number of
-/// runs done after each run.
+/// runs done after each run. The runs share one [`Helm`] (for LQR, one
+/// tracker): each outcome is the one [`run_once`] gives.
 pub fn run_many(
     problem: &Problem,
     plan: &SolveResult,
@@ -334,6 +358,15 @@ pub fn run_many(
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    let sc = &problem.scenario;
+    let planning = campaign.planning_scenario(sc);
+    let helm = Helm::new(
+        &planning,
+        plan,
+        &campaign.controller,
+        campaign.substeps,
+        &campaign.tolerance(sc),
+    )?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .stack_size(STACK)
@@ -343,7 +376,7 @@ pub fn run_many(
     pool.install(|| {
         runs.par_iter()
             .map(|&r| {
-                let o = run_once(problem, plan, campaign, r);
+                let o = run_with(problem, &helm, campaign, r);
                 progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                 o
             })

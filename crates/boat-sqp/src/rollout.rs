@@ -17,7 +17,7 @@ use boat_dynamics::{number, BoatParams, Control, State};
 use serde::{Deserialize, Serialize};
 
 use crate::noise::{Draws, NoisyWater};
-use crate::tracking::{deviation, lqr_gains, Gain};
+use crate::tracking::{Tracker, TrackerWeights};
 use crate::{solve_with_guess, Guess, PlanError, Scenario, SolveResult};
 
 /// Fewest remaining steps a replan is attempted over: below it the plan
@@ -277,55 +277,116 @@ pub fn remaining_scenario(
 }
 
 /// Sail `plan` (a solve of `sc`) through `draws` under `controller`, with
-/// `substeps` RK4 steps per plan step (>= 1).
+/// `substeps` RK4 steps per plan step (>= 1); `arrival` is the tolerance
+/// the run is judged by (the LQR tracker's weights are scaled by it).
+/// Many runs of one plan share a [`Helm`] instead.
 pub fn rollout(
     sc: &Scenario,
     plan: &SolveResult,
     draws: &Draws,
     controller: &Controller,
     substeps: usize,
+    arrival: &[f64; 6],
 ) -> Result<Rollout, PlanError> {
-    controller.validate()?;
-    if substeps == 0 {
-        return Err(PlanError::invalid("substeps", 0, "must be >= 1"));
+    Helm::new(sc, plan, controller, substeps, arrival)?.sail(draws)
+}
+
+/// What the runs of one plan share: the scenario, the plan, the
+/// controller and, for LQR, its [`Tracker`] (built once: it depends on the
+/// plan and the nominal water, not on a run's noise).
+#[derive(Debug, Clone)]
+pub struct Helm<'a> {
+    sc: &'a Scenario,
+    plan: &'a SolveResult,
+    controller: Controller,
+    substeps: usize,
+    tracker: Option<Tracker>,
+}
+
+impl<'a> Helm<'a> {
+    /// The helm of `plan` (a solve of `sc`) under `controller`, with
+    /// `substeps` RK4 steps per plan step (>= 1), for runs judged against
+    /// `arrival`.
+    pub fn new(
+        sc: &'a Scenario,
+        plan: &'a SolveResult,
+        controller: &Controller,
+        substeps: usize,
+        arrival: &[f64; 6],
+    ) -> Result<Self, PlanError> {
+        controller.validate()?;
+        if substeps == 0 {
+            return Err(PlanError::invalid("substeps", 0, "must be >= 1"));
+        }
+        if plan.inputs.is_empty() || plan.states.len() != plan.inputs.len() + 1 {
+            return Err(PlanError::invalid(
+                "plan.inputs",
+                plan.inputs.len(),
+                "must be at least 1, with one state more",
+            ));
+        }
+        let tracker = matches!(controller, Controller::Lqr)
+            .then(|| Tracker::new(sc, plan, arrival, substeps, &TrackerWeights::default()));
+        Ok(Helm {
+            sc,
+            plan,
+            controller: *controller,
+            substeps,
+            tracker,
+        })
     }
-    let n = plan.inputs.len();
-    if n == 0 || draws.thrust_factor.len() < n {
-        return Err(PlanError::invalid(
-            "plan.inputs",
-            n,
-            &format!(
-                "must be between 1 and the {} steps the noise was drawn for",
-                draws.thrust_factor.len()
-            ),
-        ));
+
+    /// The plan it sails.
+    pub fn plan(&self) -> &'a SolveResult {
+        self.plan
     }
-    let dt = plan.dt;
-    let mut vessel = Vessel::new(sc, draws, dt, substeps);
-    let mut pilot = Pilot::new(sc, plan, controller);
-    let mut states = Vec::with_capacity(n + 1);
-    let mut inputs = Vec::with_capacity(n);
-    states.push(vessel.x);
-    for k in 0..n {
-        let measured = vessel.measure(k);
-        let cmd = pilot.command(k, &measured, vessel.actuator);
-        let a = vessel.actuate(&cmd);
-        inputs.push(vessel.advance(k, a));
+
+    /// The LQR tracker (`None` for the other controllers).
+    pub fn tracker(&self) -> Option<&Tracker> {
+        self.tracker.as_ref()
+    }
+
+    /// Sail the plan through `draws`.
+    pub fn sail(&self, draws: &Draws) -> Result<Rollout, PlanError> {
+        let plan = self.plan;
+        let n = plan.inputs.len();
+        if draws.thrust_factor.len() < n {
+            return Err(PlanError::invalid(
+                "plan.inputs",
+                n,
+                &format!(
+                    "must be between 1 and the {} steps the noise was drawn for",
+                    draws.thrust_factor.len()
+                ),
+            ));
+        }
+        let dt = plan.dt;
+        let mut vessel = Vessel::new(self.sc, draws, dt, self.substeps);
+        let mut pilot = Pilot::new(self, plan);
+        let mut states = Vec::with_capacity(n + 1);
+        let mut inputs = Vec::with_capacity(n);
         states.push(vessel.x);
+        for k in 0..n {
+            let measured = vessel.measure(k);
+            let cmd = pilot.command(k, &measured, vessel.actuator);
+            let a = vessel.actuate(&cmd);
+            inputs.push(vessel.advance(k, a));
+            states.push(vessel.x);
+        }
+        Ok(Rollout {
+            states,
+            inputs,
+            dt,
+            replans: pilot.replans,
+        })
     }
-    Ok(Rollout {
-        states,
-        inputs,
-        dt,
-        replans: pilot.replans,
-    })
 }
 
 /// The controller's state along a run.
 struct Pilot<'a> {
     sc: &'a Scenario,
     controller: Controller,
-    gains: Vec<Gain>,
+    tracker: Option<&'a Tracker>,
     segment: Segment,
     /// Plan steps between replans.
     every: usize,
@@ -335,19 +396,15 @@ struct Pilot<'a> {
 }
 
 impl<'a> Pilot<'a> {
-    fn new(sc: &'a Scenario, plan: &SolveResult, controller: &Controller) -> Self {
-        let gains = match controller {
-            Controller::Lqr => lqr_gains(sc, plan),
-            _ => Vec::new(),
-        };
-        let every = match controller {
+    fn new(helm: &'a Helm, plan: &SolveResult) -> Self {
+        let every = match helm.controller {
             Controller::Mpc { replan_every } => ((replan_every / plan.dt).round() as usize).max(1),
             _ => usize::MAX,
         };
         Pilot {
-            sc,
-            controller: *controller,
-            gains,
+            sc: helm.sc,
+            controller: helm.controller,
+            tracker: helm.tracker.as_ref(),
             segment: Segment::of(plan, 0),
             every,
             steps: plan.inputs.len(),
@@ -360,10 +417,9 @@ impl<'a> Pilot<'a> {
     fn command(&mut self, k: usize, measured: &State, actuator: Option<[f64; 2]>) -> Control {
         match self.controller {
             Controller::OpenLoop => self.segment.input(k),
-            Controller::Lqr => {
-                let dx = deviation(measured, &self.segment.states[k]);
-                self.segment.input(k) - self.gains[k] * dx
-            }
+            Controller::Lqr => self
+                .tracker
+                .map_or_else(|| self.segment.input(k), |t| t.command(k, measured)),
             Controller::Mpc { .. } => {
                 if k > 0 && k.is_multiple_of(self.every) && self.steps - k >= MIN_REPLAN_STEPS {
                     self.replan(k, measured, actuator);
