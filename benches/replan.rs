@@ -5,15 +5,18 @@
 //! figure, harbor_polygons): its plan; the plan's knot
 //! `N - 54` sailed open loop for 2 s (4 steps) through noisy water
 //! (sigma 0.05 m/s), as between two replans; then the replan from there
-//! over the remaining 50 steps, warm-started from the shifted plan, is
-//! timed. Before timing, the SCP iterations of that replan over 20 noise
-//! draws are printed (median and largest) with its median wall time.
+//! over the remaining 50 steps, warm-started from the shifted plan
+//! (`rollout::warm_start`, as the MPC controller does), is timed. Before
+//! timing, the SCP iterations of that replan over 20 noise draws are
+//! printed (median and largest) with its median wall time; every one of
+//! the 20 must succeed and the independent checker (tests/check) must
+//! verify it.
 
 use std::time::{Duration, Instant};
 
 use boatsqp::dynamics::State;
 use boatsqp::sqp::noise::{Draws, NoiseSpec};
-use boatsqp::sqp::rollout::{remaining_scenario, rollout, Controller};
+use boatsqp::sqp::rollout::{remaining_scenario, rollout, warm_start, Controller};
 use boatsqp::sqp::{solve, solve_with_guess, Guess, Scenario, SolveResult};
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -56,14 +59,12 @@ fn replan_case(planning: &Scenario, plan: &SolveResult, run: u64) -> (Scenario, 
     let x = sailed.states[BETWEEN];
     let k = k0 + BETWEEN;
     let rest = remaining_scenario(planning, &x, k as f64 * dt, STEPS, dt, None);
-    let mut states: Vec<State> = plan.states[k..].iter().map(|s| State::from(*s)).collect();
-    states[0] = x;
-    let guess = Guess {
-        states,
+    let shifted = Guess {
+        states: plan.states[k..].iter().map(|s| State::from(*s)).collect(),
         inputs: plan.inputs[k..].iter().map(|u| (*u).into()).collect(),
         dt: None,
     };
-    (rest, guess)
+    (rest.clone(), warm_start(&rest, &shifted))
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -90,6 +91,10 @@ fn bench_replans(c: &mut Criterion) {
             ms.push(t.elapsed().as_secs_f64() * 1e3);
             iters.push(r.iterations as f64);
             failed += usize::from(!r.success);
+            assert!(r.success, "{name} draw {run}: {}", r.message);
+            let text = serde_json::to_string(&rest).expect("serializes");
+            let v = check::json(&text);
+            check::assert_verified(&v, &r.states, &r.inputs, r.dt);
         }
         let worst = iters.iter().copied().fold(0.0, f64::max);
         eprintln!(

@@ -12,9 +12,10 @@ use boatsqp::sqp::montecarlo::{
     monte_carlo, nominal_plan, run_many, run_once, summarize, wilson, Campaign, RunOutcome,
 };
 use boatsqp::sqp::noise::{Draws, NoiseSpec};
-use boatsqp::sqp::rollout::{remaining_scenario, rollout, Controller, Helm};
+use boatsqp::sqp::rollout::{remaining_scenario, rollout, warm_start, Controller, Helm};
 use boatsqp::sqp::tracking::{deviation, lqr_gains};
-use boatsqp::sqp::{solve, Scenario};
+use boatsqp::sqp::verify::evaluate;
+use boatsqp::sqp::{solve, solve_with_guess, Guess, Scenario, Transcription};
 
 /// A short crossing (40 steps of 0.5 s, 20 m) in a 0.4 m/s cross current past a
 /// pile and a boat that moves across the route.
@@ -417,4 +418,84 @@ fn mpc_replans_give_up_the_goal_by_the_arrival_tolerance() {
     let o = run_once(&problem, &plan, &c, 0).expect("runs");
     eprintln!("fig6 MPC run 0: {:?}", o.goal_errors);
     assert!(o.success, "{:?} against {tol:?}", o.goal_errors);
+}
+
+/// A replan's warm start (`rollout::warm_start`): the shifted plan with
+/// feedback from the measured state, a forward-Euler motion (defects zero
+/// to rounding, where the shifted plan has the measured state's jump)
+/// within the limits; the replan from it converges and the independent
+/// checker verifies it. In backward-Euler scenarios the shifted plan is
+/// used as it is.
+#[test]
+fn warm_started_replans_verify() {
+    let sc = shipped("fig7_slip_docking");
+    let plan = solve(&sc).expect("plans");
+    assert!(plan.success, "{}", plan.message);
+    let (n, dt) = (plan.inputs.len(), plan.dt);
+    let (k0, between) = (n - 54, 4);
+    // sail 4 steps from the plan's knot k0 through noisy water
+    let mut short = plan.clone();
+    short.states = plan.states[k0..=k0 + between].to_vec();
+    short.inputs = plan.inputs[k0..k0 + between].to_vec();
+    let sub = remaining_scenario(
+        &sc,
+        &State::from(plan.states[k0]),
+        k0 as f64 * dt,
+        between,
+        dt,
+        None,
+    );
+    let draws = Draws::new(
+        &sub.current,
+        &NoiseSpec::with_sigma(0.05),
+        7,
+        0,
+        between,
+        dt,
+    );
+    let sailed =
+        rollout(&sub, &short, &draws, &Controller::OpenLoop, 10, &[0.5; 6]).expect("sails");
+    let x = sailed.states[between];
+    let k = k0 + between;
+    let rest = remaining_scenario(&sc, &x, k as f64 * dt, n - k, dt, None);
+    let shifted = Guess {
+        states: plan.states[k..].iter().map(|s| State::from(*s)).collect(),
+        inputs: plan.inputs[k..].iter().map(|u| Control::from(*u)).collect(),
+        dt: None,
+    };
+    let g = warm_start(&rest, &shifted);
+    let problem = rest.resolve().expect("resolves");
+    let defect = |g: &Guess| {
+        let mut states = g.states.clone();
+        states[0] = x;
+        evaluate(
+            &problem,
+            &states,
+            &g.inputs,
+            dt,
+            Transcription::ForwardEuler,
+            3.0,
+            true,
+        )
+        .max_defect
+    };
+    assert_eq!(g.states[0], x);
+    assert!(defect(&g) < 1e-9, "warm start defect {}", defect(&g));
+    assert!(defect(&shifted) > 1e-4, "the jump: {}", defect(&shifted));
+    let lim = &rest.limits;
+    assert!(g
+        .inputs
+        .iter()
+        .all(|u| u[0].abs() <= lim.thrust && u[1].abs() <= lim.thrust_angle));
+    let r = solve_with_guess(&rest, Some(g)).expect("replans");
+    assert!(r.success, "{}", r.message);
+    let v = check::json(&serde_json::to_string(&rest).expect("serializes"));
+    check::assert_verified(&v, &r.states, &r.inputs, r.dt);
+    // another transcription: the shifted plan from the measured state
+    let mut backward = rest.clone();
+    backward.solver.transcription = Transcription::BackwardEuler;
+    let b = warm_start(&backward, &shifted);
+    assert_eq!(b.states[0], x);
+    assert_eq!(b.states[1..], shifted.states[1..]);
+    assert_eq!(b.inputs, shifted.inputs);
 }

@@ -17,7 +17,8 @@ use boat_dynamics::{number, BoatParams, Control, State};
 use serde::{Deserialize, Serialize};
 
 use crate::noise::{Draws, NoisyWater};
-use crate::tracking::{Tracker, TrackerWeights};
+use crate::tracking::{Model, Tracker, TrackerWeights};
+use crate::Transcription;
 use crate::{solve_with_guess, Guess, PlanError, Scenario, SolveResult};
 
 /// Fewest remaining steps a replan is attempted over: below it the plan
@@ -233,6 +234,64 @@ impl Segment {
     }
 }
 
+/// Most tracking passes of a warm start (each one backward Riccati sweep
+/// and a few forward-Euler roll-outs: a fraction of one subproblem).
+pub const WARM_START_PASSES: usize = 1;
+
+/// The warm start of a replan of `sc` (the remaining scenario: its start
+/// is the measured state) from the plan in hand `shifted` (from its own
+/// knot on, `steps + 1` states and `steps` inputs): the plan's inputs with
+/// LQR feedback on the deviation from it, rolled out from the measured
+/// state in the planner's forward-Euler transcription, saturated at the
+/// limits and held to the rates, the end pulled onto the plan's end moved
+/// into `sc`'s goal tolerance (tracking weights scaled by that tolerance,
+/// at least [`ARRIVAL_FLOOR`](crate::montecarlo::ARRIVAL_FLOOR)).
+/// Its defects are zero to rounding, and it keeps to the plan where the
+/// linearization holds: the subproblems are left the goal's last
+/// millimetres to close, not the measured state's jump off the plan. A
+/// scenario solved in another transcription gets the shifted plan from
+/// the measured state as it is.
+pub fn warm_start(sc: &Scenario, shifted: &Guess) -> Guess {
+    let mut plain = shifted.clone();
+    plain.states[0] = State::from(sc.start);
+    if sc.solver.transcription != Transcription::ForwardEuler || shifted.inputs.is_empty() {
+        return plain;
+    }
+    let n = shifted.inputs.len();
+    let mut end = shifted.states[n];
+    for i in 0..6 {
+        if let Some(g) = sc.goal[i] {
+            let tol = sc.goal_tolerance[i];
+            end[i] = end[i].clamp(g - tol, g + tol);
+        }
+    }
+    let w = TrackerWeights {
+        passes: WARM_START_PASSES,
+        ..TrackerWeights::default()
+    };
+    let tol: [f64; 6] =
+        std::array::from_fn(|i| sc.goal_tolerance[i].max(crate::montecarlo::ARRIVAL_FLOOR[i]));
+    let t = Tracker::along(
+        sc,
+        &shifted.states,
+        &shifted.inputs,
+        sc.horizon.dt,
+        Model::ForwardEuler,
+        &tol,
+        &end,
+        &w,
+    );
+    if t.states.iter().all(|x| x.iter().all(|v| v.is_finite())) {
+        Guess {
+            states: t.states,
+            inputs: t.inputs,
+            dt: shifted.dt,
+        }
+    } else {
+        plain
+    }
+}
+
 /// `sc` as seen at run knot `k` from measured state `x`: the remaining
 /// `steps` steps of the fixed `dt`, moving obstacles where they then are,
 /// the actuator's position as `start_inputs` when there are rates.
@@ -435,10 +494,7 @@ impl<'a> Pilot<'a> {
         let steps = self.steps - k;
         let t0 = k as f64 * self.dt;
         let sc = remaining_scenario(self.sc, measured, t0, steps, self.dt, actuator);
-        let guess = self.segment.shifted(k).map(|mut g| {
-            g.states[0] = *measured;
-            g
-        });
+        let guess = self.segment.shifted(k).map(|g| warm_start(&sc, &g));
         let clock = Instant::now();
         let result = solve_with_guess(&sc, guess);
         let millis = clock.elapsed().as_secs_f64() * 1e3;

@@ -18,7 +18,7 @@
 //! - [`lqr_gains`], the plain gains on the plan's forward-Euler Jacobians
 //!   with fixed weights (`examples/rates.rs`).
 
-use boat_dynamics::discrete::{euler_step_jacobians, rk4_step, rk4_step_jacobians};
+use boat_dynamics::discrete::{euler_step, euler_step_jacobians, rk4_step, rk4_step_jacobians};
 use boat_dynamics::{BoatParams, Control, CurrentField, State};
 use nalgebra::{SMatrix, SVector};
 
@@ -120,25 +120,55 @@ pub struct Tracker {
     pub gains: Vec<Gain>,
 }
 
-/// The sailed model of one plan step: `substeps` RK4 steps in `cur`.
-fn sail_step(
-    p: &BoatParams,
-    cur: &CurrentField,
-    x: &State,
-    u: &Control,
-    t: f64,
-    dt: f64,
-    substeps: usize,
-) -> State {
-    let h = dt / substeps as f64;
-    let mut y = *x;
-    for i in 0..substeps {
-        y = rk4_step(p, cur, &y, u, t + i as f64 * h, h);
-    }
-    y
+/// The discrete model a [`Tracker`] linearizes and re-sails its plan in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Model {
+    /// `substeps` classic RK4 steps per plan step (>= 1): the rollouts'
+    /// sailed model, `boat_dynamics::simulate` with `Integrator::Rk4`.
+    Sailed {
+        /// RK4 steps per plan step.
+        substeps: usize,
+    },
+    /// The planner's forward-Euler transcription, one step per plan step.
+    ForwardEuler,
 }
 
-/// The sailed step and its Jacobians (chain rule through the substeps).
+impl Model {
+    /// One plan step from `x` at time `t`.
+    fn step(&self, sc: &Scenario, x: &State, u: &Control, t: f64, dt: f64) -> State {
+        match *self {
+            Model::Sailed { substeps } => {
+                let h = dt / substeps as f64;
+                let mut y = *x;
+                for i in 0..substeps {
+                    y = rk4_step(&sc.boat, &sc.current, &y, u, t + i as f64 * h, h);
+                }
+                y
+            }
+            Model::ForwardEuler => euler_step(&sc.boat, &sc.current, x, u, t, dt),
+        }
+    }
+
+    /// One plan step and its Jacobians (by the chain rule through the
+    /// substeps).
+    fn step_jacobians(
+        &self,
+        sc: &Scenario,
+        x: &State,
+        u: &Control,
+        t: f64,
+        dt: f64,
+    ) -> (State, SMatrix<f64, 6, 6>, SMatrix<f64, 6, 2>) {
+        match *self {
+            Model::Sailed { substeps } => {
+                sail_step_jacobians(&sc.boat, &sc.current, x, u, t, dt, substeps)
+            }
+            Model::ForwardEuler => euler_step_jacobians(&sc.boat, &sc.current, x, u, t, dt),
+        }
+    }
+}
+
+/// The sailed step and its Jacobians.
 fn sail_step_jacobians(
     p: &BoatParams,
     cur: &CurrentField,
@@ -166,16 +196,18 @@ fn sail_step_jacobians(
 /// The affine LQ problem of the tracker along a nominal `(xs, us)`.
 struct Lq<'a> {
     sc: &'a Scenario,
-    plan_x: Vec<State>,
-    plan_u: Vec<Control>,
-    /// Where the end is pulled: the goal, the plan's end where it is free.
-    goal: State,
+    model: Model,
+    plan_x: &'a [State],
+    plan_u: &'a [Control],
+    /// Where the end is pulled.
+    end: State,
     q: SMatrix<f64, 6, 6>,
     qn: SMatrix<f64, 6, 6>,
     r: SMatrix<f64, 2, 2>,
     bounds: [(f64, f64); 2],
+    /// Largest change of each input per step (`None`: free).
+    rates: [Option<f64>; 2],
     dt: f64,
-    substeps: usize,
 }
 
 impl Lq<'_> {
@@ -188,7 +220,7 @@ impl Lq<'_> {
             let du = us[k] - self.plan_u[k];
             j += (dx.transpose() * self.q * dx)[0] + (du.transpose() * self.r * du)[0];
         }
-        let e = deviation(&xs[n], &self.goal);
+        let e = deviation(&xs[n], &self.end);
         j + (e.transpose() * self.qn * e)[0]
     }
 
@@ -197,22 +229,15 @@ impl Lq<'_> {
     /// held (no feedback on them at that step).
     fn backward(&self, xs: &[State], us: &[Control]) -> (Vec<Gain>, Vec<Control>) {
         let n = us.len();
-        let sc = self.sc;
         let mut gains = vec![Gain::zeros(); n];
         let mut ff = vec![Control::zeros(); n];
         let mut p = self.qn;
-        let mut pv = self.qn * deviation(&xs[n], &self.goal);
+        let mut pv = self.qn * deviation(&xs[n], &self.end);
         for k in (0..n).rev() {
             let t = k as f64 * self.dt;
-            let (next, a, b) = sail_step_jacobians(
-                &sc.boat,
-                &sc.current,
-                &xs[k],
-                &us[k],
-                t,
-                self.dt,
-                self.substeps,
-            );
+            let (next, a, b) = self
+                .model
+                .step_jacobians(self.sc, &xs[k], &us[k], t, self.dt);
             let d = deviation(&next, &xs[k + 1]);
             let qx = self.q * deviation(&xs[k], &self.plan_x[k]);
             let qu = self.r * (us[k] - self.plan_u[k]);
@@ -248,6 +273,7 @@ impl Lq<'_> {
                     }
                 }
             }
+            // the value function for these (possibly held) gains
             pv = hx - kk.transpose() * hu - hux.transpose() * kf + kk.transpose() * huu * kf;
             p = hxx - hux.transpose() * kk - kk.transpose() * hux + kk.transpose() * huu * kk;
             p = 0.5 * (p + p.transpose());
@@ -257,7 +283,8 @@ impl Lq<'_> {
         (gains, ff)
     }
 
-    /// The policy sailed from the start in the nominal water, saturated.
+    /// The policy sailed in the model from the start, saturated at the
+    /// bounds and held to the rates (from `start_inputs`).
     fn forward(
         &self,
         xs: &[State],
@@ -269,23 +296,23 @@ impl Lq<'_> {
         let sc = self.sc;
         let n = us.len();
         let mut nx = Vec::with_capacity(n + 1);
-        let mut nu = Vec::with_capacity(n);
+        let mut nu: Vec<Control> = Vec::with_capacity(n);
         nx.push(State::from(sc.start));
         for k in 0..n {
             let mut u = us[k] - ff[k] * alpha - gains[k] * deviation(&nx[k], &xs[k]);
             for c in 0..2 {
                 u[c] = u[c].clamp(self.bounds[c].0, self.bounds[c].1);
+                let prev = if k == 0 {
+                    sc.start_inputs.map(|s| s[c])
+                } else {
+                    Some(nu[k - 1][c])
+                };
+                if let (Some(prev), Some(r)) = (prev, self.rates[c]) {
+                    u[c] = u[c].clamp(prev - r, prev + r);
+                }
             }
             let t = k as f64 * self.dt;
-            nx.push(sail_step(
-                &sc.boat,
-                &sc.current,
-                &nx[k],
-                &u,
-                t,
-                self.dt,
-                self.substeps,
-            ));
+            nx.push(self.model.step(sc, &nx[k], &u, t, self.dt));
             nu.push(u);
         }
         (nx, nu)
@@ -293,9 +320,10 @@ impl Lq<'_> {
 }
 
 impl Tracker {
-    /// The tracker of plan `r` of `sc` for a boat sailed with `substeps`
-    /// RK4 steps per plan step (>= 1) in `sc`'s water and judged against
-    /// the arrival tolerance `tol`.
+    /// The rollouts' tracker of plan `r` of `sc` for a boat sailed with
+    /// `substeps` RK4 steps per plan step (>= 1) in `sc`'s water and
+    /// judged against the arrival tolerance `tol`: the end is pulled onto
+    /// the goal.
     pub fn new(
         sc: &Scenario,
         r: &SolveResult,
@@ -303,25 +331,50 @@ impl Tracker {
         substeps: usize,
         w: &TrackerWeights,
     ) -> Tracker {
-        let n = r.inputs.len();
-        let plan_x: Vec<State> = r.states.iter().map(|s| State::from(*s)).collect();
-        let plan_u: Vec<Control> = r.inputs.iter().map(|u| Control::from(*u)).collect();
+        let xs: Vec<State> = r.states.iter().map(|s| State::from(*s)).collect();
+        let us: Vec<Control> = r.inputs.iter().map(|u| Control::from(*u)).collect();
+        let mut end = xs[us.len()];
+        for i in 0..6 {
+            if let Some(g) = sc.goal[i] {
+                end[i] = g;
+            }
+        }
+        Tracker::along(sc, &xs, &us, r.dt, Model::Sailed { substeps }, tol, &end, w)
+    }
+
+    /// The tracker of the motion `(xs, us)` (`N + 1` states, `N >= 1`
+    /// inputs, step `dt`) in `model`, from `sc.start`, with weights scaled
+    /// by `tol` and the end pulled onto `end` in the goal's components (in
+    /// the others onto the motion's end, at the stage weight).
+    #[allow(clippy::too_many_arguments)]
+    pub fn along(
+        sc: &Scenario,
+        xs: &[State],
+        us: &[Control],
+        dt: f64,
+        model: Model,
+        tol: &[f64; 6],
+        end: &State,
+        w: &TrackerWeights,
+    ) -> Tracker {
+        let n = us.len();
         let inv2 = |v: f64| 1.0 / v.max(MIN_TOLERANCE).powi(2);
         let q = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from(tol.map(|t| w.stage * inv2(t))));
         let mut qn = q;
-        let mut goal = plan_x[n];
+        let mut target = xs[n];
         for i in 0..6 {
-            if let Some(g) = sc.goal[i] {
+            if sc.goal[i].is_some() {
                 qn[(i, i)] = w.end * inv2(tol[i]);
-                goal[i] = g;
+                target[i] = end[i];
             }
         }
         let lim = &sc.limits;
         let lq = Lq {
             sc,
-            plan_x: plan_x.clone(),
-            plan_u: plan_u.clone(),
-            goal,
+            model,
+            plan_x: xs,
+            plan_u: us,
+            end: target,
             q,
             qn,
             r: SMatrix::<f64, 2, 2>::from_diagonal(&SVector::from([
@@ -332,11 +385,11 @@ impl Tracker {
                 (-lim.astern(), lim.thrust),
                 (-lim.thrust_angle, lim.thrust_angle),
             ],
-            dt: r.dt,
-            substeps,
+            rates: lim.rates().map(|r| r.map(|r| r * dt)),
+            dt,
         };
-        let (mut xs, mut us) = (plan_x, plan_u);
-        // the plan itself is not a sailed motion: any sailed one is better
+        let (mut xs, mut us) = (xs.to_vec(), us.to_vec());
+        // the motion given need not be one of the model: any sailed one is better
         let mut best = f64::INFINITY;
         for _ in 0..w.passes {
             let (gains, ff) = lq.backward(&xs, &us);
@@ -362,8 +415,8 @@ impl Tracker {
         }
         let (gains, ff) = lq.backward(&xs, &us);
         if best.is_infinite() {
-            // no sailed reference: the plan with the feedforward that
-            // makes up for its defects
+            // no sailed reference: the motion given with the feedforward
+            // that makes up for its defects
             for k in 0..n {
                 us[k] -= ff[k];
             }
@@ -385,41 +438,46 @@ impl Tracker {
 mod tests {
     use super::*;
 
-    /// The sailed step's Jacobians against central differences.
+    fn scenario() -> Scenario {
+        let mut sc = Scenario::from_json(
+            r#"{"start": [0, 0, 0, 0, 0, 0], "goal": [0, 0, null, null, null, null],
+                "horizon": {"steps": 1, "dt": 0.5}}"#,
+        )
+        .expect("valid");
+        sc.current = CurrentField::Uniform { vx: 0.6, vy: -0.2 };
+        sc
+    }
+
+    /// Each model's step Jacobians against central differences.
     #[test]
-    fn sailed_jacobians_match_differences() {
-        let p = BoatParams::default();
-        let cur = CurrentField::Uniform { vx: 0.6, vy: -0.2 };
+    fn step_jacobians_match_differences() {
+        let sc = scenario();
         let x = State::from([1.0, -2.0, 0.7, 0.8, -0.3, 0.1]);
         let u = Control::new(4000.0, 0.3);
-        let (y, a, b) = sail_step_jacobians(&p, &cur, &x, &u, 1.5, 0.5, 4);
-        assert_eq!(y, sail_step(&p, &cur, &x, &u, 1.5, 0.5, 4));
-        for j in 0..6 {
-            let h = 1e-6;
-            let (mut xp, mut xm) = (x, x);
-            xp[j] += h;
-            xm[j] -= h;
-            let d = (sail_step(&p, &cur, &xp, &u, 1.5, 0.5, 4)
-                - sail_step(&p, &cur, &xm, &u, 1.5, 0.5, 4))
-                / (2.0 * h);
-            assert!(
-                (d - a.column(j)).norm() < 1e-6,
-                "A column {j}: {d} against {}",
-                a.column(j)
-            );
-        }
-        for j in 0..2 {
-            let h = if j == 0 { 1e-2 } else { 1e-6 };
-            let (mut up, mut um) = (u, u);
-            up[j] += h;
-            um[j] -= h;
-            let d = (sail_step(&p, &cur, &x, &up, 1.5, 0.5, 4)
-                - sail_step(&p, &cur, &x, &um, 1.5, 0.5, 4))
-                / (2.0 * h);
-            assert!(
-                (d - b.column(j)).norm() < 1e-6 * (1.0 + b.column(j).norm()),
-                "B column {j}"
-            );
+        for model in [Model::Sailed { substeps: 4 }, Model::ForwardEuler] {
+            let step = |x: &State, u: &Control| model.step(&sc, x, u, 1.5, 0.5);
+            let (y, a, b) = model.step_jacobians(&sc, &x, &u, 1.5, 0.5);
+            assert_eq!(y, step(&x, &u));
+            for j in 0..6 {
+                let h = 1e-6;
+                let (mut xp, mut xm) = (x, x);
+                xp[j] += h;
+                xm[j] -= h;
+                let d = (step(&xp, &u) - step(&xm, &u)) / (2.0 * h);
+                assert!((d - a.column(j)).norm() < 1e-6, "{model:?} A column {j}");
+            }
+            for j in 0..2 {
+                let h = if j == 0 { 1e-2 } else { 1e-6 };
+                let (mut up, mut um) = (u, u);
+                up[j] += h;
+                um[j] -= h;
+                let d = (step(&x, &up) - step(&x, &um)) / (2.0 * h);
+                let scale = 1.0 + b.column(j).norm();
+                assert!(
+                    (d - b.column(j)).norm() < 1e-6 * scale,
+                    "{model:?} B column {j}"
+                );
+            }
         }
     }
 }
