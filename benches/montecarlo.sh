@@ -2,7 +2,9 @@
 # Monte Carlo campaigns of issue 16 on fig7_slip_docking and
 # fig6_upstream_slalom: open loop over a sweep of sigma, then LQR and MPC
 # at the chosen sigma, with intervals, replanning figures, wall time and
-# peak RSS at 100 and 1000 runs. Writes benches/results/montecarlo_DATE_COMMIT.md.
+# peak RSS at 100 and 1000 runs; then LQR at 0.02 and 0.05 m/s on both and
+# MPC at 0.02 m/s on the docking (where the two part). Writes
+# benches/results/montecarlo_DATE_COMMIT.md.
 #
 #   bash benches/montecarlo.sh [THREADS] [MPC_RUNS_FIG6]
 set -euo pipefail
@@ -20,7 +22,7 @@ out="benches/results/montecarlo_$(date -u +%Y%m%d)_$(git rev-parse --short HEAD)
 {
     echo "# Monte Carlo campaigns (issue 16)"
     echo
-    echo "\`bash benches/montecarlo.sh $threads $fig6_mpc_runs\` at $(git rev-parse --short HEAD), $(nproc) cores, $threads campaign thread(s); seed 0; noise: length 20 m, tau 10 s, 32 modes, no thrust or heading noise; RK4 with 10 substeps per plan step; plan and replans with 0.25 m extra clearance, aiming at 0.3 of the arrival tolerance in position and 0.7 elsewhere; MPC replans every 2 s. Each row is its own process (peak RSS is that campaign's)."
+    echo "\`bash benches/montecarlo.sh $threads $fig6_mpc_runs\` at $(git rev-parse --short HEAD)$(git diff --quiet HEAD -- crates examples || echo ' (with uncommitted changes)'), $(nproc) cores, load at the start: $(cut -d' ' -f1-3 /proc/loadavg), $threads campaign thread(s); seed 0; noise: length 20 m, tau 10 s, 32 modes, no thrust or heading noise; RK4 with 10 substeps per plan step; plan and replans with 0.25 m extra clearance, aiming at 0.3 of the arrival tolerance in position and 0.7 elsewhere; MPC replans every 2 s. Each row is its own process (peak RSS is that campaign's)."
     echo
     echo "## Open loop against sigma (1000 runs)"
     echo
@@ -35,5 +37,15 @@ out="benches/results/montecarlo_$(date -u +%Y%m%d)_$(git rev-parse --short HEAD)
     "$bin" fig7_slip_docking mpc 1000 0.01 0 "$threads" | tail -n 1
     "$bin" fig6_upstream_slalom lqr 1000 0.01 0 "$threads" | tail -n 1
     "$bin" fig6_upstream_slalom mpc "$fig6_mpc_runs" 0.01 0 "$threads" | tail -n 1
+    echo
+    echo "## LQR and MPC at more noise"
+    echo
+    "$bin" fig7_slip_docking lqr 1000 0.02 0 "$threads"
+    "$bin" fig7_slip_docking lqr 1000 0.05 0 "$threads" | tail -n 1
+    "$bin" fig6_upstream_slalom lqr 1000 0.02 0 "$threads" | tail -n 1
+    "$bin" fig6_upstream_slalom lqr 1000 0.05 0 "$threads" | tail -n 1
+    "$bin" fig7_slip_docking mpc 1000 0.02 0 "$threads" | tail -n 1
+    echo
+    echo "Load at the end: $(cut -d' ' -f1-3 /proc/loadavg)."
 } | tee "$out"
 echo "wrote $out" >&2
