@@ -152,9 +152,13 @@ def monte_carlo(scenario: ScenarioLike, controller: str = "mpc", runs: int = 100
     """Plan ``scenario`` once and sail the plan ``runs`` times through noisy water.
 
     ``controller``: ``"open_loop"`` (the planned inputs), ``"lqr"`` (the plan
-    plus time-varying LQR feedback, saturated at the limits) or ``"mpc"``
-    (replan every ``replan_every`` s from the measured state over the
-    remaining horizon, warm-started from the shifted plan). ``noise``: a dict
+    re-sailed in the simulated model, RK4 in the nominal water, by iterative
+    LQR with its end pulled onto the goal, plus time-varying LQR feedback
+    along it, saturated at the limits) or ``"mpc"`` (replan every
+    ``replan_every`` s from the measured state over the remaining horizon,
+    warm-started from the shifted plan rolled out from the measured state
+    with feedback). The plan and every replan weigh a goal component's miss
+    by one over its arrival tolerance. ``noise``: a dict
     of ``sigma`` (m/s, standard deviation of each current component, default
     0.1), ``length`` (m, correlation length, 20), ``tau`` (s, time constant,
     10), ``modes`` (32), ``thrust`` (relative thrust noise, 0), ``heading``
