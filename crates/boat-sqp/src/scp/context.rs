@@ -67,13 +67,22 @@ pub(super) struct Layout {
 }
 
 impl Layout {
+    /// Whether the dynamics rows have virtual controls.
+    pub fn elastic(&self) -> bool {
+        self.vn0 > self.vp0
+    }
+}
+
+impl Layout {
     /// The layout for `n` steps, `nobs` clearance rows, if `fuel` one
-    /// epigraph variable per step and, if `free`, the step length.
-    pub fn new(n: usize, nobs: usize, fuel: bool, free: bool) -> Layout {
+    /// epigraph variable per step and, if `free`, the step length; without
+    /// `elastic` the virtual controls are left out (empty ranges).
+    pub fn new(n: usize, nobs: usize, fuel: bool, free: bool, elastic: bool) -> Layout {
         let u0 = NX * (n + 1);
+        let nv = if elastic { NX * n } else { 0 };
         let vp0 = u0 + NU * n;
-        let vn0 = vp0 + NX * n;
-        let g0 = vn0 + NX * n;
+        let vn0 = vp0 + nv;
+        let g0 = vn0 + nv;
         let s0 = g0 + 2 * NX;
         let t0 = s0 + nobs;
         let end = t0 + if fuel { n } else { 0 };

@@ -13,7 +13,7 @@ use clarabel::solver::SolverStatus;
 use super::context::Ctx;
 use super::merit::Weights;
 use super::qp::QpSolver;
-use super::subproblem::{ClearanceRow, Qp};
+use super::subproblem::{hard_rows, ClearanceRow, Qp};
 use crate::result::IterationRecord;
 use crate::verify::Evaluation;
 
@@ -101,12 +101,19 @@ pub(super) fn take_step(
     solver: &mut QpSolver,
     time_left: f64,
 ) -> Result<Outcome, String> {
-    let mut qp = Qp::build(ctx, cur, rows, w);
-    let sol = solver.solve(&qp, time_left)?;
-    if !sol.usable() {
-        return Ok(Outcome::Failed(sol.status, sol.time));
-    }
+    let mut qp = Qp::build(ctx, cur, rows, w, !hard_rows(ctx, w));
+    let mut sol = solver.solve(&qp, time_left)?;
     let mut qtime = sol.time;
+    if !sol.usable() && !qp.layout.elastic() {
+        // the hard rows are consistent, but Clarabel may still fail on
+        // them: the elastic subproblem of the same step instead
+        qp = Qp::build(ctx, cur, rows, w, true);
+        sol = solver.solve(&qp, (time_left - qtime).max(1e-3))?;
+        qtime += sol.time;
+    }
+    if !sol.usable() {
+        return Ok(Outcome::Failed(sol.status, qtime));
+    }
     let (mut cand, model) = candidate(ctx, cur, &qp, &sol.x, w);
     let m_ref = w.merit(ctx, &cur.eval);
     let mut m_new = w.merit(ctx, &cand.eval);
@@ -123,7 +130,7 @@ pub(super) fn take_step(
         }
     }
     let stationarity = if w.with_cost {
-        stationarity(ctx, &cand, rows, &sol.z, w)
+        stationarity(ctx, &cand, rows, &sol.z, w, qp.layout.elastic())
     } else {
         None
     };
@@ -166,6 +173,13 @@ fn second_order_correction(
         for i in 0..NX {
             qp.b[NX + k * NX + i] -= d[i] / sx[i];
         }
+    }
+    if !qp.layout.elastic() {
+        // the rows now remove the reference's defects and the candidate's
+        let removed: Vec<State> = (0..ctx.p.steps())
+            .map(|k| cur.eval.defects[k] + cand.eval.defects[k])
+            .collect();
+        qp.center_curvature(ctx, &removed);
     }
     let sol = solver.solve(qp, time_left)?;
     if !sol.usable() {
@@ -246,7 +260,8 @@ fn unscale(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64]) -> (Vec<State>, Vec<
     (xn, un, dt)
 }
 
-/// `sum_k 1/2 d_k' H_k d_k` over the step `d` from `cur` to `(xn, un)`.
+/// `sum_k 1/2 d_k' H_k d_k` over the step `d` from the blocks' centre
+/// (the reference, shifted by [`Qp::center`]) to `(xn, un)`.
 fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control]) -> f64 {
     let mut curv = 0.0;
     for (k, h) in qp.hess.iter().enumerate() {
@@ -256,6 +271,9 @@ fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control
         }
         for m in 0..NU {
             d[NX + m] = (un[k][m] - cur.us[k][m]) / ctx.sc.su[m];
+        }
+        for j in 0..8 {
+            d[j] -= qp.center[k][j];
         }
         curv += 0.5 * (d.transpose() * h * d)[(0, 0)];
     }
@@ -267,21 +285,23 @@ fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control
 /// Lagrangian `P z + q + A' y` of the problem linearized at the candidate
 /// `c` (trust and curvature terms left out: the cost's own gradient and
 /// the constraints' Jacobians at `c`), with the subproblem's multipliers
-/// `y` and the same clearance rows, in scaled variables. It falls to zero
-/// at a KKT point of the original problem.
+/// `y` and the same clearance rows and layout (`elastic` as the
+/// subproblem that gave `y`), in scaled variables. It falls to zero at a
+/// KKT point of the original problem.
 fn stationarity(
     ctx: &Ctx,
     c: &Iterate,
     rows: &[ClearanceRow],
     y: &[f64],
     w: &Weights,
+    elastic: bool,
 ) -> Option<f64> {
     let plain = Weights {
         trust: 0.0,
         duals: None,
         ..*w
     };
-    let qp = Qp::build(ctx, c, rows, &plain);
+    let qp = Qp::build(ctx, c, rows, &plain, elastic);
     if y.len() != qp.nrows {
         return None;
     }

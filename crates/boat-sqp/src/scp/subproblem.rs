@@ -21,7 +21,7 @@ use boat_dynamics::{
     model::dynamics_and_jacobians,
     Control, State, NU, NX,
 };
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, SVector};
 
 use super::context::{Ctx, Layout};
 use super::curvature::{convexified, knot_hessian, Block};
@@ -54,6 +54,16 @@ pub(super) fn clearance_rows(e: &Evaluation) -> Vec<ClearanceRow> {
         .collect()
 }
 
+/// Whether the subproblem with weights `w` has hard dynamics rows (no
+/// virtual controls): in the optimality phase with forward Euler. From a
+/// fixed start the forward-Euler rows can always be met (each fixes the
+/// next knot), and the goal and clearances have their own slacks, so the
+/// subproblem stays feasible; the feasibility and diagnosis phases need
+/// the virtual controls to measure the violation they minimize.
+pub(super) fn hard_rows(ctx: &Ctx, w: &Weights) -> bool {
+    w.with_cost && ctx.set.transcription == Transcription::ForwardEuler
+}
+
 /// The subproblem data of one iteration.
 pub(super) struct Qp {
     pub p: Triplets,
@@ -66,15 +76,31 @@ pub(super) struct Qp {
     pub layout: Layout,
     /// Hessian blocks per knot (scaled variables), for the predicted decrease.
     pub hess: Vec<Block>,
+    /// Where the blocks are centred, per knot, as a shift from the
+    /// reference (scaled `(x, u)`): see [`Qp::center_curvature`].
+    pub center: Vec<[f64; 8]>,
+    /// The reference's scaled `(x, u)` per knot, with the blocks.
+    zref: Vec<[f64; 8]>,
+    /// The scaled step Jacobians `[A_k B_k]`, with convexified blocks.
+    jac: Vec<SMatrix<f64, 6, 8>>,
+    /// `q` without the blocks' linear terms.
+    q_flat: Vec<f64>,
 }
 
 impl Qp {
-    /// The subproblem linearized at `cur` with clearance `rows` and weights `w`.
-    pub fn build(ctx: &Ctx, cur: &Iterate, rows: &[ClearanceRow], w: &Weights) -> Qp {
+    /// The subproblem linearized at `cur` with clearance `rows` and weights
+    /// `w`; the dynamics rows `elastic` (with virtual controls) or hard.
+    pub fn build(
+        ctx: &Ctx,
+        cur: &Iterate,
+        rows: &[ClearanceRow],
+        w: &Weights,
+        elastic: bool,
+    ) -> Qp {
         let (xs, us) = (&cur.xs[..], &cur.us[..]);
         let n = ctx.p.steps();
         let fuel = w.with_cost && ctx.p.scenario.costs.fuel > 0.0;
-        let lay = Layout::new(n, rows.len(), fuel, ctx.p.free_time().is_some());
+        let lay = Layout::new(n, rows.len(), fuel, ctx.p.free_time().is_some(), elastic);
         let mut c = Constraints {
             a: Triplets::with_capacity(n * 80 + rows.len() * 8),
             b: Vec::with_capacity(n * 30),
@@ -107,20 +133,76 @@ impl Qp {
             o.smoothness(ctx, cur.dt);
         }
         o.step_length(ctx, cur, w);
-        let mut hess = Vec::new();
+        let (mut hess, mut jac) = (Vec::new(), Vec::new());
         if ctx.set.second_order && ctx.costed && w.with_cost {
-            hess = o.curvature(ctx, xs, us, cur.dt, w, &models);
+            (hess, jac) = o.curvature(ctx, xs, us, cur.dt, w, &models);
         }
-        Qp {
+        let sc8 = ctx.sc.knot();
+        let zref = (0..hess.len())
+            .map(|k| {
+                std::array::from_fn(|j| {
+                    let v = if j < NX { xs[k][j] } else { us[k][j - NX] };
+                    v / sc8[j]
+                })
+            })
+            .collect();
+        let mut qp = Qp {
             p: o.p,
+            q_flat: o.q.clone(),
             q: o.q,
             nzero,
             nrows: c.row,
             a: c.a,
             b: c.b,
             layout: lay,
+            center: Vec::new(),
+            zref,
             hess,
+            jac,
+        };
+        let removed: Vec<State> = if lay.elastic() {
+            Vec::new()
+        } else {
+            cur.eval.defects.clone()
+        };
+        qp.center_curvature(ctx, &removed);
+        qp
+    }
+
+    /// Centre the curvature blocks on the rows: on the point `z_ref + delta`
+    /// nearest the reference (in scaled variables) where the linearized
+    /// dynamics hold after the hard rows remove the (unscaled) defects
+    /// `removed` (none: `delta = 0`). The convexified blocks equal the
+    /// Lagrangian's curvature only along the homogeneous linearized
+    /// dynamics (their cost-to-go terms telescope away there); a step that
+    /// also removes defects leaves them, and centred on the reference the
+    /// blocks would add a linear term through the cost-to-go, which carries
+    /// the trust weight: the step would not shrink as the weight grows, and
+    /// the model would fall with it. Centred on the rows, every feasible
+    /// step differs from the centre along the homogeneous dynamics. Sets
+    /// `q` from `q_flat` and the blocks.
+    pub fn center_curvature(&mut self, ctx: &Ctx, removed: &[State]) {
+        let n = self.hess.len();
+        let center = if !removed.is_empty() && self.jac.len() == n {
+            let sx = ctx.sc.sx;
+            let c: Vec<SVector<f64, 6>> = removed[..n]
+                .iter()
+                .map(|d| SVector::<f64, 6>::from_fn(|i, _| d[i] / sx[i]))
+                .collect();
+            nearest_on_dynamics(&self.jac, &c)
+        } else {
+            vec![[0.0; 8]; n]
+        };
+        self.q.clone_from(&self.q_flat);
+        let lay = self.layout;
+        for (k, h) in self.hess.iter().enumerate() {
+            let zbar: [f64; 8] = std::array::from_fn(|j| self.zref[k][j] + center[k][j]);
+            for c in 0..8 {
+                let hz: f64 = (0..8).map(|j| h[(c, j)] * zbar[j]).sum();
+                self.q[lay.knot(k, c)] -= hz;
+            }
         }
+        self.center = center;
     }
 }
 
@@ -220,7 +302,8 @@ impl Constraints {
     }
 
     /// `E x[k+1] + F x[k] + G u[k] (+ h dt) - vp + vn = r` for every step,
-    /// scaled; returns the steps' linear models (the curvature reuses them).
+    /// scaled (without `vp` and `vn` when the layout has no virtual
+    /// controls); returns the steps' linear models (the curvature reuses them).
     fn dynamics(&mut self, ctx: &Ctx, cur: &Iterate) -> Vec<StepModel> {
         let (sx, su, lay) = (ctx.sc.sx, ctx.sc.su, self.lay);
         let mut models = Vec::with_capacity(ctx.p.steps());
@@ -250,8 +333,10 @@ impl Constraints {
                 if let (Some(h), Some(v)) = (&m.h, lay.dt) {
                     self.a.push(row, v, h[i] * ctx.sc.sdt / sx[i]);
                 }
-                self.a.push(row, lay.vp0 + k * NX + i, -1.0);
-                self.a.push(row, lay.vn0 + k * NX + i, 1.0);
+                if lay.elastic() {
+                    self.a.push(row, lay.vp0 + k * NX + i, -1.0);
+                    self.a.push(row, lay.vn0 + k * NX + i, 1.0);
+                }
                 self.end_row(m.r[i] / sx[i]);
             }
             models.push(m);
@@ -450,6 +535,48 @@ fn scaled_step_jacobian(ctx: &Ctx, m: &StepModel) -> SMatrix<f64, 6, 8> {
     g
 }
 
+/// The point nearest the origin, `sum_k |dx_k|^2 + |du_k|^2 + |dx_N|^2`
+/// least, of the affine dynamics `dx_{k+1} = A_k dx_k + B_k du_k - c_k`
+/// from `dx_0 = 0` (`jac[k] = [A_k B_k]`), per step `(dx_k, du_k)`: an LQR
+/// with an affine term, by a backward Riccati recursion and a forward
+/// pass (an uncontrolled rollout of the linearized dynamics would grow
+/// without bound along an unstable trajectory).
+fn nearest_on_dynamics(jac: &[SMatrix<f64, 6, 8>], c: &[SVector<f64, 6>]) -> Vec<[f64; 8]> {
+    let n = jac.len();
+    let eye6 = SMatrix::<f64, 6, 6>::identity();
+    let eye2 = SMatrix::<f64, 2, 2>::identity();
+    let mut gains = vec![(SMatrix::<f64, 2, 6>::zeros(), SVector::<f64, 2>::zeros()); n];
+    // the cost-to-go 1/2 x' S x + s' x of the next knot
+    let (mut s_mat, mut s_vec) = (eye6, SVector::<f64, 6>::zeros());
+    for k in (0..n).rev() {
+        let a = jac[k].fixed_view::<6, 6>(0, 0).into_owned();
+        let b = jac[k].fixed_view::<6, 2>(0, 6).into_owned();
+        let r = eye2 + b.transpose() * s_mat * b;
+        let r_inv = r.try_inverse().unwrap_or(eye2);
+        let gain = -r_inv * b.transpose() * s_mat * a;
+        let ff = r_inv * b.transpose() * (s_mat * c[k] - s_vec);
+        let ac = a + b * gain;
+        let e = b * ff - c[k];
+        s_vec = gain.transpose() * ff + ac.transpose() * (s_mat * e + s_vec);
+        s_mat = eye6 + gain.transpose() * gain + ac.transpose() * s_mat * ac;
+        s_mat = (s_mat + s_mat.transpose()) * 0.5;
+        gains[k] = (gain, ff);
+    }
+    let mut out = vec![[0.0; 8]; n];
+    let mut x = SVector::<f64, 6>::zeros();
+    for k in 0..n {
+        let (gain, ff) = &gains[k];
+        let u = gain * x + ff;
+        for j in 0..NX {
+            out[k][j] = x[j];
+        }
+        out[k][NX] = u[0];
+        out[k][NX + 1] = u[1];
+        x = jac[k].fixed_view::<6, 6>(0, 0) * x + jac[k].fixed_view::<6, 2>(0, 6) * u - c[k];
+    }
+    out
+}
+
 /// `1/2 z'Pz + q'z` under assembly (`P` upper triangle).
 struct Objective {
     q: Vec<f64>,
@@ -551,8 +678,10 @@ impl Objective {
         self.q[v] -= 2.0 * trust * cur.dt / s;
     }
 
-    /// The clipped Hessian blocks of the Lagrangian around the reference
-    /// (zero blocks, same pattern, without duals); returns them.
+    /// The clipped Hessian blocks of the Lagrangian (zero blocks, same
+    /// pattern, without duals) in `P`; returns them and, when convexified,
+    /// the scaled step Jacobians they were built with. Their linear terms
+    /// are set by [`Qp::center_curvature`].
     fn curvature(
         &mut self,
         ctx: &Ctx,
@@ -561,14 +690,15 @@ impl Objective {
         dt: f64,
         w: &Weights,
         models: &[StepModel],
-    ) -> Vec<Block> {
-        let (sx, su, lay) = (ctx.sc.sx, ctx.sc.su, self.lay);
+    ) -> (Vec<Block>, Vec<SMatrix<f64, 6, 8>>) {
+        let lay = self.lay;
         let n = ctx.p.steps();
         let convexify = ctx.set.transcription == Transcription::ForwardEuler;
+        let mut jac = Vec::new();
         let blocks = match (w.duals, convexify) {
             (Some(z), true) => {
                 let diag: Vec<[f64; 8]> = (0..n).map(|k| diagonal(ctx, w, dt, k)).collect();
-                let jac: Vec<_> = models
+                jac = models
                     .iter()
                     .map(|m| scaled_step_jacobian(ctx, m))
                     .collect();
@@ -579,25 +709,13 @@ impl Objective {
                 .collect(),
             (None, _) => vec![Block::zeros(); n],
         };
-        let mut hess = Vec::new();
-        for (k, h) in blocks.into_iter().enumerate() {
-            let mut zbar = [0.0; 8];
-            for j in 0..8 {
-                zbar[j] = if j < NX {
-                    xs[k][j] / sx[j]
-                } else {
-                    us[k][j - NX] / su[j - NX]
-                };
-            }
+        for (k, h) in blocks.iter().enumerate() {
             for c in 0..8 {
                 for r in 0..=c {
                     self.p.push(lay.knot(k, r), lay.knot(k, c), h[(r, c)]);
                 }
-                let hz: f64 = (0..8).map(|j| h[(c, j)] * zbar[j]).sum();
-                self.q[lay.knot(k, c)] -= hz;
             }
-            hess.push(h);
         }
-        hess
+        (blocks, jac)
     }
 }
