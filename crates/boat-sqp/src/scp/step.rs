@@ -9,6 +9,7 @@
 
 use boat_dynamics::{Control, State, NU, NX};
 use clarabel::solver::SolverStatus;
+use nalgebra::SVector;
 
 use super::context::Ctx;
 use super::merit::Weights;
@@ -260,24 +261,22 @@ fn unscale(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64]) -> (Vec<State>, Vec<
     (xn, un, dt)
 }
 
-/// `sum_k 1/2 d_k' H_k d_k` over the step `d` from the blocks' centre
-/// (the reference, shifted by [`Qp::center`]) to `(xn, un)`.
+/// The model's curvature term over the step `d` from `cur` to `(xn, un)`
+/// ([`Qp::curvature_along`]).
 fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control]) -> f64 {
-    let mut curv = 0.0;
-    for (k, h) in qp.hess.iter().enumerate() {
-        let mut d = nalgebra::SVector::<f64, 8>::zeros();
-        for j in 0..NX {
-            d[j] = (xn[k][j] - cur.xs[k][j]) / ctx.sc.sx[j];
-        }
-        for m in 0..NU {
-            d[NX + m] = (un[k][m] - cur.us[k][m]) / ctx.sc.su[m];
-        }
-        for j in 0..8 {
-            d[j] -= qp.center[k][j];
-        }
-        curv += 0.5 * (d.transpose() * h * d)[(0, 0)];
-    }
-    curv
+    let d: Vec<SVector<f64, 8>> = (0..qp.hess.len())
+        .map(|k| {
+            let mut d = SVector::<f64, 8>::zeros();
+            for j in 0..NX {
+                d[j] = (xn[k][j] - cur.xs[k][j]) / ctx.sc.sx[j];
+            }
+            for m in 0..NU {
+                d[NX + m] = (un[k][m] - cur.us[k][m]) / ctx.sc.su[m];
+            }
+            d
+        })
+        .collect();
+    qp.curvature_along(&d)
 }
 
 /// The largest component over states and inputs (and, with free time, the

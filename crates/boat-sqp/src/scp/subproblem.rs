@@ -204,6 +204,29 @@ impl Qp {
         }
         self.center = center;
     }
+
+    /// The blocks' quadratic form `sum_k 1/2 e_k' H_k e_k` over the step
+    /// `d` (scaled `(x, u)` per knot, from the reference) less the centre:
+    /// the curvature term of the model. With hard rows the state part of
+    /// `e` is the homogeneous linearized dynamics driven by its input part
+    /// (from `e_0 = 0`), not the step's own states: those meet the rows
+    /// only to the solver's accuracy, and off the homogeneous dynamics the
+    /// blocks' cost-to-go terms, which carry the trust weight, would turn
+    /// that residual into a model error growing with the weight.
+    pub fn curvature_along(&self, d: &[SVector<f64, 8>]) -> f64 {
+        let hard = !self.layout.elastic() && self.jac.len() == self.hess.len();
+        let mut x = SVector::<f64, 6>::zeros();
+        let mut curv = 0.0;
+        for (k, h) in self.hess.iter().enumerate() {
+            let mut e = d[k] - SVector::<f64, 8>::from(self.center[k]);
+            if hard {
+                e.fixed_rows_mut::<6>(0).copy_from(&x);
+                x = self.jac[k] * e;
+            }
+            curv += 0.5 * (e.transpose() * h * e)[(0, 0)];
+        }
+        curv
+    }
 }
 
 /// The rows of `A z + s = b` under assembly.
@@ -717,5 +740,225 @@ impl Objective {
             }
         }
         (blocks, jac)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::guess;
+    use crate::scenario::Scenario;
+    use crate::scp::merit::SOFT_SOLVE;
+    use crate::scp::qp::QpSolver;
+    use crate::settings::SolverSettings;
+
+    /// xorshift64*, uniform in [-1, 1).
+    fn uniform(state: &mut u64) -> f64 {
+        *state ^= *state >> 12;
+        *state ^= *state << 25;
+        *state ^= *state >> 27;
+        let u = (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+        2.0 * u - 1.0
+    }
+
+    /// The states `x_1 .. x_N` that `(x_k, u_k)` lead to under
+    /// `x_{k+1} = A_k x_k + B_k u_k - c_k`.
+    fn next_states(
+        jac: &[SMatrix<f64, 6, 8>],
+        z: &[[f64; 8]],
+        c: &[SVector<f64, 6>],
+    ) -> Vec<SVector<f64, 6>> {
+        (0..jac.len())
+            .map(|k| jac[k] * SVector::<f64, 8>::from(z[k]) - c[k])
+            .collect()
+    }
+
+    /// The centre of the curvature blocks lies on the affine dynamics (from
+    /// `dx_0 = 0`) and is the least-norm point there: its gradient is
+    /// orthogonal to every direction along the homogeneous dynamics. The
+    /// dynamics are unstable (an uncontrolled rollout grows tenfold).
+    #[test]
+    fn the_centre_is_the_least_norm_point_on_the_affine_dynamics() {
+        let n = 60;
+        let mut seed = 0x51ed_2701_a3c4_9b1du64;
+        let jac: Vec<SMatrix<f64, 6, 8>> = (0..n)
+            .map(|_| {
+                let mut g = SMatrix::<f64, 6, 8>::from_fn(|_, _| 0.1 * uniform(&mut seed));
+                for i in 0..NX {
+                    g[(i, i)] += 1.04;
+                }
+                g
+            })
+            .collect();
+        let c: Vec<SVector<f64, 6>> = (0..n)
+            .map(|_| SVector::<f64, 6>::from_fn(|_, _| uniform(&mut seed)))
+            .collect();
+        let z = nearest_on_dynamics(&jac, &c);
+        assert!(z[0][..NX].iter().all(|v| *v == 0.0), "starts at dx_0 = 0");
+        let next = next_states(&jac, &z, &c);
+        for k in 0..n - 1 {
+            for i in 0..NX {
+                assert!(
+                    (z[k + 1][i] - next[k][i]).abs() <= 1e-9 * (1.0 + next[k][i].abs()),
+                    "knot {}: {} against {}",
+                    k + 1,
+                    z[k + 1][i],
+                    next[k][i]
+                );
+            }
+        }
+        let norm: f64 = z.iter().flatten().map(|v| v * v).sum::<f64>() + next[n - 1].norm_squared();
+        let zero = vec![SVector::<f64, 6>::zeros(); n];
+        for _ in 0..5 {
+            // a direction along the homogeneous dynamics
+            let mut e = vec![[0.0; 8]; n];
+            let mut x = SVector::<f64, 6>::zeros();
+            for k in 0..n {
+                for i in 0..NX {
+                    e[k][i] = x[i];
+                }
+                e[k][NX] = uniform(&mut seed);
+                e[k][NX + 1] = uniform(&mut seed);
+                x = next_states(&jac[k..=k], &e[k..=k], &zero[k..=k])[0];
+            }
+            let dot: f64 = (0..n)
+                .map(|k| (0..8).map(|j| z[k][j] * e[k][j]).sum::<f64>())
+                .sum::<f64>()
+                + next[n - 1].dot(&x);
+            let size: f64 = e.iter().flatten().map(|v| v * v).sum::<f64>() + x.norm_squared();
+            assert!(
+                dot.abs() <= 1e-8 * (norm * size).sqrt(),
+                "gradient along the dynamics {dot} (|z|^2 {norm}, |e|^2 {size})"
+            );
+        }
+    }
+
+    /// The model's curvature term at a QP solution `x`.
+    fn curvature_at(qp: &Qp, cur: &Iterate, ctx: &Ctx, x: &[f64]) -> f64 {
+        let s8 = ctx.sc.knot();
+        let d: Vec<SVector<f64, 8>> = (0..qp.hess.len())
+            .map(|k| {
+                SVector::<f64, 8>::from_fn(|j, _| {
+                    let r = if j < NX {
+                        cur.xs[k][j]
+                    } else {
+                        cur.us[k][j - NX]
+                    } / s8[j];
+                    x[qp.layout.knot(k, j)] - r
+                })
+            })
+            .collect();
+        qp.curvature_along(&d)
+    }
+
+    /// The largest component of the step from `cur` to a QP solution `x`
+    /// less the blocks' centre (scaled states and inputs), and of the centre.
+    fn off_centre(qp: &Qp, cur: &Iterate, ctx: &Ctx, x: &[f64]) -> (f64, f64) {
+        let s8 = ctx.sc.knot();
+        let (mut dev, mut size) = (0.0f64, 0.0f64);
+        for k in 0..qp.hess.len() {
+            for j in 0..8 {
+                let r = if j < NX {
+                    cur.xs[k][j]
+                } else {
+                    cur.us[k][j - NX]
+                } / s8[j];
+                dev = dev.max((x[qp.layout.knot(k, j)] - r - qp.center[k][j]).abs());
+                size = size.max(qp.center[k][j].abs());
+            }
+        }
+        (dev, size)
+    }
+
+    /// From a reference with defects the hard rows force the step to
+    /// remove them. With the blocks centred on the least correction (the
+    /// input bounds inactive there) the step tends to it as the trust
+    /// weight grows, and the model's curvature term does not change with
+    /// the weight. Centred on the reference, the blocks' cost-to-go terms
+    /// (which carry the trust weight) pull the step away from it however
+    /// large the weight, and along the step itself their form falls in
+    /// proportion to the weight: the model falls without bound as the
+    /// region shrinks, and the region collapses (the estuary).
+    #[test]
+    fn hard_steps_tend_to_the_least_correction_as_the_trust_weight_grows() {
+        let path = format!(
+            "{}/../../scenarios/distance_obstacles.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let p = Scenario::from_file(path)
+            .expect("scenario loads")
+            .resolve()
+            .expect("resolves");
+        let set = SolverSettings::default();
+        let ctx = Ctx::new(&p, &set);
+        let (n, dt, sc) = (p.steps(), p.dt(), &p.scenario);
+        // half the obstacle-aware guess's inputs (inside the bounds), its
+        // Euler rollout, and the states moved off it a little: defects
+        let g = guess::obstacle_aware(&p);
+        let us: Vec<Control> = g.inputs.iter().map(|u| u * 0.5).collect();
+        let mut xs = vec![p.start];
+        for k in 0..n {
+            let x = boat_dynamics::discrete::euler_step(
+                &sc.boat,
+                &sc.current,
+                &xs[k],
+                &us[k],
+                k as f64 * dt,
+                dt,
+            );
+            xs.push(x);
+        }
+        let mut seed = 3u64;
+        for x in xs.iter_mut().skip(1) {
+            for i in 0..NX {
+                x[i] += 1e-3 * ctx.sc.sx[i] * uniform(&mut seed);
+            }
+        }
+        let cur = Iterate::new(&ctx, xs, us, dt);
+        assert!(cur.eval.max_defect > 1e-4, "the reference has defects");
+        let rows = clearance_rows(&cur.eval);
+        let z: Vec<f64> = (0..NX * (n + 1))
+            .map(|_| 1e-2 * uniform(&mut seed))
+            .collect();
+        let weights = |trust: f64| Weights {
+            trust,
+            lambda: set.penalty,
+            soft: SOFT_SOLVE,
+            with_cost: true,
+            duals: Some(&z),
+            goal_prices: None,
+        };
+        assert!(hard_rows(&ctx, &weights(1.0)));
+        let mut solver = QpSolver::default();
+        let mut step = |trust: f64, centred: bool| {
+            let mut qp = Qp::build(&ctx, &cur, &rows, &weights(trust), false);
+            assert_eq!(qp.layout.vp0, qp.layout.g0, "no virtual controls");
+            let least = qp.center.clone();
+            if !centred {
+                qp.center_curvature(&ctx, &[]);
+            }
+            let sol = solver.solve(&qp, 60.0).expect("clarabel runs");
+            assert!(sol.usable(), "{:?}", sol.status);
+            let model = curvature_at(&qp, &cur, &ctx, &sol.x);
+            qp.center = least;
+            let (dev, size) = off_centre(&qp, &cur, &ctx, &sol.x);
+            (dev, size, model)
+        };
+        let (dev4, size, model4) = step(1e4, true);
+        let (dev8, _, model8) = step(1e8, true);
+        let (udev8, _, _) = step(1e8, false);
+        assert!(size > 0.0, "the rows move the reference");
+        assert!(
+            dev8 <= 1e-2 * size && dev8 <= 1e-3 * dev4,
+            "centred: {dev4} (trust 1e4) and {dev8} (1e8) off the least correction {size}"
+        );
+        assert!(
+            model8.abs() <= model4.abs() + 1e-12,
+            "the model's curvature {model4} (trust 1e4) and {model8} (1e8)"
+        );
+        assert!(
+            udev8 >= size,
+            "centred on the reference: {udev8} off the least correction {size} at trust 1e8"
+        );
     }
 }
