@@ -56,6 +56,8 @@ struct Review {
     m_ref: f64,
     /// Largest dual of the dynamics rows.
     zmax: f64,
+    /// Largest dual of the goal and clearance rows on the penalty's scale.
+    slack_dual: f64,
 }
 
 /// The state of one run.
@@ -262,6 +264,7 @@ impl<'a, 'c> Run<'a, 'c> {
             ratio: st.ratio,
             m_ref,
             zmax: max_dynamics_dual(&st.duals, self.ctx.p.steps()),
+            slack_dual: st.slack_dual,
         };
         if accepted {
             self.take(st);
@@ -418,6 +421,7 @@ impl<'a, 'c> Run<'a, 'c> {
     /// After an optimality step: move the weights, and converge (restoring
     /// feasibility if needed) or stop when the trust region collapsed.
     fn after_optimality_step(&mut self, rv: &Review, feas: bool) -> Option<End> {
+        let lambda = self.penalty.lambda;
         self.trust.after_optimality_step(rv.verdict, rv.ratio);
         self.penalty.tie_to_duals(self.phase_iters == 1, rv.zmax);
         let stationary = rv.predicted.abs() <= 1e-9 * (1.0 + rv.m_ref.abs());
@@ -426,6 +430,15 @@ impl<'a, 'c> Run<'a, 'c> {
         let done = settled || stationary;
         if done && feas {
             return Some(self.converged(""));
+        }
+        if done && !feas && rv.slack_dual >= 0.99 * lambda && self.penalty.raise() {
+            // settled where the subproblem prefers a goal or clearance
+            // violation to the cost: the slack's price (a fraction of the
+            // penalty) is below the row's multiplier, and the merit then
+            // settles on the violation; a higher penalty rather than a
+            // restoration next to it
+            self.progress.clear_costs();
+            return None;
         }
         if done && restorable(&self.ctx, &self.cur) {
             // stationary but a hair infeasible: restore next to it

@@ -46,6 +46,9 @@ pub(super) struct Step {
     /// `actual / predicted`, NaN when nothing was predicted.
     pub ratio: f64,
     pub duals: Vec<f64>,
+    /// The largest dual of the goal and clearance rows on the penalty's
+    /// scale ([`Qp::max_slack_dual`]).
+    pub slack_dual: f64,
     pub qstatus: SolverStatus,
     pub qtime: f64,
     /// The candidate's first-order residual (optimality phase).
@@ -146,6 +149,7 @@ pub(super) fn take_step(
         predicted,
         actual,
         ratio,
+        slack_dual: qp.max_slack_dual(&sol.z),
         duals: sol.z,
         qstatus: sol.status,
         qtime,

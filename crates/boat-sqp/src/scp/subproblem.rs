@@ -83,6 +83,10 @@ pub(super) struct Qp {
     zref: Vec<[f64; 8]>,
     /// The scaled step Jacobians `[A_k B_k]`, with convexified blocks.
     jac: Vec<SMatrix<f64, 6, 8>>,
+    /// The goal and clearance rows, each with the factor that puts its
+    /// dual on the scale of the penalty: a row whose slack is in use has
+    /// the dual `lambda / factor` (its slack's price).
+    soft_rows: Vec<(usize, f64)>,
     /// `q` without the blocks' linear terms.
     q_flat: Vec<f64>,
 }
@@ -106,6 +110,7 @@ impl Qp {
             b: Vec::with_capacity(n * 30),
             row: 0,
             lay,
+            soft_rows: Vec::with_capacity(2 * NX + 2 * rows.len()),
         };
         c.start(ctx);
         let models = c.dynamics(ctx, cur);
@@ -113,8 +118,8 @@ impl Qp {
         c.input_bounds(ctx);
         c.rate_bounds(ctx, cur.dt);
         c.slack_signs();
-        c.goal(ctx);
-        c.clearances(ctx, cur, rows);
+        c.goal(ctx, w);
+        c.clearances(ctx, cur, rows, w);
         if fuel {
             c.fuel_epigraph(n);
         }
@@ -159,6 +164,7 @@ impl Qp {
             zref,
             hess,
             jac,
+            soft_rows: c.soft_rows,
         };
         let removed: Vec<State> = if lay.elastic() {
             Vec::new()
@@ -205,6 +211,17 @@ impl Qp {
         self.center = center;
     }
 
+    /// The largest dual of the goal and clearance rows in `z`, each over
+    /// its slack's price as a fraction of the penalty: like the dynamics
+    /// duals of elastic rows, it reaches the penalty where a slack is in
+    /// use, that is where the penalty is below the row's multiplier and
+    /// the merit prefers the violation.
+    pub fn max_slack_dual(&self, z: &[f64]) -> f64 {
+        self.soft_rows
+            .iter()
+            .fold(0.0, |m, &(row, f)| m.max(z[row].abs() * f))
+    }
+
     /// The blocks' quadratic form `sum_k 1/2 e_k' H_k e_k` over the step
     /// `d` (scaled `(x, u)` per knot, from the reference) less the centre:
     /// the curvature term of the model. With hard rows the state part of
@@ -235,6 +252,8 @@ struct Constraints {
     b: Vec<f64>,
     row: usize,
     lay: Layout,
+    /// See [`Qp`]'s field of the name.
+    soft_rows: Vec<(usize, f64)>,
 }
 
 /// One step's linear model `E x[k+1] + F x[k] + G u[k] + h dt = r`
@@ -425,11 +444,14 @@ impl Constraints {
     }
 
     /// `|x[N][i] - goal[i]| <= tol[i]`, softly, for every given component.
-    fn goal(&mut self, ctx: &Ctx) {
+    fn goal(&mut self, ctx: &Ctx, w: &Weights) {
         let (scen, sx, n, lay) = (&ctx.p.scenario, ctx.sc.sx, ctx.p.steps(), self.lay);
         for i in 0..NX {
             if let Some(g) = scen.goal[i] {
                 let tol = scen.goal_tolerance[i];
+                let f = 1.0 / w.goal_price(i);
+                self.soft_rows.push((self.row, f));
+                self.soft_rows.push((self.row + 1, f));
                 self.a.push(self.row, lay.x(n, i), 1.0);
                 self.a.push(self.row, lay.g0 + i, -1.0);
                 self.end_row((g + tol) / sx[i]);
@@ -445,9 +467,10 @@ impl Constraints {
     /// moving obstacle moves with `dt`: it is at `t = (k + s) dt`, and
     /// moving it by `v dt` changes the distance as moving the hull by
     /// `-v dt` does.
-    fn clearances(&mut self, ctx: &Ctx, cur: &Iterate, rows: &[ClearanceRow]) {
+    fn clearances(&mut self, ctx: &Ctx, cur: &Iterate, rows: &[ClearanceRow], w: &Weights) {
         let (p, sx, n, lay) = (ctx.p, ctx.sc.sx, ctx.p.steps(), self.lay);
         for (r, c) in rows.iter().enumerate() {
+            self.soft_rows.push((self.row, sx[0] / w.soft));
             let o = &p.obstacles[c.obstacle];
             let k = c.knot;
             let pose = row_pose(&cur.xs, c);
@@ -870,31 +893,13 @@ mod tests {
         (dev, size)
     }
 
-    /// From a reference with defects the hard rows force the step to
-    /// remove them. With the blocks centred on the least correction (the
-    /// input bounds inactive there) the step tends to it as the trust
-    /// weight grows, and the model's curvature term does not change with
-    /// the weight. Centred on the reference, the blocks' cost-to-go terms
-    /// (which carry the trust weight) pull the step away from it however
-    /// large the weight, and along the step itself their form falls in
-    /// proportion to the weight: the model falls without bound as the
-    /// region shrinks, and the region collapses (the estuary).
-    #[test]
-    fn hard_steps_tend_to_the_least_correction_as_the_trust_weight_grows() {
-        let path = format!(
-            "{}/../../scenarios/distance_obstacles.json",
-            env!("CARGO_MANIFEST_DIR")
-        );
-        let p = Scenario::from_file(path)
-            .expect("scenario loads")
-            .resolve()
-            .expect("resolves");
-        let set = SolverSettings::default();
-        let ctx = Ctx::new(&p, &set);
-        let (n, dt, sc) = (p.steps(), p.dt(), &p.scenario);
-        // half the obstacle-aware guess's inputs (inside the bounds), its
-        // Euler rollout, and the states moved off it a little: defects
-        let g = guess::obstacle_aware(&p);
+    /// Half the obstacle-aware guess's inputs (inside the bounds), their
+    /// Euler rollout, and the states then moved off it by a thousandth of
+    /// their scales: a reference with small defects, far from the goal.
+    fn perturbed_rollout(ctx: &Ctx, seed: &mut u64) -> (Vec<State>, Vec<Control>) {
+        let (p, sc) = (ctx.p, &ctx.p.scenario);
+        let (n, dt) = (p.steps(), p.dt());
+        let g = guess::obstacle_aware(p);
         let us: Vec<Control> = g.inputs.iter().map(|u| u * 0.5).collect();
         let mut xs = vec![p.start];
         for k in 0..n {
@@ -908,12 +913,44 @@ mod tests {
             );
             xs.push(x);
         }
-        let mut seed = 3u64;
         for x in xs.iter_mut().skip(1) {
             for i in 0..NX {
-                x[i] += 1e-3 * ctx.sc.sx[i] * uniform(&mut seed);
+                x[i] += 1e-3 * ctx.sc.sx[i] * uniform(seed);
             }
         }
+        (xs, us)
+    }
+
+    /// distance_obstacles, resolved.
+    fn distance_obstacles() -> crate::scenario::Problem {
+        let path = format!(
+            "{}/../../scenarios/distance_obstacles.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        Scenario::from_file(path)
+            .expect("scenario loads")
+            .resolve()
+            .expect("resolves")
+    }
+
+    /// From a reference with defects the hard rows force the step to
+    /// remove them. With the blocks centred on the least correction (the
+    /// input bounds inactive there) the step tends to it as the trust
+    /// weight grows, and the model's curvature term does not change with
+    /// the weight. Centred on the reference, the blocks' cost-to-go terms
+    /// (which carry the trust weight) pull the step away from it however
+    /// large the weight, and along the step itself their form falls in
+    /// proportion to the weight: the model falls without bound as the
+    /// region shrinks, and the region collapses (the estuary).
+    #[test]
+    fn hard_steps_tend_to_the_least_correction_as_the_trust_weight_grows() {
+        let p = distance_obstacles();
+        let set = SolverSettings::default();
+        let ctx = Ctx::new(&p, &set);
+        let n = p.steps();
+        let mut seed = 3u64;
+        let (xs, us) = perturbed_rollout(&ctx, &mut seed);
+        let dt = p.dt();
         let cur = Iterate::new(&ctx, xs, us, dt);
         assert!(cur.eval.max_defect > 1e-4, "the reference has defects");
         let rows = clearance_rows(&cur.eval);
@@ -959,6 +996,46 @@ mod tests {
         assert!(
             udev8 >= size,
             "centred on the reference: {udev8} off the least correction {size} at trust 1e8"
+        );
+    }
+
+    /// A goal slack in use has the dual of its price: on the penalty's
+    /// scale the largest goal and clearance dual is then the penalty, to
+    /// Clarabel's accuracy (the run reads 0.99 of it as the signal that
+    /// the merit prefers the violation). With a trust
+    /// weight that pins the step, the reference's end, far from the goal,
+    /// stays there.
+    #[test]
+    fn a_goal_slack_in_use_has_the_penalty_as_its_scaled_dual() {
+        let p = distance_obstacles();
+        let set = SolverSettings::default();
+        let ctx = Ctx::new(&p, &set);
+        let mut seed = 5u64;
+        let (xs, us) = perturbed_rollout(&ctx, &mut seed);
+        let cur = Iterate::new(&ctx, xs, us, p.dt());
+        assert!(
+            cur.eval.goal_violation() > 1.0,
+            "the reference misses the goal"
+        );
+        let rows = clearance_rows(&cur.eval);
+        let lambda = 40.0;
+        let w = Weights {
+            trust: 1e6,
+            lambda,
+            soft: SOFT_SOLVE,
+            with_cost: true,
+            duals: None,
+            goal_prices: None,
+        };
+        let qp = Qp::build(&ctx, &cur, &rows, &w, false);
+        let sol = QpSolver::default().solve(&qp, 60.0).expect("clarabel runs");
+        assert!(sol.usable(), "{:?}", sol.status);
+        let used = (0..2 * NX).any(|i| sol.x[qp.layout.g0 + i] > 1e-3);
+        assert!(used, "a goal slack is in use");
+        let scaled = qp.max_slack_dual(&sol.z);
+        assert!(
+            (scaled - lambda).abs() <= 1e-3 * lambda,
+            "scaled dual {scaled} against the penalty {lambda}"
         );
     }
 }

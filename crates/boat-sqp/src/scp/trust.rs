@@ -100,6 +100,13 @@ impl Penalty {
             self.lambda = (3.0 * zmax).min(self.base);
         }
     }
+
+    /// Three times the penalty, up to the settings'; whether it rose.
+    pub fn raise(&mut self) -> bool {
+        let before = self.lambda;
+        self.lambda = (3.0 * self.lambda).min(self.base);
+        self.lambda > before
+    }
 }
 
 /// Largest dual of the dynamics rows of a subproblem with `n` steps.
