@@ -21,7 +21,7 @@ use boat_dynamics::{
     model::dynamics_and_jacobians,
     Control, State, NU, NX,
 };
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, SVector};
 
 use super::context::{Ctx, Layout};
 use super::curvature::{convexified, knot_hessian, Block};
@@ -54,6 +54,16 @@ pub(super) fn clearance_rows(e: &Evaluation) -> Vec<ClearanceRow> {
         .collect()
 }
 
+/// Whether the subproblem with weights `w` has hard dynamics rows (no
+/// virtual controls): in the optimality phase with forward Euler. From a
+/// fixed start the forward-Euler rows can always be met (each fixes the
+/// next knot), and the goal and clearances have their own slacks, so the
+/// subproblem stays feasible; the feasibility and diagnosis phases need
+/// the virtual controls to measure the violation they minimize.
+pub(super) fn hard_rows(ctx: &Ctx, w: &Weights) -> bool {
+    w.with_cost && ctx.set.transcription == Transcription::ForwardEuler
+}
+
 /// The subproblem data of one iteration.
 pub(super) struct Qp {
     pub p: Triplets,
@@ -66,20 +76,41 @@ pub(super) struct Qp {
     pub layout: Layout,
     /// Hessian blocks per knot (scaled variables), for the predicted decrease.
     pub hess: Vec<Block>,
+    /// Where the blocks are centred, per knot, as a shift from the
+    /// reference (scaled `(x, u)`): see [`Qp::center_curvature`].
+    pub center: Vec<[f64; 8]>,
+    /// The reference's scaled `(x, u)` per knot, with the blocks.
+    zref: Vec<[f64; 8]>,
+    /// The scaled step Jacobians `[A_k B_k]`, with convexified blocks.
+    jac: Vec<SMatrix<f64, 6, 8>>,
+    /// The goal and clearance rows, each with the factor that puts its
+    /// dual on the scale of the penalty: a row whose slack is in use has
+    /// the dual `lambda / factor` (its slack's price).
+    soft_rows: Vec<(usize, f64)>,
+    /// `q` without the blocks' linear terms.
+    q_flat: Vec<f64>,
 }
 
 impl Qp {
-    /// The subproblem linearized at `cur` with clearance `rows` and weights `w`.
-    pub fn build(ctx: &Ctx, cur: &Iterate, rows: &[ClearanceRow], w: &Weights) -> Qp {
+    /// The subproblem linearized at `cur` with clearance `rows` and weights
+    /// `w`; the dynamics rows `elastic` (with virtual controls) or hard.
+    pub fn build(
+        ctx: &Ctx,
+        cur: &Iterate,
+        rows: &[ClearanceRow],
+        w: &Weights,
+        elastic: bool,
+    ) -> Qp {
         let (xs, us) = (&cur.xs[..], &cur.us[..]);
         let n = ctx.p.steps();
         let fuel = w.with_cost && ctx.p.scenario.costs.fuel > 0.0;
-        let lay = Layout::new(n, rows.len(), fuel, ctx.p.free_time().is_some());
+        let lay = Layout::new(n, rows.len(), fuel, ctx.p.free_time().is_some(), elastic);
         let mut c = Constraints {
             a: Triplets::with_capacity(n * 80 + rows.len() * 8),
             b: Vec::with_capacity(n * 30),
             row: 0,
             lay,
+            soft_rows: Vec::with_capacity(2 * NX + 2 * rows.len()),
         };
         c.start(ctx);
         let models = c.dynamics(ctx, cur);
@@ -87,8 +118,8 @@ impl Qp {
         c.input_bounds(ctx);
         c.rate_bounds(ctx, cur.dt);
         c.slack_signs();
-        c.goal(ctx);
-        c.clearances(ctx, cur, rows);
+        c.goal(ctx, w);
+        c.clearances(ctx, cur, rows, w);
         if fuel {
             c.fuel_epigraph(n);
         }
@@ -107,20 +138,111 @@ impl Qp {
             o.smoothness(ctx, cur.dt);
         }
         o.step_length(ctx, cur, w);
-        let mut hess = Vec::new();
+        let (mut hess, mut jac) = (Vec::new(), Vec::new());
         if ctx.set.second_order && ctx.costed && w.with_cost {
-            hess = o.curvature(ctx, xs, us, cur.dt, w, &models);
+            (hess, jac) = o.curvature(ctx, xs, us, cur.dt, w, &models);
         }
-        Qp {
+        let sc8 = ctx.sc.knot();
+        let zref = (0..hess.len())
+            .map(|k| {
+                std::array::from_fn(|j| {
+                    let v = if j < NX { xs[k][j] } else { us[k][j - NX] };
+                    v / sc8[j]
+                })
+            })
+            .collect();
+        let mut qp = Qp {
             p: o.p,
+            q_flat: o.q.clone(),
             q: o.q,
             nzero,
             nrows: c.row,
             a: c.a,
             b: c.b,
             layout: lay,
+            center: Vec::new(),
+            zref,
             hess,
+            jac,
+            soft_rows: c.soft_rows,
+        };
+        let removed: Vec<State> = if lay.elastic() {
+            Vec::new()
+        } else {
+            cur.eval.defects.clone()
+        };
+        qp.center_curvature(ctx, &removed);
+        qp
+    }
+
+    /// Centre the curvature blocks on the rows: on the point `z_ref + delta`
+    /// nearest the reference (in scaled variables) where the linearized
+    /// dynamics hold after the hard rows remove the (unscaled) defects
+    /// `removed` (none: `delta = 0`). The convexified blocks equal the
+    /// Lagrangian's curvature only along the homogeneous linearized
+    /// dynamics (their cost-to-go terms telescope away there); a step that
+    /// also removes defects leaves them, and centred on the reference the
+    /// blocks would add a linear term through the cost-to-go, which carries
+    /// the trust weight: the step would not shrink as the weight grows, and
+    /// the model would fall with it. Centred on the rows, every feasible
+    /// step differs from the centre along the homogeneous dynamics. Sets
+    /// `q` from `q_flat` and the blocks.
+    pub fn center_curvature(&mut self, ctx: &Ctx, removed: &[State]) {
+        let n = self.hess.len();
+        let center = if !removed.is_empty() && self.jac.len() == n {
+            let sx = ctx.sc.sx;
+            let c: Vec<SVector<f64, 6>> = removed[..n]
+                .iter()
+                .map(|d| SVector::<f64, 6>::from_fn(|i, _| d[i] / sx[i]))
+                .collect();
+            nearest_on_dynamics(&self.jac, &c)
+        } else {
+            vec![[0.0; 8]; n]
+        };
+        self.q.clone_from(&self.q_flat);
+        let lay = self.layout;
+        for (k, h) in self.hess.iter().enumerate() {
+            let zbar: [f64; 8] = std::array::from_fn(|j| self.zref[k][j] + center[k][j]);
+            for c in 0..8 {
+                let hz: f64 = (0..8).map(|j| h[(c, j)] * zbar[j]).sum();
+                self.q[lay.knot(k, c)] -= hz;
+            }
         }
+        self.center = center;
+    }
+
+    /// The largest dual of the goal and clearance rows in `z`, each over
+    /// its slack's price as a fraction of the penalty: like the dynamics
+    /// duals of elastic rows, it reaches the penalty where a slack is in
+    /// use, that is where the penalty is below the row's multiplier and
+    /// the merit prefers the violation.
+    pub fn max_slack_dual(&self, z: &[f64]) -> f64 {
+        self.soft_rows
+            .iter()
+            .fold(0.0, |m, &(row, f)| m.max(z[row].abs() * f))
+    }
+
+    /// The blocks' quadratic form `sum_k 1/2 e_k' H_k e_k` over the step
+    /// `d` (scaled `(x, u)` per knot, from the reference) less the centre:
+    /// the curvature term of the model. With hard rows the state part of
+    /// `e` is the homogeneous linearized dynamics driven by its input part
+    /// (from `e_0 = 0`), not the step's own states: those meet the rows
+    /// only to the solver's accuracy, and off the homogeneous dynamics the
+    /// blocks' cost-to-go terms, which carry the trust weight, would turn
+    /// that residual into a model error growing with the weight.
+    pub fn curvature_along(&self, d: &[SVector<f64, 8>]) -> f64 {
+        let hard = !self.layout.elastic() && self.jac.len() == self.hess.len();
+        let mut x = SVector::<f64, 6>::zeros();
+        let mut curv = 0.0;
+        for (k, h) in self.hess.iter().enumerate() {
+            let mut e = d[k] - SVector::<f64, 8>::from(self.center[k]);
+            if hard {
+                e.fixed_rows_mut::<6>(0).copy_from(&x);
+                x = self.jac[k] * e;
+            }
+            curv += 0.5 * (e.transpose() * h * e)[(0, 0)];
+        }
+        curv
     }
 }
 
@@ -130,6 +252,8 @@ struct Constraints {
     b: Vec<f64>,
     row: usize,
     lay: Layout,
+    /// See [`Qp`]'s field of the name.
+    soft_rows: Vec<(usize, f64)>,
 }
 
 /// One step's linear model `E x[k+1] + F x[k] + G u[k] + h dt = r`
@@ -220,7 +344,8 @@ impl Constraints {
     }
 
     /// `E x[k+1] + F x[k] + G u[k] (+ h dt) - vp + vn = r` for every step,
-    /// scaled; returns the steps' linear models (the curvature reuses them).
+    /// scaled (without `vp` and `vn` when the layout has no virtual
+    /// controls); returns the steps' linear models (the curvature reuses them).
     fn dynamics(&mut self, ctx: &Ctx, cur: &Iterate) -> Vec<StepModel> {
         let (sx, su, lay) = (ctx.sc.sx, ctx.sc.su, self.lay);
         let mut models = Vec::with_capacity(ctx.p.steps());
@@ -250,8 +375,10 @@ impl Constraints {
                 if let (Some(h), Some(v)) = (&m.h, lay.dt) {
                     self.a.push(row, v, h[i] * ctx.sc.sdt / sx[i]);
                 }
-                self.a.push(row, lay.vp0 + k * NX + i, -1.0);
-                self.a.push(row, lay.vn0 + k * NX + i, 1.0);
+                if lay.elastic() {
+                    self.a.push(row, lay.vp0 + k * NX + i, -1.0);
+                    self.a.push(row, lay.vn0 + k * NX + i, 1.0);
+                }
                 self.end_row(m.r[i] / sx[i]);
             }
             models.push(m);
@@ -317,11 +444,14 @@ impl Constraints {
     }
 
     /// `|x[N][i] - goal[i]| <= tol[i]`, softly, for every given component.
-    fn goal(&mut self, ctx: &Ctx) {
+    fn goal(&mut self, ctx: &Ctx, w: &Weights) {
         let (scen, sx, n, lay) = (&ctx.p.scenario, ctx.sc.sx, ctx.p.steps(), self.lay);
         for i in 0..NX {
             if let Some(g) = scen.goal[i] {
                 let tol = scen.goal_tolerance[i];
+                let f = 1.0 / w.goal_price(i);
+                self.soft_rows.push((self.row, f));
+                self.soft_rows.push((self.row + 1, f));
                 self.a.push(self.row, lay.x(n, i), 1.0);
                 self.a.push(self.row, lay.g0 + i, -1.0);
                 self.end_row((g + tol) / sx[i]);
@@ -337,9 +467,10 @@ impl Constraints {
     /// moving obstacle moves with `dt`: it is at `t = (k + s) dt`, and
     /// moving it by `v dt` changes the distance as moving the hull by
     /// `-v dt` does.
-    fn clearances(&mut self, ctx: &Ctx, cur: &Iterate, rows: &[ClearanceRow]) {
+    fn clearances(&mut self, ctx: &Ctx, cur: &Iterate, rows: &[ClearanceRow], w: &Weights) {
         let (p, sx, n, lay) = (ctx.p, ctx.sc.sx, ctx.p.steps(), self.lay);
         for (r, c) in rows.iter().enumerate() {
+            self.soft_rows.push((self.row, sx[0] / w.soft));
             let o = &p.obstacles[c.obstacle];
             let k = c.knot;
             let pose = row_pose(&cur.xs, c);
@@ -450,6 +581,48 @@ fn scaled_step_jacobian(ctx: &Ctx, m: &StepModel) -> SMatrix<f64, 6, 8> {
     g
 }
 
+/// The point nearest the origin, `sum_k |dx_k|^2 + |du_k|^2 + |dx_N|^2`
+/// least, of the affine dynamics `dx_{k+1} = A_k dx_k + B_k du_k - c_k`
+/// from `dx_0 = 0` (`jac[k] = [A_k B_k]`), per step `(dx_k, du_k)`: an LQR
+/// with an affine term, by a backward Riccati recursion and a forward
+/// pass (an uncontrolled rollout of the linearized dynamics would grow
+/// without bound along an unstable trajectory).
+fn nearest_on_dynamics(jac: &[SMatrix<f64, 6, 8>], c: &[SVector<f64, 6>]) -> Vec<[f64; 8]> {
+    let n = jac.len();
+    let eye6 = SMatrix::<f64, 6, 6>::identity();
+    let eye2 = SMatrix::<f64, 2, 2>::identity();
+    let mut gains = vec![(SMatrix::<f64, 2, 6>::zeros(), SVector::<f64, 2>::zeros()); n];
+    // the cost-to-go 1/2 x' S x + s' x of the next knot
+    let (mut s_mat, mut s_vec) = (eye6, SVector::<f64, 6>::zeros());
+    for k in (0..n).rev() {
+        let a = jac[k].fixed_view::<6, 6>(0, 0).into_owned();
+        let b = jac[k].fixed_view::<6, 2>(0, 6).into_owned();
+        let r = eye2 + b.transpose() * s_mat * b;
+        let r_inv = r.try_inverse().unwrap_or(eye2);
+        let gain = -r_inv * b.transpose() * s_mat * a;
+        let ff = r_inv * b.transpose() * (s_mat * c[k] - s_vec);
+        let ac = a + b * gain;
+        let e = b * ff - c[k];
+        s_vec = gain.transpose() * ff + ac.transpose() * (s_mat * e + s_vec);
+        s_mat = eye6 + gain.transpose() * gain + ac.transpose() * s_mat * ac;
+        s_mat = (s_mat + s_mat.transpose()) * 0.5;
+        gains[k] = (gain, ff);
+    }
+    let mut out = vec![[0.0; 8]; n];
+    let mut x = SVector::<f64, 6>::zeros();
+    for k in 0..n {
+        let (gain, ff) = &gains[k];
+        let u = gain * x + ff;
+        for j in 0..NX {
+            out[k][j] = x[j];
+        }
+        out[k][NX] = u[0];
+        out[k][NX + 1] = u[1];
+        x = jac[k].fixed_view::<6, 6>(0, 0) * x + jac[k].fixed_view::<6, 2>(0, 6) * u - c[k];
+    }
+    out
+}
+
 /// `1/2 z'Pz + q'z` under assembly (`P` upper triangle).
 struct Objective {
     q: Vec<f64>,
@@ -551,8 +724,10 @@ impl Objective {
         self.q[v] -= 2.0 * trust * cur.dt / s;
     }
 
-    /// The clipped Hessian blocks of the Lagrangian around the reference
-    /// (zero blocks, same pattern, without duals); returns them.
+    /// The clipped Hessian blocks of the Lagrangian (zero blocks, same
+    /// pattern, without duals) in `P`; returns them and, when convexified,
+    /// the scaled step Jacobians they were built with. Their linear terms
+    /// are set by [`Qp::center_curvature`].
     fn curvature(
         &mut self,
         ctx: &Ctx,
@@ -561,14 +736,15 @@ impl Objective {
         dt: f64,
         w: &Weights,
         models: &[StepModel],
-    ) -> Vec<Block> {
-        let (sx, su, lay) = (ctx.sc.sx, ctx.sc.su, self.lay);
+    ) -> (Vec<Block>, Vec<SMatrix<f64, 6, 8>>) {
+        let lay = self.lay;
         let n = ctx.p.steps();
         let convexify = ctx.set.transcription == Transcription::ForwardEuler;
+        let mut jac = Vec::new();
         let blocks = match (w.duals, convexify) {
             (Some(z), true) => {
                 let diag: Vec<[f64; 8]> = (0..n).map(|k| diagonal(ctx, w, dt, k)).collect();
-                let jac: Vec<_> = models
+                jac = models
                     .iter()
                     .map(|m| scaled_step_jacobian(ctx, m))
                     .collect();
@@ -579,25 +755,287 @@ impl Objective {
                 .collect(),
             (None, _) => vec![Block::zeros(); n],
         };
-        let mut hess = Vec::new();
-        for (k, h) in blocks.into_iter().enumerate() {
-            let mut zbar = [0.0; 8];
-            for j in 0..8 {
-                zbar[j] = if j < NX {
-                    xs[k][j] / sx[j]
-                } else {
-                    us[k][j - NX] / su[j - NX]
-                };
-            }
+        for (k, h) in blocks.iter().enumerate() {
             for c in 0..8 {
                 for r in 0..=c {
                     self.p.push(lay.knot(k, r), lay.knot(k, c), h[(r, c)]);
                 }
-                let hz: f64 = (0..8).map(|j| h[(c, j)] * zbar[j]).sum();
-                self.q[lay.knot(k, c)] -= hz;
             }
-            hess.push(h);
         }
-        hess
+        (blocks, jac)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::guess;
+    use crate::scenario::Scenario;
+    use crate::scp::merit::SOFT_SOLVE;
+    use crate::scp::qp::QpSolver;
+    use crate::settings::SolverSettings;
+
+    /// xorshift64*, uniform in [-1, 1).
+    fn uniform(state: &mut u64) -> f64 {
+        *state ^= *state >> 12;
+        *state ^= *state << 25;
+        *state ^= *state >> 27;
+        let u = (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+        2.0 * u - 1.0
+    }
+
+    /// The states `x_1 .. x_N` that `(x_k, u_k)` lead to under
+    /// `x_{k+1} = A_k x_k + B_k u_k - c_k`.
+    fn next_states(
+        jac: &[SMatrix<f64, 6, 8>],
+        z: &[[f64; 8]],
+        c: &[SVector<f64, 6>],
+    ) -> Vec<SVector<f64, 6>> {
+        (0..jac.len())
+            .map(|k| jac[k] * SVector::<f64, 8>::from(z[k]) - c[k])
+            .collect()
+    }
+
+    /// The centre of the curvature blocks lies on the affine dynamics (from
+    /// `dx_0 = 0`) and is the least-norm point there: its gradient is
+    /// orthogonal to every direction along the homogeneous dynamics. The
+    /// dynamics are unstable (an uncontrolled rollout grows tenfold).
+    #[test]
+    fn the_centre_is_the_least_norm_point_on_the_affine_dynamics() {
+        let n = 60;
+        let mut seed = 0x51ed_2701_a3c4_9b1du64;
+        let jac: Vec<SMatrix<f64, 6, 8>> = (0..n)
+            .map(|_| {
+                let mut g = SMatrix::<f64, 6, 8>::from_fn(|_, _| 0.1 * uniform(&mut seed));
+                for i in 0..NX {
+                    g[(i, i)] += 1.04;
+                }
+                g
+            })
+            .collect();
+        let c: Vec<SVector<f64, 6>> = (0..n)
+            .map(|_| SVector::<f64, 6>::from_fn(|_, _| uniform(&mut seed)))
+            .collect();
+        let z = nearest_on_dynamics(&jac, &c);
+        assert!(z[0][..NX].iter().all(|v| *v == 0.0), "starts at dx_0 = 0");
+        let next = next_states(&jac, &z, &c);
+        for k in 0..n - 1 {
+            for i in 0..NX {
+                assert!(
+                    (z[k + 1][i] - next[k][i]).abs() <= 1e-9 * (1.0 + next[k][i].abs()),
+                    "knot {}: {} against {}",
+                    k + 1,
+                    z[k + 1][i],
+                    next[k][i]
+                );
+            }
+        }
+        let norm: f64 = z.iter().flatten().map(|v| v * v).sum::<f64>() + next[n - 1].norm_squared();
+        let zero = vec![SVector::<f64, 6>::zeros(); n];
+        for _ in 0..5 {
+            // a direction along the homogeneous dynamics
+            let mut e = vec![[0.0; 8]; n];
+            let mut x = SVector::<f64, 6>::zeros();
+            for k in 0..n {
+                for i in 0..NX {
+                    e[k][i] = x[i];
+                }
+                e[k][NX] = uniform(&mut seed);
+                e[k][NX + 1] = uniform(&mut seed);
+                x = next_states(&jac[k..=k], &e[k..=k], &zero[k..=k])[0];
+            }
+            let dot: f64 = (0..n)
+                .map(|k| (0..8).map(|j| z[k][j] * e[k][j]).sum::<f64>())
+                .sum::<f64>()
+                + next[n - 1].dot(&x);
+            let size: f64 = e.iter().flatten().map(|v| v * v).sum::<f64>() + x.norm_squared();
+            assert!(
+                dot.abs() <= 1e-8 * (norm * size).sqrt(),
+                "gradient along the dynamics {dot} (|z|^2 {norm}, |e|^2 {size})"
+            );
+        }
+    }
+
+    /// The model's curvature term at a QP solution `x`.
+    fn curvature_at(qp: &Qp, cur: &Iterate, ctx: &Ctx, x: &[f64]) -> f64 {
+        let s8 = ctx.sc.knot();
+        let d: Vec<SVector<f64, 8>> = (0..qp.hess.len())
+            .map(|k| {
+                SVector::<f64, 8>::from_fn(|j, _| {
+                    let r = if j < NX {
+                        cur.xs[k][j]
+                    } else {
+                        cur.us[k][j - NX]
+                    } / s8[j];
+                    x[qp.layout.knot(k, j)] - r
+                })
+            })
+            .collect();
+        qp.curvature_along(&d)
+    }
+
+    /// The largest component of the step from `cur` to a QP solution `x`
+    /// less the blocks' centre (scaled states and inputs), and of the centre.
+    fn off_centre(qp: &Qp, cur: &Iterate, ctx: &Ctx, x: &[f64]) -> (f64, f64) {
+        let s8 = ctx.sc.knot();
+        let (mut dev, mut size) = (0.0f64, 0.0f64);
+        for k in 0..qp.hess.len() {
+            for j in 0..8 {
+                let r = if j < NX {
+                    cur.xs[k][j]
+                } else {
+                    cur.us[k][j - NX]
+                } / s8[j];
+                dev = dev.max((x[qp.layout.knot(k, j)] - r - qp.center[k][j]).abs());
+                size = size.max(qp.center[k][j].abs());
+            }
+        }
+        (dev, size)
+    }
+
+    /// Half the obstacle-aware guess's inputs (inside the bounds), their
+    /// Euler rollout, and the states then moved off it by a thousandth of
+    /// their scales: a reference with small defects, far from the goal.
+    fn perturbed_rollout(ctx: &Ctx, seed: &mut u64) -> (Vec<State>, Vec<Control>) {
+        let (p, sc) = (ctx.p, &ctx.p.scenario);
+        let (n, dt) = (p.steps(), p.dt());
+        let g = guess::obstacle_aware(p);
+        let us: Vec<Control> = g.inputs.iter().map(|u| u * 0.5).collect();
+        let mut xs = vec![p.start];
+        for k in 0..n {
+            let x = boat_dynamics::discrete::euler_step(
+                &sc.boat,
+                &sc.current,
+                &xs[k],
+                &us[k],
+                k as f64 * dt,
+                dt,
+            );
+            xs.push(x);
+        }
+        for x in xs.iter_mut().skip(1) {
+            for i in 0..NX {
+                x[i] += 1e-3 * ctx.sc.sx[i] * uniform(seed);
+            }
+        }
+        (xs, us)
+    }
+
+    /// distance_obstacles, resolved.
+    fn distance_obstacles() -> crate::scenario::Problem {
+        let path = format!(
+            "{}/../../scenarios/distance_obstacles.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        Scenario::from_file(path)
+            .expect("scenario loads")
+            .resolve()
+            .expect("resolves")
+    }
+
+    /// From a reference with defects the hard rows force the step to
+    /// remove them. With the blocks centred on the least correction (the
+    /// input bounds inactive there) the step tends to it as the trust
+    /// weight grows, and the model's curvature term does not change with
+    /// the weight. Centred on the reference, the blocks' cost-to-go terms
+    /// (which carry the trust weight) pull the step away from it however
+    /// large the weight, and along the step itself their form falls in
+    /// proportion to the weight: the model falls without bound as the
+    /// region shrinks, and the region collapses (the estuary).
+    #[test]
+    fn hard_steps_tend_to_the_least_correction_as_the_trust_weight_grows() {
+        let p = distance_obstacles();
+        let set = SolverSettings::default();
+        let ctx = Ctx::new(&p, &set);
+        let n = p.steps();
+        let mut seed = 3u64;
+        let (xs, us) = perturbed_rollout(&ctx, &mut seed);
+        let dt = p.dt();
+        let cur = Iterate::new(&ctx, xs, us, dt);
+        assert!(cur.eval.max_defect > 1e-4, "the reference has defects");
+        let rows = clearance_rows(&cur.eval);
+        let z: Vec<f64> = (0..NX * (n + 1))
+            .map(|_| 1e-2 * uniform(&mut seed))
+            .collect();
+        let weights = |trust: f64| Weights {
+            trust,
+            lambda: set.penalty,
+            soft: SOFT_SOLVE,
+            with_cost: true,
+            duals: Some(&z),
+            goal_prices: None,
+        };
+        assert!(hard_rows(&ctx, &weights(1.0)));
+        let mut solver = QpSolver::default();
+        let mut step = |trust: f64, centred: bool| {
+            let mut qp = Qp::build(&ctx, &cur, &rows, &weights(trust), false);
+            assert_eq!(qp.layout.vp0, qp.layout.g0, "no virtual controls");
+            let least = qp.center.clone();
+            if !centred {
+                qp.center_curvature(&ctx, &[]);
+            }
+            let sol = solver.solve(&qp, 60.0).expect("clarabel runs");
+            assert!(sol.usable(), "{:?}", sol.status);
+            let model = curvature_at(&qp, &cur, &ctx, &sol.x);
+            qp.center = least;
+            let (dev, size) = off_centre(&qp, &cur, &ctx, &sol.x);
+            (dev, size, model)
+        };
+        let (dev4, size, model4) = step(1e4, true);
+        let (dev8, _, model8) = step(1e8, true);
+        let (udev8, _, _) = step(1e8, false);
+        assert!(size > 0.0, "the rows move the reference");
+        assert!(
+            dev8 <= 1e-2 * size && dev8 <= 1e-3 * dev4,
+            "centred: {dev4} (trust 1e4) and {dev8} (1e8) off the least correction {size}"
+        );
+        assert!(
+            model8.abs() <= model4.abs() + 1e-12,
+            "the model's curvature {model4} (trust 1e4) and {model8} (1e8)"
+        );
+        assert!(
+            udev8 >= size,
+            "centred on the reference: {udev8} off the least correction {size} at trust 1e8"
+        );
+    }
+
+    /// A goal slack in use has the dual of its price: on the penalty's
+    /// scale the largest goal and clearance dual is then the penalty, to
+    /// Clarabel's accuracy (the run reads 0.99 of it as the signal that
+    /// the merit prefers the violation). With a trust
+    /// weight that pins the step, the reference's end, far from the goal,
+    /// stays there.
+    #[test]
+    fn a_goal_slack_in_use_has_the_penalty_as_its_scaled_dual() {
+        let p = distance_obstacles();
+        let set = SolverSettings::default();
+        let ctx = Ctx::new(&p, &set);
+        let mut seed = 5u64;
+        let (xs, us) = perturbed_rollout(&ctx, &mut seed);
+        let cur = Iterate::new(&ctx, xs, us, p.dt());
+        assert!(
+            cur.eval.goal_violation() > 1.0,
+            "the reference misses the goal"
+        );
+        let rows = clearance_rows(&cur.eval);
+        let lambda = 40.0;
+        let w = Weights {
+            trust: 1e6,
+            lambda,
+            soft: SOFT_SOLVE,
+            with_cost: true,
+            duals: None,
+            goal_prices: None,
+        };
+        let qp = Qp::build(&ctx, &cur, &rows, &w, false);
+        let sol = QpSolver::default().solve(&qp, 60.0).expect("clarabel runs");
+        assert!(sol.usable(), "{:?}", sol.status);
+        let used = (0..2 * NX).any(|i| sol.x[qp.layout.g0 + i] > 1e-3);
+        assert!(used, "a goal slack is in use");
+        let scaled = qp.max_slack_dual(&sol.z);
+        assert!(
+            (scaled - lambda).abs() <= 1e-3 * lambda,
+            "scaled dual {scaled} against the penalty {lambda}"
+        );
     }
 }
