@@ -17,8 +17,21 @@ fn main() {
         eprintln!("usage: tail SCENARIO [ITERATIONS]");
         std::process::exit(2);
     };
-    let extra: usize = args.next().map_or(60, |a| a.parse().expect("ITERATIONS"));
-    let mut sc = Scenario::from_file(&path).expect("scenario loads");
+    let extra: usize = match args.next().map(|a| a.parse::<usize>()) {
+        None => 60,
+        Some(Ok(n)) if n > 0 => n,
+        Some(_) => {
+            eprintln!("ITERATIONS must be a whole number >= 1");
+            std::process::exit(2);
+        }
+    };
+    let mut sc = match Scenario::from_file(&path) {
+        Ok(sc) => sc,
+        Err(e) => {
+            eprintln!("{path}: {e}");
+            std::process::exit(2);
+        }
+    };
     sc.solver.time_limit = 600.0;
     let r = solve(&sc).expect("solve runs");
     println!(

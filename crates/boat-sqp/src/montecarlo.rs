@@ -136,6 +136,25 @@ impl Campaign {
         s
     }
 
+    /// The helm of `plan` (a solve of `planning`, this campaign's
+    /// [`planning_scenario`](Campaign::planning_scenario) of `sc`) under the
+    /// campaign's controller and substeps, for runs judged against `sc`'s
+    /// arrival tolerance.
+    fn helm<'a>(
+        &self,
+        planning: &'a Scenario,
+        plan: &'a SolveResult,
+        sc: &Scenario,
+    ) -> Result<Helm<'a>, PlanError> {
+        Helm::new(
+            planning,
+            plan,
+            &self.controller,
+            self.substeps,
+            &self.tolerance(sc),
+        )
+    }
+
     /// The arrival tolerance of each goal component for `sc`.
     pub fn tolerance(&self, sc: &Scenario) -> [f64; 6] {
         self.arrival
@@ -303,13 +322,7 @@ pub fn run_once(
 ) -> Result<RunOutcome, PlanError> {
     let sc = &problem.scenario;
     let planning = campaign.planning_scenario(sc);
-    let helm = Helm::new(
-        &planning,
-        plan,
-        &campaign.controller,
-        campaign.substeps,
-        &campaign.tolerance(sc),
-    )?;
+    let helm = campaign.helm(&planning, plan, sc)?;
     run_with(problem, &helm, campaign, run)
 }
 
@@ -360,13 +373,7 @@ pub fn run_many(
     };
     let sc = &problem.scenario;
     let planning = campaign.planning_scenario(sc);
-    let helm = Helm::new(
-        &planning,
-        plan,
-        &campaign.controller,
-        campaign.substeps,
-        &campaign.tolerance(sc),
-    )?;
+    let helm = campaign.helm(&planning, plan, sc)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .stack_size(STACK)
