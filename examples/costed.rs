@@ -10,7 +10,12 @@
 //! `residual` column is the first-order (KKT) residual of the returned
 //! start's last accepted step (`stationarity` in its history) and `ratios`
 //! how it fell over the last five accepted steps (each residual over the
-//! one before): a superlinear tail has ratios falling towards 0.
+//! one before): a superlinear tail has ratios falling towards 0. The `KKT`
+//! columns are the checker's own recomputation of first-order optimality
+//! (`tests/check/kkt.rs`: the projected reduced gradient of the Lagrangian
+//! with least-squares multipliers, relative and in cost per full input
+//! range) and the knot and input where it is largest. A third argument
+//! keeps only the problems whose name contains it.
 
 use std::time::Instant;
 
@@ -24,9 +29,20 @@ mod check;
 mod random;
 use random::{random_scenario, Rng};
 
-/// One solved problem: name, verified, iterations, cost, wall time, last
-/// residual, the last five residual ratios.
-type Line = (String, bool, usize, f64, f64, f64, Vec<f64>);
+/// One solved problem.
+struct Line {
+    name: String,
+    verified: bool,
+    iterations: usize,
+    cost: f64,
+    wall: f64,
+    /// The solver's last accepted `stationarity`.
+    residual: f64,
+    /// Its ratios over the last five accepted steps.
+    ratios: Vec<f64>,
+    /// The checker's KKT recomputation, where it supports the scenario.
+    kkt: Option<check::Kkt>,
+}
 
 /// The last accepted residual and the ratios of the last six.
 fn tail(r: &boatsqp::sqp::SolveResult) -> (f64, Vec<f64>) {
@@ -57,15 +73,17 @@ fn solve_one(sc: &Scenario) -> Line {
         .rsplit_once('(')
         .map_or(String::new(), |(_, m)| m.trim_end_matches(')').to_string());
     let (residual, ratios) = tail(&r);
-    (
-        format!("{} [{starts}]", sc.name),
-        ok,
-        r.iterations,
-        rep.cost,
+    let k = check::kkt(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
+    Line {
+        name: format!("{} [{starts}]", sc.name),
+        verified: ok,
+        iterations: r.iterations,
+        cost: rep.cost,
         wall,
         residual,
         ratios,
-    )
+        kkt: (k.unsupported.is_empty() && k.errors.is_empty()).then_some(k),
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -84,6 +102,7 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let count: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(30);
     let threads: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(1);
+    let only = args.get(2).cloned().unwrap_or_default();
     let mut problems: Vec<Scenario> = check::FEASIBLE
         .iter()
         .map(|n| Scenario::from_json(&check::scenario_text(n)).expect("loads"))
@@ -99,35 +118,70 @@ fn main() {
             }
         }
     }
+    problems.retain(|p| p.name.contains(&only));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
         .build()
         .expect("thread pool");
     let lines: Vec<Line> = pool.install(|| problems.par_iter().map(solve_one).collect());
-    println!("| problem | verified | iterations | cost | time s | residual | ratios |");
-    println!("|---|---|---|---|---|---|---|");
-    for (name, ok, it, cost, wall, res, ratios) in &lines {
-        let ratios: Vec<String> = ratios.iter().map(|q| format!("{q:.2}")).collect();
+    report(&lines);
+}
+
+/// The table and the summary lines.
+fn report(lines: &[Line]) {
+    println!("| problem | verified | iterations | cost | time s | residual | ratios | KKT rel | KKT abs | KKT at |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for l in lines {
+        let ratios: Vec<String> = l.ratios.iter().map(|q| format!("{q:.2}")).collect();
+        let kkt = l.kkt.as_ref().map_or("- | - | -".to_string(), |k| {
+            format!(
+                "{:.1e} | {:.1e} | {} {}",
+                k.relative,
+                k.absolute,
+                k.worst.0,
+                ["thrust", "angle"][k.worst.1]
+            )
+        });
         println!(
-            "| {name} | {ok} | {it} | {cost:.4} | {wall:.3} | {res:.1e} | {} |",
+            "| {} | {} | {} | {:.4} | {:.3} | {:.1e} | {} | {kkt} |",
+            l.name,
+            l.verified,
+            l.iterations,
+            l.cost,
+            l.wall,
+            l.residual,
             ratios.join(" ")
         );
     }
-    let iters: Vec<f64> = lines.iter().map(|l| l.2 as f64).collect();
-    let verified = lines.iter().filter(|l| l.1).count();
-    let cost: f64 = lines.iter().map(|l| l.3).sum();
+    let iters: Vec<f64> = lines.iter().map(|l| l.iterations as f64).collect();
+    let verified = lines.iter().filter(|l| l.verified).count();
+    let cost: f64 = lines.iter().map(|l| l.cost).sum();
     println!(
         "\n{} costed problems: {verified} verified, median {} iterations, max {}, summed cost {cost:.2}, median time {:.3} s",
         lines.len(),
         median(iters.clone()),
         iters.iter().copied().fold(0.0, f64::max),
-        median(lines.iter().map(|l| l.4).collect()),
+        median(lines.iter().map(|l| l.wall).collect()),
     );
-    let all: Vec<f64> = lines.iter().flat_map(|l| l.6.iter().copied()).collect();
+    let all: Vec<f64> = lines
+        .iter()
+        .flat_map(|l| l.ratios.iter().copied())
+        .collect();
     println!(
         "residual: median {:.1e}, max {:.1e}; residual ratios over the last five steps: median {:.2}",
-        median(lines.iter().map(|l| l.5).collect()),
-        lines.iter().map(|l| l.5).fold(0.0, f64::max),
+        median(lines.iter().map(|l| l.residual).collect()),
+        lines.iter().map(|l| l.residual).fold(0.0, f64::max),
         median(all),
+    );
+    let rel: Vec<f64> = lines
+        .iter()
+        .filter_map(|l| l.kkt.as_ref().map(|k| k.relative))
+        .collect();
+    println!(
+        "KKT (checker): {} of {} recomputed, relative residual median {:.1e}, max {:.1e}",
+        rel.len(),
+        lines.len(),
+        median(rel.clone()),
+        rel.iter().copied().fold(0.0, f64::max),
     );
 }

@@ -27,6 +27,10 @@ use std::fmt::Write as _;
 use geo::{Contains, Distance, Euclidean, Intersects, LineString, Point, Polygon};
 use serde_json::Value;
 
+mod kkt;
+#[allow(unused_imports)]
+pub use kkt::{kkt, reduced_cost_gradient, rollout, Kkt};
+
 // ------------------------------------------------------------------ model
 
 /// Boat parameters of MODEL.md, Table I defaults where the file gives none.

@@ -1,0 +1,175 @@
+//! First-order optimality of costed plans, recomputed by the checker
+//! (`tests/check/kkt.rs`, sharing nothing with the planner): its reduced
+//! gradient against differences of the cost, converged plans near KKT
+//! points, feasible plans that are not optimal far from them, and the
+//! residual falling as SCP continues.
+
+#[path = "check/mod.rs"]
+mod check;
+mod common;
+
+use boatsqp::dynamics::{Control, State};
+use boatsqp::sqp::{solve, solve_with_guess, Guess, Scenario, SolveResult};
+use common::load;
+use serde_json::Value;
+
+/// A converged solve of a shipped scenario and its JSON.
+fn solved(name: &str) -> (Scenario, Value, SolveResult) {
+    let (mut sc, v) = load(name);
+    sc.solver.time_limit = 600.0;
+    let r = solve(&sc).expect("solve runs");
+    assert!(r.success, "{name}: {}", r.message);
+    check::assert_verified(&v, &r.states, &r.inputs, r.dt);
+    (sc, v, r)
+}
+
+fn kkt_of(v: &Value, r: &SolveResult) -> check::Kkt {
+    let k = check::kkt(v, &r.states, &r.inputs, r.dt);
+    assert!(k.errors.is_empty() && k.unsupported.is_empty(), "{k:?}");
+    k
+}
+
+/// The adjoint's reduced gradient equals central differences of the cost
+/// of the rolled-out motion, input by input, on a distance-costed and a
+/// fuel-costed scenario (thrusts kept away from the fuel kink at 0).
+#[test]
+fn the_reduced_gradient_matches_differences_of_the_cost() {
+    for name in ["distance_obstacles", "harbor_polygons"] {
+        let (_, v) = load(name);
+        let n = v["horizon"]["steps"].as_u64().unwrap() as usize;
+        let dt = v["horizon"]["dt"].as_f64().unwrap();
+        let inputs: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let s = k as f64 / n as f64;
+                [2000.0 + 1500.0 * (7.0 * s).sin(), 0.3 * (5.0 * s).cos()]
+            })
+            .collect();
+        let xs = check::rollout(&v, &inputs).expect("rolls out");
+        let g = check::reduced_cost_gradient(&v, &xs, &inputs, dt).expect("gradient");
+        let cost = |u: &[[f64; 2]]| {
+            let xs = check::rollout(&v, u).expect("rolls out");
+            check::check(&v, &xs, u, dt).cost
+        };
+        let top: [f64; 2] =
+            std::array::from_fn(|m| g.iter().fold(0.0f64, |a, gk| a.max(gk[m].abs())));
+        for k in [0, n / 3, n / 2, n - 2, n - 1] {
+            for (m, h) in [(0usize, 1e-2), (1, 1e-5)] {
+                let (mut up, mut um) = (inputs.clone(), inputs.clone());
+                up[k][m] += h;
+                um[k][m] -= h;
+                let fd = (cost(&up) - cost(&um)) / (2.0 * h);
+                assert!(
+                    (fd - g[k][m]).abs() <= 1e-6 * (fd.abs() + top[m]),
+                    "{name} knot {k} input {m}: adjoint {} against differences {fd}",
+                    g[k][m]
+                );
+            }
+        }
+    }
+}
+
+/// Every converged costed shipped scenario ends near a KKT point: the
+/// checker's least-squares multipliers leave a relative residual below
+/// 1e-2 (measured at most 6.3e-3, on fig7_slip_docking_hull).
+#[test]
+fn converged_costed_plans_are_near_kkt_points() {
+    for name in check::FEASIBLE {
+        let (sc, v) = load(name);
+        if !sc.costs.any() {
+            continue;
+        }
+        let (_, v2, r) = solved(name);
+        assert_eq!(v, v2);
+        let k = kkt_of(&v, &r);
+        assert!(
+            k.relative <= 1e-2,
+            "{name}: relative KKT residual {:.2e} (absolute {:.2e} at {:?})",
+            k.relative,
+            k.absolute,
+            k.worst
+        );
+    }
+}
+
+/// A feasible plan that ignores the cost (the cost-free solve of the same
+/// scenario) is far from a KKT point of the costed problem, and the
+/// converged costed plan is at least a hundred times nearer.
+#[test]
+fn a_feasible_plan_that_ignores_the_cost_is_not_a_kkt_point() {
+    let (sc, v, r) = solved("distance_obstacles");
+    let mut free = sc.clone();
+    free.costs = Default::default();
+    let rf = solve(&free).expect("solve runs");
+    assert!(rf.success, "{}", rf.message);
+    check::assert_verified(&v, &rf.states, &rf.inputs, rf.dt);
+    let (k_opt, k_free) = (kkt_of(&v, &r), kkt_of(&v, &rf));
+    assert!(
+        k_free.relative >= 100.0 * k_opt.relative && k_free.relative > 1e-1,
+        "cost-free plan {:.2e} against the costed plan {:.2e}",
+        k_free.relative,
+        k_opt.relative
+    );
+}
+
+/// Continuing SCP from a converged plan with the cost-settling test off
+/// drives the recomputed residual towards zero (below 1e-4 after 120 more
+/// iterations; 9.6e-4 at the return): the measure has no floor near the
+/// plans' level, and the plans' residual is the solver's early stop.
+#[test]
+fn the_residual_falls_as_scp_continues() {
+    let (sc, v, r) = solved("distance_obstacles");
+    let before = kkt_of(&v, &r).relative;
+    let mut more = sc.clone();
+    more.solver.optimality_tolerance = 1e-12;
+    more.solver.max_iterations = 120;
+    let guess = Guess {
+        states: r.states.iter().map(|x| State::from(*x)).collect(),
+        inputs: r.inputs.iter().map(|u| Control::from(*u)).collect(),
+        dt: Some(r.dt),
+    };
+    let r2 = solve_with_guess(&more, Some(guess)).expect("solve runs");
+    check::assert_verified(&v, &r2.states, &r2.inputs, r2.dt);
+    let after = kkt_of(&v, &r2).relative;
+    assert!(
+        after <= 1e-4 && after < 0.1 * before,
+        "relative residual {before:.2e} at the return, {after:.2e} after 120 more iterations"
+    );
+    assert!(r2.cost <= r.cost + 1e-9, "{} against {}", r2.cost, r.cost);
+}
+
+/// What the recomputation does not model is said, not guessed: rate
+/// limits, free final time and backward Euler.
+#[test]
+fn unsupported_features_are_named() {
+    let (_, v) = load("distance_obstacles");
+    let n = v["horizon"]["steps"].as_u64().unwrap() as usize;
+    let xs = vec![[0.0; 6]; n + 1];
+    let us = vec![[0.0; 2]; n];
+    let dt = v["horizon"]["dt"].as_f64().unwrap();
+    let cases: [(&str, Value); 3] = [
+        (
+            "limits.thrust_rate",
+            serde_json::json!({"limits": {"thrust_rate": 1000.0}}),
+        ),
+        (
+            "free final time",
+            serde_json::json!({"horizon": {"steps": n, "dt": dt, "free_time": {"min_dt": 0.1, "max_dt": 1.0}}}),
+        ),
+        (
+            "backward_euler",
+            serde_json::json!({"solver": {"transcription": "backward_euler"}}),
+        ),
+    ];
+    for (what, patch) in cases {
+        let mut w = v.clone();
+        for (key, val) in patch.as_object().unwrap() {
+            w[key] = val.clone();
+        }
+        let k = check::kkt(&w, &xs, &us, dt);
+        assert!(
+            k.unsupported.iter().any(|u| u.contains(what)),
+            "{what}: {:?}",
+            k.unsupported
+        );
+    }
+}
