@@ -1,5 +1,5 @@
 //! Costed problems, iterations and cost (issue 13's measurement):
-//! `cargo run --release --example costed -- [COUNT] [THREADS]`.
+//! `cargo run --release --example costed -- [COUNT] [THREADS] [FILTER] [SEEDS]`.
 //!
 //! The costed feasible shipped scenarios and the costed random problems of
 //! seeds 20261212 and 7 (COUNT each, default 30), solved with default
@@ -15,7 +15,9 @@
 //! (`tests/check/kkt.rs`: the projected reduced gradient of the Lagrangian
 //! with least-squares multipliers, relative and in cost per full input
 //! range) and the knot and input where it is largest. A third argument
-//! keeps only the problems whose name contains it.
+//! keeps only the problems whose name contains it (`""` keeps all); a
+//! fourth lists the random seeds (default `20261212,7`; others are
+//! problems that no setting was chosen on).
 
 use std::time::Instant;
 
@@ -108,7 +110,13 @@ fn main() {
         .map(|n| Scenario::from_json(&check::scenario_text(n)).expect("loads"))
         .filter(|s| s.costs.any())
         .collect();
-    for seed in [20261212u64, 7] {
+    let seeds: Vec<u64> = args
+        .get(3)
+        .map_or("20261212,7", String::as_str)
+        .split(',')
+        .filter_map(|s| s.trim().parse().ok())
+        .collect();
+    for seed in seeds {
         let mut rng = Rng(seed);
         for i in 0..count {
             let mut sc = random_scenario(&mut rng, i);
