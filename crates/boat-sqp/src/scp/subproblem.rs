@@ -546,9 +546,31 @@ fn row_pose(xs: &[State], c: &ClearanceRow) -> Pose {
     }
 }
 
+/// The trust term's weight on the states, as a fraction of its weight on
+/// the inputs, in the optimality phase (1 in the other phases). With the
+/// dynamics rows the states follow the inputs: over the inputs, a trust
+/// term on every state weighs an input by the sum of the squared changes
+/// it causes in all later states, which grows with the horizon, so moving
+/// the path was many times dearer than moving one input and the costed
+/// descent crept along the path. Chosen on the costed problems of
+/// `examples/costed.rs` (seeds 20261212 and 7: 4435 -> 3959 iterations in
+/// all, median 94 -> 83) and checked on seeds 99 and 2027, which it was
+/// not chosen on (4536 -> 3812, median 103 -> 84); docs/benchmarks.md.
+const STATE_TRUST: f64 = 0.1;
+
+/// The trust term's weight on the states relative to the inputs' under `w`.
+fn state_trust(w: &Weights) -> f64 {
+    if w.with_cost {
+        STATE_TRUST
+    } else {
+        1.0
+    }
+}
+
 /// The diagonal Hessian of the trust and distance terms on `(x_k, u_k)`:
-/// `2 trust` on every component, plus the distance cost's `2 distance dt`
-/// (scaled) on the velocities of the steps `k < N`.
+/// `2 trust` on every input and `2 trust` times [`state_trust`] on every
+/// state component, plus the distance cost's `2 distance dt` (scaled) on
+/// the velocities of the steps `k < N`.
 fn diagonal(ctx: &Ctx, w: &Weights, dt: f64, k: usize) -> [f64; 8] {
     let sx = ctx.sc.sx;
     let dist_w = if w.with_cost {
@@ -557,6 +579,9 @@ fn diagonal(ctx: &Ctx, w: &Weights, dt: f64, k: usize) -> [f64; 8] {
         0.0
     };
     let mut d = [2.0 * w.trust; 8];
+    for v in d.iter_mut().take(NX) {
+        *v *= state_trust(w);
+    }
     if k < ctx.p.steps() {
         for i in [3, 4] {
             d[i] += dist_w * sx[i] * sx[i];
@@ -659,17 +684,19 @@ impl Objective {
         }
     }
 
-    /// The quadratic trust term `trust * |z - z_ref|^2` on states and
-    /// inputs, and the distance cost on the velocities.
+    /// The quadratic trust term `trust * |z - z_ref|^2` on the inputs (on
+    /// the states times [`state_trust`]), and the distance cost on the
+    /// velocities.
     fn trust_and_distance(&mut self, ctx: &Ctx, cur: &Iterate, w: &Weights) {
         let (n, lay, xs, us) = (ctx.p.steps(), self.lay, &cur.xs, &cur.us);
         let (sx, su, trust) = (ctx.sc.sx, ctx.sc.su, w.trust);
+        let state_trust = trust * state_trust(w);
         for k in 0..=n {
             let d = diagonal(ctx, w, cur.dt, k);
             for i in 0..NX {
                 let v = lay.x(k, i);
                 self.p.push(v, v, d[i]);
-                self.q[v] -= 2.0 * trust * xs[k][i] / sx[i];
+                self.q[v] -= 2.0 * state_trust * xs[k][i] / sx[i];
             }
             if k < n {
                 for m in 0..NU {
