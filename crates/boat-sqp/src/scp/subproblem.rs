@@ -89,6 +89,10 @@ pub(super) struct Qp {
     soft_rows: Vec<(usize, f64)>,
     /// `q` without the blocks' linear terms.
     q_flat: Vec<f64>,
+    /// The trust term's state weight relative to the inputs'
+    /// ([`state_trust`]): the centre's metric, so that as the trust weight
+    /// grows a hard step tends to the centre.
+    state_trust: f64,
 }
 
 impl Qp {
@@ -165,6 +169,7 @@ impl Qp {
             hess,
             jac,
             soft_rows: c.soft_rows,
+            state_trust: state_trust(w),
         };
         let removed: Vec<State> = if lay.elastic() {
             Vec::new()
@@ -176,7 +181,8 @@ impl Qp {
     }
 
     /// Centre the curvature blocks on the rows: on the point `z_ref + delta`
-    /// nearest the reference (in scaled variables) where the linearized
+    /// nearest the reference (in scaled variables, in the trust term's
+    /// metric) where the linearized
     /// dynamics hold after the hard rows remove the (unscaled) defects
     /// `removed` (none: `delta = 0`). The convexified blocks equal the
     /// Lagrangian's curvature only along the homogeneous linearized
@@ -195,7 +201,7 @@ impl Qp {
                 .iter()
                 .map(|d| SVector::<f64, 6>::from_fn(|i, _| d[i] / sx[i]))
                 .collect();
-            nearest_on_dynamics(&self.jac, &c)
+            nearest_on_dynamics(&self.jac, &c, self.state_trust)
         } else {
             vec![[0.0; 8]; n]
         };
@@ -553,9 +559,10 @@ fn row_pose(xs: &[State], c: &ClearanceRow) -> Pose {
 /// it causes in all later states, which grows with the horizon, so moving
 /// the path was many times dearer than moving one input and the costed
 /// descent crept along the path. Chosen on the costed problems of
-/// `examples/costed.rs` (seeds 20261212 and 7: 4435 -> 3959 iterations in
-/// all, median 94 -> 83) and checked on seeds 99 and 2027, which it was
-/// not chosen on (4536 -> 3812, median 103 -> 84); docs/benchmarks.md.
+/// `examples/costed.rs` (seeds 20261212 and 7: 4435 -> 4000 iterations in
+/// all, median 94 -> 84) and checked on seeds 99 and 2027, which it was
+/// not chosen on (4536 -> 3969, median 103 -> 99, max 334 -> 208);
+/// docs/benchmarks.md.
 const STATE_TRUST: f64 = 0.1;
 
 /// The trust term's weight on the states relative to the inputs' under `w`.
@@ -606,15 +613,19 @@ fn scaled_step_jacobian(ctx: &Ctx, m: &StepModel) -> SMatrix<f64, 6, 8> {
     g
 }
 
-/// The point nearest the origin, `sum_k |dx_k|^2 + |du_k|^2 + |dx_N|^2`
-/// least, of the affine dynamics `dx_{k+1} = A_k dx_k + B_k du_k - c_k`
+/// The point nearest the origin in the trust term's metric, `sum_k wx
+/// |dx_k|^2 + |du_k|^2 + wx |dx_N|^2` least, of the affine dynamics `dx_{k+1} = A_k dx_k + B_k du_k - c_k`
 /// from `dx_0 = 0` (`jac[k] = [A_k B_k]`), per step `(dx_k, du_k)`: an LQR
 /// with an affine term, by a backward Riccati recursion and a forward
 /// pass (an uncontrolled rollout of the linearized dynamics would grow
 /// without bound along an unstable trajectory).
-fn nearest_on_dynamics(jac: &[SMatrix<f64, 6, 8>], c: &[SVector<f64, 6>]) -> Vec<[f64; 8]> {
+fn nearest_on_dynamics(
+    jac: &[SMatrix<f64, 6, 8>],
+    c: &[SVector<f64, 6>],
+    wx: f64,
+) -> Vec<[f64; 8]> {
     let n = jac.len();
-    let eye6 = SMatrix::<f64, 6, 6>::identity();
+    let eye6 = SMatrix::<f64, 6, 6>::identity() * wx;
     let eye2 = SMatrix::<f64, 2, 2>::identity();
     let mut gains = vec![(SMatrix::<f64, 2, 6>::zeros(), SVector::<f64, 2>::zeros()); n];
     // the cost-to-go 1/2 x' S x + s' x of the next knot
@@ -843,7 +854,7 @@ mod tests {
         let c: Vec<SVector<f64, 6>> = (0..n)
             .map(|_| SVector::<f64, 6>::from_fn(|_, _| uniform(&mut seed)))
             .collect();
-        let z = nearest_on_dynamics(&jac, &c);
+        let z = nearest_on_dynamics(&jac, &c, 1.0);
         assert!(z[0][..NX].iter().all(|v| *v == 0.0), "starts at dx_0 = 0");
         let next = next_states(&jac, &z, &c);
         for k in 0..n - 1 {
