@@ -7,10 +7,10 @@
 //! meaningful on a quiet machine; iterations and costs do not depend on
 //! it). Each result is judged by the independent checker; prints one line
 //! per problem and the medians, the maximum and the summed cost. The
-//! `residual` column is the first-order (KKT) residual of the returned
-//! start's last accepted step (`stationarity` in its history) and `ratios`
-//! how it fell over the last five accepted steps (each residual over the
-//! one before): a superlinear tail has ratios falling towards 0. The `KKT`
+//! `residual` column is the solver's relative KKT residual of the returned
+//! plan (`kkt` of the result) and `ratios` how the residual (`kkt` in the
+//! returned start's history) fell over its last five accepted steps (each
+//! over the one before): a superlinear tail has ratios falling towards 0. The `KKT`
 //! columns are the checker's own recomputation of first-order optimality
 //! (`tests/check/kkt.rs`: the projected reduced gradient of the Lagrangian
 //! with least-squares multipliers, relative and in cost per full input
@@ -38,7 +38,7 @@ struct Line {
     iterations: usize,
     cost: f64,
     wall: f64,
-    /// The solver's last accepted `stationarity`.
+    /// The result's `kkt` (NaN without one).
     residual: f64,
     /// Its ratios over the last five accepted steps.
     ratios: Vec<f64>,
@@ -52,7 +52,7 @@ fn tail(r: &boatsqp::sqp::SolveResult) -> (f64, Vec<f64>) {
         .history
         .iter()
         .filter(|h| h.accepted)
-        .filter_map(|h| h.stationarity)
+        .filter_map(|h| h.kkt)
         .collect();
     let last = s.last().copied().unwrap_or(f64::NAN);
     let from = s.len().saturating_sub(6);
@@ -74,7 +74,8 @@ fn solve_one(sc: &Scenario) -> Line {
         .message
         .rsplit_once('(')
         .map_or(String::new(), |(_, m)| m.trim_end_matches(')').to_string());
-    let (residual, ratios) = tail(&r);
+    let (_, ratios) = tail(&r);
+    let residual = r.kkt.unwrap_or(f64::NAN);
     let k = check::kkt(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
     Line {
         name: format!("{} [{starts}]", sc.name),

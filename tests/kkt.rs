@@ -7,6 +7,9 @@
 #[path = "check/mod.rs"]
 mod check;
 mod common;
+#[allow(dead_code)]
+#[path = "../examples/shared/random.rs"]
+mod random;
 
 use boatsqp::dynamics::{Control, State};
 use boatsqp::sqp::{solve, solve_with_guess, Guess, Scenario, SolveResult};
@@ -135,6 +138,52 @@ fn the_residual_falls_as_scp_continues() {
         "relative residual {before:.2e} at the return, {after:.2e} after 120 more iterations"
     );
     assert!(r2.cost <= r.cost + 1e-9, "{} against {}", r2.cost, r.cost);
+}
+
+/// The solver's own residual of the returned plan (`SolveResult::kkt`:
+/// analytic Jacobians, nonnegative least squares) agrees with the
+/// checker's recomputation (differenced model, a QP for the fit) within a
+/// factor of 2 on every converged costed result of a sample, and the
+/// results that stopped on it (not on the cost settling) are within twice
+/// the optimality tolerance by the checker too.
+#[test]
+fn the_solvers_kkt_residual_agrees_with_the_recomputation() {
+    let mut problems: Vec<Scenario> = check::FEASIBLE
+        .iter()
+        .map(|n| load(n).0)
+        .filter(|s| s.costs.any())
+        .collect();
+    let mut rng = random::Rng(20261212);
+    for i in 0..24 {
+        let sc = random::random_scenario(&mut rng, i);
+        if i >= 12 && sc.costs.any() {
+            problems.push(sc);
+        }
+    }
+    let mut on_kkt = 0;
+    for mut sc in problems {
+        sc.solver.time_limit = 600.0;
+        let r = solve(&sc).expect("solve runs");
+        assert!(r.success, "{}: {}", sc.name, r.message);
+        let v = common::json_of(&sc);
+        let ours = r.kkt.expect("a costed verified plan has a KKT residual");
+        let theirs = kkt_of(&v, &r).relative;
+        assert!(
+            ours.max(theirs) <= 2.0 * ours.min(theirs) + 1e-6,
+            "{}: the solver's {ours:.3e} against the checker's {theirs:.3e}",
+            sc.name
+        );
+        if r.message.contains("(KKT residual") {
+            on_kkt += 1;
+            let tol = sc.solver.optimality_tolerance;
+            assert!(
+                theirs <= 2.0 * tol,
+                "{}: {theirs:.3e} against {tol:.0e}",
+                sc.name
+            );
+        }
+    }
+    assert!(on_kkt >= 1, "no sampled result stopped on the KKT test");
 }
 
 /// What the recomputation does not model is said, not guessed: rate

@@ -338,6 +338,14 @@ impl PyPlan {
         self.inner.min_swept_clearance
     }
 
+    /// The returned plan's relative first-order optimality (KKT) residual:
+    /// costed problems with a verified plan, a fixed step, forward Euler and
+    /// no rate limits; else None.
+    #[getter]
+    fn kkt(&self) -> Option<f64> {
+        self.inner.kkt
+    }
+
     /// One dict per SCP iteration (cost, defect, violation, trust weight, ...).
     #[getter]
     fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

@@ -100,6 +100,14 @@ pub struct IterationRecord {
     /// linearized at the candidate; `None` in the other phases.
     #[serde(default)]
     pub stationarity: Option<f64>,
+    /// Optimality phase: the candidate's relative KKT residual of the
+    /// original problem (the projected reduced gradient of the Lagrangian
+    /// over the inputs with least-squares multipliers, in cost per full
+    /// input range, over the reduced cost gradient's size, at least 1);
+    /// `None` in the other phases and where it is not defined (free final
+    /// time, rate limits, backward Euler).
+    #[serde(default)]
+    pub kkt: Option<f64>,
 }
 
 /// What a solve returns.
@@ -134,6 +142,11 @@ pub struct SolveResult {
     /// Smallest distance over the motion between knots, when checked.
     #[serde(default)]
     pub min_swept_clearance: Option<f64>,
+    /// The returned plan's relative KKT residual (see
+    /// [`IterationRecord::kkt`]): costed problems with a verified plan, a
+    /// fixed step, forward Euler and no rate limits; else `None`.
+    #[serde(default)]
+    pub kkt: Option<f64>,
     /// Constraints that could not be met (empty on success).
     pub diagnosis: Vec<Violation>,
     /// Per-iteration record.

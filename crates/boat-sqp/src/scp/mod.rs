@@ -37,6 +37,7 @@ mod context;
 mod curvature;
 mod diagnose;
 mod horizon;
+mod kkt;
 mod merit;
 mod phases;
 mod qp;

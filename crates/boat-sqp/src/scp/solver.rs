@@ -18,6 +18,7 @@ use clarabel::solver::SolverStatus;
 
 use super::context::Ctx;
 use super::diagnose::diagnose;
+use super::kkt::kkt_residual;
 use super::merit::Weights;
 use super::phases::{Filter, Phase, Progress, Verdict};
 use super::qp::QpSolver;
@@ -58,6 +59,8 @@ struct Review {
     zmax: f64,
     /// Largest dual of the goal and clearance rows on the penalty's scale.
     slack_dual: f64,
+    /// The candidate's relative KKT residual.
+    kkt: Option<f64>,
 }
 
 /// The state of one run.
@@ -111,6 +114,18 @@ pub(super) fn run(
         }
     };
     r.finish(end, started)
+}
+
+/// Why the optimality phase stops, for the message: the KKT residual met
+/// the optimality tolerance, or the cost settled (with the residual it
+/// left), or the model predicted no decrease.
+fn stop_reason(optimal: bool, settled: bool, kkt: Option<f64>) -> String {
+    match (optimal, settled, kkt) {
+        (true, _, Some(r)) => format!("KKT residual {r:.1e}"),
+        (false, true, Some(r)) => format!("cost settled, KKT residual {r:.1e}"),
+        (false, true, None) => "cost settled".to_string(),
+        _ => "no decrease predicted".to_string(),
+    }
 }
 
 /// The weights of the next subproblem in `phase`.
@@ -265,6 +280,7 @@ impl<'a, 'c> Run<'a, 'c> {
             m_ref,
             zmax: max_dynamics_dual(&st.duals, self.ctx.p.steps()),
             slack_dual: st.slack_dual,
+            kkt: st.kkt,
         };
         if accepted {
             self.take(st);
@@ -308,6 +324,7 @@ impl<'a, 'c> Run<'a, 'c> {
             subproblem_status: format!("{qstatus:?}"),
             subproblem_time: qtime,
             stationarity: None,
+            kkt: None,
         });
         if self.ctx.set.verbose {
             eprintln!(
@@ -349,7 +366,7 @@ impl<'a, 'c> Run<'a, 'c> {
         self.history.push(entry);
         if self.ctx.set.verbose {
             eprintln!(
-                "iter {it:3} {:11} cost {:12.6e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  penalty {:9.2e}  ratio {:8.3}  {}  stationarity {:9.2e}  qp {:.1} ms",
+                "iter {it:3} {:11} cost {:12.6e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  penalty {:9.2e}  ratio {:8.3}  {}  stationarity {:9.2e}  kkt {:9.2e}  qp {:.1} ms",
                 self.phase.name(),
                 st.cand.eval.cost,
                 st.cand.eval.max_defect,
@@ -359,6 +376,7 @@ impl<'a, 'c> Run<'a, 'c> {
                 st.ratio,
                 if accepted { "accept" } else { "reject" },
                 st.stationarity.unwrap_or(f64::NAN),
+                st.kkt.unwrap_or(f64::NAN),
                 st.qtime * 1e3
             );
         }
@@ -425,11 +443,13 @@ impl<'a, 'c> Run<'a, 'c> {
         self.trust.after_optimality_step(rv.verdict, rv.ratio);
         self.penalty.tie_to_duals(self.phase_iters == 1, rv.zmax);
         let stationary = rv.predicted.abs() <= 1e-9 * (1.0 + rv.m_ref.abs());
-        let settled =
-            rv.verdict.accepted() && self.progress.settled(self.ctx.set.optimality_tolerance);
-        let done = settled || stationary;
+        let (tol, acc) = (self.ctx.set.optimality_tolerance, rv.verdict.accepted());
+        let optimal = acc && rv.kkt.is_some_and(|r| r <= tol);
+        let settled = acc && self.progress.settled(tol);
+        let done = optimal || settled || stationary;
+        let why = stop_reason(optimal, settled, rv.kkt);
         if done && feas {
-            return Some(self.converged(""));
+            return Some(self.converged(&format!(" ({why})")));
         }
         if done && !feas && rv.slack_dual >= 0.99 * lambda && self.penalty.raise() {
             // settled where the subproblem prefers a goal or clearance
@@ -444,7 +464,7 @@ impl<'a, 'c> Run<'a, 'c> {
             // stationary but a hair infeasible: restore next to it
             if let Some(r) = self.restore() {
                 self.cur = r;
-                return Some(self.converged(" (with feasibility restoration)"));
+                return Some(self.converged(&format!(" ({why}; with feasibility restoration)")));
             }
         }
         if self.trust.collapsed() {
@@ -535,6 +555,11 @@ impl<'a, 'c> Run<'a, 'c> {
             max_defect: e.max_defect,
             min_clearance: e.min_clearance,
             min_swept_clearance: e.min_swept_clearance,
+            kkt: if success && self.ctx.costed {
+                kkt_residual(&self.ctx, &self.cur)
+            } else {
+                None
+            },
             diagnosis,
             history: self.history,
         }

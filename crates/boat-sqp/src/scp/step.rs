@@ -12,6 +12,7 @@ use clarabel::solver::SolverStatus;
 use nalgebra::SVector;
 
 use super::context::Ctx;
+use super::kkt::kkt_residual;
 use super::merit::Weights;
 use super::qp::QpSolver;
 use super::subproblem::{hard_rows, ClearanceRow, Qp};
@@ -53,6 +54,9 @@ pub(super) struct Step {
     pub qtime: f64,
     /// The candidate's first-order residual (optimality phase).
     pub stationarity: Option<f64>,
+    /// The candidate's relative KKT residual (optimality phase; see
+    /// [`kkt_residual`]).
+    pub kkt: Option<f64>,
 }
 
 impl Step {
@@ -83,6 +87,7 @@ impl Step {
             subproblem_status: status,
             subproblem_time: self.qtime,
             stationarity: self.stationarity,
+            kkt: self.kkt,
         }
     }
 }
@@ -133,10 +138,13 @@ pub(super) fn take_step(
             }
         }
     }
-    let stationarity = if w.with_cost {
-        stationarity(ctx, &cand, rows, &sol.z, w, qp.layout.elastic())
+    let (stationarity, kkt) = if w.with_cost {
+        (
+            stationarity(ctx, &cand, rows, &sol.z, w, qp.layout.elastic()),
+            kkt_residual(ctx, &cand),
+        )
     } else {
-        None
+        (None, None)
     };
     let actual = m_ref - m_new;
     let ratio = if predicted > 0.0 {
@@ -154,6 +162,7 @@ pub(super) fn take_step(
         qstatus: sol.status,
         qtime,
         stationarity,
+        kkt,
     })))
 }
 

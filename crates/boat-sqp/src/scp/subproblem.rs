@@ -537,7 +537,7 @@ impl Constraints {
 
 /// The hull's pose of a clearance row: at the knot, or interpolated `s` of
 /// the way to the next one.
-fn row_pose(xs: &[State], c: &ClearanceRow) -> Pose {
+pub(super) fn row_pose(xs: &[State], c: &ClearanceRow) -> Pose {
     let k = c.knot;
     let pa = pose_of(&xs[k]);
     let pb = if c.s > 0.0 {

@@ -1,0 +1,301 @@
+//! The first-order optimality (KKT) residual of an iterate in the original
+//! problem, for the optimality phase's stopping test and the history.
+//!
+//! The states follow the inputs through the forward-Euler steps from the
+//! fixed start, so the inputs are the variables: the cost's gradient over
+//! them is reduced by the adjoint recursion of the steps' Jacobians (the
+//! dynamics' multipliers, exactly), and so is the gradient of each active
+//! goal bound and clearance. Their multipliers are fitted by nonnegative
+//! least squares (Lawson and Hanson) over the inputs that are free; an
+//! input at a bound (or a thrust at the fuel term's kink at zero) may take
+//! any remainder of the sign its bound's multiplier gives. What is left is
+//! the residual, per input and step, in cost per full range of the input,
+//! over the reduced cost gradient's own size (at least 1): zero at a KKT
+//! point. The subproblem's own multipliers would not do: those of the
+//! convexified QP are shifted by its cost-to-go terms times the step.
+//!
+//! Owns: [`kkt_residual`]. The independent recomputation the tests judge it
+//! by is `tests/check/kkt.rs` (its own model, a QP for the fit).
+
+use boat_dynamics::{discrete::euler_step_jacobians, InputJacobian, StateJacobian, NU, NX};
+use nalgebra::{DMatrix, DVector};
+
+use super::context::Ctx;
+use super::step::Iterate;
+use super::subproblem::{clearance_rows, row_pose};
+use crate::geometry::signed_distance;
+use crate::settings::Transcription;
+
+/// Distance to a goal bound (metres, radians, m/s, rad/s) within which it is active.
+const GOAL_ACTIVE: f64 = 1e-3;
+/// Clearance margin, metres, within which an obstacle is touching.
+const CLEARANCE_ACTIVE: f64 = 1e-2;
+/// Fraction of an input's range within which it is at its bound (or, for
+/// the thrust, at the fuel term's kink at zero).
+const BOUND_ACTIVE: f64 = 1e-3;
+
+/// The relative KKT residual of `it`; `None` where it is not defined here
+/// (free final time, rate limits, backward Euler).
+pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate) -> Option<f64> {
+    let sc = &ctx.p.scenario;
+    if ctx.p.free_time().is_some()
+        || sc.limits.has_rates()
+        || ctx.set.transcription != Transcription::ForwardEuler
+    {
+        return None;
+    }
+    let jac = jacobians(ctx, it);
+    let (gx, mut gu) = cost_gradient(ctx, it);
+    let kinks = fuel(ctx, it, &mut gu);
+    let scale = [
+        sc.limits.thrust.max(sc.limits.astern()),
+        sc.limits.thrust_angle,
+    ];
+    let r0 = scaled(&reduce(&jac, &gx, &gu), scale);
+    let cols: Vec<DVector<f64>> = active(ctx, it)
+        .into_iter()
+        .flat_map(|(g, signed)| {
+            let c = scaled(&reduce(&jac, &g, &vec![[0.0; NU]; gu.len()]), scale);
+            // a free multiplier is the difference of two nonnegative ones
+            let minus = (!signed).then(|| -&c);
+            std::iter::once(c).chain(minus)
+        })
+        .collect();
+    let sets = bound_sets(ctx, it, &kinks, scale);
+    let e = fit(&r0, &cols, &sets);
+    let size = r0.amax();
+    Some(e / size.max(1.0))
+}
+
+/// Each step's `(A_k, B_k)` at the iterate.
+fn jacobians(ctx: &Ctx, it: &Iterate) -> Vec<(StateJacobian, InputJacobian)> {
+    let sc = &ctx.p.scenario;
+    (0..ctx.p.steps())
+        .map(|k| {
+            let t = k as f64 * it.dt;
+            let (_, a, b) =
+                euler_step_jacobians(&sc.boat, &sc.current, &it.xs[k], &it.us[k], t, it.dt);
+            (a, b)
+        })
+        .collect()
+}
+
+/// The reduced gradient over the inputs of a function with state gradient
+/// `gx` (knots `0..=N`) and input gradient `gu`, the start fixed: the
+/// adjoint recursion `lambda_N = gx_N`, `lambda_k = gx_k + A_k' lambda_{k+1}`.
+fn reduce(
+    jac: &[(StateJacobian, InputJacobian)],
+    gx: &[[f64; NX]],
+    gu: &[[f64; NU]],
+) -> Vec<[f64; NU]> {
+    let n = jac.len();
+    let mut lam = nalgebra::SVector::<f64, NX>::from(gx[n]);
+    let mut r = vec![[0.0; NU]; n];
+    for k in (0..n).rev() {
+        let (a, b) = &jac[k];
+        let bl = b.transpose() * lam;
+        r[k] = [gu[k][0] + bl[0], gu[k][1] + bl[1]];
+        lam = nalgebra::SVector::<f64, NX>::from(gx[k]) + a.transpose() * lam;
+    }
+    r
+}
+
+/// A reduced gradient as one vector (step-major), each input in cost per
+/// full range.
+fn scaled(r: &[[f64; NU]], scale: [f64; NU]) -> DVector<f64> {
+    DVector::from_iterator(
+        NU * r.len(),
+        r.iter().flat_map(|rk| [rk[0] * scale[0], rk[1] * scale[1]]),
+    )
+}
+
+/// The gradient of the distance and smoothness costs (the fuel term is
+/// [`fuel`]'s; the time term is constant at a fixed step).
+fn cost_gradient(ctx: &Ctx, it: &Iterate) -> (Vec<[f64; NX]>, Vec<[f64; NU]>) {
+    let (sc, n, dt) = (&ctx.p.scenario, ctx.p.steps(), it.dt);
+    let c = &sc.costs;
+    let mut gx = vec![[0.0; NX]; n + 1];
+    let mut gu = vec![[0.0; NU]; n];
+    for k in 0..n {
+        gx[k][3] = 2.0 * c.distance * dt * it.xs[k][3];
+        gx[k][4] = 2.0 * c.distance * dt * it.xs[k][4];
+    }
+    if c.smoothness > 0.0 {
+        for k in 0..n.saturating_sub(1) {
+            for m in 0..NU {
+                let s = crate::rates::smoothness_scale(sc, m);
+                let g = 2.0 * c.smoothness / dt * (it.us[k + 1][m] - it.us[k][m]) / (s * s);
+                gu[k + 1][m] += g;
+                gu[k][m] -= g;
+            }
+        }
+    }
+    (gx, gu)
+}
+
+/// The fuel term's gradient where the thrust is away from zero (added to
+/// `gu`), and per step the half-width of its subgradient where it is not.
+fn fuel(ctx: &Ctx, it: &Iterate, gu: &mut [[f64; NU]]) -> Vec<f64> {
+    let sc = &ctx.p.scenario;
+    let price = sc.costs.fuel * it.dt;
+    let near = BOUND_ACTIVE * sc.limits.thrust;
+    it.us
+        .iter()
+        .zip(gu.iter_mut())
+        .map(|(u, g)| {
+            if price == 0.0 {
+                0.0
+            } else if u[0].abs() <= near {
+                price
+            } else {
+                g[0] += price * u[0].signum();
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// The active goal bounds and clearances as state gradients over the
+/// knots, each with whether its multiplier has a sign (an inequality) or
+/// not (a goal component without tolerance).
+fn active(ctx: &Ctx, it: &Iterate) -> Vec<(Vec<[f64; NX]>, bool)> {
+    let (sc, n) = (&ctx.p.scenario, ctx.p.steps());
+    let mut out = Vec::new();
+    for i in 0..NX {
+        let Some(goal) = sc.goal[i] else { continue };
+        let (tol, e) = (sc.goal_tolerance[i], it.xs[n][i] - goal);
+        let mut g = vec![[0.0; NX]; n + 1];
+        if tol == 0.0 {
+            g[n][i] = 1.0;
+            out.push((g, false));
+        } else if e >= tol - GOAL_ACTIVE || e <= -tol + GOAL_ACTIVE {
+            g[n][i] = e.signum();
+            out.push((g, true));
+        }
+    }
+    for c in clearance_rows(&it.eval) {
+        let o = &ctx.p.obstacles[c.obstacle];
+        let t = (c.knot as f64 + c.s) * it.dt;
+        let cl = signed_distance(&ctx.p.hull, row_pose(&it.xs, &c), &o.collider, o.pose_at(t));
+        if cl.distance - sc.clearance > CLEARANCE_ACTIVE {
+            continue;
+        }
+        // `clearance - distance <= 0`, the pose interpolated between knots
+        let mut g = vec![[0.0; NX]; n + 1];
+        for (knot, wgt) in [(c.knot, 1.0 - c.s), ((c.knot + 1).min(n), c.s)] {
+            for i in 0..3 {
+                g[knot][i] -= cl.gradient[i] * wgt;
+            }
+        }
+        out.push((g, true));
+    }
+    out
+}
+
+/// Per step and input (step-major), what a bound's multiplier may add to
+/// the scaled reduced gradient: `(lo, hi)`, unbounded on the side an
+/// active bound allows, the fuel kink's interval at zero thrust, else 0.
+fn bound_sets(ctx: &Ctx, it: &Iterate, kinks: &[f64], scale: [f64; NU]) -> Vec<(f64, f64)> {
+    let l = &ctx.p.scenario.limits;
+    let bounds = [(-l.astern(), l.thrust), (-l.thrust_angle, l.thrust_angle)];
+    let mut out = Vec::with_capacity(NU * it.us.len());
+    for (u, &kink) in it.us.iter().zip(kinks) {
+        for m in 0..NU {
+            let (lo, hi) = bounds[m];
+            let near = BOUND_ACTIVE * (hi - lo);
+            let k = if m == 0 { kink * scale[0] } else { 0.0 };
+            // at the upper bound the multiplier adds a nonnegative amount
+            let top = if u[m] >= hi - near { f64::INFINITY } else { k };
+            let bottom = if u[m] <= lo + near {
+                f64::NEG_INFINITY
+            } else {
+                -k
+            };
+            out.push((bottom, top));
+        }
+    }
+    out
+}
+
+/// The largest residual component left by nonnegative multipliers of the
+/// columns `cols`, fitted by least squares over the inputs without a bound
+/// set; an input with one takes what its set absorbs.
+fn fit(r0: &DVector<f64>, cols: &[DVector<f64>], sets: &[(f64, f64)]) -> f64 {
+    let free: Vec<usize> = (0..r0.len()).filter(|&i| sets[i] == (0.0, 0.0)).collect();
+    let a = DMatrix::from_fn(free.len(), cols.len(), |r, c| cols[c][free[r]]);
+    let b = DVector::from_iterator(free.len(), free.iter().map(|&i| -r0[i]));
+    let theta = nnls(&a, &b);
+    let mut e = r0.clone();
+    for (c, th) in cols.iter().zip(theta.iter()) {
+        e.axpy(*th, c, 1.0);
+    }
+    // a bound's multiplier cancels `-e` within its set: what is left
+    e.iter()
+        .zip(sets)
+        .map(|(v, &(lo, hi))| (v + (-v).clamp(lo, hi)).abs())
+        .fold(0.0f64, f64::max)
+}
+
+/// `min |A x - b|` over `x >= 0` (Lawson and Hanson's active set, on the
+/// normal equations: the columns are few).
+fn nnls(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
+    let n = a.ncols();
+    let g = a.transpose() * a;
+    let h = a.transpose() * b;
+    let ridge = 1e-12 * (1.0 + g.diagonal().amax());
+    let mut x = DVector::zeros(n);
+    let mut passive = vec![false; n];
+    let tol = 1e-12 * (1.0 + h.amax());
+    for _ in 0..3 * n + 3 {
+        let w = &h - &g * &x;
+        let pick = (0..n)
+            .filter(|&j| !passive[j] && w[j] > tol)
+            .max_by(|&i, &j| w[i].total_cmp(&w[j]));
+        let Some(j) = pick else { break };
+        passive[j] = true;
+        for _ in 0..n {
+            let s = passive_solution(&g, &h, &passive, ridge);
+            let blocked: Vec<usize> = (0..n).filter(|&i| passive[i] && s[i] <= 0.0).collect();
+            if blocked.is_empty() {
+                x = s;
+                break;
+            }
+            let alpha = blocked
+                .iter()
+                .map(|&i| x[i] / (x[i] - s[i]))
+                .fold(1.0f64, f64::min);
+            x += (s - &x) * alpha;
+            for i in 0..n {
+                if passive[i] && x[i] <= 1e-15 {
+                    passive[i] = false;
+                    x[i] = 0.0;
+                }
+            }
+        }
+    }
+    x
+}
+
+/// The least-squares solution on the passive columns (normal equations
+/// `G x = h` restricted to them), zero elsewhere.
+fn passive_solution(
+    g: &DMatrix<f64>,
+    h: &DVector<f64>,
+    passive: &[bool],
+    ridge: f64,
+) -> DVector<f64> {
+    let idx: Vec<usize> = (0..passive.len()).filter(|&j| passive[j]).collect();
+    let k = idx.len();
+    let gp = DMatrix::from_fn(k, k, |r, c| {
+        g[(idx[r], idx[c])] + if r == c { ridge } else { 0.0 }
+    });
+    let hp = DVector::from_iterator(k, idx.iter().map(|&j| h[j]));
+    let mut s = DVector::zeros(passive.len());
+    if let Some(ch) = gp.cholesky() {
+        let sol = ch.solve(&hp);
+        for (r, &j) in idx.iter().enumerate() {
+            s[j] = sol[r];
+        }
+    }
+    s
+}
