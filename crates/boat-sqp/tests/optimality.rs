@@ -1,6 +1,7 @@
-//! The optimality phase reports its first-order residual (issue 13): the
-//! gradient of the Lagrangian at each candidate, which falls toward zero
-//! as the plan converges.
+//! The optimality phase reports its first-order residuals (issue 13): the
+//! relative KKT residual of each candidate (`kkt`), which falls toward zero
+//! as the plan converges, and the subproblem's own measure
+//! (`stationarity`, with the convexified QP's multipliers).
 
 use boat_sqp::{solve, InitialGuess, Scenario};
 
@@ -10,7 +11,7 @@ fn scenario(name: &str) -> Scenario {
 }
 
 #[test]
-fn the_stationarity_is_reported_and_falls_as_a_costed_plan_converges() {
+fn the_kkt_residual_is_reported_and_falls_as_a_costed_plan_converges() {
     for name in ["harbor_polygons", "distance_obstacles"] {
         let mut sc = scenario(name);
         // one start, so that the history is one run's
@@ -22,7 +23,7 @@ fn the_stationarity_is_reported_and_falls_as_a_costed_plan_converges() {
             .history
             .iter()
             .filter(|h| h.accepted && !h.subproblem_status.contains("restoration"))
-            .filter_map(|h| h.stationarity)
+            .filter_map(|h| h.kkt)
             .collect();
         assert!(measured.len() >= 3, "{name}: {measured:?}");
         assert!(
@@ -33,9 +34,19 @@ fn the_stationarity_is_reported_and_falls_as_a_costed_plan_converges() {
         let last = *measured.last().expect("measured");
         assert!(
             last <= 0.1 * largest,
-            "{name}: stationarity {last} at the end, {largest} at most"
+            "{name}: KKT residual {last} at the end, {largest} at most"
         );
-        // the feasibility phase does not measure it
+        let returned = r.kkt.expect("a costed verified plan has one");
+        assert!(returned <= 1e-2, "{name}: the returned plan's {returned}");
+        // the feasibility phase measures neither
+        assert!(r.history[0].kkt.is_none(), "{name}");
         assert!(r.history[0].stationarity.is_none(), "{name}");
+        // the subproblem's measure is reported wherever the KKT residual is
+        assert!(
+            r.history
+                .iter()
+                .all(|h| h.kkt.is_none() || h.stationarity.is_some_and(f64::is_finite)),
+            "{name}"
+        );
     }
 }
