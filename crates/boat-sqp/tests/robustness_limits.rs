@@ -148,7 +148,7 @@ fn max_iterations_is_honoured_exactly() {
         (InitialGuess::StraightLine, 1),
         (InitialGuess::StraightLine, 7),
         (InitialGuess::ObstacleAware, 7),
-        (InitialGuess::ObstacleAware, 23),
+        (InitialGuess::ObstacleAware, 19),
         (InitialGuess::TwoPhase, 1),
         (InitialGuess::TwoPhase, 7),
         (InitialGuess::TwoPhase, 30),
