@@ -18,6 +18,10 @@
 //! by is `tests/check/kkt.rs` (its own model, a QP for the fit).
 
 use boat_dynamics::{discrete::euler_step_jacobians, InputJacobian, StateJacobian, NU, NX};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 use nalgebra::{DMatrix, DVector};
 
 use super::context::Ctx;
@@ -34,9 +38,22 @@ const CLEARANCE_ACTIVE: f64 = 1e-2;
 /// the thrust, at the fuel term's kink at zero).
 const BOUND_ACTIVE: f64 = 1e-3;
 
-/// The relative KKT residual of `it`; `None` where it is not defined here
-/// (free final time, rate limits, backward Euler).
-pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate) -> Option<f64> {
+/// How the multipliers are fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Fit {
+    /// Nonnegative least squares, the bound inputs joining where their
+    /// sets do not absorb their part: an upper bound on the residual,
+    /// cheap enough for every iteration.
+    Fast,
+    /// The sign-constrained least-squares QP over every multiplier at
+    /// once (Clarabel): the least residual, for the returned plan.
+    Exact,
+}
+
+/// The relative KKT residual of `it`, its multipliers fitted by `how`;
+/// `None` where it is not defined here (free final time, rate limits,
+/// backward Euler) or the exact fit failed.
+pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate, how: Fit) -> Option<f64> {
     let sc = &ctx.p.scenario;
     if ctx.p.free_time().is_some()
         || sc.limits.has_rates()
@@ -62,7 +79,10 @@ pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate) -> Option<f64> {
         })
         .collect();
     let sets = bound_sets(ctx, it, &kinks, scale);
-    let e = fit(&r0, &cols, &sets);
+    let e = match how {
+        Fit::Fast => fit(&r0, &cols, &sets),
+        Fit::Exact => fit_exact(&r0, &cols, &sets)?,
+    };
     let size = r0.amax();
     Some(e / size.max(1.0))
 }
@@ -218,18 +238,40 @@ fn bound_sets(ctx: &Ctx, it: &Iterate, kinks: &[f64], scale: [f64; NU]) -> Vec<(
 }
 
 /// The largest residual component left by nonnegative multipliers of the
-/// columns `cols`, fitted by least squares over the inputs without a bound
-/// set; an input with one takes what its set absorbs.
+/// columns `cols`, fitted by least squares; an input with a bound set
+/// takes what its set absorbs, and joins the fit (at the edge of its set)
+/// only where that is not all, until those inputs no longer change.
 fn fit(r0: &DVector<f64>, cols: &[DVector<f64>], sets: &[(f64, f64)]) -> f64 {
-    let free: Vec<usize> = (0..r0.len()).filter(|&i| sets[i] == (0.0, 0.0)).collect();
-    let a = DMatrix::from_fn(free.len(), cols.len(), |r, c| cols[c][free[r]]);
-    let b = DVector::from_iterator(free.len(), free.iter().map(|&i| -r0[i]));
-    let theta = nnls(&a, &b);
+    // the rows of the fit: an input and the part of its set it uses up
+    let mut rows: Vec<(usize, f64)> = (0..r0.len())
+        .filter(|&i| sets[i] == (0.0, 0.0))
+        .map(|i| (i, 0.0))
+        .collect();
     let mut e = r0.clone();
-    for (c, th) in cols.iter().zip(theta.iter()) {
-        e.axpy(*th, c, 1.0);
+    for _ in 0..8 {
+        let a = DMatrix::from_fn(rows.len(), cols.len(), |r, c| cols[c][rows[r].0]);
+        let b = DVector::from_iterator(rows.len(), rows.iter().map(|&(i, edge)| -(r0[i] + edge)));
+        let theta = nnls(&a, &b);
+        e = r0.clone();
+        for (c, th) in cols.iter().zip(theta.iter()) {
+            e.axpy(*th, c, 1.0);
+        }
+        let next: Vec<(usize, f64)> = (0..r0.len())
+            .filter_map(|i| {
+                let (lo, hi) = sets[i];
+                if (lo, hi) == (0.0, 0.0) {
+                    return Some((i, 0.0));
+                }
+                let used = (-e[i]).clamp(lo, hi);
+                (e[i] + used != 0.0).then_some((i, used))
+            })
+            .collect();
+        let same = next.len() == rows.len() && next.iter().zip(&rows).all(|(p, q)| p.0 == q.0);
+        rows = next;
+        if same {
+            break;
+        }
     }
-    // a bound's multiplier cancels `-e` within its set: what is left
     e.iter()
         .zip(sets)
         .map(|(v, &(lo, hi))| (v + (-v).clamp(lo, hi)).abs())
@@ -298,4 +340,72 @@ fn passive_solution(
         }
     }
     s
+}
+
+/// The least residual: `min |e|^2` over `e = r0 + sum theta_j col_j +
+/// beta`, `theta >= 0`, each `beta_i` in its set, as one QP for Clarabel
+/// (variables `e`, `theta`, the `beta` of the inputs with a set).
+fn fit_exact(r0: &DVector<f64>, cols: &[DVector<f64>], sets: &[(f64, f64)]) -> Option<f64> {
+    let (nr, m) = (r0.len(), cols.len());
+    let free: Vec<usize> = (0..nr).filter(|&i| sets[i].0 < sets[i].1).collect();
+    let nv = nr + m + free.len();
+    let (mut ai, mut aj, mut av, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for i in 0..nr {
+        ai.push(i);
+        aj.push(i);
+        av.push(1.0);
+        for (j, c) in cols.iter().enumerate() {
+            if c[i] != 0.0 {
+                ai.push(i);
+                aj.push(nr + j);
+                av.push(-c[i]);
+            }
+        }
+        b.push(r0[i]);
+    }
+    for (k, &i) in free.iter().enumerate() {
+        ai.push(i);
+        aj.push(nr + m + k);
+        av.push(-1.0);
+    }
+    let mut rows = nr;
+    let mut bound = |var: usize, sign: f64, rhs: f64| {
+        if rhs.is_finite() {
+            ai.push(rows);
+            aj.push(var);
+            av.push(sign);
+            b.push(rhs);
+            rows += 1;
+        }
+    };
+    for j in 0..m {
+        bound(nr + j, -1.0, 0.0);
+    }
+    for (k, &i) in free.iter().enumerate() {
+        bound(nr + m + k, 1.0, sets[i].1);
+        bound(nr + m + k, -1.0, -sets[i].0);
+    }
+    let a = CscMatrix::new_from_triplets(rows, nv, ai, aj, av);
+    let p =
+        CscMatrix::new_from_triplets(nv, nv, (0..nr).collect(), (0..nr).collect(), vec![1.0; nr]);
+    let cones = [
+        SupportedConeT::ZeroConeT(nr),
+        SupportedConeT::NonnegativeConeT(rows - nr),
+    ];
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(200)
+        .build()
+        .ok()?;
+    let mut solver = DefaultSolver::new(&p, &vec![0.0; nv], &a, &b, &cones, settings).ok()?;
+    solver.solve();
+    matches!(
+        solver.solution.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    )
+    .then(|| {
+        solver.solution.x[..nr]
+            .iter()
+            .fold(0.0f64, |w, v| w.max(v.abs()))
+    })
 }

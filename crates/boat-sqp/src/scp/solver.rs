@@ -18,7 +18,7 @@ use clarabel::solver::SolverStatus;
 
 use super::context::Ctx;
 use super::diagnose::diagnose;
-use super::kkt::kkt_residual;
+use super::kkt::{kkt_residual, Fit};
 use super::merit::Weights;
 use super::phases::{Filter, Phase, Progress, Verdict};
 use super::qp::QpSolver;
@@ -414,7 +414,7 @@ impl<'a, 'c> Run<'a, 'c> {
             // the first costed subproblem gives the multipliers that the
             // penalty is then tied to
             self.penalty.reset();
-            self.trust.reset();
+            self.trust.enter_optimality();
             self.duals = None;
             self.enter(Phase::Optimality);
             self.progress.clear_costs();
@@ -533,6 +533,14 @@ impl<'a, 'c> Run<'a, 'c> {
             message =
                 format!("{message}; the returned trajectory is feasible but not proven optimal");
         }
+        let kkt = if success && self.ctx.costed {
+            kkt_residual(&self.ctx, &self.cur, Fit::Exact)
+        } else {
+            None
+        };
+        if let (Some(r), true) = (kkt, message.contains("restoration")) {
+            message = format!("{message}; the returned plan's KKT residual {r:.1e}");
+        }
         let (p, e) = (self.ctx.p, &self.cur.eval);
         let n = p.steps();
         SolveResult {
@@ -555,11 +563,7 @@ impl<'a, 'c> Run<'a, 'c> {
             max_defect: e.max_defect,
             min_clearance: e.min_clearance,
             min_swept_clearance: e.min_swept_clearance,
-            kkt: if success && self.ctx.costed {
-                kkt_residual(&self.ctx, &self.cur)
-            } else {
-                None
-            },
+            kkt,
             diagnosis,
             history: self.history,
         }

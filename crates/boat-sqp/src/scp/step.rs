@@ -12,7 +12,7 @@ use clarabel::solver::SolverStatus;
 use nalgebra::SVector;
 
 use super::context::Ctx;
-use super::kkt::kkt_residual;
+use super::kkt::{kkt_residual, Fit};
 use super::merit::Weights;
 use super::qp::QpSolver;
 use super::subproblem::{hard_rows, ClearanceRow, Qp};
@@ -141,7 +141,7 @@ pub(super) fn take_step(
     let (stationarity, kkt) = if w.with_cost {
         (
             stationarity(ctx, &cand, rows, &sol.z, w, qp.layout.elastic()),
-            kkt_residual(ctx, &cand),
+            kkt_residual(ctx, &cand, Fit::Fast),
         )
     } else {
         (None, None)

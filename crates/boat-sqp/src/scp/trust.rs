@@ -13,6 +13,18 @@ use super::phases::Verdict;
 const TRUST_MIN: f64 = 1e-6;
 /// Largest trust weight: reaching it means the trust region collapsed.
 const TRUST_MAX: f64 = 1e9;
+/// Where the optimality phase starts, as a fraction of the settings'
+/// weight. The first feasible point ends steps that had become small, and
+/// the costed descent from it is long (the cost falls from two or three
+/// times its final value): a wider region at the start lets it take its
+/// first steps whole, and the ratio test narrows it where they fail.
+/// Chosen on the costed problems of `examples/costed.rs`, seeds 20261212
+/// and 7, 99 and 2027, 11 and 2029 (iterations in all, 1 -> 0.2: 3926 ->
+/// 3530, 3826 -> 3448, 3194 -> 3001; 0.1 saved more on two of them but
+/// left one problem of `result_hash` at the iteration limit), and checked
+/// on seeds 5 and 2030, on which nothing was chosen (3669 -> 3489);
+/// docs/benchmarks.md.
+const OPTIMALITY_START: f64 = 0.2;
 
 /// The weight of the soft quadratic trust term.
 #[derive(Debug, Clone, Copy)]
@@ -29,9 +41,10 @@ impl TrustRegion {
         TrustRegion { weight: base, base }
     }
 
-    /// Back to the settings' weight.
-    pub fn reset(&mut self) {
-        self.weight = self.base;
+    /// The optimality phase's first weight: [`OPTIMALITY_START`] of the
+    /// settings'.
+    pub fn enter_optimality(&mut self) {
+        self.weight = self.base * OPTIMALITY_START;
     }
 
     /// Feasibility and diagnosis (PTR takes every step): a step that raised
