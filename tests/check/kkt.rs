@@ -21,7 +21,10 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
 use serde_json::Value;
 
-use super::{field, hull, num, obstacle, place, signed_distance, Boat, Field, Obstacle, Shape};
+use super::{
+    field, goal_spec, hull, num, obstacle, obstacle_values, place, signed_distance, Boat, Field,
+    Obstacle, Shape,
+};
 
 /// Distance to a goal bound (metres, radians, m/s, rad/s) within which the bound counts as active.
 const GOAL_ACTIVE: f64 = 1e-3;
@@ -108,34 +111,13 @@ fn setup(sc: &Value, dt: f64, out: &mut Kkt) -> Result<Option<Setup>, String> {
     if !out.unsupported.is_empty() {
         return Ok(None);
     }
-    let goal_v = sc
-        .get("goal")
-        .and_then(Value::as_array)
-        .filter(|a| a.len() == 6)
-        .ok_or("goal is not 6 entries")?;
-    let tol: Vec<f64> = match sc.get("goal_tolerance") {
-        None | Some(Value::Null) => vec![0.0; 6],
-        Some(t) => t
-            .as_array()
-            .and_then(|a| a.iter().map(Value::as_f64).collect::<Option<Vec<_>>>())
-            .filter(|a| a.len() == 6)
-            .ok_or("goal_tolerance is not 6 numbers")?,
-    };
-    let goal = (0..6)
-        .map(|i| goal_v[i].as_f64().map(|g| (g, tol[i])))
-        .collect();
+    let goal = goal_spec(sc)?;
     let costs = sc.get("costs").unwrap_or(&empty);
-    let mut obstacles = Vec::new();
-    for (i, o) in sc
-        .get("obstacles")
-        .and_then(Value::as_array)
-        .map(Vec::as_slice)
-        .unwrap_or(&[])
+    let obstacles = obstacle_values(sc)
         .iter()
         .enumerate()
-    {
-        obstacles.push(obstacle(o, i)?);
-    }
+        .map(|(i, o)| obstacle(o, i))
+        .collect::<Result<Vec<_>, _>>()?;
     let thrust = num(limits, "thrust", Some(10000.0), "limits")?;
     Ok(Some(Setup {
         hull: hull(sc.get("hull"), &boat)?,

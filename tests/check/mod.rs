@@ -1167,27 +1167,9 @@ fn check_into(
     r.max_defect = worst(r.max_defect, worst_dyn.max(0.0));
 
     // goal
-    let goal = sc
-        .get("goal")
-        .and_then(Value::as_array)
-        .filter(|a| a.len() == 6)
-        .ok_or("goal is not 6 entries")?;
-    let tol: Vec<f64> = match sc.get("goal_tolerance") {
-        None | Some(Value::Null) => vec![0.0; 6],
-        Some(t) => t
-            .as_array()
-            .filter(|a| a.len() == 6)
-            .and_then(|a| a.iter().map(Value::as_f64).collect::<Option<Vec<_>>>())
-            .ok_or("goal_tolerance is not 6 numbers")?,
-    };
-    for i in 0..6 {
-        if goal[i].is_null() {
-            continue;
-        }
-        let g = goal[i]
-            .as_f64()
-            .ok_or("goal entry is neither a number nor null")?;
-        let e = (states[n][i] - g).abs() - tol[i];
+    for (i, spec) in goal_spec(sc)?.into_iter().enumerate() {
+        let Some((g, tol)) = spec else { continue };
+        let e = (states[n][i] - g).abs() - tol;
         r.goal_excess[i] = Some(if e.is_nan() {
             f64::INFINITY
         } else {
@@ -1275,14 +1257,7 @@ fn check_into(
         .and_then(Value::as_bool)
         .unwrap_or(true);
     let mut obstacles = Vec::new();
-    for (i, o) in sc
-        .get("obstacles")
-        .and_then(Value::as_array)
-        .map(Vec::as_slice)
-        .unwrap_or(&[])
-        .iter()
-        .enumerate()
-    {
+    for (i, o) in obstacle_values(sc).iter().enumerate() {
         match obstacle(o, i) {
             Ok(o) => obstacles.push(o),
             Err(e) if e.contains(": shape") => r.unsupported.push(e),
@@ -1352,6 +1327,41 @@ fn check_into(
         }
     }
     Ok(())
+}
+
+/// The goal's components with their tolerances (`None`: a free component).
+fn goal_spec(sc: &Value) -> Result<Vec<Option<(f64, f64)>>, String> {
+    let goal = sc
+        .get("goal")
+        .and_then(Value::as_array)
+        .filter(|a| a.len() == 6)
+        .ok_or("goal is not 6 entries")?;
+    let tol: Vec<f64> = match sc.get("goal_tolerance") {
+        None | Some(Value::Null) => vec![0.0; 6],
+        Some(t) => t
+            .as_array()
+            .filter(|a| a.len() == 6)
+            .and_then(|a| a.iter().map(Value::as_f64).collect::<Option<Vec<_>>>())
+            .ok_or("goal_tolerance is not 6 numbers")?,
+    };
+    goal.iter()
+        .zip(tol)
+        .map(|(g, t)| match g {
+            Value::Null => Ok(None),
+            g => g
+                .as_f64()
+                .map(|g| Some((g, t)))
+                .ok_or_else(|| "goal entry is neither a number nor null".to_string()),
+        })
+        .collect()
+}
+
+/// The scenario's obstacle entries (none when absent).
+fn obstacle_values(sc: &Value) -> &[Value] {
+    sc.get("obstacles")
+        .and_then(Value::as_array)
+        .map(Vec::as_slice)
+        .unwrap_or(&[])
 }
 
 /// Check and panic with every failure unless the trajectory is verified at
