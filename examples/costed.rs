@@ -46,18 +46,16 @@ struct Line {
     kkt: Option<check::Kkt>,
 }
 
-/// The last accepted residual and the ratios of the last six.
-fn tail(r: &boatsqp::sqp::SolveResult) -> (f64, Vec<f64>) {
+/// The ratios of the last six accepted residuals in the history.
+fn tail_ratios(r: &boatsqp::sqp::SolveResult) -> Vec<f64> {
     let s: Vec<f64> = r
         .history
         .iter()
         .filter(|h| h.accepted)
         .filter_map(|h| h.kkt)
         .collect();
-    let last = s.last().copied().unwrap_or(f64::NAN);
     let from = s.len().saturating_sub(6);
-    let ratios = s[from..].windows(2).map(|w| w[1] / w[0]).collect();
-    (last, ratios)
+    s[from..].windows(2).map(|w| w[1] / w[0]).collect()
 }
 
 fn solve_one(sc: &Scenario) -> Line {
@@ -74,7 +72,7 @@ fn solve_one(sc: &Scenario) -> Line {
         .message
         .rsplit_once('(')
         .map_or(String::new(), |(_, m)| m.trim_end_matches(')').to_string());
-    let (_, ratios) = tail(&r);
+    let ratios = tail_ratios(&r);
     let residual = r.kkt.unwrap_or(f64::NAN);
     let k = check::kkt(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
     Line {

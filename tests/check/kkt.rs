@@ -505,21 +505,32 @@ fn solve_fit(
         ineq(nr + m + i, 1.0, hi);
         ineq(nr + m + i, -1.0, -lo);
     }
-    let nrows = row;
-    let a = CscMatrix::new_from_triplets(nrows, nv, ai, aj, av);
+    least_squares(nr, nv, (nzero, row), (ai, aj, av), &b)
+}
+
+/// Clarabel on `min |x[..nr]|^2` over `A x + s = b`, the first `nzero` of
+/// the `rows` rows equalities and the rest inequalities: `x[..nr]`.
+fn least_squares(
+    nr: usize,
+    nv: usize,
+    (nzero, rows): (usize, usize),
+    (ai, aj, av): (Vec<usize>, Vec<usize>, Vec<f64>),
+    b: &[f64],
+) -> Result<Vec<f64>, String> {
+    let a = CscMatrix::new_from_triplets(rows, nv, ai, aj, av);
     let p =
         CscMatrix::new_from_triplets(nv, nv, (0..nr).collect(), (0..nr).collect(), vec![1.0; nr]);
     let q = vec![0.0; nv];
     let cones = [
         SupportedConeT::ZeroConeT(nzero),
-        SupportedConeT::NonnegativeConeT(nrows - nzero),
+        SupportedConeT::NonnegativeConeT(rows - nzero),
     ];
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(500)
         .build()
         .map_err(|e| format!("clarabel settings: {e:?}"))?;
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+    let mut solver = DefaultSolver::new(&p, &q, &a, b, &cones, settings)
         .map_err(|e| format!("clarabel setup: {e:?}"))?;
     solver.solve();
     Ok(solver.solution.x[..nr].to_vec())

@@ -5,10 +5,12 @@
 //! fixed start, so the inputs are the variables: the cost's gradient over
 //! them is reduced by the adjoint recursion of the steps' Jacobians (the
 //! dynamics' multipliers, exactly), and so is the gradient of each active
-//! goal bound and clearance. Their multipliers are fitted by nonnegative
-//! least squares (Lawson and Hanson) over the inputs that are free; an
-//! input at a bound (or a thrust at the fuel term's kink at zero) may take
-//! any remainder of the sign its bound's multiplier gives. What is left is
+//! goal bound and clearance. Their multipliers are fitted ([`Fit`]): per
+//! iteration by nonnegative least squares (Lawson and Hanson) over the
+//! free inputs, the inputs at a bound (or a thrust at the fuel term's kink
+//! at zero) taking what their multiplier's sign allows and joining the
+//! fit where that is not all; for the returned plan by one
+//! sign-constrained least-squares QP (Clarabel). What is left is
 //! the residual, per input and step, in cost per full range of the input,
 //! over the reduced cost gradient's own size (at least 1): zero at a KKT
 //! point. The subproblem's own multipliers would not do: those of the

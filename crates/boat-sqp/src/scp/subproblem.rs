@@ -107,54 +107,20 @@ impl Qp {
     ) -> Qp {
         let (xs, us) = (&cur.xs[..], &cur.us[..]);
         let n = ctx.p.steps();
-        let fuel = w.with_cost && ctx.p.scenario.costs.fuel > 0.0;
-        let lay = Layout::new(n, rows.len(), fuel, ctx.p.free_time().is_some(), elastic);
-        let mut c = Constraints {
-            a: Triplets::with_capacity(n * 80 + rows.len() * 8),
-            b: Vec::with_capacity(n * 30),
-            row: 0,
-            lay,
-            soft_rows: Vec::with_capacity(2 * NX + 2 * rows.len()),
-        };
-        c.start(ctx);
-        let models = c.dynamics(ctx, cur);
-        let nzero = c.row;
-        c.input_bounds(ctx);
-        c.rate_bounds(ctx, cur.dt);
-        c.slack_signs();
-        c.goal(ctx, w);
-        c.clearances(ctx, cur, rows, w);
-        if fuel {
-            c.fuel_epigraph(n);
-        }
-        c.dt_bounds(ctx);
-        let mut o = Objective {
-            q: vec![0.0; lay.nvar],
-            p: Triplets::with_capacity(lay.nvar + n * 36),
-            lay,
-        };
-        o.penalties(ctx, w, rows.len());
-        if fuel {
-            o.fuel(ctx, cur.dt);
-        }
-        o.trust_and_distance(ctx, cur, w);
-        if w.with_cost && ctx.p.scenario.costs.smoothness > 0.0 {
-            o.smoothness(ctx, cur.dt);
-        }
-        o.step_length(ctx, cur, w);
+        let lay = Layout::new(
+            n,
+            rows.len(),
+            fuel_epigraph(ctx, w),
+            ctx.p.free_time().is_some(),
+            elastic,
+        );
+        let (c, models, nzero) = Constraints::assemble(ctx, cur, rows, w, lay);
+        let mut o = Objective::assemble(ctx, cur, w, lay, rows.len());
         let (mut hess, mut jac) = (Vec::new(), Vec::new());
         if ctx.set.second_order && ctx.costed && w.with_cost {
             (hess, jac) = o.curvature(ctx, xs, us, cur.dt, w, &models);
         }
-        let sc8 = ctx.sc.knot();
-        let zref = (0..hess.len())
-            .map(|k| {
-                std::array::from_fn(|j| {
-                    let v = if j < NX { xs[k][j] } else { us[k][j - NX] };
-                    v / sc8[j]
-                })
-            })
-            .collect();
+        let zref = scaled_reference(ctx, xs, us, hess.len());
         let mut qp = Qp {
             p: o.p,
             q_flat: o.q.clone(),
@@ -252,6 +218,25 @@ impl Qp {
     }
 }
 
+/// Whether the subproblem under `w` prices the fuel term through its
+/// epigraph variables (with the cost, when it has a fuel weight).
+fn fuel_epigraph(ctx: &Ctx, w: &Weights) -> bool {
+    w.with_cost && ctx.p.scenario.costs.fuel > 0.0
+}
+
+/// The reference's scaled `(x, u)` of the first `len` steps.
+fn scaled_reference(ctx: &Ctx, xs: &[State], us: &[Control], len: usize) -> Vec<[f64; 8]> {
+    let sc8 = ctx.sc.knot();
+    (0..len)
+        .map(|k| {
+            std::array::from_fn(|j| {
+                let v = if j < NX { xs[k][j] } else { us[k][j - NX] };
+                v / sc8[j]
+            })
+        })
+        .collect()
+}
+
 /// The rows of `A z + s = b` under assembly.
 struct Constraints {
     a: Triplets,
@@ -334,6 +319,38 @@ fn fixed_step_model(ctx: &Ctx, xs: &[State], us: &[Control], dt: f64, k: usize) 
 }
 
 impl Constraints {
+    /// Every row of the subproblem at `cur` in layout `lay`, in order, with
+    /// the step models and the number of zero-cone rows (start, dynamics).
+    fn assemble(
+        ctx: &Ctx,
+        cur: &Iterate,
+        rows: &[ClearanceRow],
+        w: &Weights,
+        lay: Layout,
+    ) -> (Constraints, Vec<StepModel>, usize) {
+        let n = ctx.p.steps();
+        let mut c = Constraints {
+            a: Triplets::with_capacity(n * 80 + rows.len() * 8),
+            b: Vec::with_capacity(n * 30),
+            row: 0,
+            lay,
+            soft_rows: Vec::with_capacity(2 * NX + 2 * rows.len()),
+        };
+        c.start(ctx);
+        let models = c.dynamics(ctx, cur);
+        let nzero = c.row;
+        c.input_bounds(ctx);
+        c.rate_bounds(ctx, cur.dt);
+        c.slack_signs();
+        c.goal(ctx, w);
+        c.clearances(ctx, cur, rows, w);
+        if fuel_epigraph(ctx, w) {
+            c.fuel_epigraph(n);
+        }
+        c.dt_bounds(ctx);
+        (c, models, nzero)
+    }
+
     /// Close the current row with right-hand side `b`.
     fn end_row(&mut self, b: f64) {
         self.b.push(b);
@@ -667,6 +684,27 @@ struct Objective {
 }
 
 impl Objective {
+    /// The objective of the subproblem at `cur` under `w` in layout `lay`
+    /// (`nrows` clearance rows), without the curvature blocks.
+    fn assemble(ctx: &Ctx, cur: &Iterate, w: &Weights, lay: Layout, nrows: usize) -> Objective {
+        let n = ctx.p.steps();
+        let mut o = Objective {
+            q: vec![0.0; lay.nvar],
+            p: Triplets::with_capacity(lay.nvar + n * 36),
+            lay,
+        };
+        o.penalties(ctx, w, nrows);
+        if fuel_epigraph(ctx, w) {
+            o.fuel(ctx, cur.dt);
+        }
+        o.trust_and_distance(ctx, cur, w);
+        if w.with_cost && ctx.p.scenario.costs.smoothness > 0.0 {
+            o.smoothness(ctx, cur.dt);
+        }
+        o.step_length(ctx, cur, w);
+        o
+    }
+
     /// l1 prices of the virtual controls (`lambda`), the goal and the
     /// clearance slacks (`soft * lambda`).
     fn penalties(&mut self, ctx: &Ctx, w: &Weights, nrows: usize) {
@@ -701,13 +739,13 @@ impl Objective {
     fn trust_and_distance(&mut self, ctx: &Ctx, cur: &Iterate, w: &Weights) {
         let (n, lay, xs, us) = (ctx.p.steps(), self.lay, &cur.xs, &cur.us);
         let (sx, su, trust) = (ctx.sc.sx, ctx.sc.su, w.trust);
-        let state_trust = trust * state_trust(w);
+        let trust_x = trust * state_trust(w);
         for k in 0..=n {
             let d = diagonal(ctx, w, cur.dt, k);
             for i in 0..NX {
                 let v = lay.x(k, i);
                 self.p.push(v, v, d[i]);
-                self.q[v] -= 2.0 * state_trust * xs[k][i] / sx[i];
+                self.q[v] -= 2.0 * trust_x * xs[k][i] / sx[i];
             }
             if k < n {
                 for m in 0..NU {
