@@ -5,9 +5,11 @@
 //! `cargo run --release --example result_hash -- [COUNT] [SEED...]`
 //!
 //! Each line hashes (FNV-1a, 64 bit) the status, success flag, iteration
-//! count and the exact bits of every state and input of one solve; the last
-//! line hashes all of them in order. Run it before and after a change and
-//! compare the last lines.
+//! count and the exact bits of every state and input of one solve, and
+//! then the same without the iteration count (the plan alone); the last
+//! lines hash all of them in order. Run it before and after a change and
+//! compare the last lines: a change that only saves iterations keeps the
+//! plans' line.
 
 use boatsqp::sqp::{solve, Scenario, SolveResult};
 
@@ -34,11 +36,14 @@ impl Fnv {
     }
 }
 
-fn fingerprint(r: &SolveResult) -> u64 {
+/// The result's hash, with the iteration count or without it.
+fn fingerprint(r: &SolveResult, with_iterations: bool) -> u64 {
     let mut h = Fnv::new();
     h.bytes(r.status.as_str().as_bytes());
     h.bytes(&[u8::from(r.success)]);
-    h.bytes(&(r.iterations as u64).to_le_bytes());
+    if with_iterations {
+        h.bytes(&(r.iterations as u64).to_le_bytes());
+    }
     for x in &r.states {
         h.f64s(x);
     }
@@ -79,16 +84,18 @@ fn main() {
             ));
         }
     }
-    let mut all = Fnv::new();
+    let (mut all, mut plans) = (Fnv::new(), Fnv::new());
     for (name, sc) in &problems {
         let r = solve(sc).expect("solve runs");
-        let h = fingerprint(&r);
+        let (h, plan) = (fingerprint(&r, true), fingerprint(&r, false));
         all.bytes(&h.to_le_bytes());
+        plans.bytes(&plan.to_le_bytes());
         println!(
-            "{name:32} {:16} {:4} {h:016x}",
+            "{name:32} {:16} {:4} {h:016x} plan {plan:016x}",
             r.status.as_str(),
             r.iterations
         );
     }
     println!("all {} results: {:016x}", problems.len(), all.0);
+    println!("plans of all {} results: {:016x}", problems.len(), plans.0);
 }

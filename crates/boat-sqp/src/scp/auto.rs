@@ -5,19 +5,20 @@
 //! then the two-phase solve, stopping at the first solution; each start may
 //! use what the earlier ones left. Costed problems solve from the
 //! obstacle-aware guess and the straight line (and, when the goal lies
-//! behind the bow, the astern guess) side by side (rayon), each with an
-//! equal share of the iterations left (so that the result does not depend on
-//! which thread runs faster), and keep the cheaper verified plan: costed
-//! plans land in different local minima depending on the guess.
+//! behind the bow, the astern guess) side by side in lock-step
+//! ([`race`]), each with an equal share of the iterations left, dropping
+//! the starts that fall far behind the best (so that the result does not
+//! depend on which thread runs faster), and keep the cheapest verified
+//! plan: costed plans land in different local minima depending on the
+//! guess.
 //!
 //! Owns: the order of the starts, the choice among their results and the
 //! messages about starts and limits. Each start is an ordinary solve
-//! ([`solve_within`]); nothing here enters the SCP loop.
+//! ([`solve_within`]) or run ([`race`]); nothing here enters the SCP loop.
 
 use std::time::Instant;
 
-use rayon::prelude::*;
-
+use super::race::{race, Dropped, DROP_MARGIN};
 use super::solve_within;
 use super::solver::run;
 use crate::budget::{Budget, Stop};
@@ -30,71 +31,107 @@ use crate::settings::InitialGuess;
 /// The starts that were run, each with its result.
 type Tried = Vec<(InitialGuess, SolveResult)>;
 
+/// What the rounds of starts gave.
+#[derive(Default)]
+struct Starts {
+    /// The starts that ran to the end, with their results.
+    tried: Tried,
+    /// The starts left untried (the budget was spent).
+    skipped: Vec<&'static str>,
+    /// The starts stopped for standing far above the best.
+    dropped: Vec<Dropped>,
+    /// Iterations over all starts.
+    used: usize,
+}
+
+impl Starts {
+    fn push(&mut self, kind: InitialGuess, r: SolveResult) {
+        self.used += r.iterations;
+        self.tried.push((kind, r));
+    }
+}
+
 /// Solve `scenario` from several starts within `budget`.
 pub(super) fn solve_auto(
     scenario: &Scenario,
     started: Instant,
     budget: Budget,
 ) -> Result<SolveResult, PlanError> {
-    let (mut tried, skipped, used) = try_starts(scenario, started, budget)?;
-    if tried.is_empty() {
+    let mut s = try_starts(scenario, started, budget)?;
+    if s.tried.is_empty() {
         // the budget was spent before the first start: report why, with the
         // straight line as the (unverified) trajectory
         let problem = scenario.resolve()?;
         let init = guess::straight_line(&problem);
         let b = budget.with_iterations(0);
         let r = run(&problem, &scenario.solver, init, started, b, Vec::new(), 0);
-        tried.push((InitialGuess::StraightLine, r));
+        s.tried.push((InitialGuess::StraightLine, r));
     }
-    Ok(report(tried, &skipped, used, &budget))
+    Ok(report(s, &budget))
 }
 
 /// Run the starts, round by round, until one succeeds or the budget is
 /// spent; the starts left untried are named.
-fn try_starts(
-    scenario: &Scenario,
-    started: Instant,
-    budget: Budget,
-) -> Result<(Tried, Vec<&'static str>, usize), PlanError> {
-    let from = |kind: InitialGuess, b: Budget| {
-        // two-phase needs one iteration per phase
-        if b.stop(0).is_some() || (kind == InitialGuess::TwoPhase && b.iterations < 2) {
-            return Ok(None);
-        }
-        let mut sc = scenario.clone();
-        sc.solver.initial_guess = kind;
-        solve_within(&sc, None, started, b).map(Some)
-    };
-    let mut tried: Tried = Vec::new();
-    let mut skipped: Vec<&'static str> = Vec::new();
-    let mut used = 0;
+fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<Starts, PlanError> {
+    let mut s = Starts::default();
     let behind = scenario.resolve().is_ok_and(|p| guess::goal_behind(&p));
     for round in rounds(scenario.costs.any(), behind) {
-        let left = budget.iterations - used;
-        // side by side, each with a fixed share of what is left (the first
-        // ones get the remainder), so that no result depends on which
-        // thread runs faster
-        let share = |i: usize| left / round.len() + usize::from(i < left % round.len());
-        let results: Vec<(InitialGuess, Result<Option<SolveResult>, PlanError>)> = round
-            .par_iter()
-            .enumerate()
-            .map(|(i, k)| (*k, from(*k, budget.with_iterations(share(i)))))
-            .collect();
-        for (kind, r) in results {
-            match r? {
-                Some(r) => {
-                    used += r.iterations;
-                    tried.push((kind, r));
-                }
-                None => skipped.push(guess_name(kind)),
+        let left = budget.iterations - s.used;
+        if round.len() > 1 {
+            race_round(
+                scenario,
+                round,
+                budget.with_iterations(left),
+                started,
+                &mut s,
+            )?;
+        } else {
+            let kind = round[0];
+            let b = budget.with_iterations(left);
+            // two-phase needs one iteration per phase
+            if b.stop(0).is_some() || (kind == InitialGuess::TwoPhase && b.iterations < 2) {
+                s.skipped.push(guess_name(kind));
+            } else {
+                let mut sc = scenario.clone();
+                sc.solver.initial_guess = kind;
+                s.push(kind, solve_within(&sc, None, started, b)?);
             }
         }
-        if tried.iter().any(|(_, r)| r.success) {
-            skipped.clear();
+        if s.tried.iter().any(|(_, r)| r.success) {
+            s.skipped.clear();
             break;
         }
     }
-    Ok((tried, skipped, used))
+    Ok(s)
+}
+
+/// The starts of a costed `round` side by side in lock-step ([`race`]),
+/// each with a fixed share of `budget` (the first ones get the remainder),
+/// so that no result depends on which thread runs faster.
+fn race_round(
+    scenario: &Scenario,
+    round: &[InitialGuess],
+    budget: Budget,
+    started: Instant,
+    s: &mut Starts,
+) -> Result<(), PlanError> {
+    let (left, n) = (budget.iterations, round.len());
+    let share = |i: usize| left / n + usize::from(i < left % n);
+    let (kinds, budgets): (Vec<InitialGuess>, Vec<Budget>) = round
+        .iter()
+        .enumerate()
+        .map(|(i, k)| (*k, budget.with_iterations(share(i))))
+        .filter(|(_, b)| b.stop(0).is_none())
+        .unzip();
+    let raced = race(scenario, &kinds, &budgets, started)?;
+    for (kind, r) in raced.finished {
+        s.push(kind, r);
+    }
+    s.used += raced.dropped.iter().map(|d| d.iterations).sum::<usize>();
+    s.dropped.extend(raced.dropped);
+    let untried = round.iter().filter(|k| !kinds.contains(k));
+    s.skipped.extend(untried.map(|k| guess_name(*k)));
+    Ok(())
 }
 
 /// The rounds of starts; the starts of a round run side by side. Costed
@@ -124,9 +161,16 @@ fn rounds(costed: bool, behind: bool) -> &'static [&'static [InitialGuess]] {
 }
 
 /// The result of `auto`: the cheapest verified plan, else the first
-/// start's diagnosis, with a message that counts the starts and, without a
-/// solution, names the limit that cut the search short.
-fn report(mut tried: Tried, skipped: &[&str], used: usize, budget: &Budget) -> SolveResult {
+/// start's diagnosis, with a message that counts the starts, names those
+/// dropped and, without a solution, names the limit that cut the search
+/// short.
+fn report(s: Starts, budget: &Budget) -> SolveResult {
+    let Starts {
+        mut tried,
+        skipped,
+        dropped,
+        used,
+    } = s;
     let best = tried
         .iter()
         .enumerate()
@@ -134,7 +178,7 @@ fn report(mut tried: Tried, skipped: &[&str], used: usize, budget: &Budget) -> S
         .min_by(|(_, (_, a)), (_, (_, b))| a.cost.total_cmp(&b.cost))
         .map(|(i, _)| i)
         .unwrap_or(0);
-    let starts = tried.len();
+    let starts = tried.len() + dropped.len();
     let all_infeasible = tried
         .iter()
         .all(|(_, r)| r.status == SolveStatus::Infeasible);
@@ -146,22 +190,41 @@ fn report(mut tried: Tried, skipped: &[&str], used: usize, budget: &Budget) -> S
     let (_, mut r) = tried.swap_remove(best);
     r.iterations = used;
     if starts > 1 {
-        r.message = if all_infeasible {
+        r.message = if all_infeasible && dropped.is_empty() {
             format!(
                 "{} (each of {starts} starts ended infeasible; {used} iterations in all)",
                 r.message
             )
         } else {
             format!(
-                "{} (this start; {used} iterations over {starts} starts)",
-                r.message
+                "{} (this start; {used} iterations over {starts} starts{})",
+                r.message,
+                dropped_note(&dropped)
             )
         };
     }
     if !r.success {
-        cut_short(&mut r, skipped, &cut, used, budget);
+        cut_short(&mut r, &skipped, &cut, used, budget);
     }
     r
+}
+
+/// "; the straight_line start stopped at iteration 12, its cost 70.2 more
+/// than 20 % above the best 39.8", for each dropped start.
+fn dropped_note(dropped: &[Dropped]) -> String {
+    dropped
+        .iter()
+        .map(|d| {
+            format!(
+                "; the {} start stopped after {} iterations, its cost {:.4} more than {:.0} % above the best {:.4}",
+                guess_name(d.kind),
+                d.iterations,
+                d.cost,
+                100.0 * DROP_MARGIN,
+                d.best
+            )
+        })
+        .collect()
 }
 
 /// Whether a start ended on a limit.

@@ -41,6 +41,7 @@ mod kkt;
 mod merit;
 mod phases;
 mod qp;
+mod race;
 mod restore;
 mod sailable;
 mod solver;
@@ -62,7 +63,7 @@ use self::subproblem::clearance_rows;
 use crate::budget::{Budget, CancelToken};
 use crate::error::PlanError;
 use crate::guess::{self, Guess};
-use crate::result::{SolveResult, SolveStatus};
+use crate::result::{IterationRecord, SolveResult, SolveStatus};
 use crate::scenario::{Problem, Scenario};
 use crate::settings::InitialGuess;
 
@@ -175,14 +176,48 @@ pub(super) fn solve_within(
     started: Instant,
     budget: Budget,
 ) -> Result<SolveResult, PlanError> {
+    if guess.is_none() && scenario.solver.initial_guess == InitialGuess::Auto {
+        // the guess is checked against the horizon by each start
+        scenario.resolve()?;
+        return solve_auto(scenario, started, budget);
+    }
+    let s = prepare(scenario, guess, started, budget)?;
+    let mut r = run(
+        &s.problem,
+        &scenario.solver,
+        s.init,
+        started,
+        budget.with_iterations(budget.iterations - s.used),
+        s.history,
+        s.used,
+    );
+    r.iterations += s.used;
+    Ok(r)
+}
+
+/// One start ready to run: the resolved problem (with a free duration
+/// set to where the run starts), its first trajectory, and what an earlier
+/// phase (the still water of `two_phase`) spent and recorded.
+pub(super) struct Start {
+    pub problem: Problem,
+    pub init: Guess,
+    pub history: Vec<IterationRecord>,
+    pub used: usize,
+}
+
+/// Resolve `scenario` and build the first trajectory of its start: the
+/// user's `guess`, or the one its `initial_guess` names (not `auto`).
+pub(super) fn prepare(
+    scenario: &Scenario,
+    guess: Option<Guess>,
+    started: Instant,
+    budget: Budget,
+) -> Result<Start, PlanError> {
     let mut problem = scenario.resolve()?;
     if let Some(g) = &guess {
         check_guess(g, problem.steps())?;
     }
     let set = &scenario.solver;
-    if guess.is_none() && set.initial_guess == InitialGuess::Auto {
-        return solve_auto(scenario, started, budget);
-    }
     let mut history = Vec::new();
     let mut used = 0;
     let stop = || budget.interrupted().is_some();
@@ -228,17 +263,12 @@ pub(super) fn solve_within(
             InitialGuess::TwoPhase => guess::straight_line(&problem),
         },
     };
-    let mut r = run(
-        &problem,
-        set,
+    Ok(Start {
+        problem,
         init,
-        started,
-        budget.with_iterations(budget.iterations - used),
         history,
         used,
-    );
-    r.iterations += used;
-    Ok(r)
+    })
 }
 
 /// Build and solve the first subproblem of `scenario` from its initial guess

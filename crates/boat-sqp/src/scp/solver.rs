@@ -37,7 +37,7 @@ use crate::settings::SolverSettings;
 const MAX_FAILURES: usize = 5;
 
 /// Why the loop stopped.
-struct End {
+pub(super) struct End {
     status: SolveStatus,
     message: String,
 }
@@ -64,7 +64,7 @@ struct Review {
 }
 
 /// The state of one run.
-struct Run<'a, 'c> {
+pub(super) struct Run<'a, 'c> {
     ctx: Ctx<'a>,
     budget: Budget<'c>,
     /// Iterations spent before this run (an earlier phase of `two_phase`).
@@ -90,6 +90,8 @@ struct Run<'a, 'c> {
     best_feasible: Option<Iterate>,
     /// The optimality phase's filter.
     filter: Filter,
+    /// Steps the optimality phase has accepted.
+    accepted_optimal: usize,
     history: Vec<IterationRecord>,
 }
 
@@ -106,10 +108,7 @@ pub(super) fn run(
 ) -> SolveResult {
     let mut r = Run::new(p, set, init, budget, history, prior);
     let end = loop {
-        if let Some(end) = r.check_budget() {
-            break end;
-        }
-        if let Some(end) = r.iterate() {
+        if let Some(end) = r.advance() {
             break end;
         }
     };
@@ -147,7 +146,9 @@ fn weights<'d>(
 }
 
 impl<'a, 'c> Run<'a, 'c> {
-    fn new(
+    /// A run on `p` from `init` within `budget`; `history` and `prior`
+    /// carry an earlier phase's iterations.
+    pub fn new(
         p: &'a Problem,
         set: &'a SolverSettings,
         init: Guess,
@@ -184,6 +185,7 @@ impl<'a, 'c> Run<'a, 'c> {
             progress: Progress::new(),
             best_feasible: None,
             filter: Filter::default(),
+            accepted_optimal: 0,
             history,
         }
     }
@@ -191,6 +193,23 @@ impl<'a, 'c> Run<'a, 'c> {
     /// Iterations spent so far, earlier phases included.
     fn spent(&self) -> usize {
         self.prior + self.used
+    }
+
+    /// Iterations (subproblems) this run has spent.
+    pub fn used(&self) -> usize {
+        self.used
+    }
+
+    /// One iteration, unless the budget is spent; `Some` when the loop
+    /// ends (then [`Run::finish`] gives the answer).
+    pub fn advance(&mut self) -> Option<End> {
+        self.check_budget().or_else(|| self.iterate())
+    }
+
+    /// In the optimality phase, the reference's cost and the number of
+    /// steps the phase has accepted; `None` before it.
+    pub fn standing(&self) -> Option<(f64, usize)> {
+        (self.phase == Phase::Optimality).then_some((self.cur.eval.cost, self.accepted_optimal))
     }
 
     /// Iterations kept in hand: a nearly feasible costed iterate keeps a few
@@ -283,6 +302,7 @@ impl<'a, 'c> Run<'a, 'c> {
             kkt: st.kkt,
         };
         if accepted {
+            self.accepted_optimal += usize::from(self.phase == Phase::Optimality);
             self.take(st);
         }
         let feas = self.ctx.feasible(&self.cur.eval);
@@ -509,7 +529,7 @@ impl<'a, 'c> Run<'a, 'c> {
     /// The answer: restore a nearly feasible final iterate cheaper than any
     /// feasible one seen, else the cheapest feasible one; then verify,
     /// diagnose and report.
-    fn finish(mut self, end: End, started: Instant) -> SolveResult {
+    pub fn finish(mut self, end: End, started: Instant) -> SolveResult {
         self.settle_final_iterate();
         let End {
             mut status,

@@ -1,0 +1,174 @@
+//! The starts of a costed round, run side by side in lock-step, and those
+//! that fall far behind the best dropped.
+//!
+//! Costed plans land in different local minima depending on the start,
+//! often far apart (astern against turning first: 40 % and more). Every
+//! start advances one iteration per round (rayon); after each round, a
+//! start in the optimality phase whose reference costs more than
+//! [`DROP_MARGIN`] above the best standing cost (a finished start's plan,
+//! or another start's reference in the optimality phase) stops, once both
+//! have taken [`DROP_AFTER`] optimality steps. The decision reads only the
+//! runs' states after whole rounds, so the result does not depend on
+//! which thread runs faster.
+//!
+//! Owns: the lock-step and the drop rule. Each start is an ordinary run
+//! ([`Run`]); choosing among the results and the messages are `auto`'s.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::prepare;
+use super::solver::{End, Run};
+use crate::budget::Budget;
+use crate::error::PlanError;
+use crate::result::SolveResult;
+use crate::scenario::Scenario;
+use crate::settings::InitialGuess;
+
+/// How far (a fraction of the best cost) a start may stand above the best
+/// before it is dropped. A start can still fall a long way late: on
+/// seed2029/random_20 of the costed example the straight line stood 22 %
+/// above the obstacle-aware start's final plan after 30 iterations and
+/// ended 17 % below it. Chosen by replaying the starts' histories on four
+/// seed pairs of the costed example (docs/benchmarks.md).
+pub(super) const DROP_MARGIN: f64 = 0.3;
+
+/// Optimality steps a start takes before its cost is compared, or
+/// compared against.
+const DROP_AFTER: usize = 3;
+
+/// A start that was stopped: costlier than the best by more than the margin.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Dropped {
+    pub kind: InitialGuess,
+    /// Iterations it had spent.
+    pub iterations: usize,
+    /// Its reference's cost when it stopped.
+    pub cost: f64,
+    /// The best standing cost it was compared with.
+    pub best: f64,
+}
+
+/// What the race gave: each finished start's result, and the dropped ones.
+pub(super) struct Raced {
+    pub finished: Vec<(InitialGuess, SolveResult)>,
+    pub dropped: Vec<Dropped>,
+}
+
+/// One start in the race.
+struct Lane<'a, 'c> {
+    kind: InitialGuess,
+    /// Iterations an earlier phase spent (added to the result's).
+    prior: usize,
+    run: Option<Run<'a, 'c>>,
+    result: Option<SolveResult>,
+}
+
+impl Lane<'_, '_> {
+    /// One iteration; a run that ends is finished at once.
+    fn advance(&mut self, started: Instant) {
+        let Some(run) = self.run.as_mut() else {
+            return;
+        };
+        if let Some(end) = run.advance() {
+            self.end(end, started);
+        }
+    }
+
+    fn end(&mut self, end: End, started: Instant) {
+        if let Some(run) = self.run.take() {
+            let mut r = run.finish(end, started);
+            r.iterations += self.prior;
+            self.result = Some(r);
+        }
+    }
+
+    /// The cost this start stands at, once it has taken enough optimality
+    /// steps (or its verified plan's, once finished).
+    fn standing(&self) -> Option<f64> {
+        match (&self.run, &self.result) {
+            (Some(run), _) => run
+                .standing()
+                .and_then(|(c, k)| (k >= DROP_AFTER && c.is_finite()).then_some(c)),
+            (None, Some(r)) if r.success => Some(r.cost),
+            _ => None,
+        }
+    }
+}
+
+/// Run the starts `kinds` of `scenario` side by side, start `i` within
+/// `budgets[i]`, dropping those that fall behind.
+pub(super) fn race(
+    scenario: &Scenario,
+    kinds: &[InitialGuess],
+    budgets: &[Budget],
+    started: Instant,
+) -> Result<Raced, PlanError> {
+    let starts = kinds
+        .par_iter()
+        .zip(budgets.par_iter())
+        .map(|(&kind, &b)| {
+            let mut sc = scenario.clone();
+            sc.solver.initial_guess = kind;
+            prepare(&sc, None, started, b)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let set = &scenario.solver;
+    let (problems, inits): (Vec<_>, Vec<_>) = starts
+        .into_iter()
+        .map(|s| (s.problem, (s.init, s.history, s.used)))
+        .unzip();
+    let mut lanes: Vec<Lane> = problems
+        .iter()
+        .zip(inits)
+        .zip(kinds.iter().zip(budgets))
+        .map(|((p, (init, history, used)), (&kind, b))| Lane {
+            kind,
+            prior: used,
+            run: Some(Run::new(
+                p,
+                set,
+                init,
+                b.with_iterations(b.iterations - used),
+                history,
+                used,
+            )),
+            result: None,
+        })
+        .collect();
+    let mut dropped = Vec::new();
+    while lanes.iter().any(|l| l.run.is_some()) {
+        lanes.par_iter_mut().for_each(|l| l.advance(started));
+        drop_behind(&mut lanes, &mut dropped);
+    }
+    let finished = lanes
+        .into_iter()
+        .filter_map(|l| l.result.map(|r| (l.kind, r)))
+        .collect();
+    Ok(Raced { finished, dropped })
+}
+
+/// Stop the running starts that stand more than the margin above the best.
+fn drop_behind(lanes: &mut [Lane], dropped: &mut Vec<Dropped>) {
+    let Some(best) = lanes
+        .iter()
+        .filter_map(Lane::standing)
+        .min_by(f64::total_cmp)
+    else {
+        return;
+    };
+    for l in lanes.iter_mut() {
+        let Some(cost) = l.standing() else { continue };
+        if cost > (1.0 + DROP_MARGIN) * best {
+            if let Some(run) = l.run.take() {
+                dropped.push(Dropped {
+                    kind: l.kind,
+                    iterations: l.prior + run.used(),
+                    cost,
+                    best,
+                });
+            }
+        }
+    }
+}

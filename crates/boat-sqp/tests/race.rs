@@ -1,0 +1,111 @@
+//! Costed `auto` runs its starts in lock-step and drops those far behind
+//! the best (issue 13): the plan is the one the best start gives alone,
+//! the dropped starts are named, fewer iterations are spent, and the
+//! result does not depend on the number of threads.
+
+use boat_sqp::{solve, InitialGuess, Scenario, SolveResult};
+
+fn scenario(name: &str) -> Scenario {
+    let path = format!("{}/../../scenarios/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    Scenario::from_file(path).expect("scenario loads")
+}
+
+/// `sc` from one start alone, with the share of the iterations that
+/// `auto` gives start `i` of `n`.
+fn alone(sc: &Scenario, kind: InitialGuess, i: usize, n: usize) -> SolveResult {
+    let mut one = sc.clone();
+    let max = sc.solver.max_iterations;
+    one.solver.initial_guess = kind;
+    one.solver.max_iterations = max / n + usize::from(i < max % n);
+    solve(&one).expect("solve runs")
+}
+
+fn on_threads(sc: &Scenario, threads: usize) -> SolveResult {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool")
+        .install(|| solve(sc).expect("solve runs"))
+}
+
+#[test]
+fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
+    // the goal lies behind the bow: three starts; astern is far cheaper
+    // than turning around (about 40 against 67 and more)
+    let sc = scenario("distance_obstacles");
+    let r = solve(&sc).expect("solve runs");
+    assert!(r.success, "{}", r.message);
+    let kinds = [
+        InitialGuess::ObstacleAware,
+        InitialGuess::StraightLine,
+        InitialGuess::Astern,
+    ];
+    let each: Vec<SolveResult> = (0..3).map(|i| alone(&sc, kinds[i], i, 3)).collect();
+    let astern = &each[2];
+    // the plan is the astern start's own, bit for bit
+    assert_eq!(r.states, astern.states);
+    assert_eq!(r.inputs, astern.inputs);
+    assert_eq!(r.cost.to_bits(), astern.cost.to_bits());
+    assert!(
+        each[..2].iter().all(|o| o.cost > 1.3 * astern.cost),
+        "the other starts are not far behind: {:?}",
+        each.iter().map(|o| o.cost).collect::<Vec<_>>()
+    );
+    // the others stopped early and are named, with their cost and the best
+    for name in ["obstacle_aware", "straight_line"] {
+        assert!(
+            r.message
+                .contains(&format!("the {name} start stopped after")),
+            "{}",
+            r.message
+        );
+    }
+    assert!(
+        r.message.contains("more than 30 % above the best"),
+        "{}",
+        r.message
+    );
+    assert!(r.message.contains("over 3 starts"), "{}", r.message);
+    // fewer iterations than running every start to its end, more than the
+    // best start alone
+    let full: usize = each.iter().map(|o| o.iterations).sum();
+    assert!(
+        r.iterations < full && r.iterations > astern.iterations,
+        "{} against {full} in full and {} for astern",
+        r.iterations,
+        astern.iterations
+    );
+}
+
+#[test]
+fn close_starts_both_run_to_the_end() {
+    // two starts ending within 1 % of each other (9.77 and 9.86): both
+    // run to their end and the cheaper plan is kept
+    let sc = scenario("fig7_slip_docking_hull");
+    let r = solve(&sc).expect("solve runs");
+    assert!(r.success, "{}", r.message);
+    let kinds = [InitialGuess::ObstacleAware, InitialGuess::StraightLine];
+    let each: Vec<SolveResult> = (0..2).map(|i| alone(&sc, kinds[i], i, 2)).collect();
+    // within the margin of each other: neither is dropped, and the
+    // iterations are those of both starts in full
+    assert!(!r.message.contains("stopped after"), "{}", r.message);
+    assert_eq!(r.iterations, each[0].iterations + each[1].iterations);
+    let best = each
+        .iter()
+        .filter(|o| o.success)
+        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+        .expect("a start succeeds");
+    assert_eq!(r.states, best.states);
+    assert_eq!(r.cost.to_bits(), best.cost.to_bits());
+}
+
+#[test]
+fn dropping_does_not_depend_on_the_threads() {
+    let sc = scenario("distance_obstacles");
+    let (a, b) = (on_threads(&sc, 1), on_threads(&sc, 3));
+    assert_eq!(a.iterations, b.iterations);
+    assert_eq!(a.message, b.message);
+    assert_eq!(a.states, b.states);
+    assert_eq!(a.inputs, b.inputs);
+    assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+}
