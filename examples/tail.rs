@@ -4,7 +4,7 @@
 //! Solves SCENARIO with its settings, then continues from the converged
 //! plan (a warm start) for ITERATIONS more iterations (default 60) with the
 //! cost-settling test switched off (`optimality_tolerance` 1e-12), at three
-//! trust weights, and prints the first-order residual (`stationarity`) of
+//! trust weights, and prints the relative KKT residual (`kkt`) of
 //! the last 14 iterations. A second-order tail would drive it to zero
 //! superlinearly; a first-order one lowers it by a few per cent an iteration.
 
@@ -55,10 +55,10 @@ fn main() {
             .rev()
             .take(14)
             .rev()
-            .map(|h| h.stationarity.map_or("-".into(), |s| format!("{s:.1e}")))
+            .map(|h| h.kkt.map_or("-".into(), |s| format!("{s:.1e}")))
             .collect();
         println!(
-            "trust {trust:.0e}: {:?}, {} iterations, cost {:.6}; stationarity {}",
+            "trust {trust:.0e}: {:?}, {} iterations, cost {:.6}; KKT residual {}",
             r2.status,
             r2.iterations,
             r2.cost,

@@ -94,12 +94,6 @@ pub struct IterationRecord {
     pub subproblem_status: String,
     /// Subproblem solve time, seconds.
     pub subproblem_time: f64,
-    /// Optimality phase: the largest component of the gradient of the
-    /// Lagrangian over states and inputs (scaled variables) at the
-    /// candidate, with the subproblem's multipliers and the constraints
-    /// linearized at the candidate; `None` in the other phases.
-    #[serde(default)]
-    pub stationarity: Option<f64>,
     /// Optimality phase: the candidate's relative KKT residual of the
     /// original problem (the projected reduced gradient of the Lagrangian
     /// over the inputs with least-squares multipliers, in cost per full

@@ -1,7 +1,6 @@
-//! The optimality phase reports its first-order residuals (issue 13): the
+//! The optimality phase reports its first-order residual (issue 13): the
 //! relative KKT residual of each candidate (`kkt`), which falls toward zero
-//! as the plan converges, and the subproblem's own measure
-//! (`stationarity`, with the convexified QP's multipliers).
+//! as the plan converges.
 
 use boat_sqp::{solve, InitialGuess, Scenario};
 
@@ -38,15 +37,7 @@ fn the_kkt_residual_is_reported_and_falls_as_a_costed_plan_converges() {
         );
         let returned = r.kkt.expect("a costed verified plan has one");
         assert!(returned <= 1e-2, "{name}: the returned plan's {returned}");
-        // the feasibility phase measures neither
+        // the feasibility phase does not measure it
         assert!(r.history[0].kkt.is_none(), "{name}");
-        assert!(r.history[0].stationarity.is_none(), "{name}");
-        // the subproblem's measure is reported wherever the KKT residual is
-        assert!(
-            r.history
-                .iter()
-                .all(|h| h.kkt.is_none() || h.stationarity.is_some_and(f64::is_finite)),
-            "{name}"
-        );
     }
 }

@@ -343,7 +343,6 @@ impl<'a, 'c> Run<'a, 'c> {
             accepted: false,
             subproblem_status: format!("{qstatus:?}"),
             subproblem_time: qtime,
-            stationarity: None,
             kkt: None,
         });
         if self.ctx.set.verbose {
@@ -386,7 +385,7 @@ impl<'a, 'c> Run<'a, 'c> {
         self.history.push(entry);
         if self.ctx.set.verbose {
             eprintln!(
-                "iter {it:3} {:11} cost {:12.6e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  penalty {:9.2e}  ratio {:8.3}  {}  stationarity {:9.2e}  kkt {:9.2e}  qp {:.1} ms",
+                "iter {it:3} {:11} cost {:12.6e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  penalty {:9.2e}  ratio {:8.3}  {}  kkt {:9.2e}  qp {:.1} ms",
                 self.phase.name(),
                 st.cand.eval.cost,
                 st.cand.eval.max_defect,
@@ -395,7 +394,6 @@ impl<'a, 'c> Run<'a, 'c> {
                 self.penalty.lambda,
                 st.ratio,
                 if accepted { "accept" } else { "reject" },
-                st.stationarity.unwrap_or(f64::NAN),
                 st.kkt.unwrap_or(f64::NAN),
                 st.qtime * 1e3
             );

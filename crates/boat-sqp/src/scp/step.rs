@@ -52,8 +52,6 @@ pub(super) struct Step {
     pub slack_dual: f64,
     pub qstatus: SolverStatus,
     pub qtime: f64,
-    /// The candidate's first-order residual (optimality phase).
-    pub stationarity: Option<f64>,
     /// The candidate's relative KKT residual (optimality phase; see
     /// [`kkt_residual`]).
     pub kkt: Option<f64>,
@@ -86,7 +84,6 @@ impl Step {
             accepted,
             subproblem_status: status,
             subproblem_time: self.qtime,
-            stationarity: self.stationarity,
             kkt: self.kkt,
         }
     }
@@ -138,13 +135,10 @@ pub(super) fn take_step(
             }
         }
     }
-    let (stationarity, kkt) = if w.with_cost {
-        (
-            stationarity(ctx, &cand, rows, &sol.z, w, qp.layout.elastic()),
-            kkt_residual(ctx, &cand, Fit::Fast),
-        )
+    let kkt = if w.with_cost {
+        kkt_residual(ctx, &cand, Fit::Fast)
     } else {
-        (None, None)
+        None
     };
     let actual = m_ref - m_new;
     let ratio = if predicted > 0.0 {
@@ -161,7 +155,6 @@ pub(super) fn take_step(
         duals: sol.z,
         qstatus: sol.status,
         qtime,
-        stationarity,
         kkt,
     })))
 }
@@ -290,59 +283,4 @@ fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control
         })
         .collect();
     qp.curvature_along(&d)
-}
-
-/// The largest component over states and inputs (and, with free time, the
-/// step length) of the gradient of the
-/// Lagrangian `P z + q + A' y` of the problem linearized at the candidate
-/// `c` (trust and curvature terms left out: the cost's own gradient and
-/// the constraints' Jacobians at `c`), with the subproblem's multipliers
-/// `y` and the same clearance rows and layout (`elastic` as the
-/// subproblem that gave `y`), in scaled variables. It falls to zero at a
-/// KKT point of the original problem.
-fn stationarity(
-    ctx: &Ctx,
-    c: &Iterate,
-    rows: &[ClearanceRow],
-    y: &[f64],
-    w: &Weights,
-    elastic: bool,
-) -> Option<f64> {
-    let plain = Weights {
-        trust: 0.0,
-        duals: None,
-        ..*w
-    };
-    let qp = Qp::build(ctx, c, rows, &plain, elastic);
-    if y.len() != qp.nrows {
-        return None;
-    }
-    let lay = qp.layout;
-    let mut z = vec![0.0; lay.nvar];
-    for k in 0..=ctx.p.steps() {
-        for i in 0..NX {
-            z[lay.x(k, i)] = c.xs[k][i] / ctx.sc.sx[i];
-        }
-    }
-    for k in 0..ctx.p.steps() {
-        for m in 0..NU {
-            z[lay.u(k, m)] = c.us[k][m] / ctx.sc.su[m];
-        }
-    }
-    if let Some(v) = lay.dt {
-        z[v] = c.dt / ctx.sc.sdt;
-    }
-    let mut g = qp.q.clone();
-    for t in 0..qp.p.vals.len() {
-        let (r, col, v) = (qp.p.rows[t], qp.p.cols[t], qp.p.vals[t]);
-        g[r] += v * z[col];
-        if r != col {
-            g[col] += v * z[r];
-        }
-    }
-    for t in 0..qp.a.vals.len() {
-        g[qp.a.cols[t]] += qp.a.vals[t] * y[qp.a.rows[t]];
-    }
-    let dt_part = lay.dt.map_or(0.0, |v| g[v].abs());
-    Some(g[..lay.vp0].iter().fold(dt_part, |m, v| m.max(v.abs())))
 }
