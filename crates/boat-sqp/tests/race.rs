@@ -109,3 +109,30 @@ fn dropping_does_not_depend_on_the_threads() {
     assert_eq!(a.inputs, b.inputs);
     assert_eq!(a.cost.to_bits(), b.cost.to_bits());
 }
+
+#[test]
+fn a_start_without_a_feasible_point_stops_once_another_has_a_plan() {
+    // harbor_polygons: the straight line is still looking for a feasible
+    // point when the obstacle-aware start has converged
+    let sc = scenario("harbor_polygons");
+    let r = solve(&sc).expect("solve runs");
+    assert!(r.success, "{}", r.message);
+    let oa = alone(&sc, InitialGuess::ObstacleAware, 0, 2);
+    let sl = alone(&sc, InitialGuess::StraightLine, 1, 2);
+    assert_eq!(r.states, oa.states);
+    assert_eq!(r.cost.to_bits(), oa.cost.to_bits());
+    assert!(
+        r.message.contains(
+            "the straight_line start stopped after 20 iterations, without a feasible point"
+        ),
+        "{}",
+        r.message
+    );
+    // alone, it would have run on and ended far costlier
+    assert!(
+        sl.iterations > 20 && sl.cost > 1.3 * oa.cost,
+        "{}",
+        sl.message
+    );
+    assert_eq!(r.iterations, oa.iterations + 20);
+}

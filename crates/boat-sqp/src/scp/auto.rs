@@ -18,7 +18,7 @@
 
 use std::time::Instant;
 
-use super::race::{race, Dropped, DROP_MARGIN};
+use super::race::{race, Dropped, Why, DROP_MARGIN};
 use super::solve_within;
 use super::solver::run;
 use crate::budget::{Budget, Stop};
@@ -209,19 +209,25 @@ fn report(s: Starts, budget: &Budget) -> SolveResult {
     r
 }
 
-/// "; the straight_line start stopped at iteration 12, its cost 70.2 more
-/// than 20 % above the best 39.8", for each dropped start.
+/// "; the straight_line start stopped after 21 iterations, its cost 73.06
+/// more than 30 % above the best 40.34", for each dropped start.
 fn dropped_note(dropped: &[Dropped]) -> String {
     dropped
         .iter()
         .map(|d| {
+            let why = match d.why {
+                Why::Behind { cost, best } => format!(
+                    "its cost {cost:.4} more than {:.0} % above the best {best:.4}",
+                    100.0 * DROP_MARGIN
+                ),
+                Why::Unfeasible => {
+                    "without a feasible point when another start had a verified plan".to_string()
+                }
+            };
             format!(
-                "; the {} start stopped after {} iterations, its cost {:.4} more than {:.0} % above the best {:.4}",
+                "; the {} start stopped after {} iterations, {why}",
                 guess_name(d.kind),
-                d.iterations,
-                d.cost,
-                100.0 * DROP_MARGIN,
-                d.best
+                d.iterations
             )
         })
         .collect()

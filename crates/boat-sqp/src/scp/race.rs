@@ -7,7 +7,11 @@
 //! start in the optimality phase whose reference costs more than
 //! [`DROP_MARGIN`] above the best standing cost (a finished start's plan,
 //! or another start's reference in the optimality phase) stops, once both
-//! have taken [`DROP_AFTER`] optimality steps. The decision reads only the
+//! have taken [`DROP_AFTER`] optimality steps; and once a start has
+//! finished with a verified plan, the starts still looking for a feasible
+//! point stop (they would need more than that whole solve again: on the
+//! costed example's 167 problems of four seed pairs, such a start never
+//! ended cheapest; docs/benchmarks.md). The decision reads only the
 //! runs' states after whole rounds, so the result does not depend on
 //! which thread runs faster.
 //!
@@ -38,16 +42,24 @@ pub(super) const DROP_MARGIN: f64 = 0.3;
 /// compared against.
 const DROP_AFTER: usize = 3;
 
-/// A start that was stopped: costlier than the best by more than the margin.
+/// A start that was stopped, and why.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Dropped {
     pub kind: InitialGuess,
     /// Iterations it had spent.
     pub iterations: usize,
-    /// Its reference's cost when it stopped.
-    pub cost: f64,
-    /// The best standing cost it was compared with.
-    pub best: f64,
+    pub why: Why,
+}
+
+/// Why a start was stopped.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Why {
+    /// Its reference cost `cost`, more than [`DROP_MARGIN`] above the best
+    /// standing cost `best`.
+    Behind { cost: f64, best: f64 },
+    /// It had no feasible point yet when another start had finished with
+    /// a verified plan.
+    Unfeasible,
 }
 
 /// What the race gave: each finished start's result, and the dropped ones.
@@ -149,26 +161,32 @@ pub(super) fn race(
     Ok(Raced { finished, dropped })
 }
 
-/// Stop the running starts that stand more than the margin above the best.
+/// Stop the running starts that stand more than the margin above the
+/// best, and, once a start has a verified plan, those without a feasible
+/// point.
 fn drop_behind(lanes: &mut [Lane], dropped: &mut Vec<Dropped>) {
-    let Some(best) = lanes
+    let best = lanes
         .iter()
         .filter_map(Lane::standing)
-        .min_by(f64::total_cmp)
-    else {
-        return;
-    };
+        .min_by(f64::total_cmp);
+    let verified = lanes
+        .iter()
+        .any(|l| l.result.as_ref().is_some_and(|r| r.success));
     for l in lanes.iter_mut() {
-        let Some(cost) = l.standing() else { continue };
-        if cost > (1.0 + DROP_MARGIN) * best {
-            if let Some(run) = l.run.take() {
-                dropped.push(Dropped {
-                    kind: l.kind,
-                    iterations: l.prior + run.used(),
-                    cost,
-                    best,
-                });
+        let Some(run) = &l.run else { continue };
+        let why = match (l.standing(), best) {
+            (Some(cost), Some(best)) if cost > (1.0 + DROP_MARGIN) * best => {
+                Why::Behind { cost, best }
             }
-        }
+            _ if verified && run.standing().is_none() => Why::Unfeasible,
+            _ => continue,
+        };
+        let iterations = l.prior + run.used();
+        l.run = None;
+        dropped.push(Dropped {
+            kind: l.kind,
+            iterations,
+            why,
+        });
     }
 }
