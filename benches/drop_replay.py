@@ -7,9 +7,18 @@ for other drop margins.
 After every iteration, a start in the optimality phase with at least AFTER
 (default 3) accepted optimality steps whose reference costs more than
 (1 + MARGIN) times the best standing cost (another such start's reference,
-or a finished start's plan) stops. Prints the iterations over all starts
-without and with the drops, the median per problem, and every problem
-whose best plan the drops would lose (more than 0.1 % costlier).
+or a finished start's plan) stops; and once a start has finished with a
+verified plan, a start not yet in the optimality phase stops. Prints the
+iterations over all starts without and with the drops, the median per
+problem, and every problem whose best plan the drops would lose (more
+than 0.1 % costlier).
+
+The histories mark the optimality phase by its KKT residual, which is not
+defined with rate limits, free time or backward Euler: there the replay
+sees no optimality phase and drops only by the second rule. A start that
+ends infeasible alone also searches for the closest plan, which `auto`
+does once for its result: the replay's "without" count is a little above
+auto's.
 """
 import json
 import sys
@@ -31,13 +40,15 @@ def replay(problem, margin, after):
     end = list(n)
     alive = [True] * len(starts)
     for t in range(1, max(n) + 1):
+        done = [s["cost"] for i, s in enumerate(starts) if alive[i] and n[i] <= t and s["success"]]
         cur = {}
         for i, s in enumerate(starts):
             if alive[i] and n[i] > t:
                 c = standing(s, t, after)
                 if c is not None:
                     cur[i] = c
-        done = [s["cost"] for i, s in enumerate(starts) if alive[i] and n[i] <= t and s["success"]]
+                elif done and not any(x[3] for x in s["hist"][:t]):
+                    alive[i], end[i] = False, t
         best = min(list(cur.values()) + done, default=None)
         if best is None:
             continue
