@@ -63,6 +63,15 @@ struct Review {
     kkt: Option<f64>,
 }
 
+/// Where a feasibility restoration replaced the reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Restored {
+    /// At the stopping test (the converged message says so).
+    AtStop,
+    /// After the loop, next to the last iterate.
+    AfterLoop,
+}
+
 /// The state of one run.
 pub(super) struct Run<'a, 'c> {
     ctx: Ctx<'a>,
@@ -92,6 +101,10 @@ pub(super) struct Run<'a, 'c> {
     filter: Filter,
     /// Steps the optimality phase has accepted.
     accepted_optimal: usize,
+    /// Whether the reference is a feasibility restoration's plan, and
+    /// where it was restored (the message then gives its KKT residual: the
+    /// restoration moved it after the last step).
+    restored: Option<Restored>,
     history: Vec<IterationRecord>,
 }
 
@@ -186,6 +199,7 @@ impl<'a, 'c> Run<'a, 'c> {
             best_feasible: None,
             filter: Filter::default(),
             accepted_optimal: 0,
+            restored: None,
             history,
         }
     }
@@ -403,6 +417,7 @@ impl<'a, 'c> Run<'a, 'c> {
     /// The candidate becomes the reference.
     fn take(&mut self, st: Step) {
         self.cur = st.cand;
+        self.restored = None;
         self.duals = Some(st.duals);
         self.rows = clearance_rows(&self.cur.eval);
         self.progress.accepted_cost(self.cur.eval.cost);
@@ -482,6 +497,7 @@ impl<'a, 'c> Run<'a, 'c> {
             // stationary but a hair infeasible: restore next to it
             if let Some(r) = self.restore() {
                 self.cur = r;
+                self.restored = Some(Restored::AtStop);
                 return Some(self.converged(&format!(" ({why}; with feasibility restoration)")));
             }
         }
@@ -556,8 +572,12 @@ impl<'a, 'c> Run<'a, 'c> {
         } else {
             None
         };
-        if let (Some(r), true) = (kkt, message.contains("restoration")) {
-            message = format!("{message}; the returned plan's KKT residual {r:.1e}");
+        if let (Some(r), Some(at)) = (kkt, self.restored) {
+            let how = match at {
+                Restored::AtStop => "",
+                Restored::AfterLoop => "; feasibility restored next to the last iterate",
+            };
+            message = format!("{message}{how}; the returned plan's KKT residual {r:.1e}");
         }
         let (p, e) = (self.ctx.p, &self.cur.eval);
         let n = p.steps();
@@ -601,6 +621,7 @@ impl<'a, 'c> Run<'a, 'c> {
         );
         if let Some(p) = plan {
             self.cur = p;
+            self.restored = None;
         }
     }
 
@@ -617,11 +638,13 @@ impl<'a, 'c> Run<'a, 'c> {
         if self.phase == Phase::Optimality && restorable(&self.ctx, &self.cur) && cheaper {
             if let Some(r) = self.restore() {
                 self.cur = r;
+                self.restored = Some(Restored::AfterLoop);
             }
         }
         if let Some(b) = self.best_feasible.take() {
             if !self.ctx.feasible(&self.cur.eval) || b.eval.cost < self.cur.eval.cost {
                 self.cur = b;
+                self.restored = None;
             }
         }
     }
