@@ -1,4 +1,4 @@
-//! Costed `auto` runs its starts in lock-step and drops those far behind
+//! Costed `auto` runs its three starts in lock-step and drops those far behind
 //! the best (issue 13): the plan is the one the best start gives alone,
 //! the dropped starts are named, fewer iterations are spent, and the
 //! result does not depend on the number of threads.
@@ -30,8 +30,8 @@ fn on_threads(sc: &Scenario, threads: usize) -> SolveResult {
 
 #[test]
 fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
-    // the goal lies behind the bow: three starts; astern is far cheaper
-    // than turning around (about 40 against 67 and more)
+    // the goal lies behind the bow: astern is far cheaper than turning
+    // around (about 40 against 67 and more)
     let sc = scenario("distance_obstacles");
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
@@ -47,7 +47,7 @@ fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
     assert_eq!(r.inputs, astern.inputs);
     assert_eq!(r.cost.to_bits(), astern.cost.to_bits());
     assert!(
-        each[..2].iter().all(|o| o.cost > 1.3 * astern.cost),
+        each[..2].iter().all(|o| o.cost > 1.5 * astern.cost),
         "the other starts are not far behind: {:?}",
         each.iter().map(|o| o.cost).collect::<Vec<_>>()
     );
@@ -61,7 +61,7 @@ fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
         );
     }
     assert!(
-        r.message.contains("more than 30 % above the best"),
+        r.message.contains("more than 50 % above the best"),
         "{}",
         r.message
     );
@@ -78,18 +78,24 @@ fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
 }
 
 #[test]
-fn close_starts_both_run_to_the_end() {
-    // two starts ending within 1 % of each other (9.77 and 9.86): both
-    // run to their end and the cheaper plan is kept
-    let sc = scenario("fig7_slip_docking_hull");
+fn starts_within_the_margin_all_run_to_the_end() {
+    // the estuary: the three starts stay within the margin of each other
+    // to their ends; the iterations are those of all three in full and the
+    // cheapest plan is kept
+    let sc = scenario("estuary");
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
-    let kinds = [InitialGuess::ObstacleAware, InitialGuess::StraightLine];
-    let each: Vec<SolveResult> = (0..2).map(|i| alone(&sc, kinds[i], i, 2)).collect();
-    // within the margin of each other: neither is dropped, and the
-    // iterations are those of both starts in full
+    let kinds = [
+        InitialGuess::ObstacleAware,
+        InitialGuess::StraightLine,
+        InitialGuess::Astern,
+    ];
+    let each: Vec<SolveResult> = (0..3).map(|i| alone(&sc, kinds[i], i, 3)).collect();
     assert!(!r.message.contains("stopped after"), "{}", r.message);
-    assert_eq!(r.iterations, each[0].iterations + each[1].iterations);
+    assert_eq!(
+        r.iterations,
+        each.iter().map(|o| o.iterations).sum::<usize>()
+    );
     let best = each
         .iter()
         .filter(|o| o.success)
@@ -117,8 +123,9 @@ fn a_start_without_a_feasible_point_stops_once_another_has_a_plan() {
     let sc = scenario("harbor_polygons");
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
-    let oa = alone(&sc, InitialGuess::ObstacleAware, 0, 2);
-    let sl = alone(&sc, InitialGuess::StraightLine, 1, 2);
+    let oa = alone(&sc, InitialGuess::ObstacleAware, 0, 3);
+    let sl = alone(&sc, InitialGuess::StraightLine, 1, 3);
+    let astern = alone(&sc, InitialGuess::Astern, 2, 3);
     assert_eq!(r.states, oa.states);
     assert_eq!(r.cost.to_bits(), oa.cost.to_bits());
     assert!(
@@ -134,5 +141,11 @@ fn a_start_without_a_feasible_point_stops_once_another_has_a_plan() {
         "{}",
         sl.message
     );
-    assert_eq!(r.iterations, oa.iterations + 20);
+    // the astern start ran to its end, costlier but within the margin
+    assert!(
+        astern.success && astern.cost > oa.cost,
+        "{}",
+        astern.message
+    );
+    assert_eq!(r.iterations, oa.iterations + 20 + astern.iterations);
 }

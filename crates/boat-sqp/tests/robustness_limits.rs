@@ -172,13 +172,13 @@ fn max_iterations_is_honoured_exactly() {
             r.message
         );
     }
-    // auto on a costed problem: its two first starts share the limit (4 + 3),
-    // and the two-phase start is reported as not tried
+    // auto on a costed problem: its three first starts share the limit
+    // (3 + 2 + 2), and the two-phase start is reported as not tried
     let sc = iteration_bound("harbor_polygons", 7);
     let (r, _) = solve_clean(&sc);
     assert_eq!(r.iterations, 7, "{}", r.message);
-    // the returned start is the first (obstacle-aware), which had 7 - 7 / 2
-    assert_eq!(r.history.len(), 4, "{}", r.message);
+    // the returned start is the first (obstacle-aware), which had 7 / 3 + 1
+    assert_eq!(r.history.len(), 3, "{}", r.message);
     assert_eq!(r.status, SolveStatus::MaxIterations, "{}", r.message);
     assert!(
         r.message

@@ -4,8 +4,8 @@
 //! Cost-free problems try the obstacle-aware guess, then the straight line,
 //! then the two-phase solve, stopping at the first solution; each start may
 //! use what the earlier ones left. Costed problems solve from the
-//! obstacle-aware guess and the straight line (and, when the goal lies
-//! behind the bow, the astern guess) side by side in lock-step
+//! obstacle-aware guess, the straight line and the astern guess side by
+//! side in lock-step
 //! ([`race`]), each with an equal share of the iterations left, dropping
 //! the starts that fall far behind the best (so that the result does not
 //! depend on which thread runs faster), and keep the cheapest verified
@@ -74,8 +74,7 @@ pub(super) fn solve_auto(
 /// spent; the starts left untried are named.
 fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<Starts, PlanError> {
     let mut s = Starts::default();
-    let behind = scenario.resolve().is_ok_and(|p| guess::goal_behind(&p));
-    for round in rounds(scenario.costs.any(), behind) {
+    for round in rounds(scenario.costs.any()) {
         let left = budget.iterations - s.used;
         if round.len() > 1 {
             race_round(
@@ -135,20 +134,17 @@ fn race_round(
 }
 
 /// The rounds of starts; the starts of a round run side by side. Costed
-/// problems whose goal lies `behind` the bow also try going astern.
-fn rounds(costed: bool, behind: bool) -> &'static [&'static [InitialGuess]] {
-    if costed && behind {
+/// problems also try going astern, wherever the goal lies: the race drops
+/// it early where it falls behind, and it often ends cheapest even with
+/// the goal ahead (docs/benchmarks.md).
+fn rounds(costed: bool) -> &'static [&'static [InitialGuess]] {
+    if costed {
         &[
             &[
                 InitialGuess::ObstacleAware,
                 InitialGuess::StraightLine,
                 InitialGuess::Astern,
             ],
-            &[InitialGuess::TwoPhase],
-        ]
-    } else if costed {
-        &[
-            &[InitialGuess::ObstacleAware, InitialGuess::StraightLine],
             &[InitialGuess::TwoPhase],
         ]
     } else {

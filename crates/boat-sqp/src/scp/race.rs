@@ -31,12 +31,14 @@ use crate::scenario::Scenario;
 use crate::settings::InitialGuess;
 
 /// How far (a fraction of the best cost) a start may stand above the best
-/// before it is dropped. A start can still fall a long way late: on
-/// seed2029/random_20 of the costed example the straight line stood 22 %
-/// above the obstacle-aware start's final plan after 30 iterations and
-/// ended 17 % below it. Chosen by replaying the starts' histories on four
-/// seed pairs of the costed example (docs/benchmarks.md).
-pub(super) const DROP_MARGIN: f64 = 0.3;
+/// before it is dropped. A start can still fall a long way late: with
+/// the astern start on every costed problem, seed20261212/random_0's
+/// obstacle-aware start stood 30 % above the astern one after 16
+/// iterations and ended 4 % below it; on seed2029/random_20 the straight
+/// line stood 22 % above the other start's final plan after 30
+/// iterations and ended 17 % below it. Chosen by replaying the starts'
+/// histories (docs/benchmarks.md): 0.3 lost the first, 0.5 nothing.
+pub(super) const DROP_MARGIN: f64 = 0.5;
 
 /// Optimality steps a start takes before its cost is compared, or
 /// compared against.

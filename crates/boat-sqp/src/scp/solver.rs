@@ -63,13 +63,16 @@ struct Review {
     kkt: Option<f64>,
 }
 
-/// Where a feasibility restoration replaced the reference.
+/// What replaced the last accepted iterate as the plan to return.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Restored {
-    /// At the stopping test (the converged message says so).
+    /// A feasibility restoration at the stopping test (the converged
+    /// message says so).
     AtStop,
-    /// After the loop, next to the last iterate.
+    /// A feasibility restoration after the loop, next to the last iterate.
     AfterLoop,
+    /// The cheapest feasible iterate seen.
+    BestFeasible,
 }
 
 /// The state of one run.
@@ -101,9 +104,9 @@ pub(super) struct Run<'a, 'c> {
     filter: Filter,
     /// Steps the optimality phase has accepted.
     accepted_optimal: usize,
-    /// Whether the reference is a feasibility restoration's plan, and
-    /// where it was restored (the message then gives its KKT residual: the
-    /// restoration moved it after the last step).
+    /// What replaced the last accepted iterate, if anything did (the
+    /// message then gives the returned plan's KKT residual: the stopping
+    /// test saw another point).
     restored: Option<Restored>,
     history: Vec<IterationRecord>,
 }
@@ -576,6 +579,7 @@ impl<'a, 'c> Run<'a, 'c> {
             let how = match at {
                 Restored::AtStop => "",
                 Restored::AfterLoop => "; feasibility restored next to the last iterate",
+                Restored::BestFeasible => "; the cheapest feasible iterate seen is returned",
             };
             message = format!("{message}{how}; the returned plan's KKT residual {r:.1e}");
         }
@@ -644,7 +648,7 @@ impl<'a, 'c> Run<'a, 'c> {
         if let Some(b) = self.best_feasible.take() {
             if !self.ctx.feasible(&self.cur.eval) || b.eval.cost < self.cur.eval.cost {
                 self.cur = b;
-                self.restored = None;
+                self.restored = Some(Restored::BestFeasible);
             }
         }
     }
