@@ -27,13 +27,15 @@ pub enum InitialGuess {
     /// A shortest path around the inflated static obstacles, timed along the horizon.
     ObstacleAware,
     /// The obstacle-aware path sailed astern: the bow kept away from the
-    /// direction of travel (reverse thrust), for goals behind the bow.
+    /// direction of travel (reverse thrust); cheapest for most goals
+    /// behind the bow, and for some ahead of it.
     Astern,
     /// Start from the obstacle-aware guess; if that solve fails, from the
-    /// straight line, then two-phase. On costed problems both the
-    /// obstacle-aware and the straight-line starts are solved and the cheaper
-    /// feasible plan is kept (costed plans land in different local minima);
-    /// when the goal lies behind the bow, the astern start joins them.
+    /// straight line, then two-phase. On costed problems the
+    /// obstacle-aware, straight-line and astern starts are solved side by
+    /// side, those that fall far behind the best are stopped, and the
+    /// cheapest verified plan is kept (costed plans land in different
+    /// local minima).
     #[default]
     Auto,
 }

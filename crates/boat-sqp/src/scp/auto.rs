@@ -206,7 +206,7 @@ fn report(s: Starts, budget: &Budget) -> SolveResult {
 }
 
 /// "; the straight_line start stopped after 21 iterations, its cost 73.06
-/// more than 30 % above the best 40.34", for each dropped start.
+/// more than 50 % above the best 40.34", for each dropped start.
 fn dropped_note(dropped: &[Dropped]) -> String {
     dropped
         .iter()
