@@ -29,7 +29,7 @@ mod check;
 
 #[path = "shared/random.rs"]
 mod random;
-use random::{random_scenario, Rng};
+use random::costed_random;
 
 /// One solved problem.
 struct Line {
@@ -115,16 +115,7 @@ fn main() {
         .split(',')
         .filter_map(|s| s.trim().parse().ok())
         .collect();
-    for seed in seeds {
-        let mut rng = Rng(seed);
-        for i in 0..count {
-            let mut sc = random_scenario(&mut rng, i);
-            if sc.costs.any() {
-                sc.name = format!("seed{seed}/{}", sc.name);
-                problems.push(sc);
-            }
-        }
-    }
+    problems.extend(costed_random(&seeds, count));
     problems.retain(|p| p.name.contains(&only));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))

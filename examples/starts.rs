@@ -14,7 +14,7 @@ use rayon::prelude::*;
 mod check;
 #[path = "shared/random.rs"]
 mod random;
-use random::{random_scenario, Rng};
+use random::costed_random;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -30,16 +30,7 @@ fn main() {
         .map(|n| Scenario::from_json(&check::scenario_text(n)).expect("loads"))
         .filter(|s| s.costs.any())
         .collect();
-    for seed in seeds {
-        let mut rng = Rng(seed);
-        for i in 0..count {
-            let mut sc = random_scenario(&mut rng, i);
-            if sc.costs.any() {
-                sc.name = format!("seed{seed}/{}", sc.name);
-                problems.push(sc);
-            }
-        }
-    }
+    problems.extend(costed_random(&seeds, count));
     let lines: Vec<String> = problems
         .par_iter()
         .map(|sc| {

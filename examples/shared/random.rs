@@ -189,3 +189,21 @@ pub fn random_long_scenario(rng: &mut Rng, i: usize) -> Scenario {
     );
     Scenario::from_json(&text).expect("generated scenario is valid")
 }
+
+/// The costed ones among the first `count` random problems of each seed,
+/// named `seed{SEED}/random_{i}` (the costed examples' sets).
+#[allow(dead_code)]
+pub fn costed_random(seeds: &[u64], count: usize) -> Vec<Scenario> {
+    let mut problems = Vec::new();
+    for &seed in seeds {
+        let mut rng = Rng(seed);
+        for i in 0..count {
+            let mut sc = random_scenario(&mut rng, i);
+            if sc.costs.any() {
+                sc.name = format!("seed{seed}/{}", sc.name);
+                problems.push(sc);
+            }
+        }
+    }
+    problems
+}

@@ -20,6 +20,16 @@ fn alone(sc: &Scenario, kind: InitialGuess, i: usize, n: usize) -> SolveResult {
     solve(&one).expect("solve runs")
 }
 
+/// Each of the three costed starts of `sc` alone, with its share.
+fn each_alone(sc: &Scenario) -> Vec<SolveResult> {
+    let kinds = [
+        InitialGuess::ObstacleAware,
+        InitialGuess::StraightLine,
+        InitialGuess::Astern,
+    ];
+    (0..3).map(|i| alone(sc, kinds[i], i, 3)).collect()
+}
+
 fn on_threads(sc: &Scenario, threads: usize) -> SolveResult {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -35,12 +45,7 @@ fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
     let sc = scenario("distance_obstacles");
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
-    let kinds = [
-        InitialGuess::ObstacleAware,
-        InitialGuess::StraightLine,
-        InitialGuess::Astern,
-    ];
-    let each: Vec<SolveResult> = (0..3).map(|i| alone(&sc, kinds[i], i, 3)).collect();
+    let each = each_alone(&sc);
     let astern = &each[2];
     // the plan is the astern start's own, bit for bit
     assert_eq!(r.states, astern.states);
@@ -85,12 +90,7 @@ fn starts_within_the_margin_all_run_to_the_end() {
     let sc = scenario("estuary");
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
-    let kinds = [
-        InitialGuess::ObstacleAware,
-        InitialGuess::StraightLine,
-        InitialGuess::Astern,
-    ];
-    let each: Vec<SolveResult> = (0..3).map(|i| alone(&sc, kinds[i], i, 3)).collect();
+    let each = each_alone(&sc);
     assert!(!r.message.contains("stopped after"), "{}", r.message);
     assert_eq!(
         r.iterations,

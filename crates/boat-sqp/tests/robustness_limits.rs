@@ -301,8 +301,10 @@ fn auto_reports_the_limit_that_cut_its_starts_short() {
     assert!(names_vy(&first.diagnosis), "{:?}", first.diagnosis);
 }
 
-/// Costed `auto` runs two starts side by side: one thread or two, the same
-/// result, bit for bit (each start has a fixed share of the iterations).
+/// Costed `auto` runs its starts side by side: one thread or two, the same
+/// result, bit for bit, also when the iteration limit cuts them short
+/// (each start has a fixed share of the iterations; tests/race.rs checks
+/// the same for the dropped starts).
 #[test]
 fn costed_auto_is_the_same_on_one_thread_and_two() {
     let sc = iteration_bound("distance_obstacles", 60);
