@@ -3,12 +3,12 @@
 //! the dropped starts are named, fewer iterations are spent, and the
 //! result does not depend on the number of threads.
 
-use boat_sqp::{solve, InitialGuess, Scenario, SolveResult};
+#[path = "../../../tests/check/mod.rs"]
+mod check;
+mod robustness_support;
 
-fn scenario(name: &str) -> Scenario {
-    let path = format!("{}/../../scenarios/{name}.json", env!("CARGO_MANIFEST_DIR"));
-    Scenario::from_file(path).expect("scenario loads")
-}
+use boat_sqp::{solve, InitialGuess, Scenario, SolveResult};
+use robustness_support::{assert_same_result, on_threads, shipped as scenario};
 
 /// `sc` from one start alone, with the share of the iterations that
 /// `auto` gives start `i` of `n`.
@@ -28,14 +28,6 @@ fn each_alone(sc: &Scenario) -> Vec<SolveResult> {
         InitialGuess::Astern,
     ];
     (0..3).map(|i| alone(sc, kinds[i], i, 3)).collect()
-}
-
-fn on_threads(sc: &Scenario, threads: usize) -> SolveResult {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("pool")
-        .install(|| solve(sc).expect("solve runs"))
 }
 
 #[test]
@@ -108,12 +100,8 @@ fn starts_within_the_margin_all_run_to_the_end() {
 #[test]
 fn dropping_does_not_depend_on_the_threads() {
     let sc = scenario("distance_obstacles");
-    let (a, b) = (on_threads(&sc, 1), on_threads(&sc, 3));
-    assert_eq!(a.iterations, b.iterations);
-    assert_eq!(a.message, b.message);
-    assert_eq!(a.states, b.states);
-    assert_eq!(a.inputs, b.inputs);
-    assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+    let on = |threads: usize| on_threads(threads, || solve(&sc).expect("solve runs"));
+    assert_same_result(&on(1), &on(3));
 }
 
 #[test]
@@ -123,9 +111,8 @@ fn a_start_without_a_feasible_point_stops_once_another_has_a_plan() {
     let sc = scenario("harbor_polygons");
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
-    let oa = alone(&sc, InitialGuess::ObstacleAware, 0, 3);
-    let sl = alone(&sc, InitialGuess::StraightLine, 1, 3);
-    let astern = alone(&sc, InitialGuess::Astern, 2, 3);
+    let each = each_alone(&sc);
+    let (oa, sl, astern) = (&each[0], &each[1], &each[2]);
     assert_eq!(r.states, oa.states);
     assert_eq!(r.cost.to_bits(), oa.cost.to_bits());
     assert!(

@@ -16,7 +16,9 @@ use std::time::{Duration, Instant};
 
 use boat_sqp::scenario::{Obstacle, ObstacleShape};
 use boat_sqp::{InitialGuess, PlanError, Scenario, SolveResult, SolveStatus, ViolationKind};
-use robustness_support::{assert_clean, shipped, watched_solve, Outcome};
+use robustness_support::{
+    assert_clean, assert_same_result, on_threads, shipped, watched_solve, Outcome,
+};
 
 /// Solve under the watchdog; a panic or a hang fails the test naming the scenario.
 fn solve_watched(sc: &Scenario) -> (Result<SolveResult, PlanError>, f64) {
@@ -308,20 +310,8 @@ fn auto_reports_the_limit_that_cut_its_starts_short() {
 #[test]
 fn costed_auto_is_the_same_on_one_thread_and_two() {
     let sc = iteration_bound("distance_obstacles", 60);
-    let on = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool")
-            .install(|| solve_clean(&sc).0)
-    };
-    let (a, b) = (on(1), on(2));
-    assert_eq!(a.status, b.status);
-    assert_eq!(a.iterations, b.iterations);
-    assert_eq!(a.message, b.message);
-    assert_eq!(a.states, b.states);
-    assert_eq!(a.inputs, b.inputs);
-    assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+    let on = |threads: usize| on_threads(threads, || solve_clean(&sc).0);
+    assert_same_result(&on(1), &on(2));
 }
 
 /// A cancelled token stops the solve within one subproblem, whichever the guess.

@@ -75,18 +75,11 @@ pub(super) fn solve_auto(
 fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<Starts, PlanError> {
     let mut s = Starts::default();
     for round in rounds(scenario.costs.any()) {
-        let left = budget.iterations - s.used;
+        let b = budget.with_iterations(budget.iterations - s.used);
         if round.len() > 1 {
-            race_round(
-                scenario,
-                round,
-                budget.with_iterations(left),
-                started,
-                &mut s,
-            )?;
+            race_round(scenario, round, b, started, &mut s)?;
         } else {
             let kind = round[0];
-            let b = budget.with_iterations(left);
             // two-phase needs one iteration per phase
             if b.stop(0).is_some() || (kind == InitialGuess::TwoPhase && b.iterations < 2) {
                 s.skipped.push(guess_name(kind));

@@ -182,17 +182,15 @@ pub(super) fn solve_within(
         return solve_auto(scenario, started, budget);
     }
     let s = prepare(scenario, guess, started, budget)?;
-    let mut r = run(
+    Ok(run(
         &s.problem,
         &scenario.solver,
         s.init,
         started,
-        budget.with_iterations(budget.iterations - s.used),
+        budget,
         s.history,
         s.used,
-    );
-    r.iterations += s.used;
-    Ok(r)
+    ))
 }
 
 /// One start ready to run: the resolved problem (with a free duration

@@ -73,8 +73,6 @@ pub(super) struct Raced {
 /// One start in the race.
 struct Lane<'a, 'c> {
     kind: InitialGuess,
-    /// Iterations an earlier phase spent (added to the result's).
-    prior: usize,
     run: Option<Run<'a, 'c>>,
     result: Option<SolveResult>,
 }
@@ -92,9 +90,7 @@ impl Lane<'_, '_> {
 
     fn end(&mut self, end: End, started: Instant) {
         if let Some(run) = self.run.take() {
-            let mut r = run.finish(end, started);
-            r.iterations += self.prior;
-            self.result = Some(r);
+            self.result = Some(run.finish(end, started));
         }
     }
 
@@ -137,17 +133,9 @@ pub(super) fn race(
         .iter()
         .zip(inits)
         .zip(kinds.iter().zip(budgets))
-        .map(|((p, (init, history, used)), (&kind, b))| Lane {
+        .map(|((p, (init, history, used)), (&kind, &b))| Lane {
             kind,
-            prior: used,
-            run: Some(Run::new(
-                p,
-                set,
-                init,
-                b.with_iterations(b.iterations - used),
-                history,
-                used,
-            )),
+            run: Some(Run::new(p, set, init, b, history, used)),
             result: None,
         })
         .collect();
@@ -183,7 +171,7 @@ fn drop_behind(lanes: &mut [Lane], dropped: &mut Vec<Dropped>) {
             _ if verified && run.standing().is_none() => Why::Unfeasible,
             _ => continue,
         };
-        let iterations = l.prior + run.used();
+        let iterations = run.spent();
         l.run = None;
         dropped.push(Dropped {
             kind: l.kind,

@@ -112,7 +112,8 @@ pub(super) struct Run<'a, 'c> {
 }
 
 /// Run SCP on `p` from `init` within `budget`; `history` and `prior` carry
-/// an earlier phase's iterations.
+/// an earlier phase's iterations, which count against `budget` and in the
+/// result's.
 pub(super) fn run(
     p: &Problem,
     set: &SolverSettings,
@@ -163,7 +164,8 @@ fn weights<'d>(
 
 impl<'a, 'c> Run<'a, 'c> {
     /// A run on `p` from `init` within `budget`; `history` and `prior`
-    /// carry an earlier phase's iterations.
+    /// carry an earlier phase's iterations, which count against `budget`
+    /// (the run may spend what is left) and in the result's.
     pub fn new(
         p: &'a Problem,
         set: &'a SolverSettings,
@@ -186,7 +188,7 @@ impl<'a, 'c> Run<'a, 'c> {
         let rows = clearance_rows(&cur.eval);
         Run {
             ctx,
-            budget,
+            budget: budget.with_iterations(budget.iterations.saturating_sub(prior)),
             prior,
             cur,
             rows,
@@ -208,13 +210,8 @@ impl<'a, 'c> Run<'a, 'c> {
     }
 
     /// Iterations spent so far, earlier phases included.
-    fn spent(&self) -> usize {
+    pub fn spent(&self) -> usize {
         self.prior + self.used
-    }
-
-    /// Iterations (subproblems) this run has spent.
-    pub fn used(&self) -> usize {
-        self.used
     }
 
     /// One iteration, unless the budget is spent; `Some` when the loop
@@ -599,7 +596,7 @@ impl<'a, 'c> Run<'a, 'c> {
                 .map(|x| [x[0], x[1], x[2], x[3], x[4], x[5]])
                 .collect(),
             inputs: self.cur.us.iter().map(|u| [u[0], u[1]]).collect(),
-            iterations: self.used,
+            iterations: self.spent(),
             solve_time: started.elapsed().as_secs_f64(),
             cost: e.cost,
             max_defect: e.max_defect,

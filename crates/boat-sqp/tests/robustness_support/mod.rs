@@ -110,3 +110,24 @@ pub fn assert_clean(sc: &Scenario, r: &SolveResult) {
         panic!("{why}\nscenario: {}", sc.to_json());
     }
 }
+
+/// `f` on a pool of `threads` threads (rayon), for results that must not
+/// depend on the threads.
+pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool")
+        .install(f)
+}
+
+/// `a` and `b` are the same result, bit for bit: status, iterations,
+/// message, trajectory and cost.
+pub fn assert_same_result(a: &SolveResult, b: &SolveResult) {
+    assert_eq!(a.status, b.status);
+    assert_eq!(a.iterations, b.iterations);
+    assert_eq!(a.message, b.message);
+    assert_eq!(a.states, b.states);
+    assert_eq!(a.inputs, b.inputs);
+    assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+}
