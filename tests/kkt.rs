@@ -234,3 +234,28 @@ fn unsupported_features_are_named() {
         );
     }
 }
+
+/// A restoration keeps the goal bounds that the plan before it met: the
+/// estuary stops with 5 of them active and a KKT residual of 3.4e-2, and
+/// a cost-free restoration that let two end components drift more than a
+/// millimetre inside the box returned a plan whose residual (those bounds'
+/// multipliers no longer counting) was 1.0. Held on them, the restored
+/// plan stays near the KKT point, in the checker's recomputation too.
+#[test]
+fn a_restored_plan_stays_near_the_kkt_point() {
+    let (_, v, r) = solved("estuary");
+    assert!(
+        r.message.contains("with feasibility restoration"),
+        "{}",
+        r.message
+    );
+    let k = kkt_of(&v, &r);
+    assert!(
+        k.relative <= 5e-2,
+        "estuary: relative KKT residual {:.2e} (absolute {:.2e} at {:?}); {}",
+        k.relative,
+        k.absolute,
+        k.worst,
+        r.message
+    );
+}

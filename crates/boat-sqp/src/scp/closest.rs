@@ -83,6 +83,7 @@ pub(super) fn closest(ctx: &Ctx, start: &Iterate, run: &mut Closest) -> Iterate 
         with_cost: false,
         duals: None,
         goal_prices: Some(goal_prices(ctx)),
+        goal_pins: [None; NX],
     };
     let mut it = start.clone();
     let mut best = (weights(0.0).merit(ctx, &it.eval), it.clone());

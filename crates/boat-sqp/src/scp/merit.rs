@@ -36,6 +36,9 @@ pub(super) struct Weights<'d> {
     /// `goal_prices[i] * lambda` instead of `soft * lambda` (clearance
     /// slacks keep `soft * lambda`).
     pub goal_prices: Option<[f64; NX]>,
+    /// Goal components held at one value instead of their box (a
+    /// restoration keeps the bounds that were active where they are).
+    pub goal_pins: [Option<f64>; NX],
 }
 
 impl Weights<'_> {
@@ -48,6 +51,7 @@ impl Weights<'_> {
             with_cost: false,
             duals: None,
             goal_prices: None,
+            goal_pins: [None; NX],
         }
     }
 

@@ -12,6 +12,8 @@
 use crate::budget::Budget;
 use crate::result::IterationRecord;
 
+use boat_dynamics::NX;
+
 use super::context::Ctx;
 use super::merit::Weights;
 use super::qp::QpSolver;
@@ -20,6 +22,11 @@ use super::subproblem::clearance_rows;
 
 /// Largest violation from which [`restore`] is tried.
 const RESTORE_FROM: f64 = 1e-2;
+/// Distance to a goal bound (metres, radians, m/s, rad/s) within which a
+/// restoration holds the end component on it: the subproblem's states are
+/// its variables, so a bound its solution met is met to the solver's
+/// accuracy, and one it left is left by far more.
+const PIN_WITHIN: f64 = 1e-6;
 /// Most iterations of one feasibility restoration.
 pub(super) const RESTORE_STEPS: usize = 8;
 
@@ -41,15 +48,38 @@ pub(super) fn restore(
     let steps = Steps {
         most: RESTORE_STEPS,
         label: "restoration",
+        pins: active_goal_bounds(ctx, cur),
     };
     restore_in(ctx, cur, steps, solver, budget, used, history)
 }
 
-/// How many restoration steps, and the word the history gives them.
+/// The goal bounds that `cur` meets or passes (within [`PIN_WITHIN`]),
+/// each as the value its component is held at. A cost-free step would otherwise move an end component that
+/// the cost presses against its bound inside the box wherever the defects'
+/// correction leads: the plan then pays for it, and the bound's multiplier
+/// no longer counts in the returned plan's KKT residual.
+fn active_goal_bounds(ctx: &Ctx, cur: &Iterate) -> [Option<f64>; NX] {
+    let (sc, n) = (&ctx.p.scenario, ctx.p.steps());
+    std::array::from_fn(|i| {
+        let (goal, tol) = (sc.goal[i]?, sc.goal_tolerance[i]);
+        let e = cur.xs[n][i] - goal;
+        if e >= tol - PIN_WITHIN {
+            Some(goal + tol)
+        } else if e <= -tol + PIN_WITHIN {
+            Some(goal - tol)
+        } else {
+            None
+        }
+    })
+}
+
+/// How many restoration steps, the word the history gives them, and the
+/// goal components they hold ([`Weights::goal_pins`]).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Steps {
     pub most: usize,
     pub label: &'static str,
+    pub pins: [Option<f64>; NX],
 }
 
 /// [`restore`] with at most `steps.most` steps, recorded as `steps.label`.
@@ -63,7 +93,10 @@ pub(super) fn restore_in(
     history: &mut Vec<IterationRecord>,
 ) -> Option<Iterate> {
     let set = ctx.set;
-    let w = Weights::feasibility(set.trust_weight * 10.0, set.penalty);
+    let w = Weights {
+        goal_pins: steps.pins,
+        ..Weights::feasibility(set.trust_weight * 10.0, set.penalty)
+    };
     let mut it = cur.clone();
     for _ in 0..steps.most {
         if budget.stop(*used).is_some() {

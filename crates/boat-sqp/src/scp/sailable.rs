@@ -73,6 +73,7 @@ pub(super) fn sailable(
     let steps = Steps {
         most: SAIL_STEPS,
         label: "sailable plan",
+        pins: [None; NX],
     };
     let plan = if rctx.feasible(&start.eval) {
         Some(start)
@@ -183,6 +184,7 @@ fn sail_from(ctx: &Ctx, plan: &Iterate, run: &mut Closest) -> Option<Iterate> {
     let steps = Steps {
         most: SAIL_STEPS,
         label: "closest plan, restored",
+        pins: [None; NX],
     };
     let restored = if rctx.feasible(&start.eval) {
         Some(start)

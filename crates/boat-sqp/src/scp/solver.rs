@@ -12,6 +12,7 @@
 //! merit, the weights' policies, the exit tests and the diagnosis live in
 //! their own files and are only called from here.
 
+use boat_dynamics::NX;
 use std::time::Instant;
 
 use clarabel::solver::SolverStatus;
@@ -159,6 +160,7 @@ fn weights<'d>(
         with_cost,
         duals: if with_cost { duals } else { None },
         goal_prices: None,
+        goal_pins: [None; NX],
     }
 }
 

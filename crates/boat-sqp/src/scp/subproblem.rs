@@ -471,16 +471,19 @@ impl Constraints {
         let (scen, sx, n, lay) = (&ctx.p.scenario, ctx.sc.sx, ctx.p.steps(), self.lay);
         for i in 0..NX {
             if let Some(g) = scen.goal[i] {
-                let tol = scen.goal_tolerance[i];
+                let (lo, hi) = match w.goal_pins[i] {
+                    Some(v) => (v, v),
+                    None => (g - scen.goal_tolerance[i], g + scen.goal_tolerance[i]),
+                };
                 let f = 1.0 / w.goal_price(i);
                 self.soft_rows.push((self.row, f));
                 self.soft_rows.push((self.row + 1, f));
                 self.a.push(self.row, lay.x(n, i), 1.0);
                 self.a.push(self.row, lay.g0 + i, -1.0);
-                self.end_row((g + tol) / sx[i]);
+                self.end_row(hi / sx[i]);
                 self.a.push(self.row, lay.x(n, i), -1.0);
                 self.a.push(self.row, lay.g0 + NX + i, -1.0);
-                self.end_row(-(g - tol) / sx[i]);
+                self.end_row(-lo / sx[i]);
             }
         }
     }
@@ -1040,6 +1043,7 @@ mod tests {
             with_cost: true,
             duals: Some(&z),
             goal_prices: None,
+            goal_pins: [None; NX],
         };
         assert!(hard_rows(&ctx, &weights(1.0)));
         let mut solver = QpSolver::default();
@@ -1102,6 +1106,7 @@ mod tests {
             with_cost: true,
             duals: None,
             goal_prices: None,
+            goal_pins: [None; NX],
         };
         let qp = Qp::build(&ctx, &cur, &rows, &w, false);
         let sol = QpSolver::default().solve(&qp, 60.0).expect("clarabel runs");
