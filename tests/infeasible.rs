@@ -327,3 +327,22 @@ fn goal_weights_are_validated() {
         assert!(err.contains(&shown), "{err}");
     }
 }
+
+/// Infeasible by a hair: fuel_whirlpool with its goal vy tolerance widened
+/// from 0.1 to 0.65 m/s, which the boat still misses by a few centimetres
+/// a second. A costed run enters the optimality phase within 0.1 of
+/// feasible (`OPTIMALITY_FROM`); there the cost settles while the miss
+/// stays, and without the fall back to the feasibility phase every start
+/// ran to its share of the iteration limit (tried: max_iterations after
+/// 500). The verdict is infeasible, with the miss named and a plan that
+/// can be sailed.
+#[test]
+fn a_goal_missed_by_a_hair_is_still_an_infeasible_verdict() {
+    let (mut sc, _) = load("fuel_whirlpool");
+    sc.goal_tolerance[4] = 0.65;
+    sc.solver.time_limit = 600.0;
+    let r = solved(&sc);
+    sailable_and_relaxable(&sc, &r);
+    let miss = goal_miss(&r, 4).expect("the vy miss is named");
+    assert!(miss > 0.0 && miss < 0.1, "vy missed by {miss}");
+}

@@ -236,11 +236,12 @@ fn unsupported_features_are_named() {
 }
 
 /// A restoration keeps the goal bounds that the plan before it met: the
-/// estuary stops with 5 of them active and a KKT residual of 3.4e-2, and
-/// a cost-free restoration that let two end components drift more than a
-/// millimetre inside the box returned a plan whose residual (those bounds'
-/// multipliers no longer counting) was 1.0. Held on them, the restored
-/// plan stays near the KKT point, in the checker's recomputation too.
+/// estuary stops with goal bounds active, and a cost-free restoration that
+/// let two end components drift more than a millimetre inside the box
+/// returned a plan whose residual (those bounds' multipliers no longer
+/// counting) was 1.0 against 3.4e-2 at the stopping test. Held on them,
+/// the restored plan is as near the KKT point as the iterate the stopping
+/// test saw, in the checker's recomputation too.
 #[test]
 fn a_restored_plan_stays_near_the_kkt_point() {
     let (_, v, r) = solved("estuary");
@@ -249,10 +250,17 @@ fn a_restored_plan_stays_near_the_kkt_point() {
         "{}",
         r.message
     );
+    let at_stop = r
+        .history
+        .iter()
+        .rev()
+        .filter(|h| h.accepted && !h.subproblem_status.contains("restoration"))
+        .find_map(|h| h.kkt)
+        .expect("the stopping test saw a KKT residual");
     let k = kkt_of(&v, &r);
     assert!(
-        k.relative <= 5e-2,
-        "estuary: relative KKT residual {:.2e} (absolute {:.2e} at {:?}); {}",
+        k.relative <= 2.0 * at_stop,
+        "estuary: relative KKT residual {:.2e} (absolute {:.2e} at {:?}) against {at_stop:.2e} at the stopping test; {}",
         k.relative,
         k.absolute,
         k.worst,

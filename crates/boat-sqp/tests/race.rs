@@ -117,14 +117,14 @@ fn a_start_without_a_feasible_point_stops_once_another_has_a_plan() {
     assert_eq!(r.cost.to_bits(), oa.cost.to_bits());
     assert!(
         r.message.contains(
-            "the straight_line start stopped after 20 iterations, without a feasible point"
+            "the straight_line start stopped after 17 iterations, without a feasible point"
         ),
         "{}",
         r.message
     );
     // alone, it would have run on and ended far costlier
     assert!(
-        sl.iterations > 20 && sl.cost > 1.3 * oa.cost,
+        sl.iterations > 17 && sl.cost > 1.3 * oa.cost,
         "{}",
         sl.message
     );
@@ -134,5 +134,5 @@ fn a_start_without_a_feasible_point_stops_once_another_has_a_plan() {
         "{}",
         astern.message
     );
-    assert_eq!(r.iterations, oa.iterations + 20 + astern.iterations);
+    assert_eq!(r.iterations, oa.iterations + 17 + astern.iterations);
 }

@@ -150,7 +150,7 @@ fn max_iterations_is_honoured_exactly() {
         (InitialGuess::StraightLine, 1),
         (InitialGuess::StraightLine, 7),
         (InitialGuess::ObstacleAware, 7),
-        (InitialGuess::ObstacleAware, 19),
+        (InitialGuess::ObstacleAware, 12),
         (InitialGuess::TwoPhase, 1),
         (InitialGuess::TwoPhase, 7),
         (InitialGuess::TwoPhase, 30),
@@ -220,8 +220,9 @@ fn restoration_steps_count_against_the_limit() {
     assert!(restored >= 1, "no restoration step: {}", full.message);
     assert_eq!(full.iterations, full.history.len());
     // with that many iterations or fewer, never more than the limit, each
-    // in the history; near the limit the loop keeps a few in hand for the
-    // restoration, which then still finds a feasible plan
+    // in the history; with the limit it needs, the same plan (one short,
+    // the run is still in the optimality phase it entered before it was
+    // feasible, and the restoration has no iteration left)
     for limit in [full.iterations, full.iterations - 1, full.iterations / 2] {
         sc.solver.max_iterations = limit;
         let (r, _) = solve_clean(&sc);
@@ -231,8 +232,9 @@ fn restoration_steps_count_against_the_limit() {
         );
         assert!(r.iterations <= limit, "{} > {limit}", r.iterations);
         assert_eq!(r.iterations, r.history.len());
-        if limit >= full.iterations - 1 {
+        if limit == full.iterations {
             assert!(r.success, "limit {limit}: {}", r.message);
+            assert_eq!(r.states, full.states);
         }
     }
 }

@@ -9,14 +9,31 @@
 use super::merit::{SOFT_DIAGNOSE, SOFT_SOLVE};
 use super::step::Step;
 
+/// The largest violation (the model's units: metres, radians, m/s, rad/s)
+/// from which a costed run enters the optimality phase before it is
+/// feasible. Its steps have hard dynamics rows (forward Euler) and the
+/// filter admits a lower violation, so they finish the feasibility
+/// phase's work while the cost already shapes the path: the last
+/// feasibility steps (from 1e-1 down to the tolerance, often four to six)
+/// no longer run cost-free. An early phase that settles infeasible falls
+/// back to the feasibility phase once. Chosen on the costed problems of
+/// `examples/costed.rs`, seeds 20261212 and 7 (iterations in all, never
+/// -> 1e-3, 1e-2, 1e-1, 3e-1, 1: 2873 -> 2763, 2644, 2578, 2548, 2380;
+/// above 1e-1 more plans dearer than before than cheaper) and 99 and 2027
+/// (2897 -> 2743 at 1e-2, 2679 at 1e-1), checked on 13 and 2031, which it
+/// was not chosen on (2880 -> 2588, summed cost 1572.16 -> 1571.77);
+/// docs/benchmarks.md.
+pub(super) const OPTIMALITY_FROM: f64 = 0.1;
+
 /// Where the solve stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Phase {
     /// Penalized trust region with fixed weights, every step taken (PTR):
     /// drives the violations to zero fast.
     Feasibility,
-    /// From a feasible point, steps accepted by the merit ratio with the
-    /// Lagrangian's curvature: lowers the cost while staying feasible.
+    /// From a feasible point (or within [`OPTIMALITY_FROM`] of one), steps
+    /// accepted by the merit ratio or the filter with the Lagrangian's
+    /// curvature: lowers the cost while staying (or becoming) feasible.
     Optimality,
     /// The feasibility phase stalled: find the minimum-violation point with
     /// the goal and clearances cheaper to violate than the dynamics.

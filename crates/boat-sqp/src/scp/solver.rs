@@ -21,7 +21,7 @@ use super::context::Ctx;
 use super::diagnose::diagnose;
 use super::kkt::{kkt_residual, Fit};
 use super::merit::Weights;
-use super::phases::{Filter, Phase, Progress, Verdict};
+use super::phases::{Filter, Phase, Progress, Verdict, OPTIMALITY_FROM};
 use super::qp::QpSolver;
 use super::restore::{restorable, restore, RESTORE_STEPS};
 use super::sailable::sailable;
@@ -62,6 +62,18 @@ struct Review {
     slack_dual: f64,
     /// The candidate's relative KKT residual.
     kkt: Option<f64>,
+}
+
+/// How the optimality phase was entered before the run was feasible.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Early {
+    /// Not (yet): from a feasible point, or not entered.
+    No,
+    /// Within [`OPTIMALITY_FROM`] of feasible.
+    Entered,
+    /// Entered so and settled infeasible: back to the feasibility phase,
+    /// which now runs until the run is feasible.
+    FellBack,
 }
 
 /// What replaced the last accepted iterate as the plan to return.
@@ -109,6 +121,8 @@ pub(super) struct Run<'a, 'c> {
     /// message then gives the returned plan's KKT residual: the stopping
     /// test saw another point).
     restored: Option<Restored>,
+    /// Whether the optimality phase began before the run was feasible.
+    early: Early,
     history: Vec<IterationRecord>,
 }
 
@@ -207,6 +221,7 @@ impl<'a, 'c> Run<'a, 'c> {
             filter: Filter::default(),
             accepted_optimal: 0,
             restored: None,
+            early: Early::No,
             history,
         }
     }
@@ -442,9 +457,17 @@ impl<'a, 'c> Run<'a, 'c> {
     /// optimality phase, to diagnosis, or declare the problem infeasible.
     fn after_ptr_step(&mut self, rv: &Review, feas: bool) -> Option<End> {
         self.trust.after_ptr_step(rv.ratio);
-        if feas {
+        let early = self.ctx.costed
+            && self.phase == Phase::Feasibility
+            && self.early == Early::No
+            && self.ctx.violation(&self.cur.eval) <= OPTIMALITY_FROM;
+        if feas || early {
             if !self.ctx.costed {
                 return Some(self.converged(""));
+            }
+            if !feas {
+                self.early = Early::Entered;
+                self.progress.restart();
             }
             // the first costed subproblem gives the multipliers that the
             // penalty is then tied to
@@ -503,6 +526,10 @@ impl<'a, 'c> Run<'a, 'c> {
                 return Some(self.converged(&format!(" ({why}; with feasibility restoration)")));
             }
         }
+        if done && !feas && self.stuck_early() {
+            self.fall_back();
+            return None;
+        }
         if self.trust.collapsed() {
             let status = if self.best_feasible.is_some() {
                 SolveStatus::Converged
@@ -516,6 +543,27 @@ impl<'a, 'c> Run<'a, 'c> {
             return Some(End::new(status, message));
         }
         None
+    }
+
+    /// Whether an optimality phase entered before the run was feasible is
+    /// stuck away from feasibility: too far for a restoration, and the
+    /// violation no longer falling ([`Progress::stalled`]).
+    fn stuck_early(&self) -> bool {
+        self.early == Early::Entered
+            && !restorable(&self.ctx, &self.cur)
+            && self.progress.stalled(self.phase_iters)
+    }
+
+    /// Back from an optimality phase entered early and settled infeasible
+    /// to the feasibility phase, at the settings' weights; the next entry
+    /// waits for a feasible point.
+    fn fall_back(&mut self) {
+        self.early = Early::FellBack;
+        self.trust = TrustRegion::new(self.ctx.set.trust_weight);
+        self.penalty.reset();
+        self.duals = None;
+        self.progress.restart();
+        self.enter(Phase::Feasibility);
     }
 
     /// Start `phase`.
