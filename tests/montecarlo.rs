@@ -499,3 +499,43 @@ fn warm_started_replans_verify() {
     assert_eq!(b.states[1..], shifted.states[1..]);
     assert_eq!(b.inputs, shifted.inputs);
 }
+
+/// In the estuary's tidal water (200 steps of 1.5 s), nominal water: MPC
+/// sails its last replan open loop for its final steps and misses by more
+/// than a metre (the forward-Euler model's error over them); `mpc_lqr`
+/// follows each replan with its LQR tracker and arrives, with the same
+/// replans.
+#[test]
+fn mpc_tracked_by_lqr_arrives_where_open_loop_replans_miss() {
+    let sc = shipped("estuary");
+    let c = shipped_campaign(Controller::Mpc { replan_every: 2.0 }, 1, 0.0);
+    let problem = sc.resolve().expect("resolves");
+    let plan = nominal_plan(&sc, &c).expect("plans");
+    assert!(plan.success, "{}", plan.message);
+    let tol = c.tolerance(&sc);
+    let mpc = run_once(&problem, &plan, &c, 0).expect("runs");
+    let tracked = Campaign {
+        controller: Controller::MpcLqr { replan_every: 2.0 },
+        ..c.clone()
+    };
+    let both = run_once(&problem, &plan, &tracked, 0).expect("runs");
+    eprintln!(
+        "mpc goal errors {:?}, mpc_lqr {:?} against {tol:?}",
+        mpc.goal_errors, both.goal_errors
+    );
+    assert!(
+        !mpc.success && mpc.goal_errors[0] > 1.0,
+        "{:?}",
+        mpc.goal_errors
+    );
+    assert!(both.success, "{:?} against {tol:?}", both.goal_errors);
+    assert_eq!(both.replans.len(), mpc.replans.len());
+    assert!(!both.replans.is_empty());
+    assert_eq!(
+        Controller::parse("mpc_lqr", 2.0).expect("parses"),
+        tracked.controller
+    );
+    assert_eq!(tracked.controller.name(), "mpc_lqr");
+    let e = Controller::parse("mpc_lqr", -1.0).unwrap_err().to_string();
+    assert!(e.contains("replan_every"), "{e}");
+}

@@ -15,7 +15,7 @@ from typing import Any, Dict, List
 import pytest
 
 import boatsqp
-from boatsqp.montecarlo import run_chunk
+from boatsqp.montecarlo import CONTROLLERS, run_chunk
 
 # A 20 s crossing of 20 m in a 0.4 m/s cross current past a pile and a boat moving across.
 CROSSING: Dict[str, Any] = {
@@ -150,3 +150,13 @@ def test_plot_needs_the_paths(mpc_one_thread: boatsqp.MonteCarlo) -> None:
 
     with pytest.raises(ValueError, match="keep_paths"):
         plot_monte_carlo(mpc_one_thread)
+
+
+def test_mpc_tracked_by_lqr_replans_as_mpc_does() -> None:
+    kw: Dict[str, Any] = dict(runs=4, noise={"sigma": 0.1}, seed=3, threads=2)
+    mpc = boatsqp.monte_carlo(CROSSING, controller="mpc", **kw)
+    tracked = boatsqp.monte_carlo(CROSSING, controller="mpc_lqr", **kw)
+    assert tracked.campaign["controller"]["kind"] == "mpc_lqr"
+    assert tracked.summary["replans"] == mpc.summary["replans"] == 4 * 9
+    assert tracked.summary["successes"] >= 1, tracked.summary
+    assert "mpc_lqr" in CONTROLLERS

@@ -25,6 +25,12 @@ use crate::{solve_with_guess, Guess, PlanError, Scenario, SolveResult};
 /// in hand is finished as it is.
 pub const MIN_REPLAN_STEPS: usize = 1;
 
+/// The iterative-LQR passes of a replan's tracker (`mpc_lqr`): 0, one
+/// affine pass along the replan (its feedforward makes up for the replan's
+/// defects in the sailed model). The plan's own tracker takes the
+/// default's passes, once for all runs; a replan's is built per replan.
+const REPLAN_PASSES: usize = 2;
+
 /// How the boat follows the plan.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "kind", deny_unknown_fields)]
@@ -40,21 +46,32 @@ pub enum Controller {
         /// least one).
         replan_every: f64,
     },
+    /// MPC whose plan in hand, the first and each replan, is followed with
+    /// the LQR tracker between replans instead of open loop: the tracker
+    /// re-sails each plan in the boat's model, so the forward-Euler
+    /// model's error over a replan interval (large at long steps) is
+    /// steered out, not sailed.
+    MpcLqr {
+        /// Seconds between replans, > 0 (as for `Mpc`).
+        replan_every: f64,
+    },
 }
 
 impl Controller {
-    /// The controller called `name` (`open_loop`, `lqr`, `mpc`); `replan_every`
-    /// is used by `mpc` only. Errors name the field and the value.
+    /// The controller called `name` (`open_loop`, `lqr`, `mpc`, `mpc_lqr`);
+    /// `replan_every` is used by the MPC ones only. Errors name the field
+    /// and the value.
     pub fn parse(name: &str, replan_every: f64) -> Result<Controller, PlanError> {
         let c = match name {
             "open_loop" => Controller::OpenLoop,
             "lqr" => Controller::Lqr,
             "mpc" => Controller::Mpc { replan_every },
+            "mpc_lqr" => Controller::MpcLqr { replan_every },
             other => {
                 return Err(PlanError::invalid(
                     "controller",
                     format!("{other:?}"),
-                    "must be one of \"open_loop\", \"lqr\", \"mpc\"",
+                    "must be one of \"open_loop\", \"lqr\", \"mpc\", \"mpc_lqr\"",
                 ))
             }
         };
@@ -64,10 +81,25 @@ impl Controller {
 
     /// Reject a non-positive or non-finite `replan_every`.
     pub fn validate(&self) -> Result<(), PlanError> {
-        if let Controller::Mpc { replan_every } = self {
-            boat_dynamics::check_positive("replan_every", *replan_every)?;
+        if let Some(replan_every) = self.replan_every() {
+            boat_dynamics::check_positive("replan_every", replan_every)?;
         }
         Ok(())
+    }
+
+    /// Seconds between replans, for the MPC controllers.
+    pub fn replan_every(&self) -> Option<f64> {
+        match self {
+            Controller::Mpc { replan_every } | Controller::MpcLqr { replan_every } => {
+                Some(*replan_every)
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether it follows its plan in hand with the LQR tracker.
+    fn tracks(&self) -> bool {
+        matches!(self, Controller::Lqr | Controller::MpcLqr { .. })
     }
 
     /// Its name as [`Controller::parse`] reads it.
@@ -76,6 +108,7 @@ impl Controller {
             Controller::OpenLoop => "open_loop",
             Controller::Lqr => "lqr",
             Controller::Mpc { .. } => "mpc",
+            Controller::MpcLqr { .. } => "mpc_lqr",
         }
     }
 }
@@ -359,6 +392,8 @@ pub struct Helm<'a> {
     plan: &'a SolveResult,
     controller: Controller,
     substeps: usize,
+    /// The tolerance the runs are judged by (the trackers' scaling).
+    arrival: [f64; 6],
     tracker: Option<Tracker>,
 }
 
@@ -384,13 +419,15 @@ impl<'a> Helm<'a> {
                 "must be at least 1, with one state more",
             ));
         }
-        let tracker = matches!(controller, Controller::Lqr)
+        let tracker = controller
+            .tracks()
             .then(|| Tracker::new(sc, plan, arrival, substeps, &TrackerWeights::default()));
         Ok(Helm {
             sc,
             plan,
             controller: *controller,
             substeps,
+            arrival: *arrival,
             tracker,
         })
     }
@@ -400,7 +437,7 @@ impl<'a> Helm<'a> {
         self.plan
     }
 
-    /// The LQR tracker (`None` for the other controllers).
+    /// The LQR tracker of the plan (`None` for the controllers without one).
     pub fn tracker(&self) -> Option<&Tracker> {
         self.tracker.as_ref()
     }
@@ -446,6 +483,11 @@ struct Pilot<'a> {
     sc: &'a Scenario,
     controller: Controller,
     tracker: Option<&'a Tracker>,
+    /// With `mpc_lqr`, the tracker of the last accepted replan (the plan's
+    /// own is `tracker`), and the run knot it starts at.
+    replanned: Option<(usize, Tracker)>,
+    substeps: usize,
+    arrival: [f64; 6],
     segment: Segment,
     /// Plan steps between replans.
     every: usize,
@@ -456,14 +498,17 @@ struct Pilot<'a> {
 
 impl<'a> Pilot<'a> {
     fn new(helm: &'a Helm, plan: &SolveResult) -> Self {
-        let every = match helm.controller {
-            Controller::Mpc { replan_every } => ((replan_every / plan.dt).round() as usize).max(1),
-            _ => usize::MAX,
+        let every = match helm.controller.replan_every() {
+            Some(replan_every) => ((replan_every / plan.dt).round() as usize).max(1),
+            None => usize::MAX,
         };
         Pilot {
             sc: helm.sc,
             controller: helm.controller,
             tracker: helm.tracker.as_ref(),
+            replanned: None,
+            substeps: helm.substeps,
+            arrival: helm.arrival,
             segment: Segment::of(plan, 0),
             every,
             steps: plan.inputs.len(),
@@ -479,13 +524,26 @@ impl<'a> Pilot<'a> {
             Controller::Lqr => self
                 .tracker
                 .map_or_else(|| self.segment.input(k), |t| t.command(k, measured)),
-            Controller::Mpc { .. } => {
+            Controller::Mpc { .. } | Controller::MpcLqr { .. } => {
                 if k > 0 && k.is_multiple_of(self.every) && self.steps - k >= MIN_REPLAN_STEPS {
                     self.replan(k, measured, actuator);
                 }
-                self.segment.input(k)
+                self.tracked(k, measured)
+                    .unwrap_or_else(|| self.segment.input(k))
             }
         }
+    }
+
+    /// The tracker's command at run knot `k` (`mpc_lqr`): the last
+    /// accepted replan's tracker, else the plan's.
+    fn tracked(&self, k: usize, measured: &State) -> Option<Control> {
+        let (first, t) = match (&self.replanned, self.tracker) {
+            (Some((first, t)), _) => (*first, t),
+            (None, Some(t)) => (0, t),
+            (None, None) => return None,
+        };
+        let i = (k - first).min(t.inputs.len() - 1);
+        Some(t.command(i, measured))
     }
 
     /// Replan from `measured` at knot `k`; keep the plan in hand if the
@@ -508,6 +566,16 @@ impl<'a> Pilot<'a> {
         };
         if let (Ok(r), true) = (&result, accepted) {
             self.segment = Segment::of(r, k);
+            if matches!(self.controller, Controller::MpcLqr { .. }) {
+                // one affine pass: a replan is made from where the boat is
+                // and followed for one replan interval
+                let w = TrackerWeights {
+                    passes: REPLAN_PASSES,
+                    ..TrackerWeights::default()
+                };
+                let t = Tracker::new(&sc, r, &self.arrival, self.substeps, &w);
+                self.replanned = Some((k, t));
+            }
         }
         self.replans.push(Replan {
             time: t0,
@@ -534,6 +602,9 @@ fn sailable(r: &SolveResult, sc: &Scenario) -> bool {
 pub fn describe(c: &Controller) -> String {
     match c {
         Controller::Mpc { replan_every } => format!("mpc every {} s", number(*replan_every)),
+        Controller::MpcLqr { replan_every } => {
+            format!("mpc every {} s, tracked by LQR", number(*replan_every))
+        }
         other => other.name().to_string(),
     }
 }

@@ -324,7 +324,7 @@ def _montecarlo_parser(sub: Any) -> None:
                                    "noisy water under a controller; print the success rate with its 95 %% "
                                    "Wilson interval (boatsqp.monte_carlo).")
     c.add_argument("scenario", help="scenario file (JSON, SCENARIO.md)")
-    c.add_argument("--controller", choices=["open_loop", "lqr", "mpc"], default="mpc", help="default mpc")
+    c.add_argument("--controller", choices=["open_loop", "lqr", "mpc", "mpc_lqr"], default="mpc", help="default mpc")
     c.add_argument("--runs", type=int, default=1000, help="number of runs (default 1000)")
     c.add_argument("--sigma", type=float, default=0.1, help="current noise, m/s per component (default 0.1)")
     c.add_argument("--length", type=float, default=20.0, help="its correlation length, m (default 20)")

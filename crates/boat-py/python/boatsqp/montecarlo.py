@@ -29,7 +29,7 @@ from ._boatsqp import Result, Scenario, ScenarioError
 
 __all__ = ["monte_carlo", "MonteCarlo", "CONTROLLERS", "PROGRESS_FROM"]
 
-CONTROLLERS = ("open_loop", "lqr", "mpc")
+CONTROLLERS = ("open_loop", "lqr", "mpc", "mpc_lqr")
 #: Campaigns of this many runs or more draw a progress bar (when tqdm is installed).
 PROGRESS_FROM = 50
 
@@ -157,7 +157,9 @@ def monte_carlo(scenario: ScenarioLike, controller: str = "mpc", runs: int = 100
     along it, saturated at the limits) or ``"mpc"`` (replan every
     ``replan_every`` s from the measured state over the remaining horizon,
     warm-started from the shifted plan rolled out from the measured state
-    with feedback). The plan and every replan weigh a goal component's miss
+    with feedback; between replans the replan's inputs open loop) or
+    ``"mpc_lqr"`` (the same replans, each followed with its own LQR tracker
+    between replans). The plan and every replan weigh a goal component's miss
     by one over its arrival tolerance. ``noise``: a dict
     of ``sigma`` (m/s, standard deviation of each current component, default
     0.1), ``length`` (m, correlation length, 20), ``tau`` (s, time constant,
