@@ -25,10 +25,12 @@ use crate::{solve_with_guess, Guess, PlanError, Scenario, SolveResult};
 /// in hand is finished as it is.
 pub const MIN_REPLAN_STEPS: usize = 1;
 
-/// The iterative-LQR passes of a replan's tracker (`mpc_lqr`): 0, one
-/// affine pass along the replan (its feedforward makes up for the replan's
-/// defects in the sailed model). The plan's own tracker takes the
-/// default's passes, once for all runs; a replan's is built per replan.
+/// The iterative-LQR passes of a replan's tracker (`mpc_lqr`), which
+/// re-sail the replan in the nominal water. The plan's own tracker takes
+/// the default's 10, once for all runs; a replan's is built per replan.
+/// On the estuary in nominal water (4 runs): 0 passes (one affine pass
+/// along the replan) arrive with a goal error of 0.87 m in 44 s, 2 with
+/// 0.23 m in 71 s, 10 with 0.08 m in 138 s.
 const REPLAN_PASSES: usize = 2;
 
 /// How the boat follows the plan.
@@ -567,8 +569,6 @@ impl<'a> Pilot<'a> {
         if let (Ok(r), true) = (&result, accepted) {
             self.segment = Segment::of(r, k);
             if matches!(self.controller, Controller::MpcLqr { .. }) {
-                // one affine pass: a replan is made from where the boat is
-                // and followed for one replan interval
                 let w = TrackerWeights {
                     passes: REPLAN_PASSES,
                     ..TrackerWeights::default()
