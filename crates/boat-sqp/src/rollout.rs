@@ -460,7 +460,7 @@ impl<'a> Helm<'a> {
         }
         let dt = plan.dt;
         let mut vessel = Vessel::new(self.sc, draws, dt, self.substeps);
-        let mut pilot = Pilot::new(self, plan);
+        let mut pilot = Pilot::new(self);
         let mut states = Vec::with_capacity(n + 1);
         let mut inputs = Vec::with_capacity(n);
         states.push(vessel.x);
@@ -482,14 +482,12 @@ impl<'a> Helm<'a> {
 
 /// The controller's state along a run.
 struct Pilot<'a> {
-    sc: &'a Scenario,
-    controller: Controller,
-    tracker: Option<&'a Tracker>,
+    /// The scenario, plan, controller, substeps, arrival tolerance and the
+    /// plan's tracker.
+    helm: &'a Helm<'a>,
     /// With `mpc_lqr`, the tracker of the last accepted replan (the plan's
-    /// own is `tracker`), and the run knot it starts at.
+    /// own is the helm's), and the run knot it starts at.
     replanned: Option<(usize, Tracker)>,
-    substeps: usize,
-    arrival: [f64; 6],
     segment: Segment,
     /// Plan steps between replans.
     every: usize,
@@ -499,18 +497,15 @@ struct Pilot<'a> {
 }
 
 impl<'a> Pilot<'a> {
-    fn new(helm: &'a Helm, plan: &SolveResult) -> Self {
+    fn new(helm: &'a Helm<'a>) -> Self {
+        let plan = helm.plan;
         let every = match helm.controller.replan_every() {
             Some(replan_every) => ((replan_every / plan.dt).round() as usize).max(1),
             None => usize::MAX,
         };
         Pilot {
-            sc: helm.sc,
-            controller: helm.controller,
-            tracker: helm.tracker.as_ref(),
+            helm,
             replanned: None,
-            substeps: helm.substeps,
-            arrival: helm.arrival,
             segment: Segment::of(plan, 0),
             every,
             steps: plan.inputs.len(),
@@ -521,10 +516,12 @@ impl<'a> Pilot<'a> {
 
     /// The command at knot `k` from the measured state.
     fn command(&mut self, k: usize, measured: &State, actuator: Option<[f64; 2]>) -> Control {
-        match self.controller {
+        match self.helm.controller {
             Controller::OpenLoop => self.segment.input(k),
             Controller::Lqr => self
+                .helm
                 .tracker
+                .as_ref()
                 .map_or_else(|| self.segment.input(k), |t| t.command(k, measured)),
             Controller::Mpc { .. } | Controller::MpcLqr { .. } => {
                 if k > 0 && k.is_multiple_of(self.every) && self.steps - k >= MIN_REPLAN_STEPS {
@@ -539,7 +536,7 @@ impl<'a> Pilot<'a> {
     /// The tracker's command at run knot `k` (`mpc_lqr`): the last
     /// accepted replan's tracker, else the plan's.
     fn tracked(&self, k: usize, measured: &State) -> Option<Control> {
-        let (first, t) = match (&self.replanned, self.tracker) {
+        let (first, t) = match (&self.replanned, &self.helm.tracker) {
             (Some((first, t)), _) => (*first, t),
             (None, Some(t)) => (0, t),
             (None, None) => return None,
@@ -553,7 +550,7 @@ impl<'a> Pilot<'a> {
     fn replan(&mut self, k: usize, measured: &State, actuator: Option<[f64; 2]>) {
         let steps = self.steps - k;
         let t0 = k as f64 * self.dt;
-        let sc = remaining_scenario(self.sc, measured, t0, steps, self.dt, actuator);
+        let sc = remaining_scenario(self.helm.sc, measured, t0, steps, self.dt, actuator);
         let guess = self.segment.shifted(k).map(|g| warm_start(&sc, &g));
         let clock = Instant::now();
         let result = solve_with_guess(&sc, guess);
@@ -568,12 +565,12 @@ impl<'a> Pilot<'a> {
         };
         if let (Ok(r), true) = (&result, accepted) {
             self.segment = Segment::of(r, k);
-            if matches!(self.controller, Controller::MpcLqr { .. }) {
+            if matches!(self.helm.controller, Controller::MpcLqr { .. }) {
                 let w = TrackerWeights {
                     passes: REPLAN_PASSES,
                     ..TrackerWeights::default()
                 };
-                let t = Tracker::new(&sc, r, &self.arrival, self.substeps, &w);
+                let t = Tracker::new(&sc, r, &self.helm.arrival, self.helm.substeps, &w);
                 self.replanned = Some((k, t));
             }
         }

@@ -54,10 +54,11 @@ pub(super) fn restore(
 }
 
 /// The goal bounds that `cur` meets or passes (within [`PIN_WITHIN`]),
-/// each as the value its component is held at. A cost-free step would otherwise move an end component that
-/// the cost presses against its bound inside the box wherever the defects'
-/// correction leads: the plan then pays for it, and the bound's multiplier
-/// no longer counts in the returned plan's KKT residual.
+/// each as the value its component is held at. A cost-free step would
+/// otherwise move an end component that the cost presses against its
+/// bound inside the box wherever the defects' correction leads: the plan
+/// then pays for it, and the bound's multiplier no longer counts in the
+/// returned plan's KKT residual.
 fn active_goal_bounds(ctx: &Ctx, cur: &Iterate) -> [Option<f64>; NX] {
     let (sc, n) = (&ctx.p.scenario, ctx.p.steps());
     std::array::from_fn(|i| {
