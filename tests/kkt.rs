@@ -267,3 +267,56 @@ fn a_restored_plan_stays_near_the_kkt_point() {
         r.message
     );
 }
+
+/// Thrust coordinates (`solver.thrust_coordinates`, `scp/thrust.rs`): on
+/// the distance-costed random problems of seed 7 (the benchmark's
+/// family, no fuel cost, so the optimality phase switches), every plan
+/// verifies with the checker, the history records the switch, the
+/// checker finds each plan near a KKT point, and together they take
+/// fewer iterations than the polar loop without costing more.
+#[test]
+fn thrust_coordinates_converge_on_distance_costed_problems_in_fewer_iterations() {
+    let problems: Vec<Scenario> = random::costed_random(&[7], 30)
+        .into_iter()
+        .filter(|sc| sc.costs.fuel == 0.0 && sc.costs.distance > 0.0)
+        .collect();
+    assert!(problems.len() >= 8, "{} problems", problems.len());
+    let (mut iters, mut cost) = ([0usize; 2], [0.0f64; 2]);
+    for sc in &problems {
+        for (i, on) in [true, false].into_iter().enumerate() {
+            let mut sc = sc.clone();
+            sc.solver.thrust_coordinates = on;
+            sc.solver.time_limit = 600.0;
+            let r = solve(&sc).expect("solve runs");
+            let v: Value = serde_json::from_str(&sc.to_json()).expect("json");
+            assert!(r.success, "{}: {}", sc.name, r.message);
+            check::assert_verified(&v, &r.states, &r.inputs, r.dt);
+            let switched = r
+                .history
+                .iter()
+                .any(|h| h.subproblem_status.contains("thrust coordinates"));
+            assert_eq!(switched, on, "{}: switch recorded {switched}", sc.name);
+            let k = kkt_of(&v, &r);
+            assert!(
+                k.relative <= 5e-2,
+                "{} (thrust coordinates {on}): relative KKT residual {:.2e}",
+                sc.name,
+                k.relative
+            );
+            iters[i] += r.iterations;
+            cost[i] += r.cost;
+        }
+    }
+    assert!(
+        iters[0] < iters[1],
+        "iterations with thrust coordinates {}, without {}",
+        iters[0],
+        iters[1]
+    );
+    assert!(
+        cost[0] <= cost[1] * (1.0 + 1e-4),
+        "summed cost with thrust coordinates {}, without {}",
+        cost[0],
+        cost[1]
+    );
+}

@@ -90,7 +90,10 @@ pub struct IterationRecord {
     pub ratio: f64,
     /// Whether the candidate became the new reference.
     pub accepted: bool,
-    /// Clarabel's status for the subproblem.
+    /// Clarabel's status for the subproblem, with what solved it in
+    /// parentheses where that was not the main loop's polar subproblem (a
+    /// restoration, the horizon search, the closest plan, or the loop in
+    /// thrust coordinates).
     pub subproblem_status: String,
     /// Subproblem solve time, seconds.
     pub subproblem_time: f64,

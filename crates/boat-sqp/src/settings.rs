@@ -71,6 +71,11 @@ pub struct SolverSettings {
     /// Use the Hessian of the Lagrangian of the dynamics in the subproblem
     /// (only for costed problems, where it speeds convergence).
     pub second_order: bool,
+    /// Let the optimality phase continue with the thrust vector in the
+    /// hull's frame as the subproblems' inputs once its KKT residual is at
+    /// most 1e-2, where the model is linear in the inputs (forward Euler,
+    /// no rate limits, no smoothness or fuel cost; see `scp/thrust.rs`).
+    pub thrust_coordinates: bool,
     /// Check the motion between knots for collisions, not only the knots.
     pub check_between_knots: bool,
     /// Print each iteration to standard error.
@@ -99,6 +104,7 @@ impl Default for SolverSettings {
             trust_weight: 1.0,
             penalty: 1e3,
             second_order: true,
+            thrust_coordinates: true,
             check_between_knots: true,
             verbose: false,
             goal_weights: GOAL_WEIGHTS,

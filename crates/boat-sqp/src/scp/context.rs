@@ -131,6 +131,10 @@ pub(super) struct Ctx<'a> {
     pub margin: f64,
     /// Whether the scenario has a cost.
     pub costed: bool,
+    /// Whether the subproblems' inputs are the thrust vector in the hull's
+    /// frame ([`super::thrust`]), both its components scaled by the
+    /// thrust limit; set by [`Ctx::use_thrust_coordinates`].
+    pub thrust: bool,
 }
 
 impl<'a> Ctx<'a> {
@@ -144,7 +148,14 @@ impl<'a> Ctx<'a> {
             target: sc.clearance + 2.0 * set.feasibility_tolerance,
             margin: sc.clearance + 3.0,
             costed: sc.costs.any(),
+            thrust: false,
         }
+    }
+
+    /// From now on the subproblems' inputs are the thrust vector.
+    pub fn use_thrust_coordinates(&mut self) {
+        self.thrust = true;
+        self.sc.su[1] = self.sc.su[0];
     }
 
     /// Every residual of a trajectory with step length `dt`, recomputed

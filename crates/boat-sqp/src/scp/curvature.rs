@@ -41,7 +41,12 @@ fn scaled_hessian(ctx: &Ctx, xs: &[State], us: &[Control], dt: f64, k: usize, z:
     for i in 0..NX {
         w[i] = -z[NX + k * NX + i] * dt / sx[i];
     }
-    let raw = weighted_hessian(p, &xs[k], &us[k], k as f64 * dt, &w);
+    let t = k as f64 * dt;
+    let raw = if ctx.thrust {
+        super::thrust::weighted_hessian(p, &xs[k], &us[k], t, &w)
+    } else {
+        weighted_hessian(p, &xs[k], &us[k], t, &w)
+    };
     let mut scaled = raw;
     for r in 0..8 {
         for c in 0..8 {

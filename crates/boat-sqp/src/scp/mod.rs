@@ -47,6 +47,7 @@ mod sailable;
 mod solver;
 mod step;
 mod subproblem;
+mod thrust;
 mod trust;
 
 use std::time::Instant;

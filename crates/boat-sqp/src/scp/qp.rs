@@ -127,10 +127,11 @@ impl QpSolver {
         let a_pat = Pattern::new(m, nvar, &qp.a);
         let pm: CscMatrix<f64> = p_pat.matrix(&qp.p);
         let am: CscMatrix<f64> = a_pat.matrix(&qp.a);
-        let cones = vec![
+        let mut cones = vec![
             SupportedConeT::ZeroConeT(qp.nzero),
-            SupportedConeT::NonnegativeConeT(m - qp.nzero),
+            SupportedConeT::NonnegativeConeT(m - qp.nzero - 3 * qp.nsoc),
         ];
+        cones.extend((0..qp.nsoc).map(|_| SupportedConeT::SecondOrderConeT(3)));
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)

@@ -27,6 +27,7 @@ use super::restore::{restorable, restore, RESTORE_STEPS};
 use super::sailable::sailable;
 use super::step::{take_step, Iterate, Outcome, Step};
 use super::subproblem::{clearance_rows, ClearanceRow};
+use super::thrust::{self, THRUST_FROM};
 use super::trust::{max_dynamics_dual, Penalty, TrustRegion};
 use crate::budget::{Budget, Stop};
 use crate::guess::Guess;
@@ -405,12 +406,13 @@ impl<'a, 'c> Run<'a, 'c> {
 
     /// Add the step to the history (and the verbose log).
     fn record(&mut self, it: usize, st: &Step, accepted: bool) {
+        let note = self.ctx.thrust.then_some("thrust coordinates");
         let entry = st.record(
             &self.ctx,
             it,
             (self.trust.weight, self.penalty.lambda),
             accepted,
-            None,
+            note,
         );
         let viol = entry.violation;
         self.history.push(entry);
@@ -506,6 +508,13 @@ impl<'a, 'c> Run<'a, 'c> {
         let settled = acc && self.progress.settled(tol);
         let done = optimal || settled || stationary;
         let why = stop_reason(optimal, settled, rv.kkt);
+        if !optimal
+            && acc
+            && (settled || rv.kkt.is_some_and(|r| r <= THRUST_FROM))
+            && self.switch_to_thrust()
+        {
+            return None;
+        }
         if done && feas {
             return Some(self.converged(&format!(" ({why})")));
         }
@@ -543,6 +552,21 @@ impl<'a, 'c> Run<'a, 'c> {
             return Some(End::new(status, message));
         }
         None
+    }
+
+    /// Switch to thrust coordinates ([`super::thrust`]) where the run may
+    /// and has not yet; whether it did. The cost-settling test counts
+    /// from here.
+    fn switch_to_thrust(&mut self) -> bool {
+        if self.ctx.thrust || !thrust::usable(self.ctx.p, self.ctx.set) {
+            return false;
+        }
+        self.ctx.use_thrust_coordinates();
+        self.progress.clear_costs();
+        if self.ctx.set.verbose {
+            eprintln!("         optimality  thrust coordinates from here");
+        }
+        true
     }
 
     /// Whether an optimality phase entered before the run was feasible is

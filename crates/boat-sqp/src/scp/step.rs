@@ -16,6 +16,7 @@ use super::kkt::{kkt_residual, Fit};
 use super::merit::Weights;
 use super::qp::QpSolver;
 use super::subproblem::{hard_rows, ClearanceRow, Qp};
+use super::thrust;
 use crate::result::IterationRecord;
 use crate::verify::Evaluation;
 
@@ -250,6 +251,11 @@ fn unscale(ctx: &Ctx, cur: &Iterate, qp: &Qp, zsol: &[f64]) -> (Vec<State>, Vec<
         }
     }
     for k in 0..n {
+        if ctx.thrust {
+            let v = [0, 1].map(|m| zsol[lay.u(k, m)] * ctx.sc.su[m]);
+            un[k] = thrust::polar(v, limits);
+            continue;
+        }
         for m in 0..NU {
             un[k][m] = zsol[lay.u(k, m)] * ctx.sc.su[m];
         }
@@ -276,11 +282,22 @@ fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control
             for j in 0..NX {
                 d[j] = (xn[k][j] - cur.xs[k][j]) / ctx.sc.sx[j];
             }
+            let (new, old) = (inputs(ctx, &un[k]), inputs(ctx, &cur.us[k]));
             for m in 0..NU {
-                d[NX + m] = (un[k][m] - cur.us[k][m]) / ctx.sc.su[m];
+                d[NX + m] = (new[m] - old[m]) / ctx.sc.su[m];
             }
             d
         })
         .collect();
     qp.curvature_along(&d)
+}
+
+/// An input in the subproblem's coordinates: `(F, delta)`, or the thrust
+/// vector ([`thrust`]).
+pub(super) fn inputs(ctx: &Ctx, u: &Control) -> [f64; 2] {
+    if ctx.thrust {
+        thrust::cartesian(u)
+    } else {
+        [u[0], u[1]]
+    }
 }

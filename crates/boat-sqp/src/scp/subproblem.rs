@@ -26,7 +26,8 @@ use nalgebra::{SMatrix, SVector};
 use super::context::{Ctx, Layout};
 use super::curvature::{convexified, knot_hessian, Block};
 use super::merit::Weights;
-use super::step::Iterate;
+use super::step::{inputs, Iterate};
+use super::thrust::{self, Side};
 use crate::geometry::{signed_distance, Pose};
 use crate::settings::Transcription;
 use crate::sparse::Triplets;
@@ -72,6 +73,10 @@ pub(super) struct Qp {
     pub b: Vec<f64>,
     /// Rows in the zero cone (the first ones).
     pub nzero: usize,
+    /// Second-order cones of three rows each, the last rows: in thrust
+    /// coordinates, the thrust limit and (with a fuel cost) the fuel
+    /// epigraph of every step.
+    pub nsoc: usize,
     pub nrows: usize,
     pub layout: Layout,
     /// Hessian blocks per knot (scaled variables), for the predicted decrease.
@@ -114,7 +119,7 @@ impl Qp {
             ctx.p.free_time().is_some(),
             elastic,
         );
-        let (c, models, nzero) = Constraints::assemble(ctx, cur, rows, w, lay);
+        let (c, models, nzero, nsoc) = Constraints::assemble(ctx, cur, rows, w, lay);
         let mut o = Objective::assemble(ctx, cur, w, lay, rows.len());
         let (mut hess, mut jac) = (Vec::new(), Vec::new());
         if ctx.set.second_order && ctx.costed && w.with_cost {
@@ -126,6 +131,7 @@ impl Qp {
             q_flat: o.q.clone(),
             q: o.q,
             nzero,
+            nsoc,
             nrows: c.row,
             a: c.a,
             b: c.b,
@@ -230,7 +236,11 @@ fn scaled_reference(ctx: &Ctx, xs: &[State], us: &[Control], len: usize) -> Vec<
     (0..len)
         .map(|k| {
             std::array::from_fn(|j| {
-                let v = if j < NX { xs[k][j] } else { us[k][j - NX] };
+                let v = if j < NX {
+                    xs[k][j]
+                } else {
+                    inputs(ctx, &us[k])[j - NX]
+                };
                 v / sc8[j]
             })
         })
@@ -290,10 +300,14 @@ fn fixed_step_model(ctx: &Ctx, xs: &[State], us: &[Control], dt: f64, k: usize) 
     let t = k as f64 * dt;
     match ctx.set.transcription {
         Transcription::ForwardEuler => {
-            let (xn, ad, bd) =
-                euler_step_jacobians(&scen.boat, &scen.current, &xs[k], &us[k], t, dt);
+            let (xn, ad, bd) = if ctx.thrust {
+                thrust::euler_step(ctx.p, &xs[k], &us[k], t, dt)
+            } else {
+                euler_step_jacobians(&scen.boat, &scen.current, &xs[k], &us[k], t, dt)
+            };
+            let uk = nalgebra::Vector2::from(inputs(ctx, &us[k]));
             // x[k+1] = xn + Ad (x - xk) + Bd (u - uk)
-            let r = xn - ad * xs[k] - bd * us[k];
+            let r = xn - ad * xs[k] - bd * uk;
             StepModel {
                 e: None,
                 f: -ad,
@@ -320,14 +334,15 @@ fn fixed_step_model(ctx: &Ctx, xs: &[State], us: &[Control], dt: f64, k: usize) 
 
 impl Constraints {
     /// Every row of the subproblem at `cur` in layout `lay`, in order, with
-    /// the step models and the number of zero-cone rows (start, dynamics).
+    /// the step models, the number of zero-cone rows (start, dynamics) and
+    /// that of the second-order cones (the last rows).
     fn assemble(
         ctx: &Ctx,
         cur: &Iterate,
         rows: &[ClearanceRow],
         w: &Weights,
         lay: Layout,
-    ) -> (Constraints, Vec<StepModel>, usize) {
+    ) -> (Constraints, Vec<StepModel>, usize, usize) {
         let n = ctx.p.steps();
         let mut c = Constraints {
             a: Triplets::with_capacity(n * 80 + rows.len() * 8),
@@ -339,16 +354,26 @@ impl Constraints {
         c.start(ctx);
         let models = c.dynamics(ctx, cur);
         let nzero = c.row;
-        c.input_bounds(ctx);
+        if ctx.thrust {
+            c.thrust_sides(ctx, cur);
+        } else {
+            c.input_bounds(ctx);
+        }
         c.rate_bounds(ctx, cur.dt);
         c.slack_signs();
         c.goal(ctx, w);
         c.clearances(ctx, cur, rows, w);
-        if fuel_epigraph(ctx, w) {
+        let fuel = fuel_epigraph(ctx, w);
+        if fuel && !ctx.thrust {
             c.fuel_epigraph(n);
         }
         c.dt_bounds(ctx);
-        (c, models, nzero)
+        let nsoc = if ctx.thrust {
+            c.thrust_cones(ctx, cur, fuel)
+        } else {
+            0
+        };
+        (c, models, nzero, nsoc)
     }
 
     /// Close the current row with right-hand side `b`.
@@ -421,6 +446,48 @@ impl Constraints {
                 self.a.push(self.row, self.lay.u(k, m), -1.0);
                 self.end_row(low[m]);
             }
+        }
+    }
+
+    /// Thrust coordinates: the rows of the part of the input limits each
+    /// reference step is in ([`Side`]).
+    fn thrust_sides(&mut self, ctx: &Ctx, cur: &Iterate) {
+        let (su, limits, lay) = (ctx.sc.su[0], &ctx.p.scenario.limits, self.lay);
+        for k in 0..ctx.p.steps() {
+            for (r, rhs) in Side::of(&cur.us[k], limits).rows(limits, su) {
+                self.a.push(self.row, lay.u(k, 0), r[0]);
+                self.a.push(self.row, lay.u(k, 1), r[1]);
+                self.end_row(rhs);
+            }
+        }
+    }
+
+    /// Thrust coordinates: `|v[k]| <= radius` of each step's side and, with
+    /// `fuel`, the epigraph `|v[k]| <= t[k]`, as second-order cones of
+    /// three rows `(radius or t, a, b)` after every other row; returns how
+    /// many.
+    fn thrust_cones(&mut self, ctx: &Ctx, cur: &Iterate, fuel: bool) -> usize {
+        let (su, limits, lay) = (ctx.sc.su[0], &ctx.p.scenario.limits, self.lay);
+        let n = ctx.p.steps();
+        for k in 0..n {
+            self.end_row(Side::of(&cur.us[k], limits).radius(limits) / su);
+            self.cone_vector(k);
+        }
+        if fuel {
+            for k in 0..n {
+                self.a.push(self.row, lay.t0 + k, -1.0);
+                self.end_row(0.0);
+                self.cone_vector(k);
+            }
+        }
+        n * (1 + usize::from(fuel))
+    }
+
+    /// The rows `(a, b)` of step `k`'s thrust vector in a cone.
+    fn cone_vector(&mut self, k: usize) {
+        for m in 0..NU {
+            self.a.push(self.row, self.lay.u(k, m), -1.0);
+            self.end_row(0.0);
         }
     }
 
@@ -751,10 +818,11 @@ impl Objective {
                 self.q[v] -= 2.0 * trust_x * xs[k][i] / sx[i];
             }
             if k < n {
+                let uk = inputs(ctx, &us[k]);
                 for m in 0..NU {
                     let v = lay.u(k, m);
                     self.p.push(v, v, 2.0 * trust);
-                    self.q[v] -= 2.0 * trust * us[k][m] / su[m];
+                    self.q[v] -= 2.0 * trust * uk[m] / su[m];
                 }
             }
         }
