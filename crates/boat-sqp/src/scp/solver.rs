@@ -508,11 +508,7 @@ impl<'a, 'c> Run<'a, 'c> {
         let settled = acc && self.progress.settled(tol);
         let done = optimal || settled || stationary;
         let why = stop_reason(optimal, settled, rv.kkt);
-        if !optimal
-            && acc
-            && (settled || rv.kkt.is_some_and(|r| r <= THRUST_FROM))
-            && self.switch_to_thrust()
-        {
+        if !optimal && acc && rv.kkt.is_some_and(|r| r <= THRUST_FROM) && self.switch_to_thrust() {
             return None;
         }
         if done && feas {
