@@ -450,3 +450,19 @@ def test_bad_rate_is_named() -> None:
     sc["start_inputs"] = [0.0, 5.0]
     with pytest.raises(ValueError, match=r"start_inputs\[1\]"):
         boatsqp.Scenario.from_dict(sc)
+
+
+def test_thrust_coordinates_are_a_setting() -> None:
+    """distance_obstacles (a distance cost, no fuel cost): by default the
+    optimality phase ends in thrust coordinates, which the history marks;
+    with the setting off it stays polar. Both plans verify, and a value that
+    is not a boolean names the field."""
+    path = SCENARIO_DIR / "distance_obstacles.json"
+    marked = {}
+    for on in (True, False):
+        r = boatsqp.solve(str(path), thrust_coordinates=on, time_limit=600.0)
+        assert_verified(path, r)
+        marked[on] = sum("thrust coordinates" in h["subproblem_status"] for h in r.history)
+    assert marked[True] > 0 and marked[False] == 0, marked
+    with pytest.raises(boatsqp.ScenarioError, match="thrust_coordinates"):
+        boatsqp.solve(str(path), thrust_coordinates="yes")

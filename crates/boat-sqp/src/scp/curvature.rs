@@ -128,36 +128,49 @@ fn project_pd(m: SMatrix<f64, 2, 2>) -> SMatrix<f64, 2, 2> {
 /// analytic Jacobians, combined with weights `w_i`: `sum_i w_i d2 f_i`.
 fn weighted_hessian(p: &Problem, x: &State, u: &Control, t: f64, w: &[f64; NX]) -> Block {
     let sc = &p.scenario;
+    let steps = [1e-6 * u[0].abs().max(1e3), 1e-6];
+    weighted_second_differences(x, [u[0], u[1]], steps, w, |x, u| {
+        let (_, a, b) =
+            dynamics_and_jacobians(&sc.boat, &sc.current, x, &Control::new(u[0], u[1]), t);
+        let mut j = SMatrix::<f64, 6, 8>::zeros();
+        j.fixed_view_mut::<6, 6>(0, 0).copy_from(&a);
+        j.fixed_view_mut::<6, 2>(0, 6).copy_from(&b);
+        j
+    })
+}
+
+/// `sum_i w_i d2 f_i` over `(x, u)` by central differences of the Jacobian
+/// `jac(x, u) = [df/dx df/du]` (any input coordinates), the states stepped
+/// by 1e-6 of their size (at least 1e-6) and the inputs by `steps`.
+pub(super) fn weighted_second_differences(
+    x: &State,
+    u: [f64; 2],
+    steps: [f64; 2],
+    w: &[f64; NX],
+    jac: impl Fn(&State, [f64; 2]) -> SMatrix<f64, 6, 8>,
+) -> Block {
     let mut h = Block::zeros();
-    for j in 0..8 {
-        let step = if j < NX {
-            1e-6 * x[j].abs().max(1.0)
-        } else if j == NX {
-            1e-6 * u[0].abs().max(1e3)
+    for c in 0..8 {
+        let step = if c < NX {
+            1e-6 * x[c].abs().max(1.0)
         } else {
-            1e-6
+            steps[c - NX]
         };
-        let (mut xp, mut xm, mut up, mut um) = (*x, *x, *u, *u);
-        if j < NX {
-            xp[j] += step;
-            xm[j] -= step;
+        let (mut xp, mut xm, mut up, mut um) = (*x, *x, u, u);
+        if c < NX {
+            xp[c] += step;
+            xm[c] -= step;
         } else {
-            up[j - NX] += step;
-            um[j - NX] -= step;
+            up[c - NX] += step;
+            um[c - NX] -= step;
         }
-        let (_, ap, bp) = dynamics_and_jacobians(&sc.boat, &sc.current, &xp, &up, t);
-        let (_, am, bm) = dynamics_and_jacobians(&sc.boat, &sc.current, &xm, &um, t);
+        let d = jac(&xp, up) - jac(&xm, um);
         for i in 0..NX {
             if w[i] == 0.0 {
                 continue;
             }
-            for c in 0..8 {
-                let d = if c < NX {
-                    ap[(i, c)] - am[(i, c)]
-                } else {
-                    bp[(i, c - NX)] - bm[(i, c - NX)]
-                };
-                h[(c, j)] += w[i] * d / (2.0 * step);
+            for r in 0..8 {
+                h[(r, c)] += w[i] * d[(i, r)] / (2.0 * step);
             }
         }
     }

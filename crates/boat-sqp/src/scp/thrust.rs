@@ -28,6 +28,7 @@ use boat_dynamics::{
 };
 use nalgebra::SMatrix;
 
+use super::curvature::weighted_second_differences;
 use crate::scenario::{Limits, Problem};
 use crate::settings::{SolverSettings, Transcription};
 
@@ -198,29 +199,8 @@ pub(super) fn weighted_hessian(
     w: &[f64; NX],
 ) -> SMatrix<f64, 8, 8> {
     let v = cartesian(u);
-    let mut h = SMatrix::<f64, 8, 8>::zeros();
-    for c in 0..8 {
-        let step = if c < NX {
-            1e-6 * x[c].abs().max(1.0)
-        } else {
-            1e-6 * v[c - NX].abs().max(1e3)
-        };
-        let (mut xp, mut xm, mut vp, mut vm) = (*x, *x, v, v);
-        if c < NX {
-            xp[c] += step;
-            xm[c] -= step;
-        } else {
-            vp[c - NX] += step;
-            vm[c - NX] -= step;
-        }
-        let d = (jacobian(p, &xp, vp, t) - jacobian(p, &xm, vm, t)) / (2.0 * step);
-        for i in 0..NX {
-            for r in 0..8 {
-                h[(r, c)] += w[i] * d[(i, r)];
-            }
-        }
-    }
-    (h + h.transpose()) * 0.5
+    let steps = [1e-6 * v[0].abs().max(1e3), 1e-6 * v[1].abs().max(1e3)];
+    weighted_second_differences(x, v, steps, w, |x, v| jacobian(p, x, v, t))
 }
 
 #[cfg(test)]
