@@ -1068,6 +1068,73 @@ mod tests {
         (xs, us)
     }
 
+    /// In thrust coordinates, on a fuel-costed scenario (harbor_polygons)
+    /// from a reference with thrust ahead, astern and none: the solution
+    /// keeps every step's thrust within its side's cone and rows (the wedge
+    /// of its reference's sign, the axis where it coasts), and the fuel
+    /// epigraph cone holds with equality (fuel has a positive price).
+    #[test]
+    fn thrust_coordinates_keep_each_side_and_price_the_fuel_by_its_cone() {
+        let path = format!(
+            "{}/../../scenarios/harbor_polygons.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let p = Scenario::from_file(path)
+            .expect("loads")
+            .resolve()
+            .expect("resolves");
+        let set = SolverSettings::default();
+        let mut ctx = Ctx::new(&p, &set);
+        ctx.use_thrust_coordinates();
+        let mut seed = 11u64;
+        let (xs, mut us) = perturbed_rollout(&ctx, &mut seed);
+        for (k, u) in us.iter_mut().enumerate() {
+            match k % 3 {
+                0 => *u = Control::new(4000.0, 0.5),
+                1 => *u = Control::new(-3000.0, -0.4),
+                _ => *u = Control::new(0.0, 0.0),
+            }
+        }
+        let cur = Iterate::new(&ctx, xs, us, p.dt());
+        let rows = clearance_rows(&cur.eval);
+        let w = Weights {
+            trust: 1e-3,
+            lambda: set.penalty,
+            soft: SOFT_SOLVE,
+            with_cost: true,
+            duals: None,
+            goal_prices: None,
+            goal_pins: [None; NX],
+        };
+        let qp = Qp::build(&ctx, &cur, &rows, &w, !hard_rows(&ctx, &w));
+        assert_eq!(
+            qp.nsoc,
+            2 * p.steps(),
+            "a thrust cone and a fuel cone per step"
+        );
+        let sol = QpSolver::default().solve(&qp, 60.0).expect("clarabel runs");
+        assert!(sol.usable(), "{:?}", sol.status);
+        let (lay, limits, su) = (qp.layout, &p.scenario.limits, ctx.sc.su[0]);
+        let tan = limits.thrust_angle.tan();
+        for k in 0..p.steps() {
+            let (a, b) = (sol.x[lay.u(k, 0)] * su, sol.x[lay.u(k, 1)] * su);
+            let norm = a.hypot(b);
+            let tol = 1e-5 * limits.thrust;
+            match Side::of(&cur.us[k], limits) {
+                Side::Ahead => assert!(norm <= limits.thrust + tol && b.abs() <= a * tan + tol),
+                Side::Astern => assert!(norm <= limits.astern() + tol && b.abs() <= -a * tan + tol),
+                Side::Axis => assert!(
+                    b.abs() <= tol && a <= limits.thrust + tol && -a <= limits.astern() + tol
+                ),
+            }
+            let t = sol.x[lay.t0 + k] * su;
+            assert!(
+                (t - norm).abs() <= tol,
+                "step {k}: epigraph {t}, thrust {norm}"
+            );
+        }
+    }
+
     /// distance_obstacles, resolved.
     fn distance_obstacles() -> crate::scenario::Problem {
         let path = format!(
