@@ -109,12 +109,7 @@ fn main() {
         .map(|n| Scenario::from_json(&check::scenario_text(n)).expect("loads"))
         .filter(|s| s.costs.any())
         .collect();
-    let seeds: Vec<u64> = args
-        .get(3)
-        .map_or("20261212,7", String::as_str)
-        .split(',')
-        .filter_map(|s| s.trim().parse().ok())
-        .collect();
+    let seeds = random::seed_list(args.get(3), "20261212,7");
     problems.extend(costed_random(&seeds, count));
     problems.retain(|p| p.name.contains(&only));
     let pool = rayon::ThreadPoolBuilder::new()

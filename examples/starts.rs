@@ -19,12 +19,7 @@ use random::costed_random;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let count: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(30);
-    let seeds: Vec<u64> = args
-        .get(1)
-        .map_or("20261212,7", String::as_str)
-        .split(',')
-        .filter_map(|s| s.trim().parse().ok())
-        .collect();
+    let seeds = random::seed_list(args.get(1), "20261212,7");
     let mut problems: Vec<Scenario> = check::FEASIBLE
         .iter()
         .map(|n| Scenario::from_json(&check::scenario_text(n)).expect("loads"))

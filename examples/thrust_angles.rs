@@ -40,12 +40,7 @@ fn main() {
         eprintln!("usage: thrust_angles ANGLE [SEEDS]");
         std::process::exit(2);
     };
-    let seeds: Vec<u64> = args
-        .get(1)
-        .map_or("20261212,7", String::as_str)
-        .split(',')
-        .filter_map(|s| s.trim().parse().ok())
-        .collect();
+    let seeds = random::seed_list(args.get(1), "20261212,7");
     let problems: Vec<Scenario> = random::costed_random(&seeds, 30)
         .into_iter()
         .filter(|s| s.costs.fuel == 0.0)

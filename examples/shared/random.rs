@@ -192,6 +192,16 @@ pub fn random_long_scenario(rng: &mut Rng, i: usize) -> Scenario {
 
 /// The costed ones among the first `count` random problems of each seed,
 /// named `seed{SEED}/random_{i}` (the costed examples' sets).
+/// The random seeds of a command-line argument, `"A,B,..."` (entries that
+/// do not parse are skipped), or `default` without one.
+#[allow(dead_code)]
+pub fn seed_list(arg: Option<&String>, default: &str) -> Vec<u64> {
+    arg.map_or(default, String::as_str)
+        .split(',')
+        .filter_map(|s| s.trim().parse().ok())
+        .collect()
+}
+
 #[allow(dead_code)]
 pub fn costed_random(seeds: &[u64], count: usize) -> Vec<Scenario> {
     let mut problems = Vec::new();

@@ -282,7 +282,7 @@ fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control
             for j in 0..NX {
                 d[j] = (xn[k][j] - cur.xs[k][j]) / ctx.sc.sx[j];
             }
-            let (new, old) = (inputs(ctx, &un[k]), inputs(ctx, &cur.us[k]));
+            let (new, old) = (thrust::inputs(ctx, &un[k]), thrust::inputs(ctx, &cur.us[k]));
             for m in 0..NU {
                 d[NX + m] = (new[m] - old[m]) / ctx.sc.su[m];
             }
@@ -290,14 +290,4 @@ fn curvature_term(ctx: &Ctx, cur: &Iterate, qp: &Qp, xn: &[State], un: &[Control
         })
         .collect();
     qp.curvature_along(&d)
-}
-
-/// An input in the subproblem's coordinates: `(F, delta)`, or the thrust
-/// vector ([`thrust`]).
-pub(super) fn inputs(ctx: &Ctx, u: &Control) -> [f64; 2] {
-    if ctx.thrust {
-        thrust::cartesian(u)
-    } else {
-        [u[0], u[1]]
-    }
 }

@@ -26,8 +26,8 @@ use nalgebra::{SMatrix, SVector};
 use super::context::{Ctx, Layout};
 use super::curvature::{convexified, knot_hessian, Block};
 use super::merit::Weights;
-use super::step::{inputs, Iterate};
-use super::thrust::{self, Side};
+use super::step::Iterate;
+use super::thrust::{self, inputs, Side};
 use crate::geometry::{signed_distance, Pose};
 use crate::settings::Transcription;
 use crate::sparse::Triplets;
@@ -354,8 +354,14 @@ impl Constraints {
         c.start(ctx);
         let models = c.dynamics(ctx, cur);
         let nzero = c.row;
+        let limits = &ctx.p.scenario.limits;
+        let sides: Vec<Side> = if ctx.thrust {
+            cur.us.iter().map(|u| Side::of(u, limits)).collect()
+        } else {
+            Vec::new()
+        };
         if ctx.thrust {
-            c.thrust_sides(ctx, cur);
+            c.thrust_sides(ctx, &sides);
         } else {
             c.input_bounds(ctx);
         }
@@ -369,7 +375,7 @@ impl Constraints {
         }
         c.dt_bounds(ctx);
         let nsoc = if ctx.thrust {
-            c.thrust_cones(ctx, cur, fuel)
+            c.thrust_cones(ctx, &sides, fuel)
         } else {
             0
         };
@@ -450,11 +456,11 @@ impl Constraints {
     }
 
     /// Thrust coordinates: the rows of the part of the input limits each
-    /// reference step is in ([`Side`]).
-    fn thrust_sides(&mut self, ctx: &Ctx, cur: &Iterate) {
+    /// reference step is in, `sides[k]` ([`Side`]).
+    fn thrust_sides(&mut self, ctx: &Ctx, sides: &[Side]) {
         let (su, limits, lay) = (ctx.sc.su[0], &ctx.p.scenario.limits, self.lay);
-        for k in 0..ctx.p.steps() {
-            for (r, rhs) in Side::of(&cur.us[k], limits).rows(limits, su) {
+        for (k, side) in sides.iter().enumerate() {
+            for (r, rhs) in side.rows(limits, su) {
                 self.a.push(self.row, lay.u(k, 0), r[0]);
                 self.a.push(self.row, lay.u(k, 1), r[1]);
                 self.end_row(rhs);
@@ -462,15 +468,15 @@ impl Constraints {
         }
     }
 
-    /// Thrust coordinates: `|v[k]| <= radius` of each step's side and, with
-    /// `fuel`, the epigraph `|v[k]| <= t[k]`, as second-order cones of
-    /// three rows `(radius or t, a, b)` after every other row; returns how
-    /// many.
-    fn thrust_cones(&mut self, ctx: &Ctx, cur: &Iterate, fuel: bool) -> usize {
+    /// Thrust coordinates: `|v[k]| <= radius` of step `k`'s side
+    /// `sides[k]` and, with `fuel`, the epigraph `|v[k]| <= t[k]`, as
+    /// second-order cones of three rows `(radius or t, a, b)` after every
+    /// other row; returns how many.
+    fn thrust_cones(&mut self, ctx: &Ctx, sides: &[Side], fuel: bool) -> usize {
         let (su, limits, lay) = (ctx.sc.su[0], &ctx.p.scenario.limits, self.lay);
-        let n = ctx.p.steps();
-        for k in 0..n {
-            self.end_row(Side::of(&cur.us[k], limits).radius(limits) / su);
+        let n = sides.len();
+        for (k, side) in sides.iter().enumerate() {
+            self.end_row(side.radius(limits) / su);
             self.cone_vector(k);
         }
         if fuel {

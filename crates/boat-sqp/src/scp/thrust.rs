@@ -19,7 +19,8 @@
 //! a solution the polar inputs are the better model: thrust changes sign
 //! freely there, which a wedge does not allow in one step.
 //!
-//! Owns: the map between the two coordinates, the part of the limits each
+//! Owns: the map between the two coordinates (and which one a run's
+//! subproblems use, [`inputs`]), the part of the limits each
 //! step keeps, the step Jacobian in `v` and the Lagrangian's curvature in
 //! `(x, v)`. The rows and cones are assembled by the subproblem.
 
@@ -28,6 +29,7 @@ use boat_dynamics::{
 };
 use nalgebra::SMatrix;
 
+use super::context::Ctx;
 use super::curvature::weighted_second_differences;
 use crate::scenario::{Limits, Problem};
 use crate::settings::{SolverSettings, Transcription};
@@ -67,6 +69,16 @@ pub(super) fn usable(p: &Problem, set: &SolverSettings) -> bool {
         && sc.costs.smoothness == 0.0
         && sc.costs.fuel == 0.0
         && sc.limits.thrust_angle < MAX_ANGLE
+}
+
+/// An input in the subproblem's coordinates under `ctx`: `(F, delta)`, or
+/// the thrust vector.
+pub(super) fn inputs(ctx: &Ctx, u: &Control) -> [f64; 2] {
+    if ctx.thrust {
+        cartesian(u)
+    } else {
+        [u[0], u[1]]
+    }
 }
 
 /// `(F, delta)` as the thrust vector `(a, b)`.
