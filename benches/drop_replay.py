@@ -1,40 +1,47 @@
 """Replay costed `auto`'s lock-step race (crates/boat-sqp/src/scp/race.rs)
 on the starts' histories that `cargo run --release --example starts` prints,
-for other drop margins.
+for other drop rules.
 
-    python3 benches/drop_replay.py MARGIN [AFTER] FILE.jsonl...
+    python3 benches/drop_replay.py MARGIN [AFTER] [--settled M,KKT] FILE.jsonl...
 
 After every iteration, a start in the optimality phase with at least AFTER
 (default 3) accepted optimality steps whose reference costs more than
 (1 + MARGIN) times the best standing cost (another such start's reference,
-or a finished start's plan) stops; and once a start has finished with a
-verified plan, a start not yet in the optimality phase stops. Prints the
-iterations over all starts without and with the drops, the median per
-problem, and every problem whose best plan the drops would lose (more
-than 0.1 % costlier).
+or a finished start's plan) stops; with `--settled M,KKT`, so does one
+whose reference costs more than (1 + M) times the best and whose relative
+KKT residual is at most KKT (the planner's rule is `--settled 0.1,0.03`);
+and once a start has finished with a verified plan, a start not yet in the
+optimality phase stops. Prints the iterations over all starts without and
+with the drops, the median per problem, and every problem whose best plan
+the drops would lose (more than 0.1 % costlier).
 
-The histories mark the optimality phase by its KKT residual, which is not
-defined with rate limits, free time or backward Euler: there the replay
-sees no optimality phase and drops only by the second rule. A start that
-ends infeasible alone also searches for the closest plan, which `auto`
-does once for its result: the replay's "without" count is a little above
-auto's.
+Each history entry is `[cost, violation, accepted, optimality phase, KKT]`
+(the KKT residual, -1 where it was not measured; histories written before
+it was recorded have four entries, and the settled rule never fires on
+them). The histories mark the optimality phase by its KKT residual, which
+is not defined with rate limits, free time or backward Euler: there the
+replay sees no optimality phase and drops only by the last rule. A start
+that ends infeasible alone also searches for the closest plan, which
+`auto` does once for its result: the replay's "without" count is a little
+above auto's.
 """
 import json
 import sys
 
 
 def standing(start, t, after):
-    """The reference's cost after t iterations, once `after` optimality
-    steps were accepted; None before."""
-    cost, k = None, 0
-    for c, _viol, accepted, optimal in start["hist"][:t]:
+    """The reference's cost and KKT residual (None where not measured)
+    after t iterations, once `after` optimality steps were accepted; None
+    before."""
+    cost, kkt, k = None, None, 0
+    for c, _viol, accepted, optimal, *rest in start["hist"][:t]:
         if optimal and accepted:
             cost, k = c, k + 1
-    return cost if k >= after else None
+            kkt = rest[0] if rest and rest[0] >= 0 else None
+    return (cost, kkt) if k >= after else None
 
 
-def replay(problem, margin, after):
+def replay(problem, margin, after, settled):
     starts = problem["starts"]
     n = [s["iters"] for s in starts]
     end = list(n)
@@ -44,16 +51,18 @@ def replay(problem, margin, after):
         cur = {}
         for i, s in enumerate(starts):
             if alive[i] and n[i] > t:
-                c = standing(s, t, after)
-                if c is not None:
-                    cur[i] = c
+                st = standing(s, t, after)
+                if st is not None:
+                    cur[i] = st
                 elif done and not any(x[3] for x in s["hist"][:t]):
                     alive[i], end[i] = False, t
-        best = min(list(cur.values()) + done, default=None)
+        best = min([c for c, _ in cur.values()] + done, default=None)
         if best is None:
             continue
-        for i, c in cur.items():
-            if c > (1 + margin) * best:
+        for i, (c, kkt) in cur.items():
+            behind = c > (1 + margin) * best
+            calm = settled is not None and kkt is not None and kkt <= settled[1]
+            if behind or (calm and c > (1 + settled[0]) * best):
                 alive[i], end[i] = False, t
     kept = [s["cost"] for i, s in enumerate(starts) if s["success"] and end[i] == n[i]]
     full = [s["cost"] for s in starts if s["success"]]
@@ -61,21 +70,28 @@ def replay(problem, margin, after):
 
 
 def main():
-    margin = float(sys.argv[1])
-    after = int(sys.argv[2]) if len(sys.argv) > 2 and not sys.argv[2].endswith(".jsonl") else 3
-    files = [a for a in sys.argv[2:] if a.endswith(".jsonl")]
+    args = sys.argv[1:]
+    settled = None
+    if "--settled" in args:
+        i = args.index("--settled")
+        settled = tuple(float(v) for v in args[i + 1].split(","))
+        del args[i : i + 2]
+    margin = float(args[0])
+    after = int(args[1]) if len(args) > 1 and not args[1].endswith(".jsonl") else 3
+    files = [a for a in args[1:] if a.endswith(".jsonl")]
     problems = [json.loads(line) for f in files for line in open(f)]
     old = new = 0
     per, lost = [], []
     for p in problems:
-        a, b, c_full, c_kept = replay(p, margin, after)
+        a, b, c_full, c_kept = replay(p, margin, after, settled)
         old, new = old + a, new + b
         per.append(b)
         if not c_kept <= c_full * (1 + 1e-3):
             lost.append(f"{p['name']} {c_full:.4f} -> {c_kept:.4f}")
     per.sort()
-    print(f"margin {margin}, after {after}: {len(problems)} problems, iterations {old} -> {new}, "
-          f"median {per[len(per) // 2]}, lost {len(lost)}")
+    rule = f", settled {settled[0]} at KKT <= {settled[1]}" if settled else ""
+    print(f"margin {margin}, after {after}{rule}: {len(problems)} problems, "
+          f"iterations {old} -> {new}, median {per[len(per) // 2]}, lost {len(lost)}")
     for line in lost:
         print("  lost:", line)
 

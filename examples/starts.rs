@@ -2,7 +2,7 @@
 //! of the iterations that `auto` gives it, on the costed problems of
 //! `examples/costed.rs`: one JSON line per problem with each start's
 //! iterations, success, cost and history (per iteration: cost, violation,
-//! accepted, and 1 in the optimality phase). `benches/drop_replay.py`
+//! accepted, 1 in the optimality phase, and the KKT residual or -1). `benches/drop_replay.py`
 //! replays the lock-step race of `scp/race.rs` on these lines for other
 //! drop margins.
 //!
@@ -57,7 +57,7 @@ fn main() {
                     .iter()
                     .map(|h| {
                         format!(
-                            "[{},{},{},{}]",
+                            "[{},{},{},{},{}]",
                             if h.cost.is_finite() { h.cost } else { 1e300 },
                             if h.violation.is_finite() {
                                 h.violation
@@ -65,7 +65,8 @@ fn main() {
                                 1e300
                             },
                             h.accepted as u8,
-                            h.kkt.is_some() as u8
+                            h.kkt.is_some() as u8,
+                            h.kkt.filter(|v| v.is_finite()).unwrap_or(-1.0)
                         )
                     })
                     .collect();

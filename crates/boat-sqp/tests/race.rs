@@ -105,9 +105,10 @@ fn dropping_does_not_depend_on_the_threads() {
 }
 
 #[test]
-fn a_start_without_a_feasible_point_stops_once_another_has_a_plan() {
+fn a_start_without_a_feasible_point_or_settled_far_above_stops() {
     // harbor_polygons: the straight line is still looking for a feasible
-    // point when the obstacle-aware start has converged
+    // point when the obstacle-aware start has converged, and the astern
+    // start has settled in a costlier basin
     let sc = scenario("harbor_polygons");
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
@@ -128,11 +129,24 @@ fn a_start_without_a_feasible_point_stops_once_another_has_a_plan() {
         "{}",
         sl.message
     );
-    // the astern start ran to its end, costlier but within the margin
+    // the astern start stood within the 50 % margin, but settled (KKT
+    // residual at most 0.03) more than 10 % above the best: it stopped,
+    // and alone it would have ended costlier than the plan kept
+    let settled = "the astern start stopped after 20 iterations, its cost ";
+    assert!(r.message.contains(settled), "{}", r.message);
+    let tail = &r.message[r.message.find(settled).unwrap() + settled.len()..];
     assert!(
-        astern.success && astern.cost > oa.cost,
+        tail.contains("more than 10 % above the best 72.2226 with a KKT residual of")
+            && tail.contains("(settled in a costlier basin)"),
+        "{}",
+        r.message
+    );
+    let cost: f64 = tail.split(' ').next().unwrap().parse().unwrap();
+    assert!(cost > 1.1 * oa.cost && cost < 1.5 * oa.cost, "{cost}");
+    assert!(
+        astern.success && astern.iterations > 20 && astern.cost > oa.cost,
         "{}",
         astern.message
     );
-    assert_eq!(r.iterations, oa.iterations + 17 + astern.iterations);
+    assert_eq!(r.iterations, oa.iterations + 17 + 20);
 }

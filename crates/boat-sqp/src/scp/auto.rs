@@ -18,7 +18,7 @@
 
 use std::time::Instant;
 
-use super::race::{race, Dropped, Why, DROP_MARGIN};
+use super::race::{race, Dropped, Why, DROP_MARGIN, SETTLED_MARGIN};
 use super::solve_within;
 use super::solver::run;
 use crate::budget::{Budget, Stop};
@@ -208,6 +208,10 @@ fn dropped_note(dropped: &[Dropped]) -> String {
                 Why::Behind { cost, best } => format!(
                     "its cost {cost:.4} more than {:.0} % above the best {best:.4}",
                     100.0 * DROP_MARGIN
+                ),
+                Why::Settled { cost, best, kkt } => format!(
+                    "its cost {cost:.4} more than {:.0} % above the best {best:.4} with a KKT residual of {kkt:.1e} (settled in a costlier basin)",
+                    100.0 * SETTLED_MARGIN
                 ),
                 Why::Unfeasible => {
                     "without a feasible point when another start had a verified plan".to_string()

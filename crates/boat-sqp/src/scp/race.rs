@@ -7,7 +7,10 @@
 //! start in the optimality phase whose reference costs more than
 //! [`DROP_MARGIN`] above the best standing cost (a finished start's plan,
 //! or another start's reference in the optimality phase) stops, once both
-//! have taken [`DROP_AFTER`] optimality steps; and once a start has
+//! have taken [`DROP_AFTER`] optimality steps; so does one that costs
+//! more than [`SETTLED_MARGIN`] above it with a KKT residual of at most
+//! [`SETTLED_KKT`] (nearly stationary, it has little descent left); and
+//! once a start has
 //! finished with a verified plan, the starts still looking for a feasible
 //! point stop (they would need more than that whole solve again: on the
 //! costed example's 167 problems of four seed pairs, such a start never
@@ -23,7 +26,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::prepare;
-use super::solver::{End, Run};
+use super::solver::{End, Run, Standing};
 use crate::budget::Budget;
 use crate::error::PlanError;
 use crate::result::SolveResult;
@@ -44,6 +47,23 @@ pub(super) const DROP_MARGIN: f64 = 0.5;
 /// compared against.
 const DROP_AFTER: usize = 3;
 
+/// How far above the best a nearly stationary start may stand: one whose
+/// reference's relative KKT residual is at most [`SETTLED_KKT`] has
+/// settled in its basin, and the late winners that [`DROP_MARGIN`] keeps
+/// were still far from stationary. Chosen by replaying the starts'
+/// histories with their KKT residuals (`benches/drop_replay.py`) on the
+/// costed example's 128 problems of seeds 20261212 and 7, 99 and 2027, 13
+/// and 2031: iterations over all starts 7036 -> 6270, no best plan lost
+/// (0.05 lost one); checked on the 82 of seeds 11 and 2029, 5 and 2030,
+/// on which nothing was chosen: 4944 -> 4425, no plan lost that the
+/// margin alone keeps (a residual of 0.1 lost two more there).
+/// docs/benchmarks.md.
+pub(super) const SETTLED_MARGIN: f64 = 0.1;
+
+/// The relative KKT residual at or below which a start counts as settled
+/// for [`SETTLED_MARGIN`].
+pub(super) const SETTLED_KKT: f64 = 0.03;
+
 /// A start that was stopped, and why.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Dropped {
@@ -59,6 +79,10 @@ pub(super) enum Why {
     /// Its reference cost `cost`, more than [`DROP_MARGIN`] above the best
     /// standing cost `best`.
     Behind { cost: f64, best: f64 },
+    /// Its reference cost `cost`, more than [`SETTLED_MARGIN`] above the
+    /// best standing cost `best`, with the relative KKT residual `kkt` (at
+    /// most [`SETTLED_KKT`]).
+    Settled { cost: f64, best: f64, kkt: f64 },
     /// It had no feasible point yet when another start had finished with
     /// a verified plan.
     Unfeasible,
@@ -98,12 +122,19 @@ impl Lane<'_, '_> {
     /// steps (or its verified plan's, once finished).
     fn standing(&self) -> Option<f64> {
         match (&self.run, &self.result) {
-            (Some(run), _) => run
-                .standing()
-                .and_then(|(c, k)| (k >= DROP_AFTER && c.is_finite()).then_some(c)),
+            (Some(_), _) => self.running().map(|s| s.cost),
             (None, Some(r)) if r.success => Some(r.cost),
             _ => None,
         }
+    }
+
+    /// Where the running start stands, once it has taken enough
+    /// optimality steps.
+    fn running(&self) -> Option<Standing> {
+        self.run
+            .as_ref()?
+            .standing()
+            .filter(|s| s.steps >= DROP_AFTER && s.cost.is_finite())
     }
 }
 
@@ -164,9 +195,19 @@ fn drop_behind(lanes: &mut [Lane], dropped: &mut Vec<Dropped>) {
         .any(|l| l.result.as_ref().is_some_and(|r| r.success));
     for l in lanes.iter_mut() {
         let Some(run) = &l.run else { continue };
-        let why = match (l.standing(), best) {
-            (Some(cost), Some(best)) if cost > (1.0 + DROP_MARGIN) * best => {
-                Why::Behind { cost, best }
+        let why = match (l.running(), best) {
+            (Some(s), Some(best)) if s.cost > (1.0 + DROP_MARGIN) * best => {
+                Why::Behind { cost: s.cost, best }
+            }
+            (
+                Some(Standing {
+                    cost,
+                    kkt: Some(kkt),
+                    ..
+                }),
+                Some(best),
+            ) if cost > (1.0 + SETTLED_MARGIN) * best && kkt <= SETTLED_KKT => {
+                Why::Settled { cost, best, kkt }
             }
             _ if verified && run.standing().is_none() => Why::Unfeasible,
             _ => continue,

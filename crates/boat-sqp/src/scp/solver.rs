@@ -89,6 +89,18 @@ enum Restored {
     BestFeasible,
 }
 
+/// Where a run in the optimality phase stands ([`Run::standing`]).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Standing {
+    /// The reference's cost.
+    pub cost: f64,
+    /// Steps the optimality phase has accepted.
+    pub steps: usize,
+    /// The reference's relative KKT residual (`None` where it is not
+    /// measured: free time, rate limits, backward Euler).
+    pub kkt: Option<f64>,
+}
+
 /// The state of one run.
 pub(super) struct Run<'a, 'c> {
     ctx: Ctx<'a>,
@@ -118,6 +130,8 @@ pub(super) struct Run<'a, 'c> {
     filter: Filter,
     /// Steps the optimality phase has accepted.
     accepted_optimal: usize,
+    /// The reference's relative KKT residual, where its step measured one.
+    ref_kkt: Option<f64>,
     /// What replaced the last accepted iterate, if anything did (the
     /// message then gives the returned plan's KKT residual: the stopping
     /// test saw another point).
@@ -221,6 +235,7 @@ impl<'a, 'c> Run<'a, 'c> {
             best_feasible: None,
             filter: Filter::default(),
             accepted_optimal: 0,
+            ref_kkt: None,
             restored: None,
             early: Early::No,
             history,
@@ -238,10 +253,13 @@ impl<'a, 'c> Run<'a, 'c> {
         self.check_budget().or_else(|| self.iterate())
     }
 
-    /// In the optimality phase, the reference's cost and the number of
-    /// steps the phase has accepted; `None` before it.
-    pub fn standing(&self) -> Option<(f64, usize)> {
-        (self.phase == Phase::Optimality).then_some((self.cur.eval.cost, self.accepted_optimal))
+    /// In the optimality phase, where the reference stands; `None` before it.
+    pub fn standing(&self) -> Option<Standing> {
+        (self.phase == Phase::Optimality).then_some(Standing {
+            cost: self.cur.eval.cost,
+            steps: self.accepted_optimal,
+            kkt: self.ref_kkt,
+        })
     }
 
     /// Iterations kept in hand: a nearly feasible costed iterate keeps a few
@@ -436,6 +454,7 @@ impl<'a, 'c> Run<'a, 'c> {
     /// The candidate becomes the reference.
     fn take(&mut self, st: Step) {
         self.cur = st.cand;
+        self.ref_kkt = st.kkt;
         self.restored = None;
         self.duals = Some(st.duals);
         self.rows = clearance_rows(&self.cur.eval);
