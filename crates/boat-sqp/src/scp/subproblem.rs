@@ -1122,11 +1122,19 @@ mod tests {
         assert!(sol.usable(), "{:?}", sol.status);
         let (lay, limits, su) = (qp.layout, &p.scenario.limits, ctx.sc.su[0]);
         let tan = limits.thrust_angle.tan();
+        // the largest sideways thrust taken on each side, over its limit
+        let (mut ahead, mut astern) = (0.0f64, 0.0f64);
         for k in 0..p.steps() {
             let (a, b) = (sol.x[lay.u(k, 0)] * su, sol.x[lay.u(k, 1)] * su);
             let norm = a.hypot(b);
             let tol = 1e-5 * limits.thrust;
-            match Side::of(&cur.us[k], limits) {
+            let side = Side::of(&cur.us[k], limits);
+            match side {
+                Side::Ahead => ahead = ahead.max(b.abs() / limits.thrust),
+                Side::Astern => astern = astern.max(b.abs() / limits.astern()),
+                Side::Axis => {}
+            }
+            match side {
                 Side::Ahead => assert!(norm <= limits.thrust + tol && b.abs() <= a * tan + tol),
                 Side::Astern => assert!(norm <= limits.astern() + tol && b.abs() <= -a * tan + tol),
                 Side::Axis => assert!(
@@ -1139,6 +1147,13 @@ mod tests {
                 "step {k}: epigraph {t}, thrust {norm}"
             );
         }
+        // the wedges are not the axis: on both sides some step turns the
+        // thrust to the wedge's edge at full thrust (sin of the angle limit)
+        let edge = limits.thrust_angle.sin();
+        assert!(
+            ahead > 0.99 * edge && astern > 0.99 * edge,
+            "largest sideways thrust ahead {ahead}, astern {astern} of the limits, edge {edge}"
+        );
     }
 
     /// distance_obstacles, resolved.
