@@ -119,8 +119,8 @@ impl Column {
 
 /// Part 1: every problem with and without rates.
 fn with_and_without(problems: &[Scenario]) -> (Column, Column) {
-    println!("| problem | without rates | iters | time s | fastest dF/dt N/s | fastest ddelta/dt rad/s | with rates | iters | time s |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| problem | without rates | iters | time s | fastest dF/dt N/s | fastest ddelta/dt rad/s | with rates | iters | time s | cost with rates |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let (mut plain, mut rated) = (Column::default(), Column::default());
     for sc in problems {
         let (r0, ok0, w0) = run(sc);
@@ -134,7 +134,7 @@ fn with_and_without(problems: &[Scenario]) -> (Column, Column) {
             )
         };
         println!(
-            "| {} | {} | {} | {:.3} | {:.0} | {:.2} | {} | {} | {:.3} |",
+            "| {} | {} | {} | {:.3} | {:.0} | {:.2} | {} | {} | {:.3} | {:.4} |",
             sc.name,
             word(&r0, ok0),
             r0.iterations,
@@ -143,7 +143,8 @@ fn with_and_without(problems: &[Scenario]) -> (Column, Column) {
             f[1],
             word(&r1, ok1),
             r1.iterations,
-            w1
+            w1,
+            r1.cost
         );
         plain.add(&r0, ok0, w0);
         rated.add(&r1, ok1, w1);

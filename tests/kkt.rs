@@ -198,8 +198,64 @@ fn the_solvers_kkt_residual_agrees_with_the_recomputation() {
     assert!(on_kkt >= 1, "no sampled result stopped on the KKT test");
 }
 
-/// What the recomputation does not model is said, not guessed: rate
-/// limits, free final time and backward Euler.
+/// Rate-limited costed plans end near KKT points too, the active rate
+/// limits carrying multipliers: the shipped harbor_polygons_rates and
+/// distance_obstacles and harbor_polygons with the outboard's rates (4000
+/// N/s, 0.5 rad/s from rest). The planner's own residual of the returned
+/// plan agrees with the checker's, and judged as if it had no rate limits
+/// the same plan is far from a KKT point wherever a rate is active.
+#[test]
+fn rate_limited_costed_plans_are_near_kkt_points() {
+    for (name, add_rates) in [
+        ("harbor_polygons_rates", false),
+        ("distance_obstacles", true),
+        ("harbor_polygons", true),
+    ] {
+        let (mut sc, _) = load(name);
+        if add_rates {
+            sc.limits.thrust_rate = Some(4000.0);
+            sc.limits.thrust_angle_rate = Some(0.5);
+            sc.start_inputs = Some([0.0, 0.0]);
+        }
+        sc.solver.time_limit = 600.0;
+        let v = common::json_of(&sc);
+        let r = solve(&sc).expect("solve runs");
+        assert!(r.success, "{name}: {}", r.message);
+        check::assert_verified(&v, &r.states, &r.inputs, r.dt);
+        let k = kkt_of(&v, &r);
+        let own = r.kkt.expect("the planner measures rate-limited plans");
+        assert!(
+            k.relative <= 5e-2,
+            "{name}: relative KKT residual {:.2e} (absolute {:.2e} at {:?})",
+            k.relative,
+            k.absolute,
+            k.worst
+        );
+        assert!(
+            (own - k.relative).abs() <= 0.2 * own.max(k.relative) + 1e-4,
+            "{name}: the planner's residual {own:.3e} against the checker's {:.3e}",
+            k.relative
+        );
+        let mut free = v.clone();
+        for key in ["thrust_rate", "thrust_angle_rate"] {
+            free["limits"].as_object_mut().unwrap().remove(key);
+        }
+        let kf = check::kkt(&free, &r.states, &r.inputs, r.dt);
+        eprintln!(
+            "{name}: KKT {:.3e} (planner {own:.3e}), without the rates {:.3e}",
+            k.relative, kf.relative
+        );
+        assert!(
+            kf.relative >= 10.0 * k.relative,
+            "{name}: without the rates {:.2e}, with them {:.2e}: no rate carries a multiplier",
+            kf.relative,
+            k.relative
+        );
+    }
+}
+
+/// What the recomputation does not model is said, not guessed: free
+/// final time and backward Euler.
 #[test]
 fn unsupported_features_are_named() {
     let (_, v) = load("distance_obstacles");
@@ -207,11 +263,7 @@ fn unsupported_features_are_named() {
     let xs = vec![[0.0; 6]; n + 1];
     let us = vec![[0.0; 2]; n];
     let dt = v["horizon"]["dt"].as_f64().unwrap();
-    let cases: [(&str, Value); 3] = [
-        (
-            "limits.thrust_rate",
-            serde_json::json!({"limits": {"thrust_rate": 1000.0}}),
-        ),
+    let cases: [(&str, Value); 2] = [
         (
             "free final time",
             serde_json::json!({"horizon": {"steps": n, "dt": dt, "free_time": {"min_dt": 0.1, "max_dt": 1.0}}}),

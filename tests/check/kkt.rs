@@ -13,9 +13,9 @@
 //! the best one.
 //!
 //! Jacobians are central differences of the checker's `f`. The fuel cost's
-//! kink (`|F|` at `F = 0`) is a subgradient interval. Not supported (an
-//! explicit `unsupported` entry): free final time, backward Euler, rate
-//! limits.
+//! kink (`|F|` at `F = 0`) is a subgradient interval; an active rate
+//! limit's gradient is over the inputs directly. Not supported (an
+//! explicit `unsupported` entry): free final time, backward Euler.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
@@ -67,6 +67,10 @@ struct Setup {
     w_fuel: f64,
     w_dist: f64,
     w_smooth: f64,
+    /// `limits.thrust_rate`, `limits.thrust_angle_rate` (per second).
+    rates: [Option<f64>; 2],
+    /// The actuator state before the first step, if the scenario fixes it.
+    start_inputs: Option<[f64; 2]>,
     hull: Shape,
     clearance: f64,
     between: bool,
@@ -103,11 +107,6 @@ fn setup(sc: &Value, dt: f64, out: &mut Kkt) -> Result<Option<Setup>, String> {
     }
     let empty = Value::Object(Default::default());
     let limits = sc.get("limits").unwrap_or(&empty);
-    for key in ["thrust_rate", "thrust_angle_rate"] {
-        if limits.get(key).is_some_and(|v| !v.is_null()) {
-            out.unsupported.push(format!("limits.{key}"));
-        }
-    }
     if !out.unsupported.is_empty() {
         return Ok(None);
     }
@@ -119,7 +118,17 @@ fn setup(sc: &Value, dt: f64, out: &mut Kkt) -> Result<Option<Setup>, String> {
         .map(|(i, o)| obstacle(o, i))
         .collect::<Result<Vec<_>, _>>()?;
     let thrust = num(limits, "thrust", Some(10000.0), "limits")?;
+    let rate = |key: &str| limits.get(key).and_then(Value::as_f64);
+    let start_inputs = match sc.get("start_inputs") {
+        Some(Value::Array(v)) if v.len() == 2 => {
+            let p: Vec<f64> = v.iter().filter_map(Value::as_f64).collect();
+            (p.len() == 2).then(|| [p[0], p[1]])
+        }
+        _ => None,
+    };
     Ok(Some(Setup {
+        rates: [rate("thrust_rate"), rate("thrust_angle_rate")],
+        start_inputs,
         hull: hull(sc.get("hull"), &boat)?,
         boat,
         field,
@@ -295,6 +304,39 @@ impl Setup {
         out
     }
 
+    /// The active rate limits `|u[k] - u[k-1]| <= rate dt` (from the
+    /// start's actuator state at `k = 0`, where fixed), within
+    /// [`BOUND_ACTIVE`] of the allowance: each as its gradient over the
+    /// inputs, `s (e[k] - e[k-1])` with `s` the sign of the change.
+    fn active_rates(&self, us: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
+        let mut out = Vec::new();
+        for (m, rate) in self.rates.iter().enumerate() {
+            let Some(rate) = *rate else { continue };
+            let allowed = rate * self.dt;
+            for k in 0..self.n {
+                let prev = if k == 0 {
+                    match self.start_inputs {
+                        Some(p) => p[m],
+                        None => continue,
+                    }
+                } else {
+                    us[k - 1][m]
+                };
+                let change = us[k][m] - prev;
+                if change.abs() < allowed * (1.0 - BOUND_ACTIVE) {
+                    continue;
+                }
+                let mut g = vec![[0.0; 2]; self.n];
+                g[k][m] = change.signum();
+                if k > 0 {
+                    g[k - 1][m] = -change.signum();
+                }
+                out.push(g);
+            }
+        }
+        out
+    }
+
     /// The pose `s` of the way from knot `k` to `k + 1`, and its time.
     fn pose(&self, xs: &[[f64; 6]], k: usize, s: f64) -> ([f64; 3], f64) {
         let b = &xs[(k + 1).min(self.n)];
@@ -394,7 +436,8 @@ fn fit(s: &Setup, xs: &[[f64; 6]], us: &[[f64; 2]], out: &mut Kkt) -> Result<(),
     let r0 = s.reduce(&jac, &gx, &gu);
     let active = s.active(xs);
     out.active = active.len();
-    let cols: Vec<Vec<[f64; 2]>> = active
+    let rates = s.active_rates(us);
+    let mut cols: Vec<Vec<[f64; 2]>> = active
         .iter()
         .map(|(terms, _)| {
             let mut g = vec![[0.0; 6]; n + 1];
@@ -415,7 +458,9 @@ fn fit(s: &Setup, xs: &[[f64; 6]], us: &[[f64; 2]], out: &mut Kkt) -> Result<(),
             ]
         })
         .collect();
-    let signed: Vec<bool> = active.iter().map(|(_, ineq)| *ineq).collect();
+    let mut signed: Vec<bool> = active.iter().map(|(_, ineq)| *ineq).collect();
+    signed.extend(rates.iter().map(|_| true));
+    cols.extend(rates);
     let e = solve_fit(&r0, &cols, &signed, &sets, scale)?;
     let mut worst = (0.0, (0, 0));
     let mut grad: f64 = 0.0;

@@ -102,7 +102,7 @@ pub struct IterationRecord {
     /// over the inputs with least-squares multipliers, in cost per full
     /// input range, over the reduced cost gradient's size, at least 1);
     /// `None` in the other phases and where it is not defined (free final
-    /// time, rate limits, backward Euler).
+    /// time, backward Euler).
     #[serde(default)]
     pub kkt: Option<f64>,
 }
@@ -141,7 +141,7 @@ pub struct SolveResult {
     pub min_swept_clearance: Option<f64>,
     /// The returned plan's relative KKT residual (see
     /// [`IterationRecord::kkt`]): costed problems with a verified plan, a
-    /// fixed step, forward Euler and no rate limits; else `None`.
+    /// fixed step and forward Euler; else `None`.
     #[serde(default)]
     pub kkt: Option<f64>,
     /// Constraints that could not be met (empty on success).

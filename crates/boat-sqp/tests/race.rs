@@ -150,3 +150,30 @@ fn a_start_without_a_feasible_point_or_settled_far_above_stops() {
     );
     assert_eq!(r.iterations, oa.iterations + 17 + 20);
 }
+
+#[test]
+fn under_rate_limits_settled_starts_run_on() {
+    // with rates a nearly stationary start can still fall far (random
+    // problems of examples/rates.rs): harbor_polygons_rates' astern start
+    // settles more than 10 % above the best, and runs on
+    let sc = scenario("harbor_polygons_rates");
+    let r = solve(&sc).expect("solve runs");
+    assert!(r.success, "{}", r.message);
+    assert!(r.kkt.is_some(), "no KKT residual with rates: {}", r.message);
+    assert!(
+        !r.message.contains("settled in a costlier basin"),
+        "{}",
+        r.message
+    );
+    // alone, the astern start ends more than 10 % above the plan kept:
+    // the race ran it to its end all the same
+    let astern = &each_alone(&sc)[2];
+    assert!(astern.success, "{}", astern.message);
+    assert!(
+        astern.cost > 1.1 * r.cost,
+        "astern {} against {}",
+        astern.cost,
+        r.cost
+    );
+    assert!(r.message.contains("over 3 starts"), "{}", r.message);
+}

@@ -5,7 +5,8 @@
 //! fixed start, so the inputs are the variables: the cost's gradient over
 //! them is reduced by the adjoint recursion of the steps' Jacobians (the
 //! dynamics' multipliers, exactly), and so is the gradient of each active
-//! goal bound and clearance. Their multipliers are fitted ([`Fit`]): per
+//! goal bound and clearance; an active rate limit's gradient is over the
+//! inputs already. Their multipliers are fitted ([`Fit`]): per
 //! iteration by nonnegative least squares (Lawson and Hanson) over the
 //! free inputs, the inputs at a bound (or a thrust at the fuel term's kink
 //! at zero) taking what their multiplier's sign allows and joining the
@@ -53,14 +54,11 @@ pub(super) enum Fit {
 }
 
 /// The relative KKT residual of `it`, its multipliers fitted by `how`;
-/// `None` where it is not defined here (free final time, rate limits,
-/// backward Euler) or the exact fit failed.
+/// `None` where it is not defined here (free final time, backward Euler)
+/// or the exact fit failed.
 pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate, how: Fit) -> Option<f64> {
     let sc = &ctx.p.scenario;
-    if ctx.p.free_time().is_some()
-        || sc.limits.has_rates()
-        || ctx.set.transcription != Transcription::ForwardEuler
-    {
+    if ctx.p.free_time().is_some() || ctx.set.transcription != Transcription::ForwardEuler {
         return None;
     }
     let jac = jacobians(ctx, it);
@@ -71,7 +69,7 @@ pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate, how: Fit) -> Option<f64> {
         sc.limits.thrust_angle,
     ];
     let r0 = scaled(&reduce(&jac, &gx, &gu), scale);
-    let cols: Vec<DVector<f64>> = active(ctx, it)
+    let mut cols: Vec<DVector<f64>> = active(ctx, it)
         .into_iter()
         .flat_map(|(g, signed)| {
             let c = scaled(&reduce(&jac, &g, &vec![[0.0; NU]; gu.len()]), scale);
@@ -80,6 +78,7 @@ pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate, how: Fit) -> Option<f64> {
             std::iter::once(c).chain(minus)
         })
         .collect();
+    cols.extend(rate_columns(ctx, it, scale));
     let sets = bound_sets(ctx, it, &kinks, scale);
     let e = match how {
         Fit::Fast => fit(&r0, &cols, &sets),
@@ -210,6 +209,38 @@ fn active(ctx: &Ctx, it: &Iterate) -> Vec<(Vec<[f64; NX]>, bool)> {
             }
         }
         out.push((g, true));
+    }
+    out
+}
+
+/// The active rate limits as scaled columns over the inputs (step-major),
+/// each with a nonnegative multiplier: `|u[k] - u[k-1]| <= rate dt` (from
+/// the start's actuator state at `k = 0`, where the scenario fixes it) has
+/// the gradient `s (e[k] - e[k-1])` with `s` the sign of the change. A
+/// rate counts as active within [`BOUND_ACTIVE`] of its allowance.
+fn rate_columns(ctx: &Ctx, it: &Iterate, scale: [f64; NU]) -> Vec<DVector<f64>> {
+    let sc = &ctx.p.scenario;
+    let n = it.us.len();
+    let mut out = Vec::new();
+    for (m, rate) in sc.limits.rates().iter().enumerate() {
+        let Some(rate) = *rate else { continue };
+        let allowed = rate * it.dt;
+        for k in 0..n {
+            let Some(prev) = crate::rates::before(sc, &it.us, k, m) else {
+                continue;
+            };
+            let change = it.us[k][m] - prev;
+            if change.abs() < allowed * (1.0 - BOUND_ACTIVE) {
+                continue;
+            }
+            let sign = change.signum();
+            let mut c = DVector::zeros(NU * n);
+            c[NU * k + m] = sign * scale[m];
+            if k > 0 {
+                c[NU * (k - 1) + m] = -sign * scale[m];
+            }
+            out.push(c);
+        }
     }
     out
 }

@@ -9,7 +9,8 @@
 //! or another start's reference in the optimality phase) stops, once both
 //! have taken [`DROP_AFTER`] optimality steps; so does one that costs
 //! more than [`SETTLED_MARGIN`] above it with a KKT residual of at most
-//! [`SETTLED_KKT`] (nearly stationary, it has little descent left); and
+//! [`SETTLED_KKT`] (nearly stationary, it has little descent left;
+//! not with rate limits); and
 //! once a start has
 //! finished with a verified plan, the starts still looking for a feasible
 //! point stop (they would need more than that whole solve again: on the
@@ -61,7 +62,10 @@ const DROP_AFTER: usize = 3;
 pub(super) const SETTLED_MARGIN: f64 = 0.1;
 
 /// The relative KKT residual at or below which a start counts as settled
-/// for [`SETTLED_MARGIN`].
+/// for [`SETTLED_MARGIN`]. Not used with rate limits: there a start with a
+/// residual of 0.023 still fell from 46 % above the best to the best plan
+/// (seed20261212/random_18 of `examples/rates.rs`, 84.95 -> 58.30; on
+/// random_29 0.026, 11 % above, -> 0.5 % cheaper than the kept plan).
 pub(super) const SETTLED_KKT: f64 = 0.03;
 
 /// A start that was stopped, and why.
@@ -171,9 +175,10 @@ pub(super) fn race(
         })
         .collect();
     let mut dropped = Vec::new();
+    let settle = !scenario.limits.has_rates();
     while lanes.iter().any(|l| l.run.is_some()) {
         lanes.par_iter_mut().for_each(|l| l.advance(started));
-        drop_behind(&mut lanes, &mut dropped);
+        drop_behind(&mut lanes, &mut dropped, settle);
     }
     let finished = lanes
         .into_iter()
@@ -183,9 +188,10 @@ pub(super) fn race(
 }
 
 /// Stop the running starts that stand more than the margin above the
-/// best, and, once a start has a verified plan, those without a feasible
-/// point.
-fn drop_behind(lanes: &mut [Lane], dropped: &mut Vec<Dropped>) {
+/// best (or, with `settle`, have settled more than [`SETTLED_MARGIN`]
+/// above it), and, once a start has a verified plan, those without a
+/// feasible point.
+fn drop_behind(lanes: &mut [Lane], dropped: &mut Vec<Dropped>, settle: bool) {
     let best = lanes
         .iter()
         .filter_map(Lane::standing)
@@ -206,7 +212,7 @@ fn drop_behind(lanes: &mut [Lane], dropped: &mut Vec<Dropped>) {
                     ..
                 }),
                 Some(best),
-            ) if cost > (1.0 + SETTLED_MARGIN) * best && kkt <= SETTLED_KKT => {
+            ) if settle && cost > (1.0 + SETTLED_MARGIN) * best && kkt <= SETTLED_KKT => {
                 Why::Settled { cost, best, kkt }
             }
             _ if verified && run.standing().is_none() => Why::Unfeasible,

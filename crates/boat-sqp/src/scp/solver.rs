@@ -97,7 +97,7 @@ pub(super) struct Standing {
     /// Steps the optimality phase has accepted.
     pub steps: usize,
     /// The reference's relative KKT residual (`None` where it is not
-    /// measured: free time, rate limits, backward Euler).
+    /// measured: free time, backward Euler).
     pub kkt: Option<f64>,
 }
 
