@@ -32,6 +32,17 @@ fn kkt_of(v: &Value, r: &SolveResult) -> check::Kkt {
     k
 }
 
+/// The recomputed relative residual of `name`'s plan is below 5e-2.
+fn assert_near_kkt(name: &str, k: &check::Kkt) {
+    assert!(
+        k.relative <= 5e-2,
+        "{name}: relative KKT residual {:.2e} (absolute {:.2e} at {:?})",
+        k.relative,
+        k.absolute,
+        k.worst
+    );
+}
+
 /// The adjoint's reduced gradient equals central differences of the cost
 /// of the rolled-out motion, input by input, on a distance-costed and a
 /// fuel-costed scenario (thrusts kept away from the fuel kink at 0).
@@ -85,13 +96,7 @@ fn converged_costed_plans_are_near_kkt_points() {
         let (_, v2, r) = solved(name);
         assert_eq!(v, v2);
         let k = kkt_of(&v, &r);
-        assert!(
-            k.relative <= 5e-2,
-            "{name}: relative KKT residual {:.2e} (absolute {:.2e} at {:?})",
-            k.relative,
-            k.absolute,
-            k.worst
-        );
+        assert_near_kkt(name, &k);
     }
 }
 
@@ -224,13 +229,7 @@ fn rate_limited_costed_plans_are_near_kkt_points() {
         check::assert_verified(&v, &r.states, &r.inputs, r.dt);
         let k = kkt_of(&v, &r);
         let own = r.kkt.expect("the planner measures rate-limited plans");
-        assert!(
-            k.relative <= 5e-2,
-            "{name}: relative KKT residual {:.2e} (absolute {:.2e} at {:?})",
-            k.relative,
-            k.absolute,
-            k.worst
-        );
+        assert_near_kkt(name, &k);
         assert!(
             (own - k.relative).abs() <= 0.2 * own.max(k.relative) + 1e-4,
             "{name}: the planner's residual {own:.3e} against the checker's {:.3e}",
