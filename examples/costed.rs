@@ -6,7 +6,9 @@
 //! settings on THREADS threads (default 1: timings are per solve and only
 //! meaningful on a quiet machine; iterations and costs do not depend on
 //! it). Each result is judged by the independent checker; prints one line
-//! per problem and the medians, the maximum and the summed cost. The
+//! per problem and the medians, the maximum and the summed cost, with the
+//! iterations over all starts and those of the start whose plan was
+//! returned (its history's length). The
 //! `residual` column is the solver's relative KKT residual of the returned
 //! plan (`kkt` of the result) and `ratios` how the residual (`kkt` in the
 //! returned start's history) fell over its last five accepted steps (each
@@ -36,6 +38,8 @@ struct Line {
     name: String,
     verified: bool,
     iterations: usize,
+    /// Iterations of the start whose plan was returned (its history).
+    start: usize,
     cost: f64,
     wall: f64,
     /// The result's `kkt` (NaN without one).
@@ -79,6 +83,7 @@ fn solve_one(sc: &Scenario) -> Line {
         name: format!("{} [{starts}]", sc.name),
         verified: ok,
         iterations: r.iterations,
+        start: r.history.len(),
         cost: rep.cost,
         wall,
         residual,
@@ -122,8 +127,8 @@ fn main() {
 
 /// The table and the summary lines.
 fn report(lines: &[Line]) {
-    println!("| problem | verified | iterations | cost | time s | residual | ratios | KKT rel | KKT abs | KKT at |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| problem | verified | iterations | its start's | cost | time s | residual | ratios | KKT rel | KKT abs | KKT at |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for l in lines {
         let ratios: Vec<String> = l.ratios.iter().map(|q| format!("{q:.2}")).collect();
         let kkt = l.kkt.as_ref().map_or("- | - | -".to_string(), |k| {
@@ -136,10 +141,11 @@ fn report(lines: &[Line]) {
             )
         });
         println!(
-            "| {} | {} | {} | {:.4} | {:.3} | {:.1e} | {} | {kkt} |",
+            "| {} | {} | {} | {} | {:.4} | {:.3} | {:.1e} | {} | {kkt} |",
             l.name,
             l.verified,
             l.iterations,
+            l.start,
             l.cost,
             l.wall,
             l.residual,
@@ -155,6 +161,14 @@ fn report(lines: &[Line]) {
         median(iters.clone()),
         iters.iter().copied().fold(0.0, f64::max),
         median(lines.iter().map(|l| l.wall).collect()),
+    );
+    let starts: Vec<f64> = lines.iter().map(|l| l.start as f64).collect();
+    println!(
+        "the returned plan's start alone: median {} iterations, max {}, {} in all (against {} over all starts)",
+        median(starts.clone()),
+        starts.iter().copied().fold(0.0, f64::max),
+        starts.iter().sum::<f64>(),
+        iters.iter().sum::<f64>(),
     );
     let all: Vec<f64> = lines
         .iter()
