@@ -253,8 +253,45 @@ fn rate_limited_costed_plans_are_near_kkt_points() {
     }
 }
 
-/// What the recomputation does not model is said, not guessed: free
-/// final time and backward Euler.
+/// Free-time costed plans end near KKT points, the step length a
+/// variable: the checker's residual is small and the planner's own agrees;
+/// the same scenario's plan at a fixed step (the scenario's `dt`, without
+/// the time cost; feasible for the free-time problem too) is far from one.
+#[test]
+fn free_time_costed_plans_are_near_kkt_points() {
+    for name in check::FREE_TIME {
+        let (mut sc, v) = load(name);
+        sc.solver.time_limit = 600.0;
+        let r = solve(&sc).expect("solve runs");
+        assert!(r.success, "{name}: {}", r.message);
+        check::assert_verified(&v, &r.states, &r.inputs, r.dt);
+        let k = kkt_of(&v, &r);
+        assert_near_kkt(name, &k);
+        let own = r.kkt.expect("the planner measures free-time plans");
+        assert!(
+            (own - k.relative).abs() <= 0.2 * own.max(k.relative) + 1e-4,
+            "{name}: the planner's residual {own:.3e} against the checker's {:.3e}",
+            k.relative
+        );
+        let mut fixed = sc.clone();
+        fixed.horizon.free_time = None;
+        fixed.costs.time = 0.0;
+        let rf = solve(&fixed).expect("solve runs");
+        assert!(rf.success, "{name} at a fixed step: {}", rf.message);
+        check::assert_verified(&v, &rf.states, &rf.inputs, rf.dt);
+        let kf = kkt_of(&v, &rf);
+        assert!(
+            kf.relative >= 10.0 * k.relative,
+            "{name}: the fixed-step plan {:.2e} (largest at {:?}) against {:.2e}",
+            kf.relative,
+            kf.worst,
+            k.relative
+        );
+    }
+}
+
+/// What the recomputation does not model is said, not guessed: backward
+/// Euler.
 #[test]
 fn unsupported_features_are_named() {
     let (_, v) = load("distance_obstacles");
@@ -262,16 +299,10 @@ fn unsupported_features_are_named() {
     let xs = vec![[0.0; 6]; n + 1];
     let us = vec![[0.0; 2]; n];
     let dt = v["horizon"]["dt"].as_f64().unwrap();
-    let cases: [(&str, Value); 2] = [
-        (
-            "free final time",
-            serde_json::json!({"horizon": {"steps": n, "dt": dt, "free_time": {"min_dt": 0.1, "max_dt": 1.0}}}),
-        ),
-        (
-            "backward_euler",
-            serde_json::json!({"solver": {"transcription": "backward_euler"}}),
-        ),
-    ];
+    let cases: [(&str, Value); 1] = [(
+        "backward_euler",
+        serde_json::json!({"solver": {"transcription": "backward_euler"}}),
+    )];
     for (what, patch) in cases {
         let mut w = v.clone();
         for (key, val) in patch.as_object().unwrap() {

@@ -14,8 +14,10 @@
 //!
 //! Jacobians are central differences of the checker's `f`. The fuel cost's
 //! kink (`|F|` at `F = 0`) is a subgradient interval; an active rate
-//! limit's gradient is over the inputs directly. Not supported (an
-//! explicit `unsupported` entry): free final time, backward Euler.
+//! limit's gradient is over the inputs directly. With free final time the
+//! step length is one more variable (a last row, `worst` = `(N, 0)`), its
+//! derivatives by differences too. Not supported (an explicit
+//! `unsupported` entry): backward Euler.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
@@ -44,7 +46,8 @@ pub struct Kkt {
     pub absolute: f64,
     /// Largest component of the reduced cost gradient alone (no multipliers).
     pub gradient: f64,
-    /// Knot and input (0 thrust, 1 angle) of the largest residual.
+    /// Knot and input (0 thrust, 1 angle) of the largest residual; `(N, 0)`
+    /// is the step length with free time.
     pub worst: (usize, usize),
     /// Active goal components and clearance contacts given multipliers.
     pub active: usize,
@@ -67,6 +70,10 @@ struct Setup {
     w_fuel: f64,
     w_dist: f64,
     w_smooth: f64,
+    /// `horizon.free_time` (`min_dt`, `max_dt`): the step length is then
+    /// one more variable.
+    free: Option<(f64, f64)>,
+    w_time: f64,
     /// `limits.thrust_rate`, `limits.thrust_angle_rate` (per second).
     rates: [Option<f64>; 2],
     /// The actuator state before the first step, if the scenario fixes it.
@@ -94,9 +101,13 @@ fn setup(sc: &Value, dt: f64, out: &mut Kkt) -> Result<Option<Setup>, String> {
         .get("steps")
         .and_then(Value::as_u64)
         .ok_or("horizon.steps is missing")? as usize;
-    if horizon.get("free_time").is_some_and(|v| !v.is_null()) {
-        out.unsupported.push("free final time".into());
-    }
+    let free = match horizon.get("free_time") {
+        Some(f) if !f.is_null() => Some((
+            num(f, "min_dt", None, "horizon.free_time")?,
+            num(f, "max_dt", None, "horizon.free_time")?,
+        )),
+        _ => None,
+    };
     let solver = sc.get("solver");
     let tr = solver
         .and_then(|s| s.get("transcription"))
@@ -127,6 +138,8 @@ fn setup(sc: &Value, dt: f64, out: &mut Kkt) -> Result<Option<Setup>, String> {
         _ => None,
     };
     Ok(Some(Setup {
+        free,
+        w_time: num(costs, "time", Some(0.0), "costs")?,
         rates: [rate("thrust_rate"), rate("thrust_angle_rate")],
         start_inputs,
         hull: hull(sc.get("hull"), &boat)?,
@@ -158,15 +171,31 @@ fn setup(sc: &Value, dt: f64, out: &mut Kkt) -> Result<Option<Setup>, String> {
 type Mat6 = [[f64; 6]; 6];
 type Mat62 = [[f64; 2]; 6];
 /// An active constraint: its gradient over the states as (knot, gradient)
-/// terms, and whether its multiplier is sign-constrained (an inequality).
-type Active = (Vec<(usize, [f64; 6])>, bool);
+/// terms, whether its multiplier is sign-constrained (an inequality), and
+/// its explicit derivative in the step length (free time: a moving
+/// obstacle is met at `(k + s) dt`).
+type Active = (Vec<(usize, [f64; 6])>, bool, f64);
 
 impl Setup {
     /// `x + dt f(x, u, t)`, the forward-Euler step with the current at the boat.
     fn step(&self, x: &[f64; 6], u: &[f64; 2], t: f64) -> [f64; 6] {
+        self.step_with(x, u, t, self.dt)
+    }
+
+    /// The forward-Euler step of length `dt` at time `t`.
+    fn step_with(&self, x: &[f64; 6], u: &[f64; 2], t: f64, dt: f64) -> [f64; 6] {
         let c = self.field.velocity(x[0], x[1], t);
         let f = self.boat.f(x, u, c);
-        std::array::from_fn(|i| x[i] + self.dt * f[i])
+        std::array::from_fn(|i| x[i] + dt * f[i])
+    }
+
+    /// `d x[k+1] / d dt` of step `k` (its time `k dt` moving with it), by
+    /// central differences.
+    fn step_dt(&self, x: &[f64; 6], u: &[f64; 2], k: usize) -> [f64; 6] {
+        let h = 1e-6 * self.dt;
+        let at = |dt: f64| self.step_with(x, u, k as f64 * dt, dt);
+        let (p, m) = (at(self.dt + h), at(self.dt - h));
+        std::array::from_fn(|i| (p[i] - m[i]) / (2.0 * h))
     }
 
     /// The step's Jacobians `(A, B)` by central differences.
@@ -206,18 +235,53 @@ impl Setup {
     /// (`gx[k]`, `k = 0..=n`) and inputs (`gu[k]`), the start held fixed:
     /// the adjoint recursion of the linearized steps.
     fn reduce(&self, jac: &[(Mat6, Mat62)], gx: &[[f64; 6]], gu: &[[f64; 2]]) -> Vec<[f64; 2]> {
+        self.reduce_with_time(jac, &[], gx, gu).0
+    }
+
+    /// [`Setup::reduce`], and with the steps' `d x[k+1] / d dt` in `hs`
+    /// the part over the step length through the states (0 without).
+    fn reduce_with_time(
+        &self,
+        jac: &[(Mat6, Mat62)],
+        hs: &[[f64; 6]],
+        gx: &[[f64; 6]],
+        gu: &[[f64; 2]],
+    ) -> (Vec<[f64; 2]>, f64) {
         let mut lam = gx[self.n];
         let mut r = vec![[0.0; 2]; self.n];
+        let mut dt = 0.0;
         for k in (0..self.n).rev() {
             let (a, b) = &jac[k];
             for m in 0..2 {
                 r[k][m] = gu[k][m] + (0..6).map(|i| b[i][m] * lam[i]).sum::<f64>();
             }
+            if let Some(h) = hs.get(k) {
+                dt += (0..6).map(|i| h[i] * lam[i]).sum::<f64>();
+            }
             let next: [f64; 6] =
                 std::array::from_fn(|j| gx[k][j] + (0..6).map(|i| a[i][j] * lam[i]).sum::<f64>());
             lam = next;
         }
-        r
+        (r, dt)
+    }
+
+    /// The cost's explicit derivative in the step length, the states and
+    /// inputs held (free time).
+    fn cost_dt(&self, xs: &[[f64; 6]], us: &[[f64; 2]]) -> f64 {
+        let n = self.n;
+        let mut g = self.w_time * n as f64;
+        g += self.w_fuel * us.iter().map(|u| u[0].abs()).sum::<f64>();
+        g += self.w_dist
+            * xs[..n]
+                .iter()
+                .map(|x| x[3] * x[3] + x[4] * x[4])
+                .sum::<f64>();
+        for k in 0..n.saturating_sub(1) {
+            let df = (us[k + 1][0] - us[k][0]) / self.thrust;
+            let dd = us[k + 1][1] - us[k][1];
+            g -= self.w_smooth * (df * df + dd * dd) / (self.dt * self.dt);
+        }
+        g
     }
 
     /// The smooth part of the cost's gradient: distance and smoothness
@@ -276,26 +340,27 @@ impl Setup {
             let mut unit = [0.0; 6];
             if tol == 0.0 {
                 unit[i] = 1.0;
-                out.push((vec![(n, unit)], false));
+                out.push((vec![(n, unit)], false, 0.0));
             } else if e >= tol - GOAL_ACTIVE {
                 unit[i] = 1.0;
-                out.push((vec![(n, unit)], true));
+                out.push((vec![(n, unit)], true, 0.0));
             } else if e <= -tol + GOAL_ACTIVE {
                 unit[i] = -1.0;
-                out.push((vec![(n, unit)], true));
+                out.push((vec![(n, unit)], true, 0.0));
             }
         }
         for o in &self.obstacles {
             for k in 0..=n {
                 if let Some(g) = self.contact(o, xs, k, 0.0) {
-                    out.push((vec![(k, g)], true));
+                    out.push((vec![(k, g)], true, self.contact_dt(o, xs, k, 0.0)));
                 }
                 if self.between && k < n {
                     if let Some(s) = self.closest_between(o, xs, k) {
                         if let Some(g) = self.contact(o, xs, k, s) {
                             let a: [f64; 6] = std::array::from_fn(|i| (1.0 - s) * g[i]);
                             let b: [f64; 6] = std::array::from_fn(|i| s * g[i]);
-                            out.push((vec![(k, a), (k + 1, b)], true));
+                            let dt = self.contact_dt(o, xs, k, s);
+                            out.push((vec![(k, a), (k + 1, b)], true, dt));
                         }
                     }
                 }
@@ -308,7 +373,7 @@ impl Setup {
     /// start's actuator state at `k = 0`, where fixed), within
     /// [`BOUND_ACTIVE`] of the allowance: each as its gradient over the
     /// inputs, `s (e[k] - e[k-1])` with `s` the sign of the change.
-    fn active_rates(&self, us: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
+    fn active_rates(&self, us: &[[f64; 2]]) -> Vec<(Vec<[f64; 2]>, f64)> {
         let mut out = Vec::new();
         for (m, rate) in self.rates.iter().enumerate() {
             let Some(rate) = *rate else { continue };
@@ -331,7 +396,8 @@ impl Setup {
                 if k > 0 {
                     g[k - 1][m] = -change.signum();
                 }
-                out.push(g);
+                // the allowance `rate dt` grows with a free step length
+                out.push((g, -rate));
             }
         }
         out
@@ -369,6 +435,19 @@ impl Setup {
             g[i] = -(self.margin(o, p, t) - self.margin(o, m, t)) / (2.0 * h);
         }
         Some(g)
+    }
+
+    /// With free time, the derivative of `clearance - distance` in the step
+    /// length at the pose `s` of the way from knot `k` (the obstacle is met
+    /// at `(k + s) dt`); 0 with a fixed step.
+    fn contact_dt(&self, o: &Obstacle, xs: &[[f64; 6]], k: usize, s: f64) -> f64 {
+        if self.free.is_none() {
+            return 0.0;
+        }
+        let (pose, _) = self.pose(xs, k, s);
+        let h = 1e-6 * self.dt;
+        let at = |dt: f64| self.margin(o, pose, (k as f64 + s) * dt);
+        -(at(self.dt + h) - at(self.dt - h)) / (2.0 * h)
     }
 
     /// The interior point of segment `k` nearest `o`, if it is nearer than both ends.
@@ -433,24 +512,40 @@ fn fit(s: &Setup, xs: &[[f64; 6]], us: &[[f64; 2]], out: &mut Kkt) -> Result<(),
         .collect();
     let (gx, mut gu) = s.cost_gradient(xs, us);
     let kinks = s.fuel(us, &mut gu);
-    let r0 = s.reduce(&jac, &gx, &gu);
+    // with free time the step length is one more variable: its entry is a
+    // last row `(knot n, thrust)`, in cost per its range
+    let hs: Vec<[f64; 6]> = match s.free {
+        Some(_) => (0..n).map(|k| s.step_dt(&xs[k], &us[k], k)).collect(),
+        None => Vec::new(),
+    };
+    let scale = [s.thrust.max(s.reverse), s.angle];
+    let time_row = |r: (Vec<[f64; 2]>, f64), explicit: f64| -> Vec<[f64; 2]> {
+        let mut r0 = r.0;
+        if let Some((lo, hi)) = s.free {
+            r0.push([(r.1 + explicit) * (hi - lo) / scale[0], 0.0]);
+        }
+        r0
+    };
+    let r0 = time_row(s.reduce_with_time(&jac, &hs, &gx, &gu), s.cost_dt(xs, us));
     let active = s.active(xs);
     out.active = active.len();
     let rates = s.active_rates(us);
     let mut cols: Vec<Vec<[f64; 2]>> = active
         .iter()
-        .map(|(terms, _)| {
+        .map(|(terms, _, explicit)| {
             let mut g = vec![[0.0; 6]; n + 1];
             for (k, v) in terms {
                 for i in 0..6 {
                     g[*k][i] += v[i];
                 }
             }
-            s.reduce(&jac, &g, &vec![[0.0; 2]; n])
+            time_row(
+                s.reduce_with_time(&jac, &hs, &g, &vec![[0.0; 2]; n]),
+                *explicit,
+            )
         })
         .collect();
-    let scale = [s.thrust.max(s.reverse), s.angle];
-    let sets: Vec<[(f64, f64); 2]> = (0..n)
+    let mut sets: Vec<[(f64, f64); 2]> = (0..n)
         .map(|k| {
             [
                 bound_set(us[k][0], -s.reverse, s.thrust, kinks[k] * scale[0]),
@@ -458,13 +553,16 @@ fn fit(s: &Setup, xs: &[[f64; 6]], us: &[[f64; 2]], out: &mut Kkt) -> Result<(),
             ]
         })
         .collect();
-    let mut signed: Vec<bool> = active.iter().map(|(_, ineq)| *ineq).collect();
+    if let Some((lo, hi)) = s.free {
+        sets.push([bound_set(s.dt, lo, hi, 0.0), (0.0, 0.0)]);
+    }
+    let mut signed: Vec<bool> = active.iter().map(|(_, ineq, _)| *ineq).collect();
     signed.extend(rates.iter().map(|_| true));
-    cols.extend(rates);
+    cols.extend(rates.into_iter().map(|(g, dt)| time_row((g, 0.0), dt)));
     let e = solve_fit(&r0, &cols, &signed, &sets, scale)?;
     let mut worst = (0.0, (0, 0));
     let mut grad: f64 = 0.0;
-    for k in 0..n {
+    for k in 0..r0.len() {
         for m in 0..2 {
             grad = grad.max((r0[k][m] * scale[m]).abs());
             if e[2 * k + m].abs() > worst.0 {

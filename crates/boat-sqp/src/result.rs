@@ -101,8 +101,8 @@ pub struct IterationRecord {
     /// original problem (the projected reduced gradient of the Lagrangian
     /// over the inputs with least-squares multipliers, in cost per full
     /// input range, over the reduced cost gradient's size, at least 1);
-    /// `None` in the other phases and where it is not defined (free final
-    /// time, backward Euler).
+    /// with free final time the step length is one more variable; `None`
+    /// in the other phases and where it is not defined (backward Euler).
     #[serde(default)]
     pub kkt: Option<f64>,
 }
@@ -140,8 +140,8 @@ pub struct SolveResult {
     #[serde(default)]
     pub min_swept_clearance: Option<f64>,
     /// The returned plan's relative KKT residual (see
-    /// [`IterationRecord::kkt`]): costed problems with a verified plan, a
-    /// fixed step and forward Euler; else `None`.
+    /// [`IterationRecord::kkt`]): costed problems with a verified plan and
+    /// forward Euler; else `None`.
     #[serde(default)]
     pub kkt: Option<f64>,
     /// Constraints that could not be met (empty on success).

@@ -6,7 +6,10 @@
 //! them is reduced by the adjoint recursion of the steps' Jacobians (the
 //! dynamics' multipliers, exactly), and so is the gradient of each active
 //! goal bound and clearance; an active rate limit's gradient is over the
-//! inputs already. Their multipliers are fitted ([`Fit`]): per
+//! inputs already. With free final time the step length is one more
+//! variable: its reduced gradient adds the cost's explicit derivative to
+//! the adjoint's `sum lambda_{k+1}' d x[k+1] / d dt`, and a moving
+//! obstacle's clearance its own. Their multipliers are fitted ([`Fit`]): per
 //! iteration by nonnegative least squares (Lawson and Hanson) over the
 //! free inputs, the inputs at a bound (or a thrust at the fuel term's kink
 //! at zero) taking what their multiplier's sign allows and joining the
@@ -20,7 +23,10 @@
 //! Owns: [`kkt_residual`]. The independent recomputation the tests judge it
 //! by is `tests/check/kkt.rs` (its own model, a QP for the fit).
 
-use boat_dynamics::{discrete::euler_step_jacobians, InputJacobian, StateJacobian, NU, NX};
+use boat_dynamics::{
+    discrete::{euler_step_dt_derivative, euler_step_jacobians},
+    InputJacobian, StateJacobian, NU, NX,
+};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -54,32 +60,38 @@ pub(super) enum Fit {
 }
 
 /// The relative KKT residual of `it`, its multipliers fitted by `how`;
-/// `None` where it is not defined here (free final time, backward Euler)
-/// or the exact fit failed.
+/// `None` where it is not defined here (backward Euler) or the exact fit
+/// failed.
 pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate, how: Fit) -> Option<f64> {
     let sc = &ctx.p.scenario;
-    if ctx.p.free_time().is_some() || ctx.set.transcription != Transcription::ForwardEuler {
+    if ctx.set.transcription != Transcription::ForwardEuler {
         return None;
     }
     let jac = jacobians(ctx, it);
+    let time = Time::of(ctx, it);
     let (gx, mut gu) = cost_gradient(ctx, it);
     let kinks = fuel(ctx, it, &mut gu);
     let scale = [
         sc.limits.thrust.max(sc.limits.astern()),
         sc.limits.thrust_angle,
     ];
-    let r0 = scaled(&reduce(&jac, &gx, &gu), scale);
+    let (r, dt) = reduce(&jac, &gx, &gu, time.as_ref());
+    let r0 = scaled(&r, dt + cost_dt(ctx, it), scale, time.as_ref());
     let mut cols: Vec<DVector<f64>> = active(ctx, it)
         .into_iter()
-        .flat_map(|(g, signed)| {
-            let c = scaled(&reduce(&jac, &g, &vec![[0.0; NU]; gu.len()]), scale);
+        .flat_map(|(g, signed, explicit)| {
+            let (r, dt) = reduce(&jac, &g, &vec![[0.0; NU]; gu.len()], time.as_ref());
+            let c = scaled(&r, dt + explicit, scale, time.as_ref());
             // a free multiplier is the difference of two nonnegative ones
             let minus = (!signed).then(|| -&c);
             std::iter::once(c).chain(minus)
         })
         .collect();
-    cols.extend(rate_columns(ctx, it, scale));
-    let sets = bound_sets(ctx, it, &kinks, scale);
+    cols.extend(rate_columns(ctx, it, scale, time.as_ref()));
+    let mut sets = bound_sets(ctx, it, &kinks, scale);
+    if let Some(t) = &time {
+        sets.push(t.set(it.dt));
+    }
     let e = match how {
         Fit::Fast => fit(&r0, &cols, &sets),
         Fit::Exact => fit_exact(&r0, &cols, &sets)?,
@@ -103,31 +115,106 @@ fn jacobians(ctx: &Ctx, it: &Iterate) -> Vec<(StateJacobian, InputJacobian)> {
 
 /// The reduced gradient over the inputs of a function with state gradient
 /// `gx` (knots `0..=N`) and input gradient `gu`, the start fixed: the
-/// adjoint recursion `lambda_N = gx_N`, `lambda_k = gx_k + A_k' lambda_{k+1}`.
+/// adjoint recursion `lambda_N = gx_N`, `lambda_k = gx_k + A_k' lambda_{k+1}`;
+/// and, with free time, its part over the step length through the
+/// states, `sum_k lambda_{k+1}' d x[k+1] / d dt` (0 without).
 fn reduce(
     jac: &[(StateJacobian, InputJacobian)],
     gx: &[[f64; NX]],
     gu: &[[f64; NU]],
-) -> Vec<[f64; NU]> {
+    time: Option<&Time>,
+) -> (Vec<[f64; NU]>, f64) {
     let n = jac.len();
     let mut lam = nalgebra::SVector::<f64, NX>::from(gx[n]);
     let mut r = vec![[0.0; NU]; n];
+    let mut dt = 0.0;
     for k in (0..n).rev() {
         let (a, b) = &jac[k];
         let bl = b.transpose() * lam;
         r[k] = [gu[k][0] + bl[0], gu[k][1] + bl[1]];
+        if let Some(t) = time {
+            dt += t.hs[k].dot(&lam);
+        }
         lam = nalgebra::SVector::<f64, NX>::from(gx[k]) + a.transpose() * lam;
     }
-    r
+    (r, dt)
 }
 
 /// A reduced gradient as one vector (step-major), each input in cost per
-/// full range.
-fn scaled(r: &[[f64; NU]], scale: [f64; NU]) -> DVector<f64> {
+/// full range; with free time the step length's part `dt` last, in cost
+/// per its range.
+fn scaled(r: &[[f64; NU]], dt: f64, scale: [f64; NU], time: Option<&Time>) -> DVector<f64> {
+    let inputs = r.iter().flat_map(|rk| [rk[0] * scale[0], rk[1] * scale[1]]);
+    let step = time.map(|t| dt * t.scale);
     DVector::from_iterator(
-        NU * r.len(),
-        r.iter().flat_map(|rk| [rk[0] * scale[0], rk[1] * scale[1]]),
+        NU * r.len() + usize::from(time.is_some()),
+        inputs.chain(step),
     )
+}
+
+/// Free final time: the step length is one more variable.
+struct Time {
+    /// Each step's `d x[k+1] / d dt` (forward Euler, the current at `k dt`).
+    hs: Vec<nalgebra::SVector<f64, NX>>,
+    /// The step length's range `max_dt - min_dt` (at least 1e-9 s).
+    scale: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Time {
+    /// The step length as a variable of `it`, with free time; else `None`.
+    fn of(ctx: &Ctx, it: &Iterate) -> Option<Time> {
+        let (lo, hi) = ctx.p.free_time()?;
+        let sc = &ctx.p.scenario;
+        let hs = (0..ctx.p.steps())
+            .map(|k| {
+                euler_step_dt_derivative(&sc.boat, &sc.current, &it.xs[k], &it.us[k], k, it.dt)
+            })
+            .collect();
+        Some(Time {
+            hs,
+            scale: (hi - lo).max(1e-9),
+            lo,
+            hi,
+        })
+    }
+
+    /// What the step length's bound multiplier may add to its scaled
+    /// entry: unbounded on the side of an active bound, else 0.
+    fn set(&self, dt: f64) -> (f64, f64) {
+        let near = BOUND_ACTIVE * self.scale;
+        let top = if dt >= self.hi - near {
+            f64::INFINITY
+        } else {
+            0.0
+        };
+        let bottom = if dt <= self.lo + near {
+            f64::NEG_INFINITY
+        } else {
+            0.0
+        };
+        (bottom, top)
+    }
+}
+
+/// The cost's explicit derivative in the step length (the states held):
+/// `time N + fuel sum |F| + distance sum (vx^2 + vy^2) - smoothness
+/// (squared changes) / dt^2`. Only read with free time.
+fn cost_dt(ctx: &Ctx, it: &Iterate) -> f64 {
+    let (sc, n) = (&ctx.p.scenario, it.us.len());
+    let c = &sc.costs;
+    let mut g = c.time * n as f64;
+    g += c.fuel * it.us.iter().map(|u| u[0].abs()).sum::<f64>();
+    g += c.distance
+        * it.xs[..n]
+            .iter()
+            .map(|x| x[3] * x[3] + x[4] * x[4])
+            .sum::<f64>();
+    if c.smoothness > 0.0 {
+        g -= c.smoothness * crate::rates::squared_changes(sc, &it.us) / (it.dt * it.dt);
+    }
+    g
 }
 
 /// The gradient of the distance and smoothness costs (the fuel term is
@@ -179,7 +266,7 @@ fn fuel(ctx: &Ctx, it: &Iterate, gu: &mut [[f64; NU]]) -> Vec<f64> {
 /// The active goal bounds and clearances as state gradients over the
 /// knots, each with whether its multiplier has a sign (an inequality) or
 /// not (a goal component without tolerance).
-fn active(ctx: &Ctx, it: &Iterate) -> Vec<(Vec<[f64; NX]>, bool)> {
+fn active(ctx: &Ctx, it: &Iterate) -> Vec<(Vec<[f64; NX]>, bool, f64)> {
     let (sc, n) = (&ctx.p.scenario, ctx.p.steps());
     let mut out = Vec::new();
     for i in 0..NX {
@@ -188,10 +275,10 @@ fn active(ctx: &Ctx, it: &Iterate) -> Vec<(Vec<[f64; NX]>, bool)> {
         let mut g = vec![[0.0; NX]; n + 1];
         if tol == 0.0 {
             g[n][i] = 1.0;
-            out.push((g, false));
+            out.push((g, false, 0.0));
         } else if e >= tol - GOAL_ACTIVE || e <= -tol + GOAL_ACTIVE {
             g[n][i] = e.signum();
-            out.push((g, true));
+            out.push((g, true, 0.0));
         }
     }
     for c in clearance_rows(&it.eval) {
@@ -208,7 +295,18 @@ fn active(ctx: &Ctx, it: &Iterate) -> Vec<(Vec<[f64; NX]>, bool)> {
                 g[knot][i] -= cl.gradient[i] * wgt;
             }
         }
-        out.push((g, true));
+        // with free time a moving obstacle is met at `(k + s) dt`
+        let explicit = if ctx.p.free_time().is_some() {
+            let h = 1e-6 * t.max(1.0);
+            let at = |t: f64| {
+                signed_distance(&ctx.p.hull, row_pose(&it.xs, &c), &o.collider, o.pose_at(t))
+                    .distance
+            };
+            -(at(t + h) - at(t - h)) / (2.0 * h) * (c.knot as f64 + c.s)
+        } else {
+            0.0
+        };
+        out.push((g, true, explicit));
     }
     out
 }
@@ -218,7 +316,12 @@ fn active(ctx: &Ctx, it: &Iterate) -> Vec<(Vec<[f64; NX]>, bool)> {
 /// the start's actuator state at `k = 0`, where the scenario fixes it) has
 /// the gradient `s (e[k] - e[k-1])` with `s` the sign of the change. A
 /// rate counts as active within [`BOUND_ACTIVE`] of its allowance.
-fn rate_columns(ctx: &Ctx, it: &Iterate, scale: [f64; NU]) -> Vec<DVector<f64>> {
+fn rate_columns(
+    ctx: &Ctx,
+    it: &Iterate,
+    scale: [f64; NU],
+    time: Option<&Time>,
+) -> Vec<DVector<f64>> {
     let sc = &ctx.p.scenario;
     let n = it.us.len();
     let mut out = Vec::new();
@@ -234,10 +337,14 @@ fn rate_columns(ctx: &Ctx, it: &Iterate, scale: [f64; NU]) -> Vec<DVector<f64>> 
                 continue;
             }
             let sign = change.signum();
-            let mut c = DVector::zeros(NU * n);
+            let mut c = DVector::zeros(NU * n + usize::from(time.is_some()));
             c[NU * k + m] = sign * scale[m];
             if k > 0 {
                 c[NU * (k - 1) + m] = -sign * scale[m];
+            }
+            if let Some(t) = time {
+                // the allowance `rate dt` grows with the step length
+                c[NU * n] = -rate * t.scale;
             }
             out.push(c);
         }

@@ -10,7 +10,7 @@
 //! have taken [`DROP_AFTER`] optimality steps; so does one that costs
 //! more than [`SETTLED_MARGIN`] above it with a KKT residual of at most
 //! [`SETTLED_KKT`] (nearly stationary, it has little descent left;
-//! not with rate limits); and
+//! not with rate limits or free time); and
 //! once a start has
 //! finished with a verified plan, the starts still looking for a feasible
 //! point stop (they would need more than that whole solve again: on the
@@ -66,6 +66,8 @@ pub(super) const SETTLED_MARGIN: f64 = 0.1;
 /// residual of 0.023 still fell from 46 % above the best to the best plan
 /// (seed20261212/random_18 of `examples/rates.rs`, 84.95 -> 58.30; on
 /// random_29 0.026, 11 % above, -> 0.5 % cheaper than the kept plan).
+/// Nor with free time: mintime_docking's straight-line start, settled 10 %
+/// above the best after 9 iterations, ends 0.18 % below the others.
 pub(super) const SETTLED_KKT: f64 = 0.03;
 
 /// A start that was stopped, and why.
@@ -175,7 +177,7 @@ pub(super) fn race(
         })
         .collect();
     let mut dropped = Vec::new();
-    let settle = !scenario.limits.has_rates();
+    let settle = !scenario.limits.has_rates() && scenario.horizon.free_time.is_none();
     while lanes.iter().any(|l| l.run.is_some()) {
         lanes.par_iter_mut().for_each(|l| l.advance(started));
         drop_behind(&mut lanes, &mut dropped, settle);

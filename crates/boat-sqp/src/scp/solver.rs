@@ -97,7 +97,7 @@ pub(super) struct Standing {
     /// Steps the optimality phase has accepted.
     pub steps: usize,
     /// The reference's relative KKT residual (`None` where it is not
-    /// measured: free time, backward Euler).
+    /// measured: backward Euler).
     pub kkt: Option<f64>,
 }
 
@@ -523,7 +523,7 @@ impl<'a, 'c> Run<'a, 'c> {
         self.penalty.tie_to_duals(self.phase_iters == 1, rv.zmax);
         let stationary = rv.predicted.abs() <= 1e-9 * (1.0 + rv.m_ref.abs());
         let (tol, acc) = (self.ctx.set.optimality_tolerance, rv.verdict.accepted());
-        let optimal = acc && rv.kkt.is_some_and(|r| r <= tol);
+        let optimal = acc && self.stops_on_kkt() && rv.kkt.is_some_and(|r| r <= tol);
         let settled = acc && self.progress.settled(tol);
         let done = optimal || settled || stationary;
         let why = stop_reason(optimal, settled, rv.kkt);
@@ -567,6 +567,16 @@ impl<'a, 'c> Run<'a, 'c> {
             return Some(End::new(status, message));
         }
         None
+    }
+
+    /// Whether the KKT test may stop the optimality phase. Not with free
+    /// time, where the residual is measured and reported only: stopping on
+    /// it there saved 12 % of the iterations of the free-time benchmark
+    /// (`cargo run --release --example benchmark -- 30 20261212 0 30`:
+    /// 3134 -> 2746) but left 6 of 43 plans costlier, free/random_28 by
+    /// 13 % (docs/benchmarks.md).
+    fn stops_on_kkt(&self) -> bool {
+        self.ctx.p.free_time().is_none()
     }
 
     /// Switch to thrust coordinates ([`super::thrust`]) where the run may

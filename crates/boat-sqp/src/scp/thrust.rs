@@ -53,7 +53,10 @@ const COASTING: f64 = 1e-5;
 const MAX_ANGLE: f64 = 1.5;
 
 /// Whether a run of `p` under `set` may switch to thrust coordinates: the
-/// setting is on, the transcription forward Euler, no rate limits and no
+/// setting is on, the step fixed (with free time the switch, at the KKT
+/// residual of 1e-2, was measured only once: mintime_docking took 21 more
+/// iterations for a plan 0.18 % cheaper), the transcription forward
+/// Euler, no rate limits and no
 /// smoothness cost (both are stated in `(F, delta)`), no fuel cost, and
 /// an angle limit below [`MAX_ANGLE`]. With a fuel cost most steps of a
 /// plan coast, at the apex of the thrust cone, where the axis each keeps
@@ -64,6 +67,7 @@ const MAX_ANGLE: f64 = 1.5;
 pub(super) fn usable(p: &Problem, set: &SolverSettings) -> bool {
     let sc = &p.scenario;
     set.thrust_coordinates
+        && p.free_time().is_none()
         && set.transcription == Transcription::ForwardEuler
         && !sc.limits.has_rates()
         && sc.costs.smoothness == 0.0
