@@ -574,7 +574,10 @@ impl<'a, 'c> Run<'a, 'c> {
     /// it there saved 12 % of the iterations of the free-time benchmark
     /// (`cargo run --release --example benchmark -- 30 20261212 0 30`:
     /// 3134 -> 2746) but left 6 of 43 plans costlier, free/random_28 by
-    /// 13 % (docs/benchmarks.md).
+    /// 13 %: its straight-line start finished at 23 iterations instead of
+    /// 31, and the race then stopped the astern start, still without a
+    /// feasible point after 22, which alone converges at 27 to the
+    /// cheapest plan (docs/benchmarks.md).
     fn stops_on_kkt(&self) -> bool {
         self.ctx.p.free_time().is_none()
     }
