@@ -19,8 +19,11 @@ Each history entry is `[cost, violation, accepted, optimality phase, KKT]`
 (the KKT residual, -1 where it was not measured; histories written before
 it was recorded have four entries, and the settled rule never fires on
 them). The histories mark the optimality phase by its KKT residual, which
-is not defined with rate limits, free time or backward Euler: there the
-replay sees no optimality phase and drops only by the last rule. A start
+is not defined with backward Euler (nor, in histories written before
+9ba3bdf and 011bdd6, with rate limits or free time): there the replay
+sees no optimality phase and drops only by the last rule. The planner
+does not use the settled rule with rate limits or free time; the replay
+applies it wherever asked. A start
 that ends infeasible alone also searches for the closest plan, which
 `auto` does once for its result: the replay's "without" count is a little
 above auto's.

@@ -43,6 +43,16 @@ fn assert_near_kkt(name: &str, k: &check::Kkt) {
     );
 }
 
+/// The planner's own residual `own` of `name`'s plan agrees with the
+/// recomputation (within a fifth, or 1e-4).
+fn assert_agrees(name: &str, own: f64, k: &check::Kkt) {
+    assert!(
+        (own - k.relative).abs() <= 0.2 * own.max(k.relative) + 1e-4,
+        "{name}: the planner's residual {own:.3e} against the checker's {:.3e}",
+        k.relative
+    );
+}
+
 /// The adjoint's reduced gradient equals central differences of the cost
 /// of the rolled-out motion, input by input, on a distance-costed and a
 /// fuel-costed scenario (thrusts kept away from the fuel kink at 0).
@@ -230,20 +240,12 @@ fn rate_limited_costed_plans_are_near_kkt_points() {
         let k = kkt_of(&v, &r);
         let own = r.kkt.expect("the planner measures rate-limited plans");
         assert_near_kkt(name, &k);
-        assert!(
-            (own - k.relative).abs() <= 0.2 * own.max(k.relative) + 1e-4,
-            "{name}: the planner's residual {own:.3e} against the checker's {:.3e}",
-            k.relative
-        );
+        assert_agrees(name, own, &k);
         let mut free = v.clone();
         for key in ["thrust_rate", "thrust_angle_rate"] {
             free["limits"].as_object_mut().unwrap().remove(key);
         }
         let kf = check::kkt(&free, &r.states, &r.inputs, r.dt);
-        eprintln!(
-            "{name}: KKT {:.3e} (planner {own:.3e}), without the rates {:.3e}",
-            k.relative, kf.relative
-        );
         assert!(
             kf.relative >= 10.0 * k.relative,
             "{name}: without the rates {:.2e}, with them {:.2e}: no rate carries a multiplier",
@@ -268,11 +270,7 @@ fn free_time_costed_plans_are_near_kkt_points() {
         let k = kkt_of(&v, &r);
         assert_near_kkt(name, &k);
         let own = r.kkt.expect("the planner measures free-time plans");
-        assert!(
-            (own - k.relative).abs() <= 0.2 * own.max(k.relative) + 1e-4,
-            "{name}: the planner's residual {own:.3e} against the checker's {:.3e}",
-            k.relative
-        );
+        assert_agrees(name, own, &k);
         let mut fixed = sc.clone();
         fixed.horizon.free_time = None;
         fixed.costs.time = 0.0;

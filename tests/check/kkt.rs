@@ -24,8 +24,8 @@ use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, Supporte
 use serde_json::Value;
 
 use super::{
-    field, goal_spec, hull, num, obstacle, obstacle_values, place, signed_distance, Boat, Field,
-    Obstacle, Shape,
+    field, goal_spec, hull, num, obstacle, obstacle_values, place, point, signed_distance, Boat,
+    Field, Obstacle, Shape,
 };
 
 /// Distance to a goal bound (metres, radians, m/s, rad/s) within which the bound counts as active.
@@ -130,13 +130,7 @@ fn setup(sc: &Value, dt: f64, out: &mut Kkt) -> Result<Option<Setup>, String> {
         .collect::<Result<Vec<_>, _>>()?;
     let thrust = num(limits, "thrust", Some(10000.0), "limits")?;
     let rate = |key: &str| limits.get(key).and_then(Value::as_f64);
-    let start_inputs = match sc.get("start_inputs") {
-        Some(Value::Array(v)) if v.len() == 2 => {
-            let p: Vec<f64> = v.iter().filter_map(Value::as_f64).collect();
-            (p.len() == 2).then(|| [p[0], p[1]])
-        }
-        _ => None,
-    };
+    let start_inputs = sc.get("start_inputs").and_then(point);
     Ok(Some(Setup {
         free,
         w_time: num(costs, "time", Some(0.0), "costs")?,

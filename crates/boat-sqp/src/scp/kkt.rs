@@ -77,10 +77,11 @@ pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate, how: Fit) -> Option<f64> {
     ];
     let (r, dt) = reduce(&jac, &gx, &gu, time.as_ref());
     let r0 = scaled(&r, dt + cost_dt(ctx, it), scale, time.as_ref());
+    let no_inputs = vec![[0.0; NU]; gu.len()];
     let mut cols: Vec<DVector<f64>> = active(ctx, it)
         .into_iter()
         .flat_map(|(g, signed, explicit)| {
-            let (r, dt) = reduce(&jac, &g, &vec![[0.0; NU]; gu.len()], time.as_ref());
+            let (r, dt) = reduce(&jac, &g, &no_inputs, time.as_ref());
             let c = scaled(&r, dt + explicit, scale, time.as_ref());
             // a free multiplier is the difference of two nonnegative ones
             let minus = (!signed).then(|| -&c);
@@ -198,23 +199,13 @@ impl Time {
     }
 }
 
-/// The cost's explicit derivative in the step length (the states held):
-/// `time N + fuel sum |F| + distance sum (vx^2 + vy^2) - smoothness
-/// (squared changes) / dt^2`. Only read with free time.
+/// The cost's explicit derivative in the step length (the states held),
+/// from the evaluated cost itself: every term is `dt` times a sum except
+/// the smoothness `S / dt` (`verify::cost`), so `J = dt A + S / dt` and
+/// `dJ/d dt = A - S / dt^2 = (J - 2 S / dt) / dt`. Only read with free time.
 fn cost_dt(ctx: &Ctx, it: &Iterate) -> f64 {
-    let (sc, n) = (&ctx.p.scenario, it.us.len());
-    let c = &sc.costs;
-    let mut g = c.time * n as f64;
-    g += c.fuel * it.us.iter().map(|u| u[0].abs()).sum::<f64>();
-    g += c.distance
-        * it.xs[..n]
-            .iter()
-            .map(|x| x[3] * x[3] + x[4] * x[4])
-            .sum::<f64>();
-    if c.smoothness > 0.0 {
-        g -= c.smoothness * crate::rates::squared_changes(sc, &it.us) / (it.dt * it.dt);
-    }
-    g
+    let smooth = crate::rates::smoothness(&ctx.p.scenario, &it.us, it.dt);
+    (it.eval.cost - 2.0 * smooth) / it.dt
 }
 
 /// The gradient of the distance and smoothness costs (the fuel term is

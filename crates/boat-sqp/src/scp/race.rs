@@ -9,9 +9,8 @@
 //! or another start's reference in the optimality phase) stops, once both
 //! have taken [`DROP_AFTER`] optimality steps; so does one that costs
 //! more than [`SETTLED_MARGIN`] above it with a KKT residual of at most
-//! [`SETTLED_KKT`] (nearly stationary, it has little descent left;
-//! not with rate limits or free time); and
-//! once a start has
+//! [`SETTLED_KKT`] (nearly stationary, it has little descent left; not
+//! with rate limits or free time); and once a start has
 //! finished with a verified plan, the starts still looking for a feasible
 //! point stop (they would need more than that whole solve again: on the
 //! costed example's 167 problems of four seed pairs, such a start never

@@ -53,9 +53,10 @@ const COASTING: f64 = 1e-5;
 const MAX_ANGLE: f64 = 1.5;
 
 /// Whether a run of `p` under `set` may switch to thrust coordinates: the
-/// setting is on, the step fixed (with free time the switch, at the KKT
-/// residual of 1e-2, was measured only once: mintime_docking took 21 more
-/// iterations for a plan 0.18 % cheaper), the transcription forward
+/// setting is on, the step fixed (with free time the switch was measured
+/// once, where the cost settled, before free-time runs had a KKT residual:
+/// mintime_docking took 21 more iterations for a plan 0.18 % cheaper; at
+/// a residual of 1e-2 it is not measured), the transcription forward
 /// Euler, no rate limits and no
 /// smoothness cost (both are stated in `(F, delta)`), no fuel cost, and
 /// an angle limit below [`MAX_ANGLE`]. With a fuel cost most steps of a
