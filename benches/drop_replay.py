@@ -19,8 +19,9 @@ Each history entry is `[cost, violation, accepted, optimality phase, KKT]`
 (the KKT residual, -1 where it was not measured; histories written before
 it was recorded have four entries, and the settled rule never fires on
 them). The histories mark the optimality phase by its KKT residual, which
-is not defined with backward Euler (nor, in histories written before
-9ba3bdf and 011bdd6, with rate limits or free time): there the replay
+histories written before 9ba3bdf and 011bdd6 lack with rate limits or
+free time, and those written before session 12 with backward Euler:
+there the replay
 sees no optimality phase and drops only by the last rule. The planner
 does not use the settled rule with rate limits or free time; the replay
 applies it wherever asked. A start

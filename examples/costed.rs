@@ -1,5 +1,5 @@
 //! Costed problems, iterations and cost (issue 13's measurement):
-//! `cargo run --release --example costed -- [COUNT] [THREADS] [FILTER] [SEEDS]`.
+//! `cargo run --release --example costed -- [COUNT] [THREADS] [FILTER] [SEEDS] [TRANSCRIPTION]`.
 //!
 //! The costed feasible shipped scenarios and the costed random problems of
 //! seeds 20261212 and 7 (COUNT each, default 30), solved with default
@@ -19,11 +19,12 @@
 //! range) and the knot and input where it is largest. A third argument
 //! keeps only the problems whose name contains it (`""` keeps all); a
 //! fourth lists the random seeds (default `20261212,7`; others are
-//! problems that no setting was chosen on).
+//! problems that no setting was chosen on); a fifth, `backward_euler`,
+//! solves every problem with that transcription instead of forward Euler.
 
 use std::time::Instant;
 
-use boatsqp::sqp::{solve, Scenario};
+use boatsqp::sqp::{solve, Scenario, Transcription};
 use rayon::prelude::*;
 
 #[path = "../tests/check/mod.rs"]
@@ -117,6 +118,18 @@ fn main() {
     let seeds = random::seed_list(args.get(3), "20261212,7");
     problems.extend(costed_random(&seeds, count));
     problems.retain(|p| p.name.contains(&only));
+    match args.get(4).map(String::as_str) {
+        None | Some("forward_euler") => {}
+        Some("backward_euler") => {
+            for p in &mut problems {
+                p.solver.transcription = Transcription::BackwardEuler;
+            }
+        }
+        Some(other) => {
+            eprintln!("transcription {other:?}: expected forward_euler or backward_euler");
+            std::process::exit(2);
+        }
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
         .build()

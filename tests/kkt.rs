@@ -288,8 +288,47 @@ fn free_time_costed_plans_are_near_kkt_points() {
     }
 }
 
-/// What the recomputation does not model is said, not guessed: backward
-/// Euler.
+/// Backward-Euler costed plans end near KKT points of their own
+/// transcription (the states follow the inputs through the implicit
+/// steps): the checker's residual is small and the planner's own agrees;
+/// judged with forward Euler's steps instead, the same plans are far
+/// from one.
+#[test]
+fn backward_euler_costed_plans_are_near_kkt_points() {
+    for name in [
+        "distance_obstacles",
+        "harbor_polygons",
+        "fig7_slip_docking_hull",
+    ] {
+        let (mut sc, _) = load(name);
+        sc.solver.transcription = boatsqp::sqp::Transcription::BackwardEuler;
+        sc.solver.time_limit = 600.0;
+        let v = common::json_of(&sc);
+        let r = solve(&sc).expect("solve runs");
+        assert!(r.success, "{name}: {}", r.message);
+        check::assert_verified(&v, &r.states, &r.inputs, r.dt);
+        let k = kkt_of(&v, &r);
+        let own = r.kkt.expect("the planner measures backward-Euler plans");
+        let mut forward = v.clone();
+        forward["solver"]["transcription"] = Value::from("forward_euler");
+        let kf = kkt_of(&forward, &r);
+        eprintln!(
+            "{name}: own {own:.2e}, checker {:.2e}, as forward Euler {:.2e}",
+            k.relative, kf.relative
+        );
+        assert_near_kkt(name, &k);
+        assert_agrees(name, own, &k);
+        assert!(
+            kf.relative >= 5.0 * k.relative,
+            "{name}: judged as forward Euler {:.2e}, as backward {:.2e}",
+            kf.relative,
+            k.relative
+        );
+    }
+}
+
+/// What the recomputation does not model is said, not guessed: a
+/// transcription it does not know.
 #[test]
 fn unsupported_features_are_named() {
     let (_, v) = load("distance_obstacles");
@@ -298,8 +337,8 @@ fn unsupported_features_are_named() {
     let us = vec![[0.0; 2]; n];
     let dt = v["horizon"]["dt"].as_f64().unwrap();
     let cases: [(&str, Value); 1] = [(
-        "backward_euler",
-        serde_json::json!({"solver": {"transcription": "backward_euler"}}),
+        "rk4",
+        serde_json::json!({"solver": {"transcription": "rk4"}}),
     )];
     for (what, patch) in cases {
         let mut w = v.clone();

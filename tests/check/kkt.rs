@@ -2,7 +2,9 @@
 //!
 //! The checker's own model (no item of the planner), the returned states and
 //! inputs, and multipliers found here: the dynamics' multipliers by the
-//! adjoint recursion of the forward-Euler transcription (states eliminated,
+//! adjoint recursion of the scenario's transcription (forward Euler, or
+//! backward Euler's implicit steps solved here by Newton's method; states
+//! eliminated,
 //! the inputs the only variables), those of the active goal, clearance and
 //! input-bound constraints by a sign-constrained least-squares fit (a small
 //! convex QP solved by Clarabel). The residual is what no admissible choice
@@ -17,7 +19,7 @@
 //! limit's gradient is over the inputs directly. With free final time the
 //! step length is one more variable (a last row, `worst` = `(N, 0)`), its
 //! derivatives by differences too. Not supported (an explicit
-//! `unsupported` entry): backward Euler.
+//! `unsupported` entry): a transcription other than these two.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
@@ -59,6 +61,9 @@ pub struct Kkt {
 
 /// Everything the recomputation reads from the scenario.
 struct Setup {
+    /// Backward Euler (`x[k+1] = x[k] + dt f(x[k+1], u[k], (k+1) dt)`)
+    /// rather than forward.
+    backward: bool,
     boat: Boat,
     field: Field,
     n: usize,
@@ -113,7 +118,7 @@ fn setup(sc: &Value, dt: f64, out: &mut Kkt) -> Result<Option<Setup>, String> {
         .and_then(|s| s.get("transcription"))
         .and_then(Value::as_str)
         .unwrap_or("forward_euler");
-    if tr != "forward_euler" {
+    if tr != "forward_euler" && tr != "backward_euler" {
         out.unsupported.push(format!("transcription {tr:?}"));
     }
     let empty = Value::Object(Default::default());
@@ -132,6 +137,7 @@ fn setup(sc: &Value, dt: f64, out: &mut Kkt) -> Result<Option<Setup>, String> {
     let rate = |key: &str| limits.get(key).and_then(Value::as_f64);
     let start_inputs = sc.get("start_inputs").and_then(point);
     Ok(Some(Setup {
+        backward: tr == "backward_euler",
         free,
         w_time: num(costs, "time", Some(0.0), "costs")?,
         rates: [rate("thrust_rate"), rate("thrust_angle_rate")],
@@ -164,6 +170,38 @@ fn setup(sc: &Value, dt: f64, out: &mut Kkt) -> Result<Option<Setup>, String> {
 
 type Mat6 = [[f64; 6]; 6];
 type Mat62 = [[f64; 2]; 6];
+
+/// `m^-1 r` by Gaussian elimination with partial pivoting (a zero pivot
+/// leaves its component 0: the Newton step then simply does not move it).
+fn solve6(mut m: Mat6, mut r: [f64; 6]) -> [f64; 6] {
+    for c in 0..6 {
+        let p = (c..6)
+            .max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))
+            .unwrap_or(c);
+        m.swap(c, p);
+        r.swap(c, p);
+        if m[c][c] == 0.0 {
+            continue;
+        }
+        for i in c + 1..6 {
+            let q = m[i][c] / m[c][c];
+            for j in c..6 {
+                m[i][j] -= q * m[c][j];
+            }
+            r[i] -= q * r[c];
+        }
+    }
+    let mut x = [0.0; 6];
+    for c in (0..6).rev() {
+        let s: f64 = (c + 1..6).map(|j| m[c][j] * x[j]).sum();
+        x[c] = if m[c][c] == 0.0 {
+            0.0
+        } else {
+            (r[c] - s) / m[c][c]
+        };
+    }
+    x
+}
 /// An active constraint: its gradient over the states as (knot, gradient)
 /// terms, whether its multiplier is sign-constrained (an inequality), and
 /// its explicit derivative in the step length (free time: a moving
@@ -171,19 +209,50 @@ type Mat62 = [[f64; 2]; 6];
 type Active = (Vec<(usize, [f64; 6])>, bool, f64);
 
 impl Setup {
-    /// `x + dt f(x, u, t)`, the forward-Euler step with the current at the boat.
+    /// The step from `x` at time `t` (the current at the boat).
     fn step(&self, x: &[f64; 6], u: &[f64; 2], t: f64) -> [f64; 6] {
         self.step_with(x, u, t, self.dt)
     }
 
-    /// The forward-Euler step of length `dt` at time `t`.
+    /// The step of length `dt` from `x` at time `t`: forward Euler's
+    /// `x + dt f(x, u, t)`, or the `x1` of backward Euler's `x1 = x + dt
+    /// f(x1, u, t + dt)`, found by Newton's method from the forward step.
     fn step_with(&self, x: &[f64; 6], u: &[f64; 2], t: f64, dt: f64) -> [f64; 6] {
-        let c = self.field.velocity(x[0], x[1], t);
-        let f = self.boat.f(x, u, c);
-        std::array::from_fn(|i| x[i] + dt * f[i])
+        let f = |y: &[f64; 6], t: f64| self.boat.f(y, u, self.field.velocity(y[0], y[1], t));
+        let fx = f(x, t);
+        let forward = std::array::from_fn(|i| x[i] + dt * fx[i]);
+        if !self.backward {
+            return forward;
+        }
+        let residual = |y: &[f64; 6]| -> [f64; 6] {
+            let fy = f(y, t + dt);
+            std::array::from_fn(|i| y[i] - x[i] - dt * fy[i])
+        };
+        let mut y = forward;
+        for _ in 0..50 {
+            let r = residual(&y);
+            let mut jac = [[0.0; 6]; 6];
+            for j in 0..6 {
+                let h = 1e-7 * y[j].abs().max(1.0);
+                let (mut yp, mut ym) = (y, y);
+                yp[j] += h;
+                ym[j] -= h;
+                let (rp, rm) = (residual(&yp), residual(&ym));
+                for i in 0..6 {
+                    jac[i][j] = (rp[i] - rm[i]) / (2.0 * h);
+                }
+            }
+            let d = solve6(jac, r);
+            let size = (0..6).fold(0.0, |m: f64, i| m.max(d[i].abs() / y[i].abs().max(1.0)));
+            y = std::array::from_fn(|i| y[i] - d[i]);
+            if size < 1e-14 {
+                break;
+            }
+        }
+        y
     }
 
-    /// `d x[k+1] / d dt` of step `k` (its time `k dt` moving with it), by
+    /// `d x[k+1] / d dt` of step `k` (its time moving with it), by
     /// central differences.
     fn step_dt(&self, x: &[f64; 6], u: &[f64; 2], k: usize) -> [f64; 6] {
         let h = 1e-6 * self.dt;
@@ -444,23 +513,34 @@ impl Setup {
         -(at(self.dt + h) - at(self.dt - h)) / (2.0 * h)
     }
 
-    /// The interior point of segment `k` nearest `o`, if it is nearer than both ends.
+    /// The interior point of segment `k` nearest `o`, if it is nearer than
+    /// both ends: the best of 33 samples (ends included), refined by
+    /// golden-section search between its neighbours, so that a minimum
+    /// within a sample's width of an end is found too.
     fn closest_between(&self, o: &Obstacle, xs: &[[f64; 6]], k: usize) -> Option<f64> {
         let at = |s: f64| {
             let (p, t) = self.pose(xs, k, s);
             self.margin(o, p, t)
         };
         let m = 32;
-        let (mut best, mut arg) = (at(0.0).min(at(1.0)), None);
-        for i in 1..m {
-            let s = i as f64 / m as f64;
-            let v = at(s);
-            if v < best {
-                best = v;
-                arg = Some(s);
+        let samples: Vec<f64> = (0..=m).map(|i| at(i as f64 / m as f64)).collect();
+        let i = (0..=m).min_by(|&a, &b| samples[a].total_cmp(&samples[b]))?;
+        let (mut lo, mut hi) = (
+            i.saturating_sub(1) as f64 / m as f64,
+            (i + 1).min(m) as f64 / m as f64,
+        );
+        let g = (5f64.sqrt() - 1.0) / 2.0;
+        for _ in 0..60 {
+            let (a, b) = (hi - g * (hi - lo), lo + g * (hi - lo));
+            if at(a) < at(b) {
+                hi = b;
+            } else {
+                lo = a;
             }
         }
-        arg
+        let s = 0.5 * (lo + hi);
+        let ends = samples[0].min(samples[m]);
+        (s > 1e-9 && s < 1.0 - 1e-9 && at(s) < ends).then_some(s)
     }
 }
 
@@ -673,7 +753,7 @@ fn least_squares(
     Ok(solver.solution.x[..nr].to_vec())
 }
 
-/// The scenario's forward-Euler motion from its start under `inputs`
+/// The scenario's motion (its transcription) from its start under `inputs`
 /// (fixed `dt`), in the checker's model: plans moved off a solution for
 /// the tests.
 pub fn rollout(sc: &Value, inputs: &[[f64; 2]]) -> Result<Vec<[f64; 6]>, String> {

@@ -339,7 +339,7 @@ impl PyPlan {
     }
 
     /// The returned plan's relative first-order optimality (KKT) residual:
-    /// costed problems with a verified plan and forward Euler; else None.
+    /// costed problems with a verified plan (either transcription); else None.
     #[getter]
     fn kkt(&self) -> Option<f64> {
         self.inner.kkt

@@ -102,7 +102,8 @@ pub struct IterationRecord {
     /// over the inputs with least-squares multipliers, in cost per full
     /// input range, over the reduced cost gradient's size, at least 1);
     /// with free final time the step length is one more variable; `None`
-    /// in the other phases and where it is not defined (backward Euler).
+    /// in the other phases and where it could not be measured (a
+    /// backward-Euler step whose Jacobian in its new state is singular).
     #[serde(default)]
     pub kkt: Option<f64>,
 }
@@ -140,8 +141,8 @@ pub struct SolveResult {
     #[serde(default)]
     pub min_swept_clearance: Option<f64>,
     /// The returned plan's relative KKT residual (see
-    /// [`IterationRecord::kkt`]): costed problems with a verified plan and
-    /// forward Euler; else `None`.
+    /// [`IterationRecord::kkt`]): costed problems with a verified plan
+    /// (either transcription); else `None`.
     #[serde(default)]
     pub kkt: Option<f64>,
     /// Constraints that could not be met (empty on success).

@@ -1,10 +1,12 @@
 //! The first-order optimality (KKT) residual of an iterate in the original
 //! problem, for the optimality phase's stopping test and the history.
 //!
-//! The states follow the inputs through the forward-Euler steps from the
-//! fixed start, so the inputs are the variables: the cost's gradient over
-//! them is reduced by the adjoint recursion of the steps' Jacobians (the
-//! dynamics' multipliers, exactly), and so is the gradient of each active
+//! The states follow the inputs through the steps from the fixed start
+//! (forward Euler's explicit steps, or backward Euler's implicit ones:
+//! `x[k+1]` solves `x[k+1] = x[k] + dt f(x[k+1], u[k], (k+1) dt)`), so the
+//! inputs are the variables: the cost's gradient over them is reduced by
+//! the adjoint recursion of the steps' Jacobians (the dynamics'
+//! multipliers, exactly), and so is the gradient of each active
 //! goal bound and clearance; an active rate limit's gradient is over the
 //! inputs already. With free final time the step length is one more
 //! variable: its reduced gradient adds the cost's explicit derivative to
@@ -24,8 +26,10 @@
 //! by is `tests/check/kkt.rs` (its own model, a QP for the fit).
 
 use boat_dynamics::{
-    discrete::{euler_step_dt_derivative, euler_step_jacobians},
-    InputJacobian, StateJacobian, NU, NX,
+    discrete::{
+        backward_euler_residual_dt_derivative, euler_step_dt_derivative, euler_step_jacobians,
+    },
+    dynamics_and_jacobians, InputJacobian, StateJacobian, NU, NX,
 };
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -60,15 +64,12 @@ pub(super) enum Fit {
 }
 
 /// The relative KKT residual of `it`, its multipliers fitted by `how`;
-/// `None` where it is not defined here (backward Euler) or the exact fit
-/// failed.
+/// `None` where the exact fit failed or a backward-Euler step's Jacobian
+/// in its new state is singular.
 pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate, how: Fit) -> Option<f64> {
     let sc = &ctx.p.scenario;
-    if ctx.set.transcription != Transcription::ForwardEuler {
-        return None;
-    }
-    let jac = jacobians(ctx, it);
-    let time = Time::of(ctx, it);
+    let jac = jacobians(ctx, it)?;
+    let time = Time::of(ctx, it, &jac);
     let (gx, mut gu) = cost_gradient(ctx, it);
     let kinks = fuel(ctx, it, &mut gu);
     let scale = [
@@ -101,17 +102,38 @@ pub(super) fn kkt_residual(ctx: &Ctx, it: &Iterate, how: Fit) -> Option<f64> {
     Some(e / size.max(1.0))
 }
 
-/// Each step's `(A_k, B_k)` at the iterate.
-fn jacobians(ctx: &Ctx, it: &Iterate) -> Vec<(StateJacobian, InputJacobian)> {
+/// Each step's `(A_k, B_k) = (d x[k+1] / d x[k], d x[k+1] / d u[k])` at
+/// the iterate; `None` where a backward-Euler step's is not defined
+/// ([`implicit`]).
+fn jacobians(ctx: &Ctx, it: &Iterate) -> Option<Vec<(StateJacobian, InputJacobian)>> {
     let sc = &ctx.p.scenario;
     (0..ctx.p.steps())
-        .map(|k| {
-            let t = k as f64 * it.dt;
-            let (_, a, b) =
-                euler_step_jacobians(&sc.boat, &sc.current, &it.xs[k], &it.us[k], t, it.dt);
-            (a, b)
+        .map(|k| match ctx.set.transcription {
+            Transcription::ForwardEuler => {
+                let t = k as f64 * it.dt;
+                let (_, a, b) =
+                    euler_step_jacobians(&sc.boat, &sc.current, &it.xs[k], &it.us[k], t, it.dt);
+                Some((a, b))
+            }
+            Transcription::BackwardEuler => {
+                let (e_inv, b) = implicit(ctx, it, k)?;
+                Some((e_inv, e_inv * b * it.dt))
+            }
         })
         .collect()
+}
+
+/// Backward Euler's step `k` solves `R = x[k+1] - x[k] - dt f(x[k+1], u[k],
+/// (k+1) dt) = 0` for `x[k+1]`; by the implicit function theorem its
+/// derivatives are `-E^-1` times `R`'s, with `E = dR/dx[k+1] = I - dt
+/// f_x`. Returns `E^-1` and `f_u` at `(x[k+1], u[k])`; `None` where `E` is
+/// singular.
+fn implicit(ctx: &Ctx, it: &Iterate, k: usize) -> Option<(StateJacobian, InputJacobian)> {
+    let sc = &ctx.p.scenario;
+    let t = (k + 1) as f64 * it.dt;
+    let (_, a, b) = dynamics_and_jacobians(&sc.boat, &sc.current, &it.xs[k + 1], &it.us[k], t);
+    let e_inv = (StateJacobian::identity() - a * it.dt).try_inverse()?;
+    Some((e_inv, b))
 }
 
 /// The reduced gradient over the inputs of a function with state gradient
@@ -155,7 +177,8 @@ fn scaled(r: &[[f64; NU]], dt: f64, scale: [f64; NU], time: Option<&Time>) -> DV
 
 /// Free final time: the step length is one more variable.
 struct Time {
-    /// Each step's `d x[k+1] / d dt` (forward Euler, the current at `k dt`).
+    /// Each step's `d x[k+1] / d dt`, its time `k dt` (forward Euler) or
+    /// `(k+1) dt` (backward) moving with the step length.
     hs: Vec<nalgebra::SVector<f64, NX>>,
     /// The step length's range `max_dt - min_dt` (at least 1e-9 s).
     scale: f64,
@@ -165,12 +188,28 @@ struct Time {
 
 impl Time {
     /// The step length as a variable of `it`, with free time; else `None`.
-    fn of(ctx: &Ctx, it: &Iterate) -> Option<Time> {
+    /// `jac` are the steps' [`jacobians`]: a backward-Euler step's `A_k` is
+    /// its `E^-1` ([`implicit`]), so `d x[k+1] / d dt = -A_k dR/d dt`.
+    fn of(ctx: &Ctx, it: &Iterate, jac: &[(StateJacobian, InputJacobian)]) -> Option<Time> {
         let (lo, hi) = ctx.p.free_time()?;
-        let sc = &ctx.p.scenario;
+        let (sc, dt) = (&ctx.p.scenario, it.dt);
+        let (boat, current) = (&sc.boat, &sc.current);
         let hs = (0..ctx.p.steps())
-            .map(|k| {
-                euler_step_dt_derivative(&sc.boat, &sc.current, &it.xs[k], &it.us[k], k, it.dt)
+            .map(|k| match ctx.set.transcription {
+                Transcription::ForwardEuler => {
+                    euler_step_dt_derivative(boat, current, &it.xs[k], &it.us[k], k, dt)
+                }
+                Transcription::BackwardEuler => {
+                    let r_dt = backward_euler_residual_dt_derivative(
+                        boat,
+                        current,
+                        &it.xs[k + 1],
+                        &it.us[k],
+                        k,
+                        dt,
+                    );
+                    -(jac[k].0 * r_dt)
+                }
             })
             .collect();
         Some(Time {

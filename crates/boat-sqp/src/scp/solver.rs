@@ -96,8 +96,8 @@ pub(super) struct Standing {
     pub cost: f64,
     /// Steps the optimality phase has accepted.
     pub steps: usize,
-    /// The reference's relative KKT residual (`None` where it is not
-    /// measured: backward Euler).
+    /// The reference's relative KKT residual (`None` where it could not
+    /// be measured).
     pub kkt: Option<f64>,
 }
 
