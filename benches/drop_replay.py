@@ -1,4 +1,4 @@
-"""Replay costed `auto`'s lock-step race (crates/boat-sqp/src/scp/race.rs)
+"""Replay costed `auto`'s round-by-round race (crates/boat-sqp/src/scp/race.rs)
 on the starts' histories that `cargo run --release --example starts` prints,
 for other drop rules.
 

@@ -3,7 +3,7 @@
 //! `examples/costed.rs`: one JSON line per problem with each start's
 //! iterations, success, cost and history (per iteration: cost, violation,
 //! accepted, 1 in the optimality phase, and the KKT residual or -1).
-//! `benches/drop_replay.py` replays the lock-step race of `scp/race.rs` on
+//! `benches/drop_replay.py` replays the round-by-round race of `scp/race.rs` on
 //! these lines for other drop rules.
 //!
 //! `cargo run --release --example starts -- [COUNT] [SEEDS] > starts.jsonl`

@@ -409,13 +409,16 @@ def test_the_astern_start_reaches_a_goal_behind_the_bow_stern_first() -> None:
 def test_the_result_reports_its_kkt_residual() -> None:
     """result.kkt (issue 13): the returned plan's relative first-order
     optimality residual on a costed problem, within the solver's stopping
-    levels, every optimality iteration's in the history; None on a
-    cost-free one."""
-    costed = boatsqp.solve(str(SCENARIO_DIR / "harbor_polygons.json"))
-    assert costed.success, costed.message
-    assert costed.kkt is not None and 0.0 <= costed.kkt <= 1e-2
-    steps = [h["kkt"] for h in costed.history if h["kkt"] is not None]
-    assert len(steps) >= 3 and all(np.isfinite(steps))
+    levels, every optimality iteration's in the history, with either
+    transcription; None on a cost-free one."""
+    for transcription in ["forward_euler", "backward_euler"]:
+        costed = boatsqp.solve(
+            str(SCENARIO_DIR / "harbor_polygons.json"), transcription=transcription
+        )
+        assert costed.success, costed.message
+        assert costed.kkt is not None and 0.0 <= costed.kkt <= 1e-2, transcription
+        steps = [h["kkt"] for h in costed.history if h["kkt"] is not None]
+        assert len(steps) >= 3 and all(np.isfinite(steps)), transcription
     free = boatsqp.solve(str(SCENARIO_DIR / "reference_default.json"))
     assert free.success and free.kkt is None
 

@@ -1,4 +1,4 @@
-//! Costed `auto` runs its three starts in lock-step and drops those far behind
+//! Costed `auto` runs its three starts round by round and drops those far behind
 //! the best (issue 13): the plan is the one the best start gives alone,
 //! the dropped starts are named, fewer iterations are spent, and the
 //! result does not depend on the number of threads.
@@ -97,11 +97,27 @@ fn starts_within_the_margin_all_run_to_the_end() {
     assert_eq!(r.cost.to_bits(), best.cost.to_bits());
 }
 
+/// The starts run without a barrier between rounds (`race/schedule.rs`),
+/// each deciding round read from every start's state after it: on one
+/// thread (the lock-step order), two and three, and again on two, the
+/// same result bit for bit, with starts dropped for each of the three
+/// reasons (distance_obstacles: behind; harbor_polygons: settled, and no
+/// feasible point).
 #[test]
 fn dropping_does_not_depend_on_the_threads() {
-    let sc = scenario("distance_obstacles");
-    let on = |threads: usize| on_threads(threads, || solve(&sc).expect("solve runs"));
-    assert_same_result(&on(1), &on(3));
+    for name in ["distance_obstacles", "harbor_polygons"] {
+        let sc = scenario(name);
+        let on = |threads: usize| on_threads(threads, || solve(&sc).expect("solve runs"));
+        let one = on(1);
+        assert!(
+            one.message.contains("stopped after"),
+            "{name}: {}",
+            one.message
+        );
+        for threads in [2, 3, 2] {
+            assert_same_result(&one, &on(threads));
+        }
+    }
 }
 
 #[test]

@@ -5,7 +5,7 @@
 //! then the two-phase solve, stopping at the first solution; each start may
 //! use what the earlier ones left. Costed problems solve from the
 //! obstacle-aware guess, the straight line and the astern guess side by
-//! side in lock-step
+//! side, round by round
 //! ([`race`]), each with an equal share of the iterations left, dropping
 //! the starts that fall far behind the best (so that the result does not
 //! depend on which thread runs faster), and keep the cheapest verified
@@ -97,7 +97,7 @@ fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<S
     Ok(s)
 }
 
-/// The starts of a costed `round` side by side in lock-step ([`race`]),
+/// The starts of a costed `round` side by side, round by round ([`race`]),
 /// each with a fixed share of `budget` (the first ones get the remainder),
 /// so that no result depends on which thread runs faster.
 fn race_round(

@@ -1,9 +1,10 @@
-//! The starts of a costed round, run side by side in lock-step, and those
-//! that fall far behind the best dropped.
+//! The starts of a costed round, run side by side round by round, and
+//! those that fall far behind the best dropped.
 //!
 //! Costed plans land in different local minima depending on the start,
 //! often far apart (astern against turning first: 40 % and more). Every
-//! start advances one iteration per round (rayon); after each round, a
+//! start advances one iteration per round (on the rayon pool's threads,
+//! without a barrier between rounds: [`schedule`]); after each round, a
 //! start in the optimality phase whose reference costs more than
 //! [`DROP_MARGIN`] above the best standing cost (a finished start's plan,
 //! or another start's reference in the optimality phase) stops, once both
@@ -18,15 +19,19 @@
 //! runs' states after whole rounds, so the result does not depend on
 //! which thread runs faster.
 //!
-//! Owns: the lock-step and the drop rule. Each start is an ordinary run
-//! ([`Run`]); choosing among the results and the messages are `auto`'s.
+//! Owns: the rounds' drop rule ([`drop_rule`], on what [`Snap`] records of
+//! each start after a round). Each start is an ordinary run ([`Run`]);
+//! which thread advances which start is [`schedule`]'s; choosing among the
+//! results and the messages are `auto`'s.
 
 use std::time::Instant;
 
 use rayon::prelude::*;
 
+mod schedule;
+
 use super::prepare;
-use super::solver::{End, Run, Standing};
+use super::solver::{Run, Standing};
 use crate::budget::Budget;
 use crate::error::PlanError;
 use crate::result::SolveResult;
@@ -107,39 +112,64 @@ struct Lane<'a, 'c> {
 }
 
 impl Lane<'_, '_> {
-    /// One iteration; a run that ends is finished at once.
-    fn advance(&mut self, started: Instant) {
-        let Some(run) = self.run.as_mut() else {
-            return;
-        };
-        if let Some(end) = run.advance() {
-            self.end(end, started);
+    /// One iteration; a run that ends is finished at once. Returns what
+    /// the drop rule reads of the lane after it.
+    fn advance(&mut self, started: Instant) -> Snap {
+        if let Some(run) = self.run.as_mut() {
+            if let Some(end) = run.advance() {
+                if let Some(run) = self.run.take() {
+                    self.result = Some(run.finish(end, started));
+                }
+            }
         }
+        self.snap()
     }
 
-    fn end(&mut self, end: End, started: Instant) {
-        if let Some(run) = self.run.take() {
-            self.result = Some(run.finish(end, started));
-        }
-    }
-
-    /// The cost this start stands at, once it has taken enough optimality
-    /// steps (or its verified plan's, once finished).
-    fn standing(&self) -> Option<f64> {
+    fn snap(&self) -> Snap {
         match (&self.run, &self.result) {
-            (Some(_), _) => self.running().map(|s| s.cost),
-            (None, Some(r)) if r.success => Some(r.cost),
+            (Some(run), _) => Snap::Running {
+                standing: run.standing(),
+                spent: run.spent(),
+            },
+            (None, r) => Snap::Finished {
+                verified: r.as_ref().filter(|r| r.success).map(|r| r.cost),
+            },
+        }
+    }
+}
+
+/// What the drop rule reads of a lane after a round.
+#[derive(Debug, Clone, Copy)]
+enum Snap {
+    /// Still running: where it stands ([`Run::standing`]) and the
+    /// iterations it has spent.
+    Running {
+        standing: Option<Standing>,
+        spent: usize,
+    },
+    /// Ended in this round or before: its verified plan's cost, if any.
+    Finished { verified: Option<f64> },
+}
+
+impl Snap {
+    /// The standing of a running start once it has taken enough
+    /// optimality steps.
+    fn running(&self) -> Option<Standing> {
+        match self {
+            Snap::Running {
+                standing: Some(s), ..
+            } if s.steps >= DROP_AFTER && s.cost.is_finite() => Some(*s),
             _ => None,
         }
     }
 
-    /// Where the running start stands, once it has taken enough
-    /// optimality steps.
-    fn running(&self) -> Option<Standing> {
-        self.run
-            .as_ref()?
-            .standing()
-            .filter(|s| s.steps >= DROP_AFTER && s.cost.is_finite())
+    /// The cost a lane stands at for the others: a running start's
+    /// [`Snap::running`], or a finished start's verified plan's.
+    fn standing(&self) -> Option<f64> {
+        match self {
+            Snap::Running { .. } => self.running().map(|s| s.cost),
+            Snap::Finished { verified } => *verified,
+        }
     }
 }
 
@@ -165,7 +195,7 @@ pub(super) fn race(
         .into_iter()
         .map(|s| (s.problem, (s.init, s.history, s.used)))
         .unzip();
-    let mut lanes: Vec<Lane> = problems
+    let lanes: Vec<Lane> = problems
         .iter()
         .zip(inits)
         .zip(kinds.iter().zip(budgets))
@@ -175,34 +205,31 @@ pub(super) fn race(
             result: None,
         })
         .collect();
-    let mut dropped = Vec::new();
     let settle = !scenario.limits.has_rates() && scenario.horizon.free_time.is_none();
-    while lanes.iter().any(|l| l.run.is_some()) {
-        lanes.par_iter_mut().for_each(|l| l.advance(started));
-        drop_behind(&mut lanes, &mut dropped, settle);
-    }
-    let finished = lanes
-        .into_iter()
-        .filter_map(|l| l.result.map(|r| (l.kind, r)))
-        .collect();
-    Ok(Raced { finished, dropped })
+    Ok(schedule::run(lanes, settle, started))
 }
 
-/// Stop the running starts that stand more than the margin above the
-/// best (or, with `settle`, have settled more than [`SETTLED_MARGIN`]
-/// above it), and, once a start has a verified plan, those without a
-/// feasible point.
-fn drop_behind(lanes: &mut [Lane], dropped: &mut Vec<Dropped>, settle: bool) {
-    let best = lanes
+/// The drop rule after a round: of the lanes still in the race (`None`:
+/// dropped before), which running ones stop and why. A running start
+/// stops when it stands more than the margin above the best (or, with
+/// `settle`, has settled more than [`SETTLED_MARGIN`] above it), or, once
+/// a start has a verified plan, when it has no feasible point.
+fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, Why)> {
+    let best = snaps
         .iter()
-        .filter_map(Lane::standing)
+        .flatten()
+        .filter_map(Snap::standing)
         .min_by(f64::total_cmp);
-    let verified = lanes
+    let verified = snaps
         .iter()
-        .any(|l| l.result.as_ref().is_some_and(|r| r.success));
-    for l in lanes.iter_mut() {
-        let Some(run) = &l.run else { continue };
-        let why = match (l.running(), best) {
+        .flatten()
+        .any(|s| matches!(s, Snap::Finished { verified: Some(_) }));
+    let mut out = Vec::new();
+    for (i, snap) in snaps.iter().enumerate() {
+        let Some(Snap::Running { standing, .. }) = snap else {
+            continue;
+        };
+        let why = match (snap.and_then(|s| s.running()), best) {
             (Some(s), Some(best)) if s.cost > (1.0 + DROP_MARGIN) * best => {
                 Why::Behind { cost: s.cost, best }
             }
@@ -216,15 +243,10 @@ fn drop_behind(lanes: &mut [Lane], dropped: &mut Vec<Dropped>, settle: bool) {
             ) if settle && cost > (1.0 + SETTLED_MARGIN) * best && kkt <= SETTLED_KKT => {
                 Why::Settled { cost, best, kkt }
             }
-            _ if verified && run.standing().is_none() => Why::Unfeasible,
+            _ if verified && standing.is_none() => Why::Unfeasible,
             _ => continue,
         };
-        let iterations = run.spent();
-        l.run = None;
-        dropped.push(Dropped {
-            kind: l.kind,
-            iterations,
-            why,
-        });
+        out.push((i, why));
     }
+    out
 }
