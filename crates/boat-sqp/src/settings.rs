@@ -61,8 +61,10 @@ pub struct SolverSettings {
     /// Largest accepted absolute defect, goal and clearance violation, > 0.
     pub feasibility_tolerance: f64,
     /// A feasible costed iterate is optimal when its relative KKT residual
-    /// (the history's `kkt`) is at most this, or when the last three
-    /// accepted costs agree to this relative change (the cost settled), > 0.
+    /// (the history's `kkt`) is at most this and the step to it predicted
+    /// a decrease of the merit of at most this relative to the merit, or
+    /// when the last three accepted costs agree to this relative change
+    /// (the cost settled), > 0.
     pub optimality_tolerance: f64,
     /// Initial weight of the quadratic trust-region term (scaled variables), > 0.
     pub trust_weight: f64,

@@ -523,7 +523,15 @@ impl<'a, 'c> Run<'a, 'c> {
         self.penalty.tie_to_duals(self.phase_iters == 1, rv.zmax);
         let stationary = rv.predicted.abs() <= 1e-9 * (1.0 + rv.m_ref.abs());
         let (tol, acc) = (self.ctx.set.optimality_tolerance, rv.verdict.accepted());
-        let optimal = acc && self.stops_on_kkt() && rv.kkt.is_some_and(|r| r <= tol);
+        // stationary to first order, and the model sees at most the
+        // tolerance's share of the merit left to gain: a residual over a
+        // large reduced gradient can pass while the cost still falls
+        // (seed99/random_0 with backward Euler stopped 0.34 % above where
+        // it settled; docs/benchmarks.md, session 12)
+        let optimal = acc
+            && self.stops_on_kkt()
+            && rv.kkt.is_some_and(|r| r <= tol)
+            && rv.predicted.abs() <= tol * (1.0 + rv.m_ref.abs());
         let settled = acc && self.progress.settled(tol);
         let done = optimal || settled || stationary;
         let why = stop_reason(optimal, settled, rv.kkt);
