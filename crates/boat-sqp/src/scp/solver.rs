@@ -585,7 +585,9 @@ impl<'a, 'c> Run<'a, 'c> {
     /// 13 %: its straight-line start finished at 23 iterations instead of
     /// 31, and the race then stopped the astern start, still without a
     /// feasible point after 22, which alone converges at 27 to the
-    /// cheapest plan (docs/benchmarks.md).
+    /// cheapest plan (docs/benchmarks.md). Since the KKT stop also asks
+    /// for a small predicted decrease, stopping on it saves 1.4 % there
+    /// (3134 -> 3089) and leaves free/random_10 0.18 % costlier.
     fn stops_on_kkt(&self) -> bool {
         self.ctx.p.free_time().is_none()
     }
