@@ -3,6 +3,7 @@ on the starts' histories that `cargo run --release --example starts` prints,
 for other drop rules.
 
     python3 benches/drop_replay.py MARGIN [AFTER] [--settled M,KKT] FILE.jsonl...
+    python3 benches/drop_replay.py --oracle FILE.jsonl...
 
 After every iteration, a start in the optimality phase with at least AFTER
 (default 3) accepted optimality steps whose reference costs more than
@@ -30,6 +31,7 @@ that ends infeasible alone also searches for the closest plan, which
 above auto's.
 """
 import json
+import statistics
 import sys
 
 
@@ -73,8 +75,29 @@ def replay(problem, margin, after, settled):
     return sum(n), sum(end), min(full, default=float("nan")), min(kept, default=float("nan"))
 
 
+def oracle(problems):
+    """What no drop rule can beat: the cheapest start alone, and with every
+    other start stopped at its first optimality iteration (before it no
+    cost of its compares). Prints both medians and maxima."""
+    alone, floor = [], []
+    for p in problems:
+        ok = [s for s in p["starts"] if s["success"]]
+        if not ok:
+            continue
+        w = min(ok, key=lambda s: s["cost"])
+        first = lambda s: next((i + 1 for i, x in enumerate(s["hist"]) if x[3]), s["iters"])
+        alone.append(w["iters"])
+        floor.append(w["iters"] + sum(first(s) for s in p["starts"] if s is not w))
+    print(f"{len(alone)} problems: the cheapest start alone median {statistics.median(alone)}, "
+          f"max {max(alone)}; with the others stopped at their first optimality iteration "
+          f"median {statistics.median(floor)}, max {max(floor)}")
+
+
 def main():
     args = sys.argv[1:]
+    if args and args[0] == "--oracle":
+        oracle([json.loads(line) for f in args[1:] for line in open(f)])
+        return
     settled = None
     if "--settled" in args:
         i = args.index("--settled")
