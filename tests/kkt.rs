@@ -26,6 +26,18 @@ fn solved(name: &str) -> (Scenario, Value, SolveResult) {
     (sc, v, r)
 }
 
+/// `sc` (scenario `name`, changed) solved without a time limit, its plan
+/// verified: its JSON, the result and the checker's KKT recomputation.
+fn solved_changed(name: &str, mut sc: Scenario) -> (Value, SolveResult, check::Kkt) {
+    sc.solver.time_limit = 600.0;
+    let v = common::json_of(&sc);
+    let r = solve(&sc).expect("solve runs");
+    assert!(r.success, "{name}: {}", r.message);
+    check::assert_verified(&v, &r.states, &r.inputs, r.dt);
+    let k = kkt_of(&v, &r);
+    (v, r, k)
+}
+
 fn kkt_of(v: &Value, r: &SolveResult) -> check::Kkt {
     let k = check::kkt(v, &r.states, &r.inputs, r.dt);
     assert!(k.errors.is_empty() && k.unsupported.is_empty(), "{k:?}");
@@ -232,12 +244,7 @@ fn rate_limited_costed_plans_are_near_kkt_points() {
             sc.limits.thrust_angle_rate = Some(0.5);
             sc.start_inputs = Some([0.0, 0.0]);
         }
-        sc.solver.time_limit = 600.0;
-        let v = common::json_of(&sc);
-        let r = solve(&sc).expect("solve runs");
-        assert!(r.success, "{name}: {}", r.message);
-        check::assert_verified(&v, &r.states, &r.inputs, r.dt);
-        let k = kkt_of(&v, &r);
+        let (v, r, k) = solved_changed(name, sc);
         let own = r.kkt.expect("the planner measures rate-limited plans");
         assert_near_kkt(name, &k);
         assert_agrees(name, own, &k);
@@ -302,12 +309,7 @@ fn backward_euler_costed_plans_are_near_kkt_points() {
     ] {
         let (mut sc, _) = load(name);
         sc.solver.transcription = boatsqp::sqp::Transcription::BackwardEuler;
-        sc.solver.time_limit = 600.0;
-        let v = common::json_of(&sc);
-        let r = solve(&sc).expect("solve runs");
-        assert!(r.success, "{name}: {}", r.message);
-        check::assert_verified(&v, &r.states, &r.inputs, r.dt);
-        let k = kkt_of(&v, &r);
+        let (v, r, k) = solved_changed(name, sc);
         let own = r.kkt.expect("the planner measures backward-Euler plans");
         let mut forward = v.clone();
         forward["solver"]["transcription"] = Value::from("forward_euler");
