@@ -3,9 +3,11 @@
 //!
 //! The costed feasible shipped scenarios and the costed random problems of
 //! seeds 20261212 and 7 (COUNT each, default 30), solved with default
-//! settings on THREADS threads (default 1: timings are per solve and only
-//! meaningful on a quiet machine; iterations and costs do not depend on
-//! it). Each result is judged by the independent checker; prints one line
+//! settings on a pool of THREADS threads (default 1: timings are per
+//! solve and only meaningful on a quiet machine, and each race's starts
+//! then share that one thread, where a default solve spreads them over
+//! the machine's cores: `examples/benchmark.rs` times that; iterations and
+//! costs do not depend on it). Each result is judged by the independent checker; prints one line
 //! per problem and the medians, the maximum and the summed cost, with the
 //! iterations over all starts and those of the start whose plan was
 //! returned (its history's length). The
