@@ -38,6 +38,19 @@ fn solved_changed(name: &str, mut sc: Scenario) -> (Value, SolveResult, check::K
     (v, r, k)
 }
 
+/// `far` (a plan judged as another problem, or another plan) has at least
+/// `factor` times the relative residual of `near`, `name`'s plan; `what`
+/// says what `far` is.
+fn assert_farther(name: &str, what: &str, far: &check::Kkt, near: &check::Kkt, factor: f64) {
+    assert!(
+        far.relative >= factor * near.relative,
+        "{name}: {what} {:.2e} (largest at {:?}) against {:.2e}",
+        far.relative,
+        far.worst,
+        near.relative
+    );
+}
+
 fn kkt_of(v: &Value, r: &SolveResult) -> check::Kkt {
     let k = check::kkt(v, &r.states, &r.inputs, r.dt);
     assert!(k.errors.is_empty() && k.unsupported.is_empty(), "{k:?}");
@@ -253,12 +266,8 @@ fn rate_limited_costed_plans_are_near_kkt_points() {
             free["limits"].as_object_mut().unwrap().remove(key);
         }
         let kf = check::kkt(&free, &r.states, &r.inputs, r.dt);
-        assert!(
-            kf.relative >= 10.0 * k.relative,
-            "{name}: without the rates {:.2e}, with them {:.2e}: no rate carries a multiplier",
-            kf.relative,
-            k.relative
-        );
+        let what = "judged without the rates (no rate carries a multiplier)";
+        assert_farther(name, what, &kf, &k, 10.0);
     }
 }
 
@@ -285,13 +294,7 @@ fn free_time_costed_plans_are_near_kkt_points() {
         assert!(rf.success, "{name} at a fixed step: {}", rf.message);
         check::assert_verified(&v, &rf.states, &rf.inputs, rf.dt);
         let kf = kkt_of(&v, &rf);
-        assert!(
-            kf.relative >= 10.0 * k.relative,
-            "{name}: the fixed-step plan {:.2e} (largest at {:?}) against {:.2e}",
-            kf.relative,
-            kf.worst,
-            k.relative
-        );
+        assert_farther(name, "the fixed-step plan", &kf, &k, 10.0);
     }
 }
 
@@ -320,12 +323,7 @@ fn backward_euler_costed_plans_are_near_kkt_points() {
         );
         assert_near_kkt(name, &k);
         assert_agrees(name, own, &k);
-        assert!(
-            kf.relative >= 5.0 * k.relative,
-            "{name}: judged as forward Euler {:.2e}, as backward {:.2e}",
-            kf.relative,
-            k.relative
-        );
+        assert_farther(name, "judged as forward Euler", &kf, &k, 5.0);
     }
 }
 
