@@ -15,7 +15,7 @@
 //! round is decided). The rule itself is [`drop_rule`]'s.
 
 use std::sync::{Condvar, Mutex, MutexGuard};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use super::{drop_rule, Dropped, Lane, Raced, Snap};
 use crate::settings::InitialGuess;
@@ -154,8 +154,9 @@ pub(super) fn run(lanes: Vec<Lane>, settle: bool, started: Instant) -> Raced {
 }
 
 /// One thread's share: advance the start [`State::pick`] gives, record
-/// its state, decide what can be decided; wait while every start it could
-/// take is busy on another thread (which will wake it).
+/// its state, decide what can be decided; while every start it could
+/// take is busy on another thread, run the pool's other jobs or wait to
+/// be woken.
 fn work(lanes: &[Mutex<Lane>], state: &Mutex<State>, wake: &Condvar, started: Instant) {
     let _unwinding = Unwinding { state, wake };
     loop {
@@ -170,7 +171,17 @@ fn work(lanes: &[Mutex<Lane>], state: &Mutex<State>, wake: &Condvar, started: In
                     st.tracks[i].busy = true;
                     break i;
                 }
-                st = wake.wait(st).unwrap_or_else(|e| e.into_inner());
+                // nothing to take here: let the pool thread run other
+                // jobs meanwhile (other solves sharing the pool would
+                // otherwise wait for this whole race), then wait briefly
+                drop(st);
+                let ran = matches!(rayon::yield_now(), Some(rayon::Yield::Executed));
+                st = lock(state);
+                if !ran && !st.complete && st.pick().is_none() {
+                    st = wake
+                        .wait_timeout(st, Duration::from_millis(1))
+                        .map_or_else(|e| e.into_inner().0, |(g, _)| g);
+                }
             }
         };
         let snap = lock(&lanes[i]).advance(started);
