@@ -111,7 +111,7 @@ struct Lane<'a, 'c> {
     result: Option<SolveResult>,
 }
 
-impl Lane<'_, '_> {
+impl schedule::Advance for Lane<'_, '_> {
     /// One iteration; a run that ends is finished at once. Returns what
     /// the drop rule reads of the lane after it.
     fn advance(&mut self, started: Instant) -> Snap {
@@ -124,7 +124,9 @@ impl Lane<'_, '_> {
         }
         self.snap()
     }
+}
 
+impl Lane<'_, '_> {
     fn snap(&self) -> Snap {
         match (&self.run, &self.result) {
             (Some(run), _) => Snap::Running {
@@ -206,15 +208,24 @@ pub(super) fn race(
         })
         .collect();
     let settle = !scenario.limits.has_rates() && scenario.horizon.free_time.is_none();
-    Ok(schedule::run(lanes, settle, started))
+    let raced = schedule::run(lanes, kinds, settle, started);
+    Ok(Raced {
+        finished: raced
+            .kept
+            .into_iter()
+            .filter_map(|l| l.result.map(|r| (l.kind, r)))
+            .collect(),
+        dropped: raced.dropped,
+    })
 }
 
 /// The drop rule after a round: of the lanes still in the race (`None`:
-/// dropped before), which running ones stop and why. A running start
+/// dropped before), which running ones stop (with the iterations each
+/// has spent) and why. A running start
 /// stops when it stands more than the margin above the best (or, with
 /// `settle`, has settled more than [`SETTLED_MARGIN`] above it), or, once
 /// a start has a verified plan, when it has no feasible point.
-fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, Why)> {
+fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, usize, Why)> {
     let best = snaps
         .iter()
         .flatten()
@@ -226,7 +237,7 @@ fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, Why)> {
         .any(|s| matches!(s, Snap::Finished { verified: Some(_) }));
     let mut out = Vec::new();
     for (i, snap) in snaps.iter().enumerate() {
-        let Some(Snap::Running { standing, .. }) = snap else {
+        let Some(Snap::Running { standing, spent }) = snap else {
             continue;
         };
         let why = match (snap.and_then(|s| s.running()), best) {
@@ -246,7 +257,7 @@ fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, Why)> {
             _ if verified && standing.is_none() => Why::Unfeasible,
             _ => continue,
         };
-        out.push((i, why));
+        out.push((i, *spent, why));
     }
     out
 }

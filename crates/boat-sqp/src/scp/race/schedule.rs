@@ -12,13 +12,28 @@
 //! `r`, whose work is discarded.
 //!
 //! Owns: the schedule (which start advances on which thread, and when a
-//! round is decided). The rule itself is [`drop_rule`]'s.
+//! round is decided), over anything that can take a round ([`Advance`]).
+//! The rule itself is [`drop_rule`]'s.
 
 use std::sync::{Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-use super::{drop_rule, Dropped, Lane, Raced, Snap};
+use super::{drop_rule, Dropped, Snap};
 use crate::settings::InitialGuess;
+
+/// A start the schedule can advance.
+pub(super) trait Advance: Send {
+    /// One round (an iteration, or nothing once it has ended): what the
+    /// drop rule reads of the start after it.
+    fn advance(&mut self, started: Instant) -> Snap;
+}
+
+/// The race's end: the starts that were not dropped (in their order) and
+/// those that were.
+pub(super) struct Scheduled<L> {
+    pub kept: Vec<L>,
+    pub dropped: Vec<Dropped>,
+}
 
 /// Rounds a start may run past the last decided round: 1 is the
 /// lock-step's barrier.
@@ -89,15 +104,13 @@ impl State<'_> {
                     return;
                 }
             }
-            for (i, why) in drop_rule(&snaps, self.settle) {
-                if let Some(Snap::Running { spent, .. }) = snaps[i] {
-                    self.tracks[i].dropped = Some(r);
-                    self.dropped.push(Dropped {
-                        kind: self.kinds[i],
-                        iterations: spent,
-                        why,
-                    });
-                }
+            for (i, spent, why) in drop_rule(&snaps, self.settle) {
+                self.tracks[i].dropped = Some(r);
+                self.dropped.push(Dropped {
+                    kind: self.kinds[i],
+                    iterations: spent,
+                    why,
+                });
             }
             self.decided = r;
             self.complete = self
@@ -108,10 +121,16 @@ impl State<'_> {
     }
 }
 
-/// Race `lanes` to their ends on up to one thread per start (those of the
-/// current rayon pool), dropping by [`drop_rule`].
-pub(super) fn run(lanes: Vec<Lane>, settle: bool, started: Instant) -> Raced {
-    let kinds: Vec<InitialGuess> = lanes.iter().map(|l| l.kind).collect();
+/// Race `lanes` (of the starts `kinds`) to their ends on up to one thread
+/// per start (those of the current rayon pool), dropping by
+/// [`drop_rule`]. A panic in a start reaches the caller once every thread
+/// has left the race.
+pub(super) fn run<L: Advance>(
+    lanes: Vec<L>,
+    kinds: &[InitialGuess],
+    settle: bool,
+    started: Instant,
+) -> Scheduled<L> {
     let tracks = lanes
         .iter()
         .map(|_| Track {
@@ -122,13 +141,13 @@ pub(super) fn run(lanes: Vec<Lane>, settle: bool, started: Instant) -> Raced {
         .collect();
     let state = Mutex::new(State {
         tracks,
-        kinds: &kinds,
+        kinds,
         settle,
         decided: 0,
         dropped: Vec::new(),
         complete: lanes.is_empty(),
     });
-    let lanes: Vec<Mutex<Lane>> = lanes.into_iter().map(Mutex::new).collect();
+    let lanes: Vec<Mutex<L>> = lanes.into_iter().map(Mutex::new).collect();
     let wake = Condvar::new();
     let threads = rayon::current_num_threads().clamp(1, lanes.len().max(1));
     rayon::scope(|s| {
@@ -138,17 +157,14 @@ pub(super) fn run(lanes: Vec<Lane>, settle: bool, started: Instant) -> Raced {
         work(&lanes, &state, &wake, started);
     });
     let state = state.into_inner().unwrap_or_else(|e| e.into_inner());
-    let finished = lanes
+    let kept = lanes
         .into_iter()
         .zip(&state.tracks)
         .filter(|(_, t)| t.dropped.is_none())
-        .filter_map(|(l, _)| {
-            let l = l.into_inner().unwrap_or_else(|e| e.into_inner());
-            l.result.map(|r| (l.kind, r))
-        })
+        .map(|(l, _)| l.into_inner().unwrap_or_else(|e| e.into_inner()))
         .collect();
-    Raced {
-        finished,
+    Scheduled {
+        kept,
         dropped: state.dropped,
     }
 }
@@ -157,7 +173,7 @@ pub(super) fn run(lanes: Vec<Lane>, settle: bool, started: Instant) -> Raced {
 /// its state, decide what can be decided; while every start it could
 /// take is busy on another thread, run the pool's other jobs or wait to
 /// be woken.
-fn work(lanes: &[Mutex<Lane>], state: &Mutex<State>, wake: &Condvar, started: Instant) {
+fn work<L: Advance>(lanes: &[Mutex<L>], state: &Mutex<State>, wake: &Condvar, started: Instant) {
     let _unwinding = Unwinding { state, wake };
     loop {
         let i = {
@@ -210,6 +226,143 @@ impl Drop for Unwinding<'_, '_> {
         if std::thread::panicking() {
             lock(self.state).complete = true;
             self.wake.notify_all();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::panic::{catch_unwind, AssertUnwindSafe};
+    use std::sync::mpsc;
+
+    use super::*;
+    use crate::scp::solver::Standing;
+
+    /// A start that follows a script: after round `r` it stands at
+    /// `costs[r - 1]` with `r` optimality steps, it finishes with its last
+    /// cost verified, it panics in round `panic_at`, and each round takes
+    /// `pause`.
+    struct Scripted {
+        costs: Vec<f64>,
+        round: usize,
+        panic_at: Option<usize>,
+        pause: Duration,
+    }
+
+    fn scripted(costs: Vec<f64>, pause_ms: u64, panic_at: Option<usize>) -> Scripted {
+        Scripted {
+            costs,
+            round: 0,
+            panic_at,
+            pause: Duration::from_millis(pause_ms),
+        }
+    }
+
+    impl Advance for Scripted {
+        fn advance(&mut self, _: Instant) -> Snap {
+            self.round += 1;
+            if Some(self.round) == self.panic_at {
+                panic!("a scripted start fails in round {}", self.round);
+            }
+            std::thread::sleep(self.pause);
+            if self.round >= self.costs.len() {
+                return Snap::Finished {
+                    verified: self.costs.last().copied(),
+                };
+            }
+            Snap::Running {
+                standing: Some(Standing {
+                    cost: self.costs[self.round - 1],
+                    steps: self.round,
+                    kkt: None,
+                }),
+                spent: self.round,
+            }
+        }
+    }
+
+    /// What a race ended with: each kept start's rounds, and each dropped
+    /// start's index in `kinds` order (by its kind), iterations and reason.
+    type Outcome = (Vec<usize>, Vec<(InitialGuess, usize, String)>);
+
+    /// `lanes` raced on a pool of `threads` threads, on a thread of its
+    /// own: the outcome (or the panic), or `None` if the race has not
+    /// ended within 20 s.
+    fn race_on(threads: usize, lanes: Vec<Scripted>) -> Option<std::thread::Result<Outcome>> {
+        let kinds = [
+            InitialGuess::ObstacleAware,
+            InitialGuess::StraightLine,
+            InitialGuess::Astern,
+        ];
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a pool");
+            let out = pool.install(|| {
+                catch_unwind(AssertUnwindSafe(|| {
+                    let s = run(lanes, &kinds[..3], false, Instant::now());
+                    let kept = s.kept.iter().map(|l| l.round).collect();
+                    let dropped = s
+                        .dropped
+                        .iter()
+                        .map(|d| (d.kind, d.iterations, format!("{:?}", d.why)))
+                        .collect();
+                    (kept, dropped)
+                }))
+            });
+            let _ = tx.send(out);
+        });
+        rx.recv_timeout(Duration::from_secs(20)).ok()
+    }
+
+    #[test]
+    fn a_panicking_start_ends_the_race_on_every_thread() {
+        for threads in [1, 2, 3] {
+            let lanes = vec![
+                scripted(vec![10.0; 60], 1, Some(2)),
+                scripted(vec![10.0; 60], 1, None),
+                scripted(vec![10.0; 60], 1, None),
+            ];
+            match race_on(threads, lanes) {
+                None => panic!("{threads} threads: the race hung after a start panicked"),
+                Some(out) => assert!(
+                    out.is_err(),
+                    "{threads} threads: the panic did not reach the caller"
+                ),
+            }
+        }
+    }
+
+    #[test]
+    fn the_drops_depend_neither_on_the_threads_nor_on_the_starts_speeds() {
+        // start 2 stands far above start 0 once both have taken three
+        // optimality steps; start 1 comes within the margin and finishes
+        // cheapest
+        let costs = [
+            vec![10.0; 20],
+            (0..30).map(|r| 14.5 - r as f64 * 0.18).collect::<Vec<_>>(),
+            vec![100.0; 40],
+        ];
+        let want: Outcome = (
+            vec![20, 30],
+            vec![(
+                InitialGuess::Astern,
+                3,
+                "Behind { cost: 100.0, best: 10.0 }".to_string(),
+            )],
+        );
+        for pauses in [[0, 0, 0], [2, 0, 1], [0, 2, 0], [1, 1, 3]] {
+            for threads in [1, 2, 3] {
+                let lanes = (0..3)
+                    .map(|i| scripted(costs[i].clone(), pauses[i], None))
+                    .collect();
+                let got = race_on(threads, lanes)
+                    .expect("the race ends")
+                    .expect("no start panics");
+                assert_eq!(got, want, "{threads} threads, pauses {pauses:?} ms");
+            }
         }
     }
 }
