@@ -1,5 +1,5 @@
 //! Costed problems, iterations and cost (issue 13's measurement):
-//! `cargo run --release --example costed -- [COUNT] [THREADS] [FILTER] [SEEDS] [TRANSCRIPTION]`.
+//! `cargo run --release --example costed -- [COUNT] [THREADS] [FILTER] [SEEDS] [TRANSCRIPTION] [STARTS]`.
 //!
 //! The costed feasible shipped scenarios and the costed random problems of
 //! seeds 20261212 and 7 (COUNT each, default 30), solved with default
@@ -22,11 +22,13 @@
 //! keeps only the problems whose name contains it (`""` keeps all); a
 //! fourth lists the random seeds (default `20261212,7`; others are
 //! problems that no setting was chosen on); a fifth, `backward_euler`,
-//! solves every problem with that transcription instead of forward Euler.
+//! solves every problem with that transcription instead of forward Euler
+//! (`forward_euler` keeps the default); a sixth sets `costed_starts`, the
+//! starts raced, as a comma-separated list (`obstacle_aware,astern`).
 
 use std::time::Instant;
 
-use boatsqp::sqp::{solve, Scenario, Transcription};
+use boatsqp::sqp::{solve, InitialGuess, Scenario, Transcription};
 use rayon::prelude::*;
 
 #[path = "../tests/check/mod.rs"]
@@ -130,6 +132,19 @@ fn main() {
         Some(other) => {
             eprintln!("transcription {other:?}: expected forward_euler or backward_euler");
             std::process::exit(2);
+        }
+    }
+    if let Some(list) = args.get(5) {
+        let text = format!("{:?}", list.split(',').collect::<Vec<_>>());
+        let starts: Vec<InitialGuess> = match serde_json::from_str(&text) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("starts {list:?}: {e}");
+                std::process::exit(2);
+            }
+        };
+        for p in &mut problems {
+            p.solver.costed_starts = starts.clone();
         }
     }
     let pool = rayon::ThreadPoolBuilder::new()

@@ -455,6 +455,29 @@ def test_bad_rate_is_named() -> None:
         boatsqp.Scenario.from_dict(sc)
 
 
+def test_the_costed_starts_are_a_setting() -> None:
+    """distance_obstacles raced from two starts instead of three: the same
+    verified plan in fewer iterations, the message counting two starts; an
+    empty list, a repeat or an unknown start names the field and value."""
+    path = SCENARIO_DIR / "distance_obstacles.json"
+    three = boatsqp.solve(str(path), time_limit=600.0)
+    two = boatsqp.solve(
+        str(path), costed_starts=["obstacle_aware", "astern"], time_limit=600.0
+    )
+    assert_verified(path, two)
+    assert "over 2 starts" in two.message and "over 3 starts" in three.message
+    assert two.cost == three.cost and two.iterations < three.iterations
+    for bad, field in (
+        ([], "solver.costed_starts"),
+        (["astern", "astern"], "solver.costed_starts[1]"),
+        (["astern", "sideways"], "solver.costed_starts"),
+    ):
+        with pytest.raises(boatsqp.ScenarioError) as info:
+            boatsqp.solve(str(path), costed_starts=bad)
+        assert info.value.field == field, (bad, str(info.value))
+        assert bad[-1] in str(info.value) if bad else "[]" in str(info.value)
+
+
 def test_thrust_coordinates_are_a_setting() -> None:
     """distance_obstacles (a distance cost, no fuel cost): by default the
     optimality phase ends in thrust coordinates, which the history marks;

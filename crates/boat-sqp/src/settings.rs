@@ -47,15 +47,30 @@ pub struct SolverSettings {
     /// Largest number of SCP iterations over the whole solve, >= 1 (an
     /// iteration solves one convex subproblem, or two with the second-order
     /// correction):
-    /// every start of the `auto` guess (its two costed starts, run side by
-    /// side, get half of what is left each), the still-water phase of
-    /// `two_phase` (half) and feasibility-restoration steps all count.
+    /// every start of the `auto` guess (the [`costed_starts`] run side by
+    /// side get an equal share of what is left each), the still-water
+    /// phase of `two_phase` (half) and feasibility-restoration steps all
+    /// count.
+    ///
+    /// [`costed_starts`]: SolverSettings::costed_starts
     pub max_iterations: usize,
     /// Wall-clock limit of the whole solve in seconds, > 0, guess
     /// construction included.
     pub time_limit: f64,
     /// The initial trajectory.
     pub initial_guess: InitialGuess,
+    /// The starts that `auto` solves side by side on a costed problem,
+    /// keeping the cheapest verified plan (default [`COSTED_STARTS`]):
+    /// non-empty, each of `obstacle_aware`, `straight_line`, `astern` and
+    /// `two_phase` at most once. The others of those four follow one at a
+    /// time, only where none of these finds a plan. Fewer starts take
+    /// fewer iterations but can miss the cheapest basin: on the costed
+    /// example's 41 problems of seeds 20261212 and 7, `obstacle_aware`
+    /// and `astern` alone took 1395 iterations in all (median 27) against
+    /// 2043 (median 42), and 4 plans came out 0.18-9 % costlier
+    /// (docs/benchmarks.md, session 13). Cost-free problems take their
+    /// fixed order of starts and ignore this.
+    pub costed_starts: Vec<InitialGuess>,
     /// The discrete dynamics.
     pub transcription: Transcription,
     /// Largest accepted absolute defect, goal and clearance violation, > 0.
@@ -90,6 +105,14 @@ pub struct SolverSettings {
     pub goal_weights: [f64; 6],
 }
 
+/// The default [`SolverSettings::costed_starts`]: the obstacle-aware
+/// route, the paper's straight line and the route sailed astern.
+pub const COSTED_STARTS: [InitialGuess; 3] = [
+    InitialGuess::ObstacleAware,
+    InitialGuess::StraightLine,
+    InitialGuess::Astern,
+];
+
 /// The default [`SolverSettings::goal_weights`]: a metre of position
 /// weighs as ten radians of heading or a hundred m/s (rad/s) of velocity.
 pub const GOAL_WEIGHTS: [f64; 6] = [100.0, 100.0, 10.0, 1.0, 1.0, 1.0];
@@ -100,6 +123,7 @@ impl Default for SolverSettings {
             max_iterations: 500,
             time_limit: 30.0,
             initial_guess: InitialGuess::default(),
+            costed_starts: COSTED_STARTS.to_vec(),
             transcription: Transcription::default(),
             feasibility_tolerance: 1e-7,
             optimality_tolerance: 1e-4,
@@ -129,8 +153,39 @@ impl SolverSettings {
             for (i, w) in self.goal_weights.iter().enumerate() {
                 check_positive(&format!("goal_weights[{i}]"), *w)?;
             }
-            Ok(())
+            self.check_costed_starts()
         })();
         r.map_err(|e| PlanError::Scenario(e.within("solver")))
+    }
+
+    /// [`SolverSettings::costed_starts`] is non-empty, without `auto` and
+    /// without repeats.
+    fn check_costed_starts(&self) -> Result<(), ModelError> {
+        let starts = &self.costed_starts;
+        let text = || serde_json::to_string(starts).unwrap_or_else(|_| format!("{starts:?}"));
+        if starts.is_empty() {
+            return Err(ModelError::invalid(
+                "costed_starts",
+                text(),
+                "must name at least one start",
+            ));
+        }
+        for (i, k) in starts.iter().enumerate() {
+            if *k == InitialGuess::Auto {
+                return Err(ModelError::invalid(
+                    &format!("costed_starts[{i}]"),
+                    "\"auto\"",
+                    "must be obstacle_aware, straight_line, astern or two_phase",
+                ));
+            }
+            if starts[..i].contains(k) {
+                return Err(ModelError::invalid(
+                    &format!("costed_starts[{i}]"),
+                    text(),
+                    "names a start twice",
+                ));
+            }
+        }
+        Ok(())
     }
 }

@@ -193,3 +193,39 @@ fn under_rate_limits_settled_starts_run_on() {
     );
     assert!(r.message.contains("over 3 starts"), "{}", r.message);
 }
+
+/// `solver.costed_starts` chooses the starts raced: on distance_obstacles
+/// the obstacle-aware and astern starts give the astern start's plan, as
+/// the three do (the straight line never led there), over two starts and
+/// in fewer iterations; one start solves alone, as that guess does.
+#[test]
+fn the_costed_starts_are_a_setting() {
+    let sc = scenario("distance_obstacles");
+    let three = solve(&sc).expect("solve runs");
+    let mut two = sc.clone();
+    two.solver.costed_starts = vec![InitialGuess::ObstacleAware, InitialGuess::Astern];
+    let r = solve(&two).expect("solve runs");
+    assert!(r.success, "{}", r.message);
+    check::assert_verified(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
+    assert!(r.message.contains("over 2 starts"), "{}", r.message);
+    assert!(
+        r.message.contains("the obstacle_aware start stopped after"),
+        "{}",
+        r.message
+    );
+    assert_eq!(r.states, three.states);
+    assert_eq!(r.cost.to_bits(), three.cost.to_bits());
+    assert!(
+        r.iterations < three.iterations,
+        "{} iterations over two starts against {} over three",
+        r.iterations,
+        three.iterations
+    );
+    let mut one = sc.clone();
+    one.solver.costed_starts = vec![InitialGuess::Astern];
+    let r = solve(&one).expect("solve runs");
+    let astern = alone(&sc, InitialGuess::Astern, 0, 1);
+    assert!(r.success, "{}", r.message);
+    assert_eq!(r.states, astern.states);
+    assert_eq!(r.iterations, astern.iterations);
+}

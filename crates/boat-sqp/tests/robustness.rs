@@ -637,6 +637,28 @@ fn unknown_kinds_are_rejected_naming_the_value() {
         &with_raw("/solver", r#"{"transcription": "rk4"}"#),
         &["solver.transcription", "rk4"],
     );
+    assert_parse_error(
+        &with_raw("/solver", r#"{"costed_starts": ["astern", "sideways"]}"#),
+        &["solver.costed_starts", "sideways"],
+    );
+}
+
+#[test]
+fn costed_starts_must_be_distinct_starts() {
+    use boat_sqp::InitialGuess::{Astern, Auto, ObstacleAware};
+    let mut sc = base();
+    sc.solver.costed_starts = vec![];
+    assert_rejected(&sc, "solver.costed_starts", "[]");
+    sc.solver.costed_starts = vec![ObstacleAware, Auto];
+    assert_rejected(&sc, "solver.costed_starts[1]", "\"auto\"");
+    sc.solver.costed_starts = vec![Astern, ObstacleAware, Astern];
+    assert_rejected(
+        &sc,
+        "solver.costed_starts[2]",
+        r#"["astern","obstacle_aware","astern"]"#,
+    );
+    sc.solver.costed_starts = vec![Astern];
+    sc.validate().expect("one start is a valid race");
 }
 
 #[test]

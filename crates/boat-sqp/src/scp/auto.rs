@@ -4,8 +4,8 @@
 //! Cost-free problems try the obstacle-aware guess, then the straight line,
 //! then the two-phase solve, stopping at the first solution; each start may
 //! use what the earlier ones left. Costed problems solve from the
-//! obstacle-aware guess, the straight line and the astern guess side by
-//! side, round by round
+//! `solver.costed_starts` (by default the obstacle-aware guess, the
+//! straight line and the astern guess) side by side, round by round
 //! ([`race`]), each with an equal share of the iterations left, dropping
 //! the starts that fall far behind the best (so that the result does not
 //! depend on which thread runs faster), and keep the cheapest verified
@@ -74,7 +74,7 @@ pub(super) fn solve_auto(
 /// spent; the starts left untried are named.
 fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<Starts, PlanError> {
     let mut s = Starts::default();
-    for round in rounds(scenario.costs.any()) {
+    for round in &rounds(scenario) {
         let b = budget.with_iterations(budget.iterations - s.used);
         if round.len() > 1 {
             race_round(scenario, round, b, started, &mut s)?;
@@ -127,26 +127,22 @@ fn race_round(
 }
 
 /// The rounds of starts; the starts of a round run side by side. Costed
-/// problems also try going astern, wherever the goal lies: the race drops
-/// it early where it falls behind, and it often ends cheapest even with
-/// the goal ahead (docs/benchmarks.md).
-fn rounds(costed: bool) -> &'static [&'static [InitialGuess]] {
-    if costed {
-        &[
-            &[
-                InitialGuess::ObstacleAware,
-                InitialGuess::StraightLine,
-                InitialGuess::Astern,
-            ],
-            &[InitialGuess::TwoPhase],
-        ]
-    } else {
-        &[
-            &[InitialGuess::ObstacleAware],
-            &[InitialGuess::StraightLine],
-            &[InitialGuess::TwoPhase],
-        ]
+/// problems first race `solver.costed_starts` (by default the
+/// obstacle-aware, straight-line and astern starts: going astern wherever
+/// the goal lies, since the race drops it early where it falls behind and
+/// it often ends cheapest even with the goal ahead; docs/benchmarks.md),
+/// then try the other starts one at a time.
+fn rounds(scenario: &Scenario) -> Vec<Vec<InitialGuess>> {
+    use InitialGuess::{Astern, ObstacleAware, StraightLine, TwoPhase};
+    if !scenario.costs.any() {
+        return vec![vec![ObstacleAware], vec![StraightLine], vec![TwoPhase]];
     }
+    let first = &scenario.solver.costed_starts;
+    let rest = [ObstacleAware, StraightLine, Astern, TwoPhase]
+        .into_iter()
+        .filter(|k| !first.contains(k))
+        .map(|k| vec![k]);
+    std::iter::once(first.clone()).chain(rest).collect()
 }
 
 /// The result of `auto`: the cheapest verified plan, else the first
