@@ -513,12 +513,15 @@ fn mpc_tracked_by_lqr_arrives_where_open_loop_replans_miss() {
     let plan = nominal_plan(&sc, &c).expect("plans");
     assert!(plan.success, "{}", plan.message);
     let tol = c.tolerance(&sc);
-    let mpc = run_once(&problem, &plan, &c, 0).expect("runs");
     let tracked = Campaign {
         controller: Controller::MpcLqr { replan_every: 2.0 },
         ..c.clone()
     };
-    let both = run_once(&problem, &plan, &tracked, 0).expect("runs");
+    // the two rollouts (about 50 s each) side by side
+    let (mpc, both) = rayon::join(
+        || run_once(&problem, &plan, &c, 0).expect("runs"),
+        || run_once(&problem, &plan, &tracked, 0).expect("runs"),
+    );
     eprintln!(
         "mpc goal errors {:?}, mpc_lqr {:?} against {tol:?}",
         mpc.goal_errors, both.goal_errors
