@@ -1,7 +1,7 @@
 //! Success rate and speed of the planner on every shipped scenario and on
 //! random problems it was never tuned on.
 //!
-//! `cargo run --release --example benchmark -- [RANDOM_COUNT] [SEED] [LONG_COUNT] [FREE_COUNT]`
+//! `cargo run --release --example benchmark -- [RANDOM_COUNT] [SEED] [LONG_COUNT] [FREE_COUNT] [STARTS]`
 //!
 //! Random problems: start and goal at rest in a 120 m box, a random current
 //! (none, uniform, whirlpool, vortex, river) of up to 0.8 m/s, up to four
@@ -12,6 +12,8 @@
 //! final time problems follow: the shipped feasible fixed-time scenarios,
 //! then `FREE_COUNT` random ones of the first family (drawn from the same
 //! seed), each with `free_time` {0.2 dt, 2 dt} and `costs.time` = 1 added.
+//! `STARTS` sets `solver.costed_starts` of every problem, comma-separated
+//! (`obstacle_aware,astern`; default: the setting's default).
 //!
 //! Every result is judged by the independent checker of the tests
 //! (`tests/check`: its own model, obstacle motion and geometry, sharing only
@@ -90,6 +92,13 @@ fn main() {
     let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20261212);
     let long: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(0);
     let free: usize = args.get(3).and_then(|a| a.parse().ok()).unwrap_or(0);
+    let starts = random::costed_starts_arg(args.get(4));
+    let with_starts = |mut sc: Scenario| {
+        if let Some(s) = &starts {
+            sc.solver.costed_starts = s.clone();
+        }
+        sc
+    };
     println!(
         "| scenario | status | success | checker | iters | time s | cost | max defect | min clearance |"
     );
@@ -108,7 +117,7 @@ fn main() {
         .filter(|p| p.extension().is_some_and(|e| e == "json"))
     {
         let text = std::fs::read_to_string(p).expect("shipped scenario reads");
-        let sc = Scenario::from_json(&text).expect("shipped scenario loads");
+        let sc = with_starts(Scenario::from_json(&text).expect("shipped scenario loads"));
         let t = Instant::now();
         let r = solve(&sc).expect("solve runs");
         let wall = t.elapsed().as_secs_f64();
@@ -124,7 +133,9 @@ fn main() {
         shipped.words()
     )];
     let mut rng = Rng(seed.max(1));
-    let problems: Vec<Scenario> = (0..count).map(|i| random_scenario(&mut rng, i)).collect();
+    let problems: Vec<Scenario> = (0..count)
+        .map(|i| with_starts(random_scenario(&mut rng, i)))
+        .collect();
     summary.push(format!(
         "random problems (seed {seed}): {}",
         random_suite(&problems)
@@ -132,7 +143,7 @@ fn main() {
     if long > 0 {
         let mut rng = Rng(seed.max(1) ^ 0x5eed_1009);
         let problems: Vec<Scenario> = (0..long)
-            .map(|i| random_long_scenario(&mut rng, i))
+            .map(|i| with_starts(random_long_scenario(&mut rng, i)))
             .collect();
         summary.push(format!(
             "long problems (seed {seed}): {}",
@@ -144,7 +155,7 @@ fn main() {
         let problems: Vec<Scenario> = fixed_shipped
             .into_iter()
             .chain((0..free).map(|i| random_scenario(&mut rng, i)))
-            .map(timed)
+            .map(|sc| with_starts(timed(sc)))
             .collect();
         summary.push(format!(
             "free-time problems (shipped, then random of seed {seed}): {}",

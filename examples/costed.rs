@@ -28,7 +28,7 @@
 
 use std::time::Instant;
 
-use boatsqp::sqp::{solve, InitialGuess, Scenario, Transcription};
+use boatsqp::sqp::{solve, Scenario, Transcription};
 use rayon::prelude::*;
 
 #[path = "../tests/check/mod.rs"]
@@ -134,15 +134,7 @@ fn main() {
             std::process::exit(2);
         }
     }
-    if let Some(list) = args.get(5) {
-        let text = format!("{:?}", list.split(',').collect::<Vec<_>>());
-        let starts: Vec<InitialGuess> = match serde_json::from_str(&text) {
-            Ok(s) => s,
-            Err(e) => {
-                eprintln!("starts {list:?}: {e}");
-                std::process::exit(2);
-            }
-        };
+    if let Some(starts) = random::costed_starts_arg(args.get(5)) {
         for p in &mut problems {
             p.solver.costed_starts = starts.clone();
         }

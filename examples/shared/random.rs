@@ -6,7 +6,7 @@
 //! of 1-2 s, with up to six circles along the route.
 //! Included by `#[path]` from the examples; it owns nothing else.
 
-use boatsqp::sqp::Scenario;
+use boatsqp::sqp::{InitialGuess, Scenario};
 
 /// xorshift64*: a small deterministic generator, enough for test problems.
 pub struct Rng(pub u64);
@@ -190,8 +190,6 @@ pub fn random_long_scenario(rng: &mut Rng, i: usize) -> Scenario {
     Scenario::from_json(&text).expect("generated scenario is valid")
 }
 
-/// The costed ones among the first `count` random problems of each seed,
-/// named `seed{SEED}/random_{i}` (the costed examples' sets).
 /// The random seeds of a command-line argument, `"A,B,..."` (entries that
 /// do not parse are skipped), or `default` without one.
 #[allow(dead_code)]
@@ -202,6 +200,24 @@ pub fn seed_list(arg: Option<&String>, default: &str) -> Vec<u64> {
         .collect()
 }
 
+/// The `solver.costed_starts` a command-line argument names,
+/// comma-separated (`obstacle_aware,astern`), or `None` without one; a name
+/// that is not a start ends the program with a message.
+#[allow(dead_code)]
+pub fn costed_starts_arg(arg: Option<&String>) -> Option<Vec<InitialGuess>> {
+    let list = arg?;
+    let text = format!("{:?}", list.split(',').map(str::trim).collect::<Vec<_>>());
+    match serde_json::from_str(&text) {
+        Ok(starts) => Some(starts),
+        Err(e) => {
+            eprintln!("starts {list:?}: {e}");
+            std::process::exit(2);
+        }
+    }
+}
+
+/// The costed ones among the first `count` random problems of each seed,
+/// named `seed{SEED}/random_{i}` (the costed examples' sets).
 #[allow(dead_code)]
 pub fn costed_random(seeds: &[u64], count: usize) -> Vec<Scenario> {
     let mut problems = Vec::new();
