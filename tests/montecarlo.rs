@@ -517,7 +517,7 @@ fn mpc_tracked_by_lqr_arrives_where_open_loop_replans_miss() {
         controller: Controller::MpcLqr { replan_every: 2.0 },
         ..c.clone()
     };
-    // the two rollouts (about 50 s each) side by side
+    // the two rollouts side by side (110 s one after the other, 84 s so)
     let (mpc, both) = rayon::join(
         || run_once(&problem, &plan, &c, 0).expect("runs"),
         || run_once(&problem, &plan, &tracked, 0).expect("runs"),

@@ -112,6 +112,10 @@ struct Lane<'a, 'c> {
 }
 
 impl schedule::Advance for Lane<'_, '_> {
+    fn kind(&self) -> InitialGuess {
+        self.kind
+    }
+
     /// One iteration; a run that ends is finished at once. Returns what
     /// the drop rule reads of the lane after it.
     fn advance(&mut self, started: Instant) -> Snap {
@@ -208,7 +212,7 @@ pub(super) fn race(
         })
         .collect();
     let settle = !scenario.limits.has_rates() && scenario.horizon.free_time.is_none();
-    let raced = schedule::run(lanes, kinds, settle, started);
+    let raced = schedule::run(lanes, settle, started);
     Ok(Raced {
         finished: raced
             .kept

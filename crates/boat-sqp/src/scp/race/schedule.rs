@@ -23,6 +23,8 @@ use crate::settings::InitialGuess;
 
 /// A start the schedule can advance.
 pub(super) trait Advance: Send {
+    /// Which start it is (what a drop names).
+    fn kind(&self) -> InitialGuess;
     /// One round (an iteration, or nothing once it has ended): what the
     /// drop rule reads of the start after it.
     fn advance(&mut self, started: Instant) -> Snap;
@@ -66,9 +68,9 @@ impl Track {
 }
 
 /// What the threads share.
-struct State<'k> {
+struct State {
     tracks: Vec<Track>,
-    kinds: &'k [InitialGuess],
+    kinds: Vec<InitialGuess>,
     settle: bool,
     /// Rounds decided so far.
     decided: usize,
@@ -77,7 +79,7 @@ struct State<'k> {
     complete: bool,
 }
 
-impl State<'_> {
+impl State {
     /// The start to advance next: the one furthest behind (the first of
     /// those), not busy, still running and within the lookahead.
     fn pick(&self) -> Option<usize> {
@@ -121,16 +123,11 @@ impl State<'_> {
     }
 }
 
-/// Race `lanes` (of the starts `kinds`) to their ends on up to one thread
-/// per start (those of the current rayon pool), dropping by
-/// [`drop_rule`]. A panic in a start reaches the caller once every thread
-/// has left the race.
-pub(super) fn run<L: Advance>(
-    lanes: Vec<L>,
-    kinds: &[InitialGuess],
-    settle: bool,
-    started: Instant,
-) -> Scheduled<L> {
+/// Race `lanes` to their ends on up to one thread per start (those of
+/// the current rayon pool), dropping by [`drop_rule`]. A panic in a start
+/// reaches the caller once every thread has left the race.
+pub(super) fn run<L: Advance>(lanes: Vec<L>, settle: bool, started: Instant) -> Scheduled<L> {
+    let kinds = lanes.iter().map(Advance::kind).collect();
     let tracks = lanes
         .iter()
         .map(|_| Track {
@@ -216,12 +213,12 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 /// Ends the race for every thread if this one unwinds (a panic in a
 /// start), so that none waits forever for it; the panic then reaches the
 /// caller through `rayon::scope`.
-struct Unwinding<'s, 'k> {
-    state: &'s Mutex<State<'k>>,
+struct Unwinding<'s> {
+    state: &'s Mutex<State>,
     wake: &'s Condvar,
 }
 
-impl Drop for Unwinding<'_, '_> {
+impl Drop for Unwinding<'_> {
     fn drop(&mut self) {
         if std::thread::panicking() {
             lock(self.state).complete = true;
@@ -243,6 +240,7 @@ mod tests {
     /// cost verified, it panics in round `panic_at`, and each round takes
     /// `pause`.
     struct Scripted {
+        kind: InitialGuess,
         costs: Vec<f64>,
         round: usize,
         panic_at: Option<usize>,
@@ -251,6 +249,7 @@ mod tests {
 
     fn scripted(costs: Vec<f64>, pause_ms: u64, panic_at: Option<usize>) -> Scripted {
         Scripted {
+            kind: InitialGuess::Auto,
             costs,
             round: 0,
             panic_at,
@@ -259,6 +258,10 @@ mod tests {
     }
 
     impl Advance for Scripted {
+        fn kind(&self) -> InitialGuess {
+            self.kind
+        }
+
         fn advance(&mut self, _: Instant) -> Snap {
             self.round += 1;
             if Some(self.round) == self.panic_at {
@@ -282,18 +285,22 @@ mod tests {
     }
 
     /// What a race ended with: each kept start's rounds, and each dropped
-    /// start's index in `kinds` order (by its kind), iterations and reason.
+    /// start's kind, iterations and reason.
     type Outcome = (Vec<usize>, Vec<(InitialGuess, usize, String)>);
 
-    /// `lanes` raced on a pool of `threads` threads, on a thread of its
-    /// own: the outcome (or the panic), or `None` if the race has not
-    /// ended within 20 s.
-    fn race_on(threads: usize, lanes: Vec<Scripted>) -> Option<std::thread::Result<Outcome>> {
+    /// `lanes` (the obstacle-aware, straight-line and astern starts)
+    /// raced on a pool of `threads` threads, on a thread of its own: the
+    /// outcome (or the panic), or `None` if the race has not ended within
+    /// 20 s.
+    fn race_on(threads: usize, mut lanes: Vec<Scripted>) -> Option<std::thread::Result<Outcome>> {
         let kinds = [
             InitialGuess::ObstacleAware,
             InitialGuess::StraightLine,
             InitialGuess::Astern,
         ];
+        for (l, k) in lanes.iter_mut().zip(kinds) {
+            l.kind = k;
+        }
         let (tx, rx) = mpsc::channel();
         std::thread::spawn(move || {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -302,7 +309,7 @@ mod tests {
                 .expect("a pool");
             let out = pool.install(|| {
                 catch_unwind(AssertUnwindSafe(|| {
-                    let s = run(lanes, &kinds[..3], false, Instant::now());
+                    let s = run(lanes, false, Instant::now());
                     let kept = s.kept.iter().map(|l| l.round).collect();
                     let dropped = s
                         .dropped
