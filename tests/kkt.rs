@@ -135,6 +135,32 @@ fn converged_costed_plans_are_near_kkt_points() {
     }
 }
 
+/// A fuel-costed plan whose tail stalled converges once the inputs on
+/// their bounds are held out of the convexification (`curvature::hold`):
+/// seed20261212/random_14 of `examples/costed.rs` returned at a relative
+/// residual of 1.3e-1 without it (ratios 1.00 over its last five steps,
+/// largest at the thrust of knot 146, on its limit) and returns at 6.6e-4,
+/// 0.25 % cheaper, with it.
+#[test]
+fn a_fuel_tail_converges_with_the_inputs_on_their_bounds_held() {
+    let sc = random::costed_random(&[20261212], 15)
+        .into_iter()
+        .find(|s| s.name.ends_with("/random_14"))
+        .expect("the problem is drawn");
+    assert!(sc.costs.fuel > 0.0, "{:?}", sc.costs);
+    let name = sc.name.clone();
+    let (_, r, k) = solved_changed(&name, sc);
+    assert!(
+        k.relative <= 1e-2,
+        "{name}: relative KKT residual {:.2e} (absolute {:.2e} at {:?}): {}",
+        k.relative,
+        k.absolute,
+        k.worst,
+        r.message
+    );
+    assert_agrees(&name, r.kkt.expect("a costed plan has a residual"), &k);
+}
+
 /// A feasible plan that ignores the cost (the cost-free solve of the same
 /// scenario) is far from a KKT point of the costed problem, and the
 /// converged costed plan is at least a hundred times nearer.

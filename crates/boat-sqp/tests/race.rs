@@ -152,7 +152,7 @@ fn a_start_without_a_feasible_point_or_settled_far_above_stops() {
     assert!(r.message.contains(settled), "{}", r.message);
     let tail = &r.message[r.message.find(settled).unwrap() + settled.len()..];
     assert!(
-        tail.contains("more than 10 % above the best 72.2226 with a KKT residual of")
+        tail.contains("more than 10 % above the best 72.2223 with a KKT residual of")
             && tail.contains("(settled in a costlier basin)"),
         "{}",
         r.message

@@ -135,6 +135,10 @@ pub(super) struct Ctx<'a> {
     /// frame ([`super::thrust`]), both its components scaled by the
     /// thrust limit; set by [`Ctx::use_thrust_coordinates`].
     pub thrust: bool,
+    /// Whether the convexification holds the inputs on their bounds out of
+    /// its recursion (`curvature::hold`); set by the optimality phase once
+    /// its KKT residual is at most `curvature::HOLD_FROM`.
+    pub hold_inputs: bool,
 }
 
 impl<'a> Ctx<'a> {
@@ -149,6 +153,7 @@ impl<'a> Ctx<'a> {
             margin: sc.clearance + 3.0,
             costed: sc.costs.any(),
             thrust: false,
+            hold_inputs: false,
         }
     }
 

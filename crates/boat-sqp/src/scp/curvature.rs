@@ -10,6 +10,7 @@ use boat_dynamics::{model::dynamics_and_jacobians, Control, State, NX};
 use nalgebra::{SMatrix, SymmetricEigen};
 
 use super::context::Ctx;
+use super::thrust::COASTING;
 use crate::scenario::Problem;
 
 /// One knot's `(x, u)` block of the Hessian.
@@ -88,6 +89,9 @@ pub(super) fn convexified(
         let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from(diag[k]));
         let mut m = scaled_hessian(ctx, xs, us, dt, k, z) + d + g.transpose() * p_next * g;
         m = (m + m.transpose()) * 0.5;
+        if ctx.hold_inputs {
+            hold(&mut m, held_inputs(ctx, &us[k]));
+        }
         let muu = project_pd(m.fixed_view::<2, 2>(6, 6).into_owned());
         let muu_inv = muu
             .try_inverse()
@@ -106,6 +110,56 @@ pub(super) fn convexified(
         p_next = project_psd((p_k + p_k.transpose()) * 0.5);
     }
     out
+}
+
+/// The KKT residual from which the optimality phase holds the inputs at
+/// their bounds out of the convexification ([`hold`]). Far from a
+/// solution the inputs at a bound change from one step to the next, and
+/// holding them there moved plans into other local minima (session 11,
+/// from the phase's start: 5 of 41 plans up to 1.3 % costlier). Chosen on
+/// the costed problems of `examples/costed.rs`, seeds 20261212 and 7: at
+/// 1e-2 no plan costlier by more than 0.1 %, one 0.25 % cheaper, the
+/// median residual at return 1.1e-3 -> 6.1e-4 (3e-2 and 1e-1 each left
+/// one plan 0.11 % and 0.18 % costlier); checked on seeds 99 and 2027, 13
+/// and 2031, 11 and 2029, 5 and 2030, where it was not chosen: none
+/// costlier, three cheaper; docs/benchmarks.md, session 14.
+pub(super) const HOLD_FROM: f64 = 1e-2;
+
+/// Which of the polar inputs `(F, delta)` sit on a bound: the thrust at
+/// its limit ahead or astern or, with a fuel cost, at the fuel term's kink
+/// (0), and the angle at its limit. None in thrust coordinates, whose
+/// limit is a cone.
+fn held_inputs(ctx: &Ctx, u: &Control) -> [bool; 2] {
+    if ctx.thrust {
+        return [false, false];
+    }
+    let sc = &ctx.p.scenario;
+    let lim = &sc.limits;
+    let f = u[0];
+    let at_limit = f >= lim.thrust * (1.0 - 1e-4) || -f >= lim.astern() * (1.0 - 1e-4);
+    let kink = sc.costs.fuel > 0.0 && f.abs() <= COASTING * lim.thrust;
+    let angle = u[1].abs() >= lim.thrust_angle * (1.0 - 1e-4);
+    [at_limit || kink, angle]
+}
+
+/// Take the held inputs out of one stage's recursion: their coupling to
+/// the state and to the other input is dropped from `m` (their own
+/// curvature stays), so the Schur complement `M_xu M_uu^-1 M_ux` covers
+/// only the free inputs. Where an input stays on its bound the
+/// convexification is then exact on the dynamics' null space restricted
+/// to the free inputs, which is the reduced Hessian that matters there:
+/// held in, an input whose curvature is only the trust weight (the thrust
+/// enters the dynamics linearly and the fuel term is linear) turns its
+/// coupling into a large negative cost-to-go that the projection clips,
+/// pinning the state (docs/benchmarks.md, session 11's diagnosis).
+fn hold(m: &mut Block, held: [bool; 2]) {
+    for (j, _) in held.iter().enumerate().filter(|(_, h)| **h) {
+        let c = NX + j;
+        for r in (0..8).filter(|&r| r != c) {
+            m[(r, c)] = 0.0;
+            m[(c, r)] = 0.0;
+        }
+    }
 }
 
 /// The symmetric matrix with its negative eigenvalues set to zero.
@@ -246,6 +300,70 @@ mod tests {
         (v.transpose() * b * v)[(0, 0)]
     }
 
+    /// Duals small enough (1e-2) that the reduced Hessian stays positive
+    /// definite, a diagonal of 2 and the convexified blocks at `g`.
+    fn small_dual_blocks(
+        ctx: &Ctx,
+        g: &guess::Guess,
+        seed: &mut u64,
+    ) -> (Vec<f64>, Block, Vec<Block>) {
+        let n = ctx.p.steps();
+        let z: Vec<f64> = (0..NX * (n + 1)).map(|_| 1e-2 * uniform(seed)).collect();
+        let diag = vec![[2.0; 8]; n];
+        let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from([2.0; 8]));
+        let jac = jacobians(ctx, &g.states, &g.inputs);
+        let blocks = convexified(ctx, &g.states, &g.inputs, ctx.p.dt(), &z, &diag, &jac);
+        (z, d, blocks)
+    }
+
+    /// Every block plus `d` is finite and positive semidefinite.
+    fn assert_psd(blocks: &[Block], d: &Block) {
+        for (k, b) in blocks.iter().enumerate() {
+            let e = SymmetricEigen::new(b + d).eigenvalues;
+            let top = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            assert!(top.is_finite(), "block {k} is not finite");
+            assert!(
+                e.min() >= -1e-9 * (1.0 + top),
+                "block {k}: eigenvalue {}",
+                e.min()
+            );
+        }
+    }
+
+    /// Along the linearized dynamics from a fixed start, with random input
+    /// steps (none where `held`), the blocks' quadratic form (plus `d`)
+    /// equals the exact Hessian's, five times over.
+    fn assert_exact_along_the_dynamics(
+        (ctx, g, z): (&Ctx, &guess::Guess, &[f64]),
+        blocks: &[Block],
+        d: &Block,
+        held: &[[bool; 2]],
+        seed: &mut u64,
+    ) {
+        let dt = ctx.p.dt();
+        for _ in 0..5 {
+            let mut dx = nalgebra::SVector::<f64, 6>::zeros();
+            let (mut new, mut exact) = (0.0, 0.0);
+            for (k, b) in blocks.iter().enumerate() {
+                let mut v = nalgebra::SVector::<f64, 8>::zeros();
+                v.fixed_rows_mut::<6>(0).copy_from(&dx);
+                for j in 0..2 {
+                    v[NX + j] = if held[k][j] { 0.0 } else { uniform(seed) };
+                }
+                new += quad(&(b + d), &v);
+                exact += quad(
+                    &(scaled_hessian(ctx, &g.states, &g.inputs, dt, k, z) + d),
+                    &v,
+                );
+                dx = scaled_jacobian(ctx, &g.states, &g.inputs, k) * v;
+            }
+            assert!(
+                (new - exact).abs() <= 1e-8 * (1.0 + exact.abs()),
+                "blocks {new} against exact {exact}"
+            );
+        }
+    }
+
     /// With duals small enough that the reduced Hessian stays positive
     /// definite, every convexified block is PSD and the sum of the blocks'
     /// quadratic forms along the linearized dynamics (from a fixed start)
@@ -256,43 +374,57 @@ mod tests {
         let ctx = Ctx::new(&p, &set);
         let n = p.steps();
         let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let z: Vec<f64> = (0..NX * (n + 1))
-            .map(|_| 1e-2 * uniform(&mut seed))
-            .collect();
-        let diag = vec![[2.0; 8]; n];
-        let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from([2.0; 8]));
-        let jac = jacobians(&ctx, &g.states, &g.inputs);
-        let blocks = convexified(&ctx, &g.states, &g.inputs, ctx.p.dt(), &z, &diag, &jac);
+        let (z, d, blocks) = small_dual_blocks(&ctx, &g, &mut seed);
         assert_eq!(blocks.len(), n);
-        for (k, b) in blocks.iter().enumerate() {
-            let e = SymmetricEigen::new(b + d).eigenvalues;
-            let top = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            assert!(
-                e.min() >= -1e-9 * (1.0 + top),
-                "block {k}: eigenvalue {}",
-                e.min()
-            );
-        }
-        for _ in 0..5 {
-            let mut dx = nalgebra::SVector::<f64, 6>::zeros();
-            let (mut new, mut exact) = (0.0, 0.0);
-            for k in 0..n {
-                let mut v = nalgebra::SVector::<f64, 8>::zeros();
-                v.fixed_rows_mut::<6>(0).copy_from(&dx);
-                v[6] = uniform(&mut seed);
-                v[7] = uniform(&mut seed);
-                new += quad(&(blocks[k] + d), &v);
-                exact += quad(
-                    &(scaled_hessian(&ctx, &g.states, &g.inputs, ctx.p.dt(), k, &z) + d),
-                    &v,
-                );
-                dx = scaled_jacobian(&ctx, &g.states, &g.inputs, k) * v;
+        assert_psd(&blocks, &d);
+        let free = vec![[false; 2]; n];
+        assert_exact_along_the_dynamics((&ctx, &g, &z), &blocks, &d, &free, &mut seed);
+    }
+
+    /// With the inputs on their bounds held out, every block stays PSD, a
+    /// held input keeps no coupling to the state or to the other input
+    /// (so its Schur complement puts no curvature on the state), and along
+    /// the linearized dynamics with the held inputs on their bounds the
+    /// blocks' form still equals the exact Hessian's.
+    #[test]
+    fn inputs_on_their_bounds_are_held_out_of_the_recursion() {
+        let (p, set, mut g) = fixture("harbor_polygons");
+        assert!(p.scenario.costs.fuel > 0.0);
+        let mut ctx = Ctx::new(&p, &set);
+        ctx.hold_inputs = true;
+        let n = p.steps();
+        let lim = p.scenario.limits;
+        // thrust at its limit ahead, astern, on the fuel kink or free; the
+        // angle at its limit at every fifth knot
+        for (k, u) in g.inputs.iter_mut().enumerate() {
+            u[0] = match k % 4 {
+                0 => lim.thrust,
+                1 => -lim.astern(),
+                2 => 0.0,
+                _ => u[0].clamp(-0.5 * lim.thrust, 0.5 * lim.thrust),
+            };
+            if k % 5 == 0 {
+                u[1] = lim.thrust_angle;
             }
-            assert!(
-                (new - exact).abs() <= 1e-8 * (1.0 + exact.abs()),
-                "convexified {new} against exact {exact}"
-            );
         }
+        let held: Vec<[bool; 2]> = g.inputs.iter().map(|u| held_inputs(&ctx, u)).collect();
+        assert!(held.iter().filter(|h| h[0]).count() >= 3 * n / 4);
+        assert!(held.iter().filter(|h| h[1]).count() >= n / 5);
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let (z, d, blocks) = small_dual_blocks(&ctx, &g, &mut seed);
+        assert_psd(&blocks, &d);
+        for (k, b) in blocks.iter().enumerate() {
+            for j in (0..2).filter(|&j| held[k][j]) {
+                for r in (0..8).filter(|&r| r != NX + j) {
+                    let c = b[(r, NX + j)];
+                    assert!(
+                        c.abs() < f64::MIN_POSITIVE,
+                        "block {k}: held input {j}, row {r}: {c}"
+                    );
+                }
+            }
+        }
+        assert_exact_along_the_dynamics((&ctx, &g, &z), &blocks, &d, &held, &mut seed);
     }
 
     /// Per-block clipping, for contrast, changes the form along the
@@ -311,16 +443,7 @@ mod tests {
         let d = Block::from_diagonal(&nalgebra::SVector::<f64, 8>::from([2e-3; 8]));
         let jac = jacobians(&ctx, &g.states, &g.inputs);
         let blocks = convexified(&ctx, &g.states, &g.inputs, ctx.p.dt(), &z, &diag, &jac);
-        for (k, b) in blocks.iter().enumerate() {
-            let e = SymmetricEigen::new(b + d).eigenvalues;
-            let top = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            assert!(top.is_finite(), "block {k} is not finite");
-            assert!(
-                e.min() >= -1e-9 * (1.0 + top),
-                "block {k}: eigenvalue {}",
-                e.min()
-            );
-        }
+        assert_psd(&blocks, &d);
     }
 
     /// The Lagrangian's Hessian blocks equal the second differences of

@@ -45,7 +45,7 @@ pub(super) const THRUST_FROM: f64 = 1e-2;
 
 /// Below this fraction of the thrust limit a reference step coasts: its
 /// subproblem may thrust ahead or astern, along the hull's axis.
-const COASTING: f64 = 1e-5;
+pub(super) const COASTING: f64 = 1e-5;
 
 /// The largest angle limit with thrust coordinates (rad): the wedges'
 /// slope `tan(delta_max)` grows without bound towards a right angle, and
