@@ -143,15 +143,26 @@ fn converged_costed_plans_are_near_kkt_points() {
 /// 0.25 % cheaper, with it.
 #[test]
 fn a_fuel_tail_converges_with_the_inputs_on_their_bounds_held() {
-    let sc = random::costed_random(&[20261212], 15)
-        .into_iter()
-        .find(|s| s.name.ends_with("/random_14"))
-        .expect("the problem is drawn");
+    let sc = costed_random_problem(20261212, "random_14");
     assert!(sc.costs.fuel > 0.0, "{:?}", sc.costs);
+    assert_converges_within(sc, 1e-2);
+}
+
+/// `name` of the costed random problems of `seed` (`examples/costed.rs`).
+fn costed_random_problem(seed: u64, name: &str) -> Scenario {
+    random::costed_random(&[seed], 30)
+        .into_iter()
+        .find(|s| s.name.ends_with(&format!("/{name}")))
+        .expect("the problem is drawn")
+}
+
+/// `sc` converges to a plan whose recomputed relative KKT residual is at
+/// most `bound`, and the planner's own residual agrees.
+fn assert_converges_within(sc: Scenario, bound: f64) {
     let name = sc.name.clone();
     let (_, r, k) = solved_changed(&name, sc);
     assert!(
-        k.relative <= 1e-2,
+        k.relative <= bound,
         "{name}: relative KKT residual {:.2e} (absolute {:.2e} at {:?}): {}",
         k.relative,
         k.absolute,
@@ -159,6 +170,17 @@ fn a_fuel_tail_converges_with_the_inputs_on_their_bounds_held() {
         r.message
     );
     assert_agrees(&name, r.kkt.expect("a costed plan has a residual"), &k);
+}
+
+/// A plan that a feasibility restoration at the stopping test moved far
+/// from a KKT point is optimized on, not returned: seed2027/random_16 of
+/// `examples/costed.rs` stopped on the cost settling after steps the
+/// filter took with a growing violation (residual 8.6e-2 at the test) and
+/// returned the restored plan at 0.94 (cost 14.9191); it now goes on from
+/// that plan to 5.1e-3 (14.8294).
+#[test]
+fn a_plan_restored_far_from_a_kkt_point_is_optimized_on() {
+    assert_converges_within(costed_random_problem(2027, "random_16"), 1e-2);
 }
 
 /// A feasible plan that ignores the cost (the cost-free solve of the same

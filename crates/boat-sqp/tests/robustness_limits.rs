@@ -335,22 +335,16 @@ fn cancel_token_stops_a_solve() {
         assert_eq!(r.iterations, 0, "{guess:?}");
         assert!(!r.success);
         assert_eq!(r.states.len(), sc.horizon.steps + 1);
-        // cancelled from another thread while solving
+        // cancelled from another thread while solving: the wait grows where
+        // a loaded machine had not finished the first iteration yet (the
+        // race builds its starts first)
         sc.solver.time_limit = 600.0;
         sc.solver.max_iterations = 100_000;
-        let token = CancelToken::new();
-        let remote = token.clone();
-        let solver = std::thread::spawn(move || {
-            let t0 = Instant::now();
-            let r = solve_cancellable(&sc, None, &remote);
-            (r, t0.elapsed().as_secs_f64())
-        });
-        std::thread::sleep(Duration::from_millis(300));
-        let t_cancel = Instant::now();
-        token.cancel();
-        let (r, _) = solver.join().expect("no panic");
-        let after = t_cancel.elapsed().as_secs_f64();
-        let r = r.expect("valid scenario");
+        let (r, after) = [300, 1000, 3000]
+            .into_iter()
+            .map(|ms| cancelled_after(&sc, Duration::from_millis(ms)))
+            .find(|(r, _)| r.iterations >= 1 || r.status != SolveStatus::Cancelled)
+            .expect("some wait lets an iteration finish");
         let slowest = r
             .history
             .iter()
@@ -367,6 +361,21 @@ fn cancel_token_stops_a_solve() {
         // a correctness bound (the flag is honoured), not a speed claim
         assert!(after < 5.0, "{guess:?}: {after} s after the flag");
     }
+}
+
+/// `sc` solved on another thread and cancelled after `wait`: the result
+/// and the seconds from the flag to the return.
+fn cancelled_after(sc: &Scenario, wait: Duration) -> (SolveResult, f64) {
+    use boat_sqp::{solve_cancellable, CancelToken};
+    let token = CancelToken::new();
+    let remote = token.clone();
+    let sc = sc.clone();
+    let solver = std::thread::spawn(move || solve_cancellable(&sc, None, &remote));
+    std::thread::sleep(wait);
+    let t_cancel = Instant::now();
+    token.cancel();
+    let r = solver.join().expect("no panic").expect("valid scenario");
+    (r, t_cancel.elapsed().as_secs_f64())
 }
 
 /// The time limit bounds the construction of the obstacle-aware guess: a

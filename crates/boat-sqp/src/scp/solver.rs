@@ -78,6 +78,16 @@ enum Early {
     FellBack,
 }
 
+/// The KKT residual above which a plan restored at the stopping test is
+/// not returned but optimized on, once ([`Run::resume_from`]). Chosen on
+/// the costed problems of `examples/costed.rs`, seeds 20261212 and 7, 99
+/// and 2027: at 1e-1 only seed2027/random_16 goes on (0.94 -> 5.1e-3,
+/// 0.60 % cheaper, 31 more iterations over the 85 problems); 1e-2 also
+/// went on from plans restored at 2e-2 to 4e-2, for 2.5-3 % more
+/// iterations and one plan 0.17 % cheaper. Checked on seeds 13 and 2031,
+/// 11 and 2029, 5 and 2030: no change; docs/benchmarks.md, session 14.
+const RESUME_ABOVE: f64 = 1e-1;
+
 /// What replaced the last accepted iterate as the plan to return.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Restored {
@@ -137,6 +147,9 @@ pub(super) struct Run<'a, 'c> {
     /// message then gives the returned plan's KKT residual: the stopping
     /// test saw another point).
     restored: Option<Restored>,
+    /// Whether the optimality phase has gone on once from a plan restored
+    /// at its stopping test ([`Run::resume_from`]).
+    resumed: bool,
     /// Whether the optimality phase began before the run was feasible.
     early: Early,
     history: Vec<IterationRecord>,
@@ -238,6 +251,7 @@ impl<'a, 'c> Run<'a, 'c> {
             accepted_optimal: 0,
             ref_kkt: None,
             restored: None,
+            resumed: false,
             early: Early::No,
             history,
         }
@@ -557,6 +571,12 @@ impl<'a, 'c> Run<'a, 'c> {
         if done && restorable(&self.ctx, &self.cur) {
             // stationary but a hair infeasible: restore next to it
             if let Some(r) = self.restore() {
+                if self.resume_from(&r) {
+                    self.cur = r;
+                    self.progress.clear_costs();
+                    self.filter.clear();
+                    return None;
+                }
                 self.cur = r;
                 self.restored = Some(Restored::AtStop);
                 return Some(self.converged(&format!(" ({why}; with feasibility restoration)")));
@@ -642,6 +662,23 @@ impl<'a, 'c> Run<'a, 'c> {
     fn converged(&self, note: &str) -> End {
         let message = format!("converged in {} iterations{note}", self.spent());
         End::new(SolveStatus::Converged, message)
+    }
+
+    /// Whether to go on from `restored`, the plan a feasibility restoration
+    /// gave at the stopping test, rather than return it: once per run,
+    /// where its KKT residual is above [`RESUME_ABOVE`]. A stop on the cost
+    /// settling can come after steps the filter took with a growing
+    /// violation; the restoration then moves the plan far from where the
+    /// test looked (seed2027/random_16 of `examples/costed.rs`: residual
+    /// 8.6e-2 at the test, 0.94 returned; going on, 14.919 -> 14.829 at
+    /// 5.1e-3).
+    fn resume_from(&mut self, restored: &Iterate) -> bool {
+        if self.resumed {
+            return false;
+        }
+        let far = kkt_residual(&self.ctx, restored, Fit::Fast).is_some_and(|r| r > RESUME_ABOVE);
+        self.resumed = far;
+        far
     }
 
     /// A feasibility restoration from the reference.
