@@ -178,11 +178,12 @@ impl SolverSettings {
                     "must be obstacle_aware, straight_line, astern or two_phase",
                 ));
             }
-            if starts[..i].contains(k) {
+            if let Some(j) = starts[..i].iter().position(|s| s == k) {
+                let value = serde_json::to_string(k).unwrap_or_else(|_| format!("{k:?}"));
                 return Err(ModelError::invalid(
                     &format!("costed_starts[{i}]"),
-                    text(),
-                    "names a start twice",
+                    value,
+                    &format!("repeats costed_starts[{j}]"),
                 ));
             }
         }

@@ -652,11 +652,9 @@ fn costed_starts_must_be_distinct_starts() {
     sc.solver.costed_starts = vec![ObstacleAware, Auto];
     assert_rejected(&sc, "solver.costed_starts[1]", "\"auto\"");
     sc.solver.costed_starts = vec![Astern, ObstacleAware, Astern];
-    assert_rejected(
-        &sc,
-        "solver.costed_starts[2]",
-        r#"["astern","obstacle_aware","astern"]"#,
-    );
+    assert_rejected(&sc, "solver.costed_starts[2]", "\"astern\"");
+    let e = sc.validate().expect_err("a repeat is rejected").to_string();
+    assert!(e.contains("repeats costed_starts[0]"), "{e}");
     sc.solver.costed_starts = vec![Astern];
     sc.validate().expect("one start is a valid race");
 }
