@@ -162,31 +162,32 @@ impl SolverSettings {
     /// without repeats.
     fn check_costed_starts(&self) -> Result<(), ModelError> {
         let starts = &self.costed_starts;
-        let text = || serde_json::to_string(starts).unwrap_or_else(|_| format!("{starts:?}"));
         if starts.is_empty() {
             return Err(ModelError::invalid(
                 "costed_starts",
-                text(),
+                json(starts),
                 "must name at least one start",
             ));
         }
         for (i, k) in starts.iter().enumerate() {
-            if *k == InitialGuess::Auto {
-                return Err(ModelError::invalid(
-                    &format!("costed_starts[{i}]"),
-                    "\"auto\"",
-                    "must be obstacle_aware, straight_line, astern or two_phase",
-                ));
-            }
-            if let Some(j) = starts[..i].iter().position(|s| s == k) {
-                let value = serde_json::to_string(k).unwrap_or_else(|_| format!("{k:?}"));
-                return Err(ModelError::invalid(
-                    &format!("costed_starts[{i}]"),
-                    value,
-                    &format!("repeats costed_starts[{j}]"),
-                ));
-            }
+            let reason = if *k == InitialGuess::Auto {
+                "must be obstacle_aware, straight_line, astern or two_phase".to_string()
+            } else if let Some(j) = starts[..i].iter().position(|s| s == k) {
+                format!("repeats costed_starts[{j}]")
+            } else {
+                continue;
+            };
+            return Err(ModelError::invalid(
+                &format!("costed_starts[{i}]"),
+                json(k),
+                &reason,
+            ));
         }
         Ok(())
     }
+}
+
+/// `v` as the JSON a scenario file would hold (its debug form should that fail).
+fn json<T: serde::Serialize + std::fmt::Debug + ?Sized>(v: &T) -> String {
+    serde_json::to_string(v).unwrap_or_else(|_| format!("{v:?}"))
 }

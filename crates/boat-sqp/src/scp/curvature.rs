@@ -125,6 +125,9 @@ pub(super) fn convexified(
 /// costlier, three cheaper; docs/benchmarks.md, session 14.
 pub(super) const HOLD_FROM: f64 = 1e-2;
 
+/// The fraction of a limit from which an input counts as on it.
+const ON_BOUND: f64 = 1.0 - 1e-4;
+
 /// Which of the polar inputs `(F, delta)` sit on a bound: the thrust at
 /// its limit ahead or astern or, with a fuel cost, at the fuel term's kink
 /// (0), and the angle at its limit. None in thrust coordinates, whose
@@ -136,9 +139,10 @@ fn held_inputs(ctx: &Ctx, u: &Control) -> [bool; 2] {
     let sc = &ctx.p.scenario;
     let lim = &sc.limits;
     let f = u[0];
-    let at_limit = f >= lim.thrust * (1.0 - 1e-4) || -f >= lim.astern() * (1.0 - 1e-4);
+    let on = |v: f64, limit: f64| v >= limit * ON_BOUND;
+    let at_limit = on(f, lim.thrust) || on(-f, lim.astern());
     let kink = sc.costs.fuel > 0.0 && f.abs() <= COASTING * lim.thrust;
-    let angle = u[1].abs() >= lim.thrust_angle * (1.0 - 1e-4);
+    let angle = on(u[1].abs(), lim.thrust_angle);
     [at_limit || kink, angle]
 }
 
