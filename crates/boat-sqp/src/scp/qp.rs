@@ -1,10 +1,12 @@
 //! Clarabel behind one call: solve a [`Qp`], reusing the factorization
 //! structure of the previous subproblem when the sparsity pattern is the
-//! same, with iterative refinement only where it is needed.
+//! same, with iterative refinement only where it is needed; re-solve one
+//! whose linear terms alone moved by a Newton step from the last solution
+//! where that step is optimal ([`newton`]).
 //!
-//! Owns: [`QpSolver`] (the cached Clarabel solver and the patterns it was
-//! built for) and [`QpSolution`]. Knows nothing of SCP: it neither builds
-//! nor judges subproblems.
+//! Owns: [`QpSolver`] (the cached Clarabel solver, the patterns it was
+//! built for and the Newton step's structure) and [`QpSolution`]. Knows
+//! nothing of SCP: it neither builds nor judges subproblems.
 
 use std::time::Instant;
 
@@ -12,6 +14,10 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
+
+mod newton;
+
+use newton::{Cones, Data, Newton, Solution};
 
 use super::subproblem::Qp;
 use crate::sparse::Pattern;
@@ -21,6 +27,8 @@ struct Cached {
     p_pat: Pattern,
     a_pat: Pattern,
     solver: DefaultSolver<f64>,
+    /// The Newton re-solve's structure, built on its first use.
+    newton: Option<Newton>,
 }
 
 /// Clarabel's answer to one subproblem.
@@ -30,6 +38,8 @@ pub(super) struct QpSolution {
     pub x: Vec<f64>,
     /// Duals of the rows.
     pub z: Vec<f64>,
+    /// Slacks of the rows.
+    pub s: Vec<f64>,
     /// Seconds spent.
     pub time: f64,
 }
@@ -92,8 +102,59 @@ impl QpSolver {
             status: sol.status,
             x: sol.x.clone(),
             z: sol.z.clone(),
+            s: sol.s.clone(),
             time: t0.elapsed().as_secs_f64(),
         })
+    }
+
+    /// Solve `qp`, which differs from the subproblem last solved (whose
+    /// solution is `from`) only in `q` and `b`: by a Newton step from
+    /// `from` where its result meets the optimality conditions
+    /// ([`newton`]), by Clarabel otherwise.
+    pub fn resolve(
+        &mut self,
+        qp: &Qp,
+        from: &QpSolution,
+        time_left: f64,
+    ) -> Result<QpSolution, String> {
+        let t0 = Instant::now();
+        if from.usable() && self.reusable(qp) {
+            if let Some(sol) = self.newton_step(qp, from)? {
+                return Ok(QpSolution {
+                    status: SolverStatus::Solved,
+                    x: sol.x,
+                    z: sol.z,
+                    s: sol.s,
+                    time: t0.elapsed().as_secs_f64(),
+                });
+            }
+        }
+        let mut sol = self.solve(qp, time_left)?;
+        sol.time = t0.elapsed().as_secs_f64();
+        Ok(sol)
+    }
+
+    /// The Newton step of [`QpSolver::resolve`], if its result is optimal.
+    fn newton_step(&mut self, qp: &Qp, from: &QpSolution) -> Result<Option<Solution>, String> {
+        let c = self.cache.as_mut().ok_or("cache vanished")?;
+        let cones = Cones {
+            nzero: qp.nzero,
+            nsoc: qp.nsoc,
+            m: qp.nrows,
+        };
+        if !c.newton.as_ref().is_some_and(|n| n.serves(cones)) {
+            let (p, a) = (c.p_pat.matrix(&qp.p), c.a_pat.matrix(&qp.a));
+            c.newton = Some(Newton::new(p, a, cones)?);
+        }
+        let (pv, av) = (c.p_pat.values(&qp.p), c.a_pat.values(&qp.a));
+        let newton = c.newton.as_mut().ok_or("newton vanished")?;
+        let data = Data {
+            pv: &pv,
+            av: &av,
+            q: &qp.q,
+            b: &qp.b,
+        };
+        Ok(newton.step(data, (&from.x, &from.z, &from.s)))
     }
 
     /// Whether the cached solver was built for `qp`'s structure.
@@ -152,6 +213,7 @@ impl QpSolver {
             p_pat,
             a_pat,
             solver,
+            newton: None,
         });
         Ok(())
     }

@@ -14,7 +14,7 @@ use nalgebra::SVector;
 use super::context::Ctx;
 use super::kkt::{kkt_residual, Fit};
 use super::merit::Weights;
-use super::qp::QpSolver;
+use super::qp::{QpSolution, QpSolver};
 use super::subproblem::{hard_rows, ClearanceRow, Qp};
 use super::thrust;
 use crate::result::IterationRecord;
@@ -127,7 +127,8 @@ pub(super) fn take_step(
     let predicted = m_ref - model;
     if w.with_cost && predicted > 0.0 && (m_ref - m_new) < 0.75 * predicted {
         let left = (time_left - qtime).max(1e-3);
-        let (c2, m2, t2) = second_order_correction(ctx, cur, &cand, &mut qp, w, solver, left)?;
+        let (c2, m2, t2) =
+            second_order_correction(ctx, cur, &cand, (&mut qp, &sol), w, solver, left)?;
         qtime += t2;
         if let Some(c2) = c2 {
             if m2 < m_new {
@@ -164,13 +165,15 @@ pub(super) fn take_step(
 /// the defects' curvature that the linear model misses (the Maratos
 /// effect), so steps along the dynamics are cut short. Re-solve with the
 /// candidate's nonlinear defects moved into the right-hand side; only `b`
-/// changes, so Clarabel keeps its structure. Returns the corrected
-/// candidate (if the re-solve worked), its merit and the time spent.
+/// (and with hard rows `q`) changes, so the re-solve starts from `first`,
+/// the subproblem's solution ([`QpSolver::resolve`]). Returns the
+/// corrected candidate (if the re-solve worked), its merit and the time
+/// spent.
 fn second_order_correction(
     ctx: &Ctx,
     cur: &Iterate,
     cand: &Iterate,
-    qp: &mut Qp,
+    (qp, first): (&mut Qp, &QpSolution),
     w: &Weights,
     solver: &mut QpSolver,
     time_left: f64,
@@ -189,7 +192,7 @@ fn second_order_correction(
             .collect();
         qp.center_curvature(ctx, &removed);
     }
-    let sol = solver.solve(qp, time_left)?;
+    let sol = solver.resolve(qp, first, time_left)?;
     if !sol.usable() {
         return Ok((None, f64::INFINITY, sol.time));
     }
