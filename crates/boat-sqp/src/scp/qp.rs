@@ -58,6 +58,8 @@ impl QpSolution {
 #[derive(Default)]
 pub(super) struct QpSolver {
     cache: Option<Cached>,
+    /// Re-solves ([`QpSolver::resolve`]) taken by the Newton step.
+    pub stepped: usize,
 }
 
 impl QpSolver {
@@ -120,6 +122,7 @@ impl QpSolver {
         let t0 = Instant::now();
         if from.usable() && self.reusable(qp) {
             if let Some(sol) = self.newton_step(qp, from)? {
+                self.stepped += 1;
                 return Ok(QpSolution {
                     status: SolverStatus::Solved,
                     x: sol.x,
@@ -134,7 +137,8 @@ impl QpSolver {
         Ok(sol)
     }
 
-    /// The Newton step of [`QpSolver::resolve`], if its result is optimal.
+    /// The Newton step of [`QpSolver::resolve`], if its result is optimal
+    /// (none where the step's system cannot be set up).
     fn newton_step(&mut self, qp: &Qp, from: &QpSolution) -> Result<Option<Solution>, String> {
         let c = self.cache.as_mut().ok_or("cache vanished")?;
         let cones = Cones {
@@ -143,11 +147,14 @@ impl QpSolver {
             m: qp.nrows,
         };
         if !c.newton.as_ref().is_some_and(|n| n.serves(cones)) {
+            // a structure QDLDL refuses only costs the step: Clarabel solves
             let (p, a) = (c.p_pat.matrix(&qp.p), c.a_pat.matrix(&qp.a));
-            c.newton = Some(Newton::new(p, a, cones)?);
+            c.newton = Newton::new(p, a, cones).ok();
         }
+        let Some(newton) = c.newton.as_mut() else {
+            return Ok(None);
+        };
         let (pv, av) = (c.p_pat.values(&qp.p), c.a_pat.values(&qp.a));
-        let newton = c.newton.as_mut().ok_or("newton vanished")?;
         let data = Data {
             pv: &pv,
             av: &av,

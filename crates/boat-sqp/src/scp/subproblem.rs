@@ -1168,6 +1168,71 @@ mod tests {
             .expect("resolves")
     }
 
+    /// `1/2 x'Px + q'x` of `qp` (its `P` triplets are the upper triangle).
+    fn qp_value(qp: &Qp, x: &[f64]) -> f64 {
+        let t = &qp.p;
+        let quad: f64 = (0..t.vals.len())
+            .map(|i| {
+                let (r, c) = (t.rows[i], t.cols[i]);
+                let half = if r == c { 0.5 } else { 1.0 };
+                half * t.vals[i] * x[r] * x[c]
+            })
+            .sum();
+        quad + x.iter().zip(&qp.q).map(|(a, b)| a * b).sum::<f64>()
+    }
+
+    /// A second-order correction's subproblem (the dynamics rows' right
+    /// side moved, the curvature re-centred) is re-solved by the Newton
+    /// step from the first solution, and that solution is optimal: the
+    /// same value as Clarabel's own solve of the corrected subproblem.
+    #[test]
+    fn a_corrected_subproblem_is_re_solved_by_the_newton_step() {
+        let p = distance_obstacles();
+        let set = SolverSettings::default();
+        let ctx = Ctx::new(&p, &set);
+        let n = p.steps();
+        let mut seed = 5u64;
+        let (xs, us) = perturbed_rollout(&ctx, &mut seed);
+        let cur = Iterate::new(&ctx, xs, us, p.dt());
+        let rows = clearance_rows(&cur.eval);
+        let z: Vec<f64> = (0..NX * (n + 1))
+            .map(|_| 1e-2 * uniform(&mut seed))
+            .collect();
+        let w = Weights {
+            trust: 1.0,
+            lambda: set.penalty,
+            soft: SOFT_SOLVE,
+            with_cost: true,
+            duals: Some(&z),
+            goal_prices: None,
+            goal_pins: [None; NX],
+        };
+        let mut qp = Qp::build(&ctx, &cur, &rows, &w, false);
+        let mut solver = QpSolver::default();
+        let first = solver.solve(&qp, 60.0).expect("clarabel runs");
+        assert!(first.usable(), "{:?}", first.status);
+        // the correction's change: small defects moved into the rows
+        let removed: Vec<State> = (0..n)
+            .map(|k| {
+                let d = State::from_fn(|_, _| 1e-3 * uniform(&mut seed));
+                for i in 0..NX {
+                    qp.b[NX + k * NX + i] -= d[i] / ctx.sc.sx[i];
+                }
+                cur.eval.defects[k] + d
+            })
+            .collect();
+        qp.center_curvature(&ctx, &removed);
+        let got = solver.resolve(&qp, &first, 60.0).expect("re-solves");
+        assert_eq!(solver.stepped, 1, "taken by the Newton step");
+        let want = QpSolver::default().solve(&qp, 60.0).expect("clarabel runs");
+        assert!(want.usable(), "{:?}", want.status);
+        let (g, v) = (qp_value(&qp, &got.x), qp_value(&qp, &want.x));
+        assert!(
+            (g - v).abs() <= 1e-6 * (1.0 + v.abs()),
+            "the step's value {g} against Clarabel's {v}"
+        );
+    }
+
     /// From a reference with defects the hard rows force the step to
     /// remove them. With the blocks centred on the least correction (the
     /// input bounds inactive there) the step tends to it as the trust
