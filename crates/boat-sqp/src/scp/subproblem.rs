@@ -1168,6 +1168,32 @@ mod tests {
             .expect("resolves")
     }
 
+    /// A perturbed rollout of `ctx`'s problem as the reference, its
+    /// clearance rows and small random dynamics duals.
+    fn perturbed_reference(ctx: &Ctx, seed: &mut u64) -> (Iterate, Vec<ClearanceRow>, Vec<f64>) {
+        let (xs, us) = perturbed_rollout(ctx, seed);
+        let cur = Iterate::new(ctx, xs, us, ctx.p.dt());
+        let rows = clearance_rows(&cur.eval);
+        let z = (0..NX * (ctx.p.steps() + 1))
+            .map(|_| 1e-2 * uniform(seed))
+            .collect();
+        (cur, rows, z)
+    }
+
+    /// The optimality phase's weights at trust weight `trust` with the
+    /// dynamics duals `z`.
+    fn costed_weights<'a>(trust: f64, set: &SolverSettings, z: &'a [f64]) -> Weights<'a> {
+        Weights {
+            trust,
+            lambda: set.penalty,
+            soft: SOFT_SOLVE,
+            with_cost: true,
+            duals: Some(z),
+            goal_prices: None,
+            goal_pins: [None; NX],
+        }
+    }
+
     /// `1/2 x'Px + q'x` of `qp` (its `P` triplets are the upper triangle).
     fn qp_value(qp: &Qp, x: &[f64]) -> f64 {
         let t = &qp.p;
@@ -1192,21 +1218,8 @@ mod tests {
         let ctx = Ctx::new(&p, &set);
         let n = p.steps();
         let mut seed = 5u64;
-        let (xs, us) = perturbed_rollout(&ctx, &mut seed);
-        let cur = Iterate::new(&ctx, xs, us, p.dt());
-        let rows = clearance_rows(&cur.eval);
-        let z: Vec<f64> = (0..NX * (n + 1))
-            .map(|_| 1e-2 * uniform(&mut seed))
-            .collect();
-        let w = Weights {
-            trust: 1.0,
-            lambda: set.penalty,
-            soft: SOFT_SOLVE,
-            with_cost: true,
-            duals: Some(&z),
-            goal_prices: None,
-            goal_pins: [None; NX],
-        };
+        let (cur, rows, z) = perturbed_reference(&ctx, &mut seed);
+        let w = costed_weights(1.0, &set, &z);
         let mut qp = Qp::build(&ctx, &cur, &rows, &w, false);
         let mut solver = QpSolver::default();
         let first = solver.solve(&qp, 60.0).expect("clarabel runs");
@@ -1247,25 +1260,10 @@ mod tests {
         let p = distance_obstacles();
         let set = SolverSettings::default();
         let ctx = Ctx::new(&p, &set);
-        let n = p.steps();
         let mut seed = 3u64;
-        let (xs, us) = perturbed_rollout(&ctx, &mut seed);
-        let dt = p.dt();
-        let cur = Iterate::new(&ctx, xs, us, dt);
+        let (cur, rows, z) = perturbed_reference(&ctx, &mut seed);
         assert!(cur.eval.max_defect > 1e-4, "the reference has defects");
-        let rows = clearance_rows(&cur.eval);
-        let z: Vec<f64> = (0..NX * (n + 1))
-            .map(|_| 1e-2 * uniform(&mut seed))
-            .collect();
-        let weights = |trust: f64| Weights {
-            trust,
-            lambda: set.penalty,
-            soft: SOFT_SOLVE,
-            with_cost: true,
-            duals: Some(&z),
-            goal_prices: None,
-            goal_pins: [None; NX],
-        };
+        let weights = |trust: f64| costed_weights(trust, &set, &z);
         assert!(hard_rows(&ctx, &weights(1.0)));
         let mut solver = QpSolver::default();
         let mut step = |trust: f64, centred: bool| {

@@ -97,8 +97,79 @@ pub(super) struct Cones {
 }
 
 impl Cones {
+    /// The first second-order cone row.
     fn soc0(&self) -> usize {
         self.m - 3 * self.nsoc
+    }
+
+    /// The first row of row `r`'s cone block (`r` itself but in a
+    /// second-order cone).
+    fn block_start(&self, r: usize) -> usize {
+        if r >= self.soc0() {
+            r - (r - self.soc0()) % 3
+        } else {
+            r
+        }
+    }
+}
+
+/// The system's upper triangle under construction, column by column.
+#[derive(Default)]
+struct Upper {
+    colptr: Vec<usize>,
+    rowval: Vec<usize>,
+}
+
+impl Upper {
+    /// The first `n` columns: `P`'s, each with its diagonal. Returns where
+    /// each of `P`'s entries lands and where each diagonal entry is.
+    fn p_columns(&mut self, p: &CscMatrix<f64>) -> (Vec<usize>, Vec<usize>) {
+        self.colptr.push(0);
+        let mut from_p = vec![0usize; p.nnz()];
+        let mut x_diag = vec![0usize; p.n];
+        for c in 0..p.n {
+            x_diag[c] = usize::MAX;
+            for i in p.colptr[c]..p.colptr[c + 1] {
+                if p.rowval[i] == c {
+                    x_diag[c] = self.rowval.len();
+                }
+                from_p[i] = self.rowval.len();
+                self.rowval.push(p.rowval[i]);
+            }
+            if x_diag[c] == usize::MAX {
+                x_diag[c] = self.rowval.len();
+                self.rowval.push(c);
+            }
+            self.colptr.push(self.rowval.len());
+        }
+        (from_p, x_diag)
+    }
+
+    /// The last `m` columns, one per row of `A`: the row's entries, then
+    /// its block of `-W^2` down to the diagonal. Returns where each of
+    /// `A`'s entries lands and each row's block entries.
+    fn cone_columns(&mut self, a: &CscMatrix<f64>, cones: Cones) -> (Vec<usize>, Vec<Vec<usize>>) {
+        let n = a.n;
+        let mut by_row: Vec<Vec<(usize, usize)>> = vec![Vec::new(); a.m];
+        for c in 0..n {
+            for i in a.colptr[c]..a.colptr[c + 1] {
+                by_row[a.rowval[i]].push((c, i));
+            }
+        }
+        let mut from_a = vec![0usize; a.nnz()];
+        let mut z_block = vec![Vec::new(); a.m];
+        for (r, entries) in by_row.iter().enumerate() {
+            for &(c, i) in entries {
+                from_a[i] = self.rowval.len();
+                self.rowval.push(c);
+            }
+            for rr in cones.block_start(r)..=r {
+                z_block[r].push(self.rowval.len());
+                self.rowval.push(n + rr);
+            }
+            self.colptr.push(self.rowval.len());
+        }
+        (from_a, z_block)
     }
 }
 
@@ -124,54 +195,11 @@ impl Newton {
     /// The structure for `P` (upper triangle) and `A`, values ignored.
     pub fn new(p: CscMatrix<f64>, a: CscMatrix<f64>, cones: Cones) -> Result<Newton, String> {
         let (n, m) = (p.n, a.m);
-        let mut colptr = vec![0usize];
-        let mut rowval = Vec::new();
-        let mut from_p = vec![0usize; p.nnz()];
-        let mut x_diag = vec![0usize; n];
-        for c in 0..n {
-            let mut diag = false;
-            for i in p.colptr[c]..p.colptr[c + 1] {
-                let r = p.rowval[i];
-                if r == c {
-                    diag = true;
-                    x_diag[c] = rowval.len();
-                }
-                from_p[i] = rowval.len();
-                rowval.push(r);
-            }
-            if !diag {
-                x_diag[c] = rowval.len();
-                rowval.push(c);
-            }
-            colptr.push(rowval.len());
-        }
-        // A's rows as columns of the system's upper right block
-        let mut by_row: Vec<Vec<(usize, usize)>> = vec![Vec::new(); m];
-        for c in 0..a.n {
-            for i in a.colptr[c]..a.colptr[c + 1] {
-                by_row[a.rowval[i]].push((c, i));
-            }
-        }
-        let mut from_a = vec![0usize; a.nnz()];
-        let mut z_block = vec![Vec::new(); m];
-        for (r, entries) in by_row.iter().enumerate() {
-            for &(c, i) in entries {
-                from_a[i] = rowval.len();
-                rowval.push(c);
-            }
-            let r0 = if r >= cones.soc0() {
-                cones.soc0() + 3 * ((r - cones.soc0()) / 3)
-            } else {
-                r
-            };
-            for rr in r0..=r {
-                z_block[r].push(rowval.len());
-                rowval.push(n + rr);
-            }
-            colptr.push(rowval.len());
-        }
-        let nnz = rowval.len();
-        let k = CscMatrix::new(n + m, n + m, colptr, rowval, vec![1.0; nnz]);
+        let mut k = Upper::default();
+        let (from_p, x_diag) = k.p_columns(&p);
+        let (from_a, z_block) = k.cone_columns(&a, cones);
+        let nnz = k.rowval.len();
+        let k = CscMatrix::new(n + m, n + m, k.colptr, k.rowval, vec![1.0; nnz]);
         let signs: Vec<i8> = (0..n + m).map(|i| if i < n { 1 } else { -1 }).collect();
         let settings = QDLDLSettingsBuilder::default()
             .Dsigns(signs)
@@ -209,28 +237,18 @@ impl Newton {
     pub fn step(&mut self, data: Data, (x, z, s): (&[f64], &[f64], &[f64])) -> Option<Solution> {
         let natural = self.scalings(z, s)?;
         let (n, m) = (self.n, self.cones.m);
-        let (px, atz) = (self.sym_p(data.pv, x), self.a_t(data.av, z));
-        let ax = self.a_x(data.av, x);
+        // the optimality conditions' residuals at the previous solution
+        let (px, atz, ax) = (
+            self.sym_p(data.pv, x),
+            self.a_t(data.av, z),
+            self.a_x(data.av, x),
+        );
+        let mut residual: Vec<f64> = (0..n).map(|i| -(px[i] + data.q[i] + atz[i])).collect();
+        residual.extend((0..m).map(|r| data.b[r] - ax[r] - s[r]));
         let mut rows = vec![Row::Free; m];
         for _ in 0..=REPAIRS {
             let (w, av_held) = self.with_rows(&natural, data.av, &rows);
-            let mut rhs: Vec<f64> = (0..n).map(|i| -(px[i] + data.q[i] + atz[i])).collect();
-            rhs.extend((0..m).map(|r| data.b[r] - ax[r] - s[r]));
-            // a held row's dual step is -z: its column moves to the right
-            let z_held: Vec<f64> = (0..m)
-                .map(|r| if rows[r] == Row::Held { z[r] } else { 0.0 })
-                .collect();
-            for (ri, zh) in rhs[..n].iter_mut().zip(self.a_t(data.av, &z_held)) {
-                *ri += zh;
-            }
-            for r in 0..m {
-                match rows[r] {
-                    Row::Free => {}
-                    // the slack's step is -s: the row is met with equality
-                    Row::Active => rhs[n + r] += s[r],
-                    Row::Held => rhs[n + r] = z[r],
-                }
-            }
+            let rhs = self.with_rows_rhs(data.av, &residual, (z, s), &rows);
             self.factor(data.pv, &av_held, &w)?;
             let d = self.refined(data.pv, &av_held, &w, &rhs);
             let xn: Vec<f64> = (0..n).map(|i| x[i] + d[i]).collect();
@@ -276,6 +294,34 @@ impl Newton {
             && self.in_cones(&sol.z)
             && self.in_cones(&sol.s)
             && gap.abs() <= GAP_TOL * (1.0 + primal_obj.abs())
+    }
+
+    /// The right-hand side `residual` with the rows' sides imposed: an
+    /// active row's slack step is `-s` (it is met with equality), a held
+    /// row's dual step `-z`, its column of `A'` moved to the right.
+    fn with_rows_rhs(
+        &self,
+        av: &[f64],
+        residual: &[f64],
+        (z, s): (&[f64], &[f64]),
+        rows: &[Row],
+    ) -> Vec<f64> {
+        let n = self.n;
+        let mut rhs = residual.to_vec();
+        let z_held: Vec<f64> = (0..self.cones.m)
+            .map(|r| if rows[r] == Row::Held { z[r] } else { 0.0 })
+            .collect();
+        for (ri, zh) in rhs[..n].iter_mut().zip(self.a_t(av, &z_held)) {
+            *ri += zh;
+        }
+        for (r, row) in rows.iter().enumerate() {
+            match row {
+                Row::Free => {}
+                Row::Active => rhs[n + r] += s[r],
+                Row::Held => rhs[n + r] = z[r],
+            }
+        }
+        rhs
     }
 
     /// Move the nonnegative rows whose slack (dual) the step took below
@@ -368,7 +414,7 @@ impl Newton {
         }
         let soc0 = self.cones.soc0();
         for (r, entries) in self.z_block.iter().enumerate() {
-            let r0 = if r >= soc0 { r - (r - soc0) % 3 } else { r };
+            let r0 = self.cones.block_start(r);
             for (j, &k) in entries.iter().enumerate() {
                 // entry (r0 + j, r) of -W^2
                 let v = if r >= soc0 {
@@ -424,7 +470,7 @@ impl Newton {
                 if r < soc0 {
                     w[r][0] * dz[r]
                 } else {
-                    let r0 = r - (r - soc0) % 3;
+                    let r0 = self.cones.block_start(r);
                     (0..3).map(|j| w[r][j] * dz[r0 + j]).sum()
                 }
             })
