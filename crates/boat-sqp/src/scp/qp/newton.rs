@@ -599,8 +599,9 @@ mod tests {
             Small { p, a, cones }
         }
 
-        /// Clarabel's solution for `q` and `b`.
-        fn clarabel(&self, q: &[f64], b: &[f64]) -> Solution {
+        /// Clarabel's solution for `q` and `b`, if it reaches full
+        /// accuracy (some random moves it solves only to `AlmostSolved`).
+        fn clarabel(&self, q: &[f64], b: &[f64]) -> Option<Solution> {
             let mut cones = vec![
                 SupportedConeT::ZeroConeT(1),
                 SupportedConeT::NonnegativeConeT(6),
@@ -615,12 +616,11 @@ mod tests {
             let mut sv = DefaultSolver::new(&self.p, q, &self.a, b, &cones, set).unwrap();
             sv.solve();
             let sol = &sv.solution;
-            assert_eq!(sol.status, clarabel::solver::SolverStatus::Solved);
-            Solution {
+            (sol.status == clarabel::solver::SolverStatus::Solved).then(|| Solution {
                 x: sol.x.clone(),
                 z: sol.z.clone(),
                 s: sol.s.clone(),
-            }
+            })
         }
 
         /// The Newton step to `q`, `b` from `from`.
@@ -653,9 +653,9 @@ mod tests {
         // x1 at its lower bound -0.5 and x0 at its upper bound 1.2
         let b0 = [1.0, 0.5, 0.5, 0.5, 1.2, 1.5, 1.5];
         let b1 = [1.05, 0.52, 0.5, 0.5, 1.19, 1.5, 1.5];
-        let from = small.clarabel(&Q, &b0);
+        let from = small.clarabel(&Q, &b0).expect("solved");
         let got = small.newton(&Q, &b1, &from).expect("the active set holds");
-        assert_same(&got, &small.clarabel(&Q, &b1), 1e-6);
+        assert_same(&got, &small.clarabel(&Q, &b1).expect("solved"), 1e-6);
     }
 
     #[test]
@@ -664,7 +664,8 @@ mod tests {
         let b0 = [1.0, 0.5, 0.5, 0.5, 1.2, 1.5, 1.5];
         // x0's upper bound moves beyond the unconstrained optimum's reach
         let b1 = [1.0, 0.5, 0.5, 0.5, 3.0, 1.5, 1.5];
-        let (from, want) = (small.clarabel(&Q, &b0), small.clarabel(&Q, &b1));
+        let from = small.clarabel(&Q, &b0).expect("solved");
+        let want = small.clarabel(&Q, &b1).expect("solved");
         assert!(from.z[4] > 1e-3 && want.z[4] < 1e-6, "the bound leaves");
         let got = small.newton(&Q, &b1, &from).expect("one repair");
         assert_same(&got, &want, 1e-6);
@@ -692,13 +693,13 @@ mod tests {
     fn most_small_moves_are_solved_in_a_step_and_all_exactly() {
         let small = Small::new(false);
         let b0 = [1.0, 0.5, 0.5, 0.5, 1.2, 1.5, 1.5];
-        let from = small.clarabel(&Q, &b0);
+        let from = small.clarabel(&Q, &b0).expect("solved");
         let mut taken = 0;
         for (db, dq) in moves(7, 50) {
             let b1: Vec<f64> = b0.iter().zip(&db).map(|(a, d)| a + d).collect();
             let q1: Vec<f64> = Q.iter().zip(&dq).map(|(a, d)| a + d).collect();
             if let Some(got) = small.newton(&q1, &b1, &from) {
-                assert_same(&got, &small.clarabel(&q1, &b1), 1e-6);
+                assert_same(&got, &small.clarabel(&q1, &b1).expect("solved"), 1e-6);
                 taken += 1;
             }
         }
@@ -720,14 +721,17 @@ mod tests {
             if cone {
                 b0.extend([1.0, 0.0, 0.0]);
             }
-            let from = small.clarabel(&Q, &b0);
+            let from = small.clarabel(&Q, &b0).expect("solved");
             let mut b1 = b0.clone();
             for (i, d) in db.iter().enumerate() {
                 // keep the box nonempty: lo = -b[1..4] <= hi = b[4..7]
                 b1[i] += if (1..7).contains(&i) { d.abs() } else { *d };
             }
             let q1: Vec<f64> = Q.iter().zip(&dq).map(|(a, b)| a + b).collect();
-            let want = small.clarabel(&q1, &b1);
+            // the reference only where Clarabel reaches full accuracy
+            let Some(want) = small.clarabel(&q1, &b1) else {
+                return Ok(());
+            };
             if let Some(got) = small.newton(&q1, &b1, &from) {
                 let value = |x: &[f64]| {
                     let px = [x[0] + 0.5 * x[1], 0.5 * x[0] + x[1], x[2]];
