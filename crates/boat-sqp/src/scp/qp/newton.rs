@@ -189,6 +189,10 @@ pub(super) struct Newton {
     /// of its block in column `n + r` (one for a zero or nonnegative row).
     z_block: Vec<Vec<usize>>,
     fact: QDLDLFactorisation<f64>,
+    /// The system's values, rewritten for each factorization, and their
+    /// positions (all of them, as QDLDL's update takes them).
+    vals: Vec<f64>,
+    every: Vec<usize>,
 }
 
 impl Newton {
@@ -218,6 +222,8 @@ impl Newton {
             x_diag,
             z_block,
             fact,
+            vals: vec![0.0; nnz],
+            every: (0..nnz).collect(),
         })
     }
 
@@ -275,8 +281,7 @@ impl Newton {
     /// `ax` is `A x`.
     fn optimal(&self, data: Data, sol: &Solution, ax: &[f64]) -> bool {
         let (px, atz) = (self.sym_p(data.pv, &sol.x), self.a_t(data.av, &sol.z));
-        let inf = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let (qn, bn) = (inf(data.q), inf(data.b));
+        let (qn, bn) = (inf_norm(data.q), inf_norm(data.b));
         let dual = (0..self.n).fold(0.0f64, |m, i| m.max((px[i] + data.q[i] + atz[i]).abs()));
         let equal = (0..self.cones.nzero).fold(0.0f64, |m, r| m.max((data.b[r] - ax[r]).abs()));
         let xpx: f64 = sol.x.iter().zip(&px).map(|(a, b)| a * b).sum();
@@ -383,8 +388,9 @@ impl Newton {
 
     /// Per row, its block of `W^2` (`ds = -W^2 dz`): zero on the zero
     /// cone, `s / z` on nonnegative rows (each at least [`INTERIOR`]: a
-    /// Newton step's solution has rows on their cones' boundary), the 3x3 Nesterov-Todd block on a
-    /// second-order cone (stored per row as that row's line of it).
+    /// Newton step's solution has rows on their cones' boundary), the 3x3
+    /// Nesterov-Todd block on a second-order cone (stored per row as that
+    /// row's line of it).
     fn scalings(&self, z: &[f64], s: &[f64]) -> Option<Vec<[f64; 3]>> {
         let c = self.cones;
         let mut w = vec![[0.0; 3]; c.m];
@@ -402,7 +408,8 @@ impl Newton {
 
     /// Factor the regularized system for `P`, `A` and the scalings `w`.
     fn factor(&mut self, pv: &[f64], av: &[f64], w: &[[f64; 3]]) -> Option<()> {
-        let mut vals = vec![0.0; self.fact.nnzA()];
+        let vals = &mut self.vals;
+        vals.fill(0.0);
         for (i, &k) in self.from_p.iter().enumerate() {
             vals[k] += pv[i];
         }
@@ -425,8 +432,7 @@ impl Newton {
                 vals[k] = -v - if r0 + j == r { REGULARIZE } else { 0.0 };
             }
         }
-        let idx: Vec<usize> = (0..vals.len()).collect();
-        self.fact.update_values(&idx, &vals);
+        self.fact.update_values(&self.every, &self.vals);
         self.fact.refactor().ok()
     }
 
@@ -435,11 +441,11 @@ impl Newton {
     fn refined(&mut self, pv: &[f64], av: &[f64], w: &[[f64; 3]], rhs: &[f64]) -> Vec<f64> {
         let mut d = rhs.to_vec();
         self.fact.solve(&mut d);
-        let scale = rhs.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
+        let scale = inf_norm(rhs).max(1e-300);
         for _ in 0..REFINE {
             let kd = self.apply(pv, av, w, &d);
             let mut r: Vec<f64> = rhs.iter().zip(&kd).map(|(a, b)| a - b).collect();
-            if r.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= 1e-14 * scale {
+            if inf_norm(&r) <= 1e-14 * scale {
                 break;
             }
             self.fact.solve(&mut r);
@@ -524,6 +530,11 @@ impl Newton {
         });
         nonneg && soc
     }
+}
+
+/// The largest magnitude in `v` (0 if empty).
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
 /// The Nesterov-Todd scaling's square `W^2` (with `W^2 z = s`) of a
@@ -647,11 +658,14 @@ mod tests {
 
     const Q: [f64; 3] = [-2.0, 1.0, -0.3];
 
+    /// The equality's right side, `-lo` and `hi` of [`Small`]'s box.
+    const B0: [f64; 7] = [1.0, 0.5, 0.5, 0.5, 1.2, 1.5, 1.5];
+
     #[test]
     fn a_moved_right_hand_side_is_solved_in_one_step_where_the_active_set_holds() {
         let small = Small::new(false);
         // x1 at its lower bound -0.5 and x0 at its upper bound 1.2
-        let b0 = [1.0, 0.5, 0.5, 0.5, 1.2, 1.5, 1.5];
+        let b0 = B0;
         let b1 = [1.05, 0.52, 0.5, 0.5, 1.19, 1.5, 1.5];
         let from = small.clarabel(&Q, &b0).expect("solved");
         let got = small.newton(&Q, &b1, &from).expect("the active set holds");
@@ -661,7 +675,7 @@ mod tests {
     #[test]
     fn a_bound_that_leaves_the_active_set_is_repaired() {
         let small = Small::new(false);
-        let b0 = [1.0, 0.5, 0.5, 0.5, 1.2, 1.5, 1.5];
+        let b0 = B0;
         // x0's upper bound moves beyond the unconstrained optimum's reach
         let b1 = [1.0, 0.5, 0.5, 0.5, 3.0, 1.5, 1.5];
         let from = small.clarabel(&Q, &b0).expect("solved");
@@ -692,7 +706,7 @@ mod tests {
     #[test]
     fn most_small_moves_are_solved_in_a_step_and_all_exactly() {
         let small = Small::new(false);
-        let b0 = [1.0, 0.5, 0.5, 0.5, 1.2, 1.5, 1.5];
+        let b0 = B0;
         let from = small.clarabel(&Q, &b0).expect("solved");
         let mut taken = 0;
         for (db, dq) in moves(7, 50) {
@@ -717,7 +731,7 @@ mod tests {
             cone in any::<bool>(),
         ) {
             let small = Small::new(cone);
-            let mut b0 = vec![1.0, 0.5, 0.5, 0.5, 1.2, 1.5, 1.5];
+            let mut b0 = B0.to_vec();
             if cone {
                 b0.extend([1.0, 0.0, 0.0]);
             }
