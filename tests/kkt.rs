@@ -148,6 +148,19 @@ fn a_fuel_tail_converges_with_the_inputs_on_their_bounds_held() {
     assert_converges_within(sc, 1e-2);
 }
 
+/// A fuel tail that crawls at the trust floor holds its inputs on their
+/// bounds before its residual reaches 1e-2 (`curvature::starts_hold`):
+/// seed20261212/random_0 of `examples/costed.rs` crawled with ratios of
+/// 1.5-1.97 and returned at a relative residual of 2.6e-2 (ratios 0.96-0.98
+/// over its last five steps) after 88 iterations of its start; it returns
+/// at 1.7e-3 after 51 now.
+#[test]
+fn a_fuel_tail_that_crawls_is_held() {
+    let sc = costed_random_problem(20261212, "random_0");
+    assert!(sc.costs.fuel > 0.0, "{:?}", sc.costs);
+    assert_converges_within(sc, 1e-2);
+}
+
 /// `name` of the costed random problems of `seed` (`examples/costed.rs`).
 fn costed_random_problem(seed: u64, name: &str) -> Scenario {
     random::costed_random(&[seed], 30)

@@ -137,7 +137,8 @@ pub(super) struct Ctx<'a> {
     pub thrust: bool,
     /// Whether the convexification holds the inputs on their bounds out of
     /// its recursion (`curvature::hold`); set by the optimality phase once
-    /// its KKT residual is at most `curvature::HOLD_FROM`.
+    /// its KKT residual is at most `curvature::HOLD_FROM` or a step crawls
+    /// (`curvature::starts_hold`).
     pub hold_inputs: bool,
 }
 

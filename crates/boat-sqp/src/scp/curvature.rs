@@ -125,6 +125,36 @@ pub(super) fn convexified(
 /// costlier, three cheaper; docs/benchmarks.md, session 14.
 pub(super) const HOLD_FROM: f64 = 1e-2;
 
+/// The step ratio above which an accepted optimality step taken with a
+/// small trust weight ([`CRAWL_TRUST`]) starts the hold ([`starts_hold`]).
+/// A ratio near 2 is what a quadratic model gives where the merit has
+/// almost no curvature along the step: the step stops where the model's
+/// own curvature balances the gradient. With the trust weight near its
+/// floor that curvature is the convexification's, which session 11 traced
+/// to the inputs on their bounds; such a tail crawls, a step of the same
+/// size each iteration, often with a residual above [`HOLD_FROM`] (on
+/// seed20261212/random_0 of `examples/costed.rs` for 80 iterations).
+pub(super) const CRAWL_RATIO: f64 = 1.5;
+
+/// The trust weight, as a fraction of the settings', at or below which a
+/// step's ratio above [`CRAWL_RATIO`] starts the hold: the region no
+/// longer limits the step. [`CRAWL_RATIO`] and this were chosen on the
+/// costed problems of `examples/costed.rs`, seeds 20261212 and 7 (1e-3
+/// and 1e-5 gave the same plans; two or three such steps in a row saved
+/// less), and checked on seeds 99 and 2027, 13 and 2031, 11 and 2029, 5
+/// and 2030: iterations 10674 -> 10523 over the 210 problems, none
+/// costlier, one 0.16 % cheaper; docs/benchmarks.md, session 16.
+pub(super) const CRAWL_TRUST: f64 = 1e-3;
+
+/// Whether an accepted optimality step starts holding the inputs on their
+/// bounds out of the convexification: its relative KKT residual `kkt` is
+/// at most [`HOLD_FROM`], or it crawls (its `ratio` above [`CRAWL_RATIO`]
+/// with the next trust weight at most [`CRAWL_TRUST`] of the settings',
+/// `trust_fraction`).
+pub(super) fn starts_hold(kkt: Option<f64>, ratio: f64, trust_fraction: f64) -> bool {
+    kkt.is_some_and(|r| r <= HOLD_FROM) || (ratio > CRAWL_RATIO && trust_fraction <= CRAWL_TRUST)
+}
+
 /// The fraction of a limit from which an input counts as on it.
 const ON_BOUND: f64 = 1.0 - 1e-4;
 

@@ -18,7 +18,7 @@ use std::time::Instant;
 use clarabel::solver::SolverStatus;
 
 use super::context::Ctx;
-use super::curvature::HOLD_FROM;
+use super::curvature::starts_hold;
 use super::diagnose::diagnose;
 use super::kkt::{kkt_residual, Fit};
 use super::merit::Weights;
@@ -550,7 +550,7 @@ impl<'a, 'c> Run<'a, 'c> {
         let settled = acc && self.progress.settled(tol);
         let done = optimal || settled || stationary;
         let why = stop_reason(optimal, settled, rv.kkt);
-        if acc && rv.kkt.is_some_and(|r| r <= HOLD_FROM) {
+        if acc && starts_hold(rv.kkt, rv.ratio, self.trust.fraction()) {
             self.ctx.hold_inputs = true;
         }
         if !optimal && acc && rv.kkt.is_some_and(|r| r <= THRUST_FROM) && self.switch_to_thrust() {

@@ -76,6 +76,11 @@ impl TrustRegion {
         self.weight = (self.weight * 10.0).min(TRUST_MAX);
     }
 
+    /// The weight of the next subproblem as a fraction of the settings'.
+    pub fn fraction(&self) -> f64 {
+        self.weight / self.base
+    }
+
     /// Whether the region has shrunk as far as it goes.
     pub fn collapsed(&self) -> bool {
         self.weight >= TRUST_MAX
