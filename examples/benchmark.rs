@@ -1,7 +1,7 @@
 //! Success rate and speed of the planner on every shipped scenario and on
 //! random problems it was never tuned on.
 //!
-//! `cargo run --release --example benchmark -- [RANDOM_COUNT] [SEED] [LONG_COUNT] [FREE_COUNT] [STARTS]`
+//! `cargo run --release --example benchmark -- [RANDOM_COUNT] [SEED] [LONG_COUNT] [FREE_COUNT] [STARTS] [HARBOUR_COUNT]`
 //!
 //! Random problems: start and goal at rest in a 120 m box, a random current
 //! (none, uniform, whirlpool, vortex, river) of up to 0.8 m/s, up to four
@@ -13,7 +13,10 @@
 //! then `FREE_COUNT` random ones of the first family (drawn from the same
 //! seed), each with `free_time` {0.2 dt, 2 dt} and `costs.time` = 1 added.
 //! `STARTS` sets `solver.costed_starts` of every problem, comma-separated
-//! (`obstacle_aware,astern`; default: the setting's default).
+//! (`obstacle_aware,astern`; `""` or absent: the setting's default).
+//! `HARBOUR_COUNT` (default 0) harbour problems follow, drawn from the
+//! same seed: a rectangular or pointed polygon hull among piers and convex
+//! islands (`random_harbor_scenario`).
 //!
 //! Every result is judged by the independent checker of the tests
 //! (`tests/check`: its own model, obstacle motion and geometry, sharing only
@@ -31,7 +34,7 @@ mod check;
 
 #[path = "shared/random.rs"]
 mod random;
-use random::{random_long_scenario, random_scenario, Rng};
+use random::{harbor_problems, random_long_scenario, random_scenario, Rng};
 
 /// Tally of claimed and verified successes.
 #[derive(Default)]
@@ -93,6 +96,7 @@ fn main() {
     let long: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(0);
     let free: usize = args.get(3).and_then(|a| a.parse().ok()).unwrap_or(0);
     let starts = random::costed_starts_arg(args.get(4));
+    let harbour: usize = args.get(5).and_then(|a| a.parse().ok()).unwrap_or(0);
     let with_starts = |mut sc: Scenario| {
         if let Some(s) = &starts {
             sc.solver.costed_starts = s.clone();
@@ -159,6 +163,16 @@ fn main() {
             .collect();
         summary.push(format!(
             "free-time problems (shipped, then random of seed {seed}): {}",
+            random_suite(&problems)
+        ));
+    }
+    if harbour > 0 {
+        let problems: Vec<Scenario> = harbor_problems(seed, harbour)
+            .into_iter()
+            .map(with_starts)
+            .collect();
+        summary.push(format!(
+            "harbour problems (seed {seed}): {}",
             random_suite(&problems)
         ));
     }

@@ -7,6 +7,9 @@
 #[path = "check/mod.rs"]
 mod check;
 mod common;
+#[allow(dead_code)]
+#[path = "../examples/shared/random.rs"]
+mod random;
 
 use boatsqp::sqp::{solve, Scenario, SolveResult, SolveStatus, Violation, ViolationKind};
 use common::{assert_claims, assert_converged, assert_verified, json_of, load, report};
@@ -345,4 +348,29 @@ fn a_goal_missed_by_a_hair_is_still_an_infeasible_verdict() {
     sailable_and_relaxable(&sc, &r);
     let miss = goal_miss(&r, 4).expect("the vy miss is named");
     assert!(miss > 0.0 && miss < 0.1, "vy missed by {miss}");
+}
+
+/// A costed search that a limit cut short still returns a plan the boat
+/// can sail. On harbour_5 of seed 7 (`examples/benchmark.rs`' harbour
+/// family: a pointed hull among piers and islands) the obstacle-aware
+/// start ends on an infeasible verdict while the astern start spends its
+/// share of the iterations. The result says `max_iterations`; its plan was
+/// that verdict's minimum-violation point (defects 1.3e-4, 0.97 m inside
+/// an island) and is now the closest plan: only the goal is given up.
+#[test]
+fn a_costed_search_cut_short_returns_a_sailable_plan() {
+    let sc = random::harbor_problems(7, 6).pop().expect("drawn");
+    assert!(sc.costs.any(), "{:?}", sc.costs);
+    let r = solved(&sc);
+    assert_eq!(r.status, SolveStatus::MaxIterations, "{}", r.message);
+    let rep = report(&json_of(&sc), &r);
+    let but_goal = check::Tol {
+        goal: f64::INFINITY,
+        ..check::Tol::default()
+    };
+    let verdict = rep.verdict(but_goal);
+    assert!(verdict.ok(), "not sailable: {verdict}\n{}", rep.summary());
+    assert_claims(&rep, &r);
+    assert!(!r.diagnosis.is_empty(), "{}", r.message);
+    only_what_a_user_can_change(&sc.name, &r.diagnosis);
 }

@@ -3,7 +3,9 @@
 //! river) of up to 0.8 m/s, up to four circular obstacles kept clear of start
 //! and goal, a random cost (none, fuel, distance), 150 steps of 0.5 s.
 //! The long family (issue 13): costed trips of 300-700 m over 300-400 steps
-//! of 1-2 s, with up to six circles along the route.
+//! of 1-2 s, with up to six circles along the route. The harbour family:
+//! a rectangular or pointed polygon hull among piers (long thin rectangles
+//! at any angle) and convex islands.
 //! Included by `#[path]` from the examples; it owns nothing else.
 
 use boatsqp::sqp::{InitialGuess, Scenario};
@@ -192,6 +194,160 @@ pub fn random_long_scenario(rng: &mut Rng, i: usize) -> Scenario {
 
 /// The random seeds of a command-line argument, `"A,B,..."` (entries that
 /// do not parse are skipped), or `default` without one.
+/// The obstacles of a harbour problem: piers (rectangles) and islands
+/// (convex polygons) along a route.
+struct Harbour {
+    /// The hull's bounding radius (m).
+    hull: f64,
+    /// Clearance from start and goal beyond the hull's and the obstacle's
+    /// extent (m).
+    keep: f64,
+}
+
+impl Harbour {
+    /// Up to four obstacles as scenario JSON objects, each clear of
+    /// `start` and `goal`.
+    fn draw(&self, rng: &mut Rng, start: [f64; 2], goal: [f64; 2]) -> Vec<String> {
+        let count = 1 + (rng.next() * 4.0) as usize;
+        let mut obstacles = Vec::new();
+        let mut tries = 0;
+        while obstacles.len() < count && tries < 100 {
+            tries += 1;
+            let s = rng.range(0.2, 0.8);
+            let c = [
+                start[0] + s * (goal[0] - start[0]) + rng.range(-15.0, 15.0),
+                start[1] + s * (goal[1] - start[1]) + rng.range(-15.0, 15.0),
+            ];
+            let (text, gaps) = if rng.next() < 0.6 {
+                let (a, b, angle) = (
+                    rng.range(0.75, 2.0),
+                    rng.range(5.0, 20.0),
+                    rng.range(-3.1, 3.1),
+                );
+                let text = format!(
+                    r#"{{"shape": "rectangle", "center": [{}, {}], "half_extents": [{a}, {b}], "angle": {angle}}}"#,
+                    c[0], c[1]
+                );
+                let gap = |p| rectangle_gap(p, c, [a, b], angle);
+                (text, [gap(start), gap(goal)])
+            } else {
+                let r = rng.range(3.0, 9.0);
+                let n = 5 + (rng.next() * 4.0) as usize;
+                let mut angles: Vec<f64> = (0..n)
+                    .map(|k| (k as f64 + rng.range(0.1, 0.9)) * std::f64::consts::TAU / n as f64)
+                    .collect();
+                angles.sort_by(f64::total_cmp);
+                let points: Vec<String> = angles
+                    .iter()
+                    .map(|t| format!("[{}, {}]", c[0] + r * t.cos(), c[1] + r * t.sin()))
+                    .collect();
+                let text = format!(
+                    r#"{{"shape": "polygon", "points": [{}]}}"#,
+                    points.join(", ")
+                );
+                let gap = |p: [f64; 2]| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() - r;
+                (text, [gap(start), gap(goal)])
+            };
+            if gaps.iter().all(|g| *g > self.hull + self.keep) {
+                obstacles.push(text);
+            }
+        }
+        obstacles
+    }
+}
+
+/// Distance from `p` to the rectangle at `c` with `half_extents` turned by
+/// `angle` (SCENARIO.md: its local frame is a hull's body frame at heading
+/// `angle`), 0 inside.
+fn rectangle_gap(p: [f64; 2], c: [f64; 2], half: [f64; 2], angle: f64) -> f64 {
+    let (s, co) = angle.sin_cos();
+    let d = [p[0] - c[0], p[1] - c[1]];
+    let local = [co * d[0] - s * d[1], s * d[0] + co * d[1]];
+    let out = [
+        (local[0].abs() - half[0]).max(0.0),
+        (local[1].abs() - half[1]).max(0.0),
+    ];
+    out[0].hypot(out[1])
+}
+
+/// The `i`-th harbour problem drawn from `rng`: a hull 5-10 m long and
+/// 2-4 m wide, a rectangle or a polygon with a pointed bow; start and goal
+/// at rest 30-85 m apart in a 120 m box, the goal's heading free; no
+/// current, a uniform one or a river of up to 0.5 m/s; 1-4 piers
+/// (rectangles 1.5-4 m wide, 10-40 m long, at any angle) and convex islands
+/// (5-8 vertices on a circle of 3-9 m) along the route, kept 3 m clear of
+/// start and goal beyond the hull; a random cost (none, fuel, distance);
+/// 150 steps of 0.5 s.
+#[allow(dead_code)]
+pub fn random_harbor_scenario(rng: &mut Rng, i: usize) -> Scenario {
+    let start = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
+    let mut goal = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
+    while ((goal[0] - start[0]).powi(2) + (goal[1] - start[1]).powi(2)).sqrt() < 30.0 {
+        goal = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
+    }
+    let (a, b) = (rng.range(1.0, 2.0), rng.range(2.5, 5.0));
+    let hull = if rng.next() < 0.5 {
+        format!(r#"{{"shape": "rectangle", "half_extents": [{a}, {b}]}}"#)
+    } else {
+        format!(
+            r#"{{"shape": "polygon", "points": [[{}, {}], [{a}, {}], [{a}, {}], [0, {b}], [{}, {}]]}}"#,
+            -a,
+            -b,
+            -b,
+            0.4 * b,
+            -a,
+            0.4 * b
+        )
+    };
+    let current = match (rng.next() * 3.0) as usize {
+        0 => r#"{"kind": "none"}"#.to_string(),
+        1 => format!(
+            r#"{{"kind": "uniform", "vx": {}, "vy": {}}}"#,
+            rng.range(-0.35, 0.35),
+            rng.range(-0.35, 0.35)
+        ),
+        _ => format!(
+            r#"{{"kind": "river", "vmax": {}, "half_width": 150, "angle": {}}}"#,
+            rng.range(0.1, 0.5),
+            rng.range(-3.1, 3.1)
+        ),
+    };
+    let obstacles = Harbour {
+        hull: a.hypot(b),
+        keep: 3.0,
+    }
+    .draw(rng, start, goal);
+    let costs = match (rng.next() * 3.0) as usize {
+        0 => "{}",
+        1 => r#"{"fuel": 0.0001}"#,
+        _ => r#"{"distance": 1.0}"#,
+    };
+    let heading = rng.range(-3.1, 3.1);
+    let text = format!(
+        r#"{{"name": "harbour_{i}", "hull": {hull}, "current": {current},
+            "start": [{}, {}, {heading}, 0, 0, 0], "goal": [{}, {}, null, 0, 0, 0],
+            "goal_tolerance": [0, 0, 0, 0.1, 0.1, 0.1],
+            "horizon": {{"steps": 150, "dt": 0.5}},
+            "obstacles": [{}], "costs": {costs}}}"#,
+        start[0],
+        start[1],
+        goal[0],
+        goal[1],
+        obstacles.join(",")
+    );
+    Scenario::from_json(&text).expect("generated scenario is valid")
+}
+
+/// The first `count` harbour problems of `seed` (`examples/benchmark.rs`'
+/// harbour family), named `harbour_{i}`.
+#[allow(dead_code)]
+pub fn harbor_problems(seed: u64, count: usize) -> Vec<Scenario> {
+    let mut rng = Rng(seed.max(1) ^ 0x4a7b_0e12);
+    (0..count)
+        .map(|i| random_harbor_scenario(&mut rng, i))
+        .collect()
+}
+
 #[allow(dead_code)]
 pub fn seed_list(arg: Option<&String>, default: &str) -> Vec<u64> {
     arg.map_or(default, String::as_str)
@@ -205,7 +361,7 @@ pub fn seed_list(arg: Option<&String>, default: &str) -> Vec<u64> {
 /// that is not a start ends the program with a message.
 #[allow(dead_code)]
 pub fn costed_starts_arg(arg: Option<&String>) -> Option<Vec<InitialGuess>> {
-    let list = arg?;
+    let list = arg.filter(|a| !a.trim().is_empty())?;
     let text = format!("{:?}", list.split(',').map(str::trim).collect::<Vec<_>>());
     match serde_json::from_str(&text) {
         Ok(starts) => Some(starts),

@@ -19,6 +19,7 @@
 use std::time::Instant;
 
 use super::race::{race, Dropped, Why, DROP_MARGIN, SETTLED_MARGIN};
+use super::sailable;
 use super::solve_within;
 use super::solver::run;
 use crate::budget::{Budget, Stop};
@@ -67,7 +68,14 @@ pub(super) fn solve_auto(
         let r = run(&problem, &scenario.solver, init, started, b, Vec::new(), 0);
         s.tried.push((InitialGuess::StraightLine, r));
     }
-    Ok(report(s, &budget))
+    let (mut r, cut_verdict) = report(s, &budget);
+    if cut_verdict {
+        // the result names the limit that cut another start short, but its
+        // plan is a start's minimum-violation point: the closest plan the
+        // boat can sail replaces it, as after a verdict (SCENARIO.md)
+        sailable::settle(scenario, &mut r, started, &budget);
+    }
+    Ok(r)
 }
 
 /// Run the starts, round by round, until one succeeds or the budget is
@@ -148,8 +156,9 @@ fn rounds(scenario: &Scenario) -> Vec<Vec<InitialGuess>> {
 /// The result of `auto`: the cheapest verified plan, else the first
 /// start's diagnosis, with a message that counts the starts, names those
 /// dropped and, without a solution, names the limit that cut the search
-/// short.
-fn report(s: Starts, budget: &Budget) -> SolveResult {
+/// short; and whether that limit took the place of the first start's
+/// infeasible verdict.
+fn report(s: Starts, budget: &Budget) -> (SolveResult, bool) {
     let Starts {
         mut tried,
         skipped,
@@ -188,10 +197,12 @@ fn report(s: Starts, budget: &Budget) -> SolveResult {
             )
         };
     }
+    let verdict = r.status == SolveStatus::Infeasible;
     if !r.success {
         cut_short(&mut r, &skipped, &cut, used, budget);
     }
-    r
+    let cut_verdict = verdict && r.status != SolveStatus::Infeasible;
+    (r, cut_verdict)
 }
 
 /// "; the straight_line start stopped after 21 iterations, its cost 73.06
