@@ -16,7 +16,7 @@
 //! (`obstacle_aware,astern`; `""` or absent: the setting's default).
 //! `HARBOUR_COUNT` (default 0) harbour problems follow, drawn from the
 //! same seed: a rectangular or pointed polygon hull among piers and convex
-//! islands (`random_harbor_scenario`).
+//! islands (`random_harbour_scenario`).
 //!
 //! Every result is judged by the independent checker of the tests
 //! (`tests/check`: its own model, obstacle motion and geometry, sharing only
@@ -34,7 +34,7 @@ mod check;
 
 #[path = "shared/random.rs"]
 mod random;
-use random::{harbor_problems, random_long_scenario, random_scenario, Rng};
+use random::{harbour_problems, random_long_scenario, random_scenario, Rng};
 
 /// Tally of claimed and verified successes.
 #[derive(Default)]
@@ -167,7 +167,7 @@ fn main() {
         ));
     }
     if harbour > 0 {
-        let problems: Vec<Scenario> = harbor_problems(seed, harbour)
+        let problems: Vec<Scenario> = harbour_problems(seed, harbour)
             .into_iter()
             .map(with_starts)
             .collect();

@@ -359,7 +359,7 @@ fn a_goal_missed_by_a_hair_is_still_an_infeasible_verdict() {
 /// an island) and is now the closest plan: only the goal is given up.
 #[test]
 fn a_costed_search_cut_short_returns_a_sailable_plan() {
-    let sc = random::harbor_problems(7, 6).pop().expect("drawn");
+    let sc = random::harbour_problems(7, 6).pop().expect("drawn");
     assert!(sc.costs.any(), "{:?}", sc.costs);
     let r = solved(&sc);
     assert_eq!(r.status, SolveStatus::MaxIterations, "{}", r.message);

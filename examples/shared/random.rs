@@ -279,7 +279,7 @@ fn rectangle_gap(p: [f64; 2], c: [f64; 2], half: [f64; 2], angle: f64) -> f64 {
 /// start and goal beyond the hull; a random cost (none, fuel, distance);
 /// 150 steps of 0.5 s.
 #[allow(dead_code)]
-pub fn random_harbor_scenario(rng: &mut Rng, i: usize) -> Scenario {
+pub fn random_harbour_scenario(rng: &mut Rng, i: usize) -> Scenario {
     let start = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
     let mut goal = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
     while ((goal[0] - start[0]).powi(2) + (goal[1] - start[1]).powi(2)).sqrt() < 30.0 {
@@ -341,10 +341,10 @@ pub fn random_harbor_scenario(rng: &mut Rng, i: usize) -> Scenario {
 /// The first `count` harbour problems of `seed` (`examples/benchmark.rs`'
 /// harbour family), named `harbour_{i}`.
 #[allow(dead_code)]
-pub fn harbor_problems(seed: u64, count: usize) -> Vec<Scenario> {
+pub fn harbour_problems(seed: u64, count: usize) -> Vec<Scenario> {
     let mut rng = Rng(seed.max(1) ^ 0x4a7b_0e12);
     (0..count)
-        .map(|i| random_harbor_scenario(&mut rng, i))
+        .map(|i| random_harbour_scenario(&mut rng, i))
         .collect()
 }
 
