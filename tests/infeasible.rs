@@ -11,7 +11,9 @@ mod common;
 #[path = "../examples/shared/random.rs"]
 mod random;
 
-use boatsqp::sqp::{solve, Scenario, SolveResult, SolveStatus, Violation, ViolationKind};
+use boatsqp::sqp::{
+    solve, InitialGuess, Scenario, SolveResult, SolveStatus, Violation, ViolationKind,
+};
 use common::{assert_claims, assert_converged, assert_verified, json_of, load, report};
 
 /// `r` is an infeasible verdict whose plan can be sailed: everything but
@@ -351,16 +353,20 @@ fn a_goal_missed_by_a_hair_is_still_an_infeasible_verdict() {
 }
 
 /// A costed search that a limit cut short still returns a plan the boat
-/// can sail. On harbour_5 of seed 7 (`examples/benchmark.rs`' harbour
-/// family: a pointed hull among piers and islands) the obstacle-aware
-/// start ends on an infeasible verdict while the astern start spends its
-/// share of the iterations. The result says `max_iterations`; its plan was
-/// that verdict's minimum-violation point (defects 1.3e-4, 0.97 m inside
-/// an island) and is now the closest plan: only the goal is given up.
+/// can sail. harbour_5 of seed 7 (`examples/benchmark.rs`' harbour family:
+/// a pointed hull among piers and islands) raced from the obstacle-aware
+/// and straight-line starts within 150 iterations: the obstacle-aware
+/// start ends on an infeasible verdict, the straight line spends its
+/// share, and the astern start is not tried. The result says
+/// `max_iterations`; its plan was the verdict's minimum-violation point
+/// (defects of 1e-4, inside an island) and is now the closest plan the
+/// boat can sail: only the goal is given up.
 #[test]
 fn a_costed_search_cut_short_returns_a_sailable_plan() {
-    let sc = random::harbour_problems(7, 6).pop().expect("drawn");
+    let mut sc = random::harbour_problems(7, 6).pop().expect("drawn");
     assert!(sc.costs.any(), "{:?}", sc.costs);
+    sc.solver.costed_starts = vec![InitialGuess::ObstacleAware, InitialGuess::StraightLine];
+    sc.solver.max_iterations = 150;
     let r = solved(&sc);
     assert_eq!(r.status, SolveStatus::MaxIterations, "{}", r.message);
     let rep = report(&json_of(&sc), &r);

@@ -12,7 +12,7 @@ mod common;
 mod random;
 
 use boatsqp::dynamics::{Control, State};
-use boatsqp::sqp::{solve, solve_with_guess, Guess, Scenario, SolveResult};
+use boatsqp::sqp::{solve, solve_with_guess, Guess, Scenario, SolveResult, SolveStatus};
 use common::load;
 use serde_json::Value;
 
@@ -159,6 +159,27 @@ fn a_fuel_tail_that_crawls_is_held() {
     let sc = costed_random_problem(20261212, "random_0");
     assert!(sc.costs.fuel > 0.0, "{:?}", sc.costs);
     assert_converges_within(sc, 1e-2);
+}
+
+/// A polygon hull whose corners tie at a pier converges: harbour_23 of
+/// seed 20261212 (`examples/benchmark.rs`' harbour family) spent its
+/// start's share of the iteration limit (176 iterations in all) and
+/// returned at a relative residual of 1.8e-2 while the subproblem modelled
+/// only one side of the signed distance's kink; with a row per tied vertex
+/// (`subproblem::clearance_rows`) it converges in 31, at 1.2e-3.
+#[test]
+fn a_polygon_hull_at_a_tie_converges() {
+    let sc = random::harbour_problems(20261212, 24).pop().expect("drawn");
+    assert!(sc.costs.any(), "{:?}", sc.costs);
+    let name = sc.name.clone();
+    let (_, r, k) = solved_changed(&name, sc);
+    assert_eq!(r.status, SolveStatus::Converged, "{}", r.message);
+    assert!(
+        k.relative <= 1e-2,
+        "{name}: relative KKT residual {:.2e}",
+        k.relative
+    );
+    assert_agrees(&name, r.kkt.expect("a costed plan has a residual"), &k);
 }
 
 /// `name` of the costed random problems of `seed` (`examples/costed.rs`).

@@ -508,6 +508,108 @@ pub fn signed_distance(
     raw.into_clearance(hull_pose)
 }
 
+/// The vertex clearances of a pair of polygons (rectangles or polygons, no
+/// discs): every vertex of the hull against the obstacle, then every
+/// vertex of the obstacle against the hull, each a [`Clearance`] with its
+/// hull-pose gradient (the vertex and its nearest point on the other shape
+/// as the witnesses).
+///
+/// While two convex polygons are apart the closest pair of points always
+/// has a vertex of one of them, so the smallest of these is the signed
+/// distance. Each is smooth where its vertex keeps its nearest edge,
+/// whereas the signed distance has a kink in the heading wherever two of
+/// them tie: a rectangle hull parallel to a wall has two corners equally
+/// near it, and turning the hull brings one or the other closer. A linear
+/// model of the signed distance alone takes one side of that kink (its
+/// gradient is the witness's); the vertices' clearances give both.
+/// Overlapping polygons can cross without a vertex inside the other (two
+/// triangles as a star), so these do not replace the signed distance
+/// there. Empty when either shape is a disc (its distance to a convex
+/// shape is smooth in the pose while apart) or a pose is not finite.
+pub fn vertex_clearances(
+    hull: &Collider,
+    hull_pose: Pose,
+    obstacle: &Collider,
+    obstacle_pose: Pose,
+) -> Vec<Clearance> {
+    let polygonal = |c: &Collider| c.round == 0.0 && c.core.len() >= 3;
+    let usable = polygonal(hull)
+        && polygonal(obstacle)
+        && hull_pose.is_finite()
+        && obstacle_pose.is_finite();
+    if !usable {
+        return Vec::new();
+    }
+    let world = |c: &Collider, pose: Pose| -> Vec<[f64; 2]> {
+        c.core.iter().map(|v| pose.transform_point(*v)).collect()
+    };
+    let (h, o) = (world(hull, hull_pose), world(obstacle, obstacle_pose));
+    let mut out = Vec::with_capacity(h.len() + o.len());
+    for &v in &h {
+        let (distance, c, edge) = point_to_polygon(v, &o);
+        // the obstacle's outward normal, reversed, points from the hull in
+        let n = unit_or(sub(c, v), distance, [-edge[0], -edge[1]]);
+        out.push(witnessed(distance, v, c, n, hull_pose));
+    }
+    for &v in &o {
+        let (distance, c, edge) = point_to_polygon(v, &h);
+        let n = unit_or(sub(v, c), distance, edge);
+        out.push(witnessed(distance, c, v, n, hull_pose));
+    }
+    out
+}
+
+/// The [`Clearance`] of witnesses `point_hull` and `point_obstacle` at
+/// `distance` along the unit normal `n` (from the hull toward the
+/// obstacle).
+fn witnessed(
+    distance: f64,
+    point_hull: [f64; 2],
+    point_obstacle: [f64; 2],
+    n: [f64; 2],
+    hull_pose: Pose,
+) -> Clearance {
+    Raw {
+        distance,
+        point_hull,
+        point_obstacle,
+        normal: n,
+    }
+    .into_clearance(hull_pose)
+}
+
+/// `v / distance` (the unit normal with `distance = n . v`), or `fallback`
+/// where the witnesses (nearly) coincide.
+fn unit_or(v: [f64; 2], distance: f64, fallback: [f64; 2]) -> [f64; 2] {
+    if distance.abs() > 1e-12 {
+        [v[0] / distance, v[1] / distance]
+    } else {
+        fallback
+    }
+}
+
+/// Signed distance from `p` to the convex polygon `poly` (counter-clockwise;
+/// negative inside), the nearest boundary point, and the outward unit
+/// normal of the edge it lies on.
+fn point_to_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> (f64, [f64; 2], [f64; 2]) {
+    let mut inside = true;
+    let (mut best, mut point, mut normal) = (f64::INFINITY, p, [0.0, 0.0]);
+    for (i, &a) in poly.iter().enumerate() {
+        let b = poly[(i + 1) % poly.len()];
+        let e = sub(b, a);
+        if cross(e, sub(p, a)) < 0.0 {
+            inside = false;
+        }
+        let c = closest_on_segment(p, a, b);
+        let d = norm(sub(p, c));
+        if d < best {
+            let l = norm(e).max(f64::MIN_POSITIVE);
+            (best, point, normal) = (d, c, [e[1] / l, -e[0] / l]);
+        }
+    }
+    (if inside { -best } else { best }, point, normal)
+}
+
 /// Shapes farther apart than this many times their size (plus one metre)
 /// are measured by their bounding circles: the shapes' extent is then below
 /// the rounding error of the distance itself.

@@ -1,10 +1,11 @@
 //! Tests of the clearance geometry: closed forms, gradients against finite
-//! differences, feature switches, swept clearance (tunnelling), invalid shapes.
+//! differences, feature switches, swept clearance (tunnelling), invalid shapes,
+//! the vertex clearances of polygon pairs.
 
 use approx::assert_abs_diff_eq;
 use boat_sqp::geometry::{
-    signed_distance, swept_clearance, swept_clearance_with_tolerance, Clearance, Collider,
-    GeometryError, Pose, Shape, SWEEP_TOLERANCE,
+    signed_distance, swept_clearance, swept_clearance_with_tolerance, vertex_clearances, Clearance,
+    Collider, GeometryError, Pose, Shape, SWEEP_TOLERANCE,
 };
 use proptest::prelude::*;
 use proptest::test_runner::FileFailurePersistence;
@@ -861,4 +862,100 @@ fn non_finite_poses_give_nan_not_panic() {
         p(0.0, 5.0, 0.0),
     );
     assert!(d.is_nan());
+}
+
+/// A random polygonal pair (rectangles or polygons) at random poses.
+fn random_polygon_pair(rng: &mut Rng) -> (Collider, Pose, Collider, Pose) {
+    let shape = |rng: &mut Rng| random_shape(1 + (rng.next() * 2.0) as usize, rng);
+    let (hs, os) = (shape(rng), shape(rng));
+    let hp = p(
+        rng.range(-6.0, 6.0),
+        rng.range(-6.0, 6.0),
+        rng.range(-PI, PI),
+    );
+    let op = p(
+        rng.range(-6.0, 6.0),
+        rng.range(-6.0, 6.0),
+        rng.range(-PI, PI),
+    );
+    let collider = |s: &Shape| Collider::new(s).expect("a valid shape");
+    (collider(&hs), hp, collider(&os), op)
+}
+
+/// While two polygons are apart, the smallest vertex clearance is their
+/// signed distance; every vertex clearance's gradient matches central
+/// differences of its own distance (vertex `i` followed through the
+/// motion), away from the places where its nearest edge switches.
+#[test]
+fn vertex_clearances_bound_the_distance_and_have_their_gradients() {
+    let mut rng = Rng(0xFACE);
+    let (mut apart, mut checked) = (0, 0);
+    for _ in 0..2000 {
+        let (hull, hp, obs, op) = random_polygon_pair(&mut rng);
+        let vs = vertex_clearances(&hull, hp, &obs, op);
+        let whole = signed_distance(&hull, hp, &obs, op);
+        assert!(!vs.is_empty());
+        let least = vs.iter().map(|v| v.distance).fold(f64::INFINITY, f64::min);
+        if whole.distance > 1e-9 {
+            apart += 1;
+            assert_abs_diff_eq!(least, whole.distance, epsilon = 1e-9);
+        }
+        let h = 1e-6;
+        for (i, v) in vs.iter().enumerate() {
+            check_consistent(v);
+            let at = |k: usize, sign: f64| {
+                vertex_clearances(&hull, shifted(hp, k, sign * h), &obs, op)[i]
+            };
+            let switch = (0..3).any(|k| {
+                (0..3).any(|j| (at(k, 1.0).gradient[j] - at(k, -1.0).gradient[j]).abs() > 1e-3)
+            });
+            if switch {
+                continue;
+            }
+            checked += 1;
+            for k in 0..3 {
+                let fd = (at(k, 1.0).distance - at(k, -1.0).distance) / (2.0 * h);
+                assert!(
+                    (fd - v.gradient[k]).abs() < 1e-5 * (1.0 + v.gradient[k].abs()),
+                    "vertex {i} d/d{k}: {} against {fd}; {v:?}",
+                    v.gradient[k]
+                );
+            }
+        }
+    }
+    assert!(
+        apart > 500 && checked > 5000,
+        "{apart} apart, {checked} checked"
+    );
+}
+
+/// Discs get no vertex clearances (their distance is smooth in the pose).
+#[test]
+fn discs_have_no_vertex_clearances() {
+    let at = p(5.0, 0.0, 0.3);
+    assert!(vertex_clearances(&disc(1.0), p(0.0, 0.0, 0.0), &rect(1.0, 2.0), at).is_empty());
+    assert!(vertex_clearances(&rect(1.0, 2.0), p(0.0, 0.0, 0.0), &disc(1.0), at).is_empty());
+}
+
+/// A rectangle hull parallel to a wall has two corners equally near it,
+/// whose clearances turn opposite ways with the heading (the two sides of
+/// the signed distance's kink there).
+#[test]
+fn a_hull_parallel_to_a_wall_has_two_corners_at_its_distance() {
+    let (hull, wall) = (rect(1.0, 4.0), rect(0.5, 20.0));
+    let (hp, wp) = (p(0.0, 0.0, 0.0), p(3.0, 0.0, 0.0));
+    let vs = vertex_clearances(&hull, hp, &wall, wp);
+    let near: Vec<&Clearance> = vs
+        .iter()
+        .filter(|v| (v.distance - 1.5).abs() < 1e-12)
+        .collect();
+    assert_eq!(near.len(), 2, "{vs:?}");
+    let turn = [near[0].gradient[2], near[1].gradient[2]];
+    assert!(turn[0] * turn[1] < 0.0, "{turn:?}");
+    assert_abs_diff_eq!(turn[0].abs(), 4.0, epsilon = 1e-12);
+    assert_abs_diff_eq!(
+        signed_distance(&hull, hp, &wall, wp).distance,
+        1.5,
+        epsilon = 1e-9
+    );
 }

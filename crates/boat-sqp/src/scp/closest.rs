@@ -94,7 +94,7 @@ pub(super) fn closest(ctx: &Ctx, start: &Iterate, run: &mut Closest) -> Iterate 
         }
         *run.used += 1;
         let w = weights(trust.weight);
-        let rows = clearance_rows(&it.eval);
+        let rows = clearance_rows(ctx, &it);
         let time_left = run.budget.time_left();
         let st = match take_step(ctx, &it, &rows, &w, run.solver, time_left) {
             Ok(Outcome::Step(st)) => *st,

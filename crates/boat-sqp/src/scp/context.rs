@@ -140,6 +140,10 @@ pub(super) struct Ctx<'a> {
     /// its KKT residual is at most `curvature::HOLD_FROM` or a step crawls
     /// (`curvature::starts_hold`).
     pub hold_inputs: bool,
+    /// Whether the clearance rows include the vertex clearances that tie
+    /// with a polygon pair's signed distance (`subproblem::clearance_rows`);
+    /// set when the optimality phase starts.
+    pub vertex_rows: bool,
 }
 
 impl<'a> Ctx<'a> {
@@ -155,6 +159,7 @@ impl<'a> Ctx<'a> {
             costed: sc.costs.any(),
             thrust: false,
             hold_inputs: false,
+            vertex_rows: false,
         }
     }
 

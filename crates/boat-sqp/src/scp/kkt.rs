@@ -39,8 +39,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::context::Ctx;
 use super::step::Iterate;
-use super::subproblem::{clearance_rows, row_pose};
-use crate::geometry::signed_distance;
+use super::subproblem::{clearance_rows, row_clearance, row_pose};
 use crate::settings::Transcription;
 
 /// Distance to a goal bound (metres, radians, m/s, rad/s) within which it is active.
@@ -311,10 +310,9 @@ fn active(ctx: &Ctx, it: &Iterate) -> Vec<(Vec<[f64; NX]>, bool, f64)> {
             out.push((g, true, 0.0));
         }
     }
-    for c in clearance_rows(&it.eval) {
-        let o = &ctx.p.obstacles[c.obstacle];
+    for c in clearance_rows(ctx, it) {
         let t = (c.knot as f64 + c.s) * it.dt;
-        let cl = signed_distance(&ctx.p.hull, row_pose(&it.xs, &c), &o.collider, o.pose_at(t));
+        let cl = row_clearance(ctx, &c, row_pose(&it.xs, &c), t);
         if cl.distance - sc.clearance > CLEARANCE_ACTIVE {
             continue;
         }
@@ -328,10 +326,7 @@ fn active(ctx: &Ctx, it: &Iterate) -> Vec<(Vec<[f64; NX]>, bool, f64)> {
         // with free time a moving obstacle is met at `(k + s) dt`
         let explicit = if ctx.p.free_time().is_some() {
             let h = 1e-6 * t.max(1.0);
-            let at = |t: f64| {
-                signed_distance(&ctx.p.hull, row_pose(&it.xs, &c), &o.collider, o.pose_at(t))
-                    .distance
-            };
+            let at = |t: f64| row_clearance(ctx, &c, row_pose(&it.xs, &c), t).distance;
             -(at(t + h) - at(t - h)) / (2.0 * h) * (c.knot as f64 + c.s)
         } else {
             0.0

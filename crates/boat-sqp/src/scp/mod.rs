@@ -278,7 +278,7 @@ pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
     let init = guess::obstacle_aware(&problem);
     let ctx = Ctx::new(&problem, set);
     let cur = Iterate::new(&ctx, init.states, init.inputs, problem.dt());
-    let rows = clearance_rows(&cur.eval);
+    let rows = clearance_rows(&ctx, &cur);
     let w = Weights::feasibility(set.trust_weight, set.penalty);
     let mut qp = QpSolver::default();
     match take_step(&ctx, &cur, &rows, &w, &mut qp, set.time_limit).map_err(PlanError::Internal)? {

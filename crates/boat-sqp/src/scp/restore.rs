@@ -104,7 +104,7 @@ pub(super) fn restore_in(
             return None;
         }
         *used += 1;
-        let rows = clearance_rows(&it.eval);
+        let rows = clearance_rows(ctx, &it);
         let st = match take_step(ctx, &it, &rows, &w, solver, budget.time_left()) {
             Ok(Outcome::Step(st)) => *st,
             _ => return None,

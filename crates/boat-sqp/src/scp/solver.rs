@@ -230,7 +230,7 @@ impl<'a, 'c> Run<'a, 'c> {
         let mut inputs = init.inputs;
         crate::rates::project(&p.scenario, &mut inputs, dt);
         let cur = Iterate::new(&ctx, init.states, inputs, dt);
-        let rows = clearance_rows(&cur.eval);
+        let rows = clearance_rows(&ctx, &cur);
         Run {
             ctx,
             budget: budget.with_iterations(budget.iterations.saturating_sub(prior)),
@@ -472,7 +472,7 @@ impl<'a, 'c> Run<'a, 'c> {
         self.ref_kkt = st.kkt;
         self.restored = None;
         self.duals = Some(st.duals);
-        self.rows = clearance_rows(&self.cur.eval);
+        self.rows = clearance_rows(&self.ctx, &self.cur);
         self.progress.accepted_cost(self.cur.eval.cost);
     }
 
@@ -509,6 +509,7 @@ impl<'a, 'c> Run<'a, 'c> {
             // penalty is then tied to
             self.penalty.reset();
             self.trust.enter_optimality();
+            self.ctx.vertex_rows = true;
             self.duals = None;
             self.enter(Phase::Optimality);
             self.progress.clear_costs();

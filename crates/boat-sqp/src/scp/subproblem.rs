@@ -28,10 +28,11 @@ use super::curvature::{convexified, knot_hessian, Block};
 use super::merit::Weights;
 use super::step::Iterate;
 use super::thrust::{self, inputs, Side};
-use crate::geometry::{signed_distance, Pose};
+use crate::geometry::{signed_distance, vertex_clearances, Clearance, Pose};
+use crate::scenario::ResolvedObstacle;
 use crate::settings::Transcription;
 use crate::sparse::Triplets;
-use crate::verify::{pose_of, Evaluation};
+use crate::verify::pose_of;
 
 /// A linearized clearance constraint: obstacle `obstacle` against the hull at
 /// knot `knot` (`s = 0`) or at `s` of the way to knot `knot + 1`.
@@ -40,19 +41,93 @@ pub(super) struct ClearanceRow {
     pub obstacle: usize,
     pub knot: usize,
     pub s: f64,
+    /// `None`: the signed distance; `Some(i)`: vertex clearance `i` of
+    /// [`vertex_clearances`] at the same sample, sharing its slack.
+    pub vertex: Option<usize>,
 }
 
+/// How near (metres) a vertex clearance must come to its sample's signed
+/// distance to get a row of its own ([`clearance_rows`]): a tie, where the
+/// signed distance has a kink. Chosen on the harbour problems of
+/// `examples/benchmark.rs`, seeds 20261212 and 7 (30 each; 0.5 m took 12-24
+/// % more iterations and moved more plans); docs/benchmarks.md, session 16.
+const VERTEX_TIE: f64 = 0.05;
+
 /// The clearance rows of a reference: every knot (and swept segment) sample
-/// within the broad-phase margin of its evaluation.
-pub(super) fn clearance_rows(e: &Evaluation) -> Vec<ClearanceRow> {
-    e.clearances
-        .iter()
-        .map(|c| ClearanceRow {
+/// within the broad-phase margin of its evaluation. In the optimality phase
+/// (`ctx.vertex_rows`), where a polygon hull is apart from a polygon
+/// obstacle, also each other vertex clearance ([`vertex_clearances`])
+/// within [`VERTEX_TIE`] of the sample's signed distance: where two
+/// vertices tie, the signed distance has a kink in the heading, and a row
+/// per vertex gives the linear model both sides of it.
+pub(super) fn clearance_rows(ctx: &Ctx, it: &Iterate) -> Vec<ClearanceRow> {
+    let mut rows = Vec::new();
+    for c in &it.eval.clearances {
+        let pair = ClearanceRow {
             obstacle: c.obstacle,
             knot: c.knot,
             s: c.s,
+            vertex: None,
+        };
+        rows.push(pair);
+        if ctx.vertex_rows {
+            rows.extend(tied_vertices(ctx, it, &pair));
+        }
+    }
+    rows
+}
+
+/// The vertex rows of sample `pair` ([`clearance_rows`]).
+fn tied_vertices(ctx: &Ctx, it: &Iterate, pair: &ClearanceRow) -> Vec<ClearanceRow> {
+    let (pose, o, t) = row_place(ctx, it, pair);
+    let whole = signed_distance(&ctx.p.hull, pose, &o.collider, o.pose_at(t));
+    if whole.distance <= 0.0 {
+        return Vec::new();
+    }
+    let vs = vertex_clearances(&ctx.p.hull, pose, &o.collider, o.pose_at(t));
+    let same = |v: &Clearance| {
+        (v.distance - whole.distance).abs() <= 1e-9
+            && (0..3).all(|j| (v.gradient[j] - whole.gradient[j]).abs() <= 1e-9)
+    };
+    vs.iter()
+        .enumerate()
+        .filter(|(_, v)| v.distance <= whole.distance + VERTEX_TIE && !same(v))
+        .map(|(i, _)| ClearanceRow {
+            vertex: Some(i),
+            ..*pair
         })
         .collect()
+}
+
+/// The clearance slacks of `rows`: one per sample (its signed distance's
+/// row), shared by the sample's vertex rows, so that the subproblem prices
+/// a sample's violation once, as the merit does.
+pub(super) fn slack_count(rows: &[ClearanceRow]) -> usize {
+    rows.iter().filter(|r| r.vertex.is_none()).count()
+}
+
+/// The hull's pose, the obstacle and the time of row `c` at `it`.
+fn row_place<'p>(
+    ctx: &Ctx<'p>,
+    it: &Iterate,
+    c: &ClearanceRow,
+) -> (Pose, &'p ResolvedObstacle, f64) {
+    let o = &ctx.p.obstacles[c.obstacle];
+    (row_pose(&it.xs, c), o, (c.knot as f64 + c.s) * it.dt)
+}
+
+/// Row `c`'s clearance with the hull at `pose` and the obstacle where it
+/// is at time `t`: the signed distance, or the row's vertex clearance.
+pub(super) fn row_clearance(ctx: &Ctx, c: &ClearanceRow, pose: Pose, t: f64) -> Clearance {
+    let o = &ctx.p.obstacles[c.obstacle];
+    let whole = || signed_distance(&ctx.p.hull, pose, &o.collider, o.pose_at(t));
+    match c.vertex {
+        None => whole(),
+        Some(i) => vertex_clearances(&ctx.p.hull, pose, &o.collider, o.pose_at(t))
+            .get(i)
+            .copied()
+            .unwrap_or_else(whole),
+    }
 }
 
 /// Whether the subproblem with weights `w` has hard dynamics rows (no
@@ -112,15 +187,16 @@ impl Qp {
     ) -> Qp {
         let (xs, us) = (&cur.xs[..], &cur.us[..]);
         let n = ctx.p.steps();
+        let nslack = slack_count(rows);
         let lay = Layout::new(
             n,
-            rows.len(),
+            nslack,
             fuel_epigraph(ctx, w),
             ctx.p.free_time().is_some(),
             elastic,
         );
         let (c, models, nzero, nsoc) = Constraints::assemble(ctx, cur, rows, w, lay);
-        let mut o = Objective::assemble(ctx, cur, w, lay, rows.len());
+        let mut o = Objective::assemble(ctx, cur, w, lay, nslack);
         let (mut hess, mut jac) = (Vec::new(), Vec::new());
         if ctx.set.second_order && ctx.costed && w.with_cost {
             (hess, jac) = o.curvature(ctx, xs, us, cur.dt, w, &models);
@@ -568,13 +644,17 @@ impl Constraints {
     /// `-v dt` does.
     fn clearances(&mut self, ctx: &Ctx, cur: &Iterate, rows: &[ClearanceRow], w: &Weights) {
         let (p, sx, n, lay) = (ctx.p, ctx.sc.sx, ctx.p.steps(), self.lay);
+        let mut slack = lay.s0;
         for (r, c) in rows.iter().enumerate() {
+            if r > 0 && c.vertex.is_none() {
+                slack += 1;
+            }
             self.soft_rows.push((self.row, sx[0] / w.soft));
             let o = &p.obstacles[c.obstacle];
             let k = c.knot;
             let pose = row_pose(&cur.xs, c);
             let t = (k as f64 + c.s) * cur.dt;
-            let cl = signed_distance(&p.hull, pose, &o.collider, o.pose_at(t));
+            let cl = row_clearance(ctx, c, pose, t);
             let g = cl.gradient;
             let pref = [pose.x, pose.y, pose.theta];
             let mut rhs = cl.distance - ctx.target;
@@ -596,10 +676,12 @@ impl Constraints {
             for i in 0..3 {
                 rhs -= g[i] * pref[i];
             }
-            self.a.push(self.row, lay.s0 + r, -sx[0]);
+            self.a.push(self.row, slack, -sx[0]);
             self.end_row(rhs);
-            self.a.push(self.row, lay.s0 + r, -1.0);
-            self.end_row(0.0);
+            if c.vertex.is_none() {
+                self.a.push(self.row, slack, -1.0);
+                self.end_row(0.0);
+            }
         }
     }
 
@@ -1102,7 +1184,7 @@ mod tests {
             }
         }
         let cur = Iterate::new(&ctx, xs, us, p.dt());
-        let rows = clearance_rows(&cur.eval);
+        let rows = clearance_rows(ctx, &cur);
         let w = Weights {
             trust: 1e-3,
             lambda: set.penalty,
@@ -1173,7 +1255,7 @@ mod tests {
     fn perturbed_reference(ctx: &Ctx, seed: &mut u64) -> (Iterate, Vec<ClearanceRow>, Vec<f64>) {
         let (xs, us) = perturbed_rollout(ctx, seed);
         let cur = Iterate::new(ctx, xs, us, ctx.p.dt());
-        let rows = clearance_rows(&cur.eval);
+        let rows = clearance_rows(ctx, &cur);
         let z = (0..NX * (ctx.p.steps() + 1))
             .map(|_| 1e-2 * uniform(seed))
             .collect();
@@ -1316,7 +1398,7 @@ mod tests {
             cur.eval.goal_violation() > 1.0,
             "the reference misses the goal"
         );
-        let rows = clearance_rows(&cur.eval);
+        let rows = clearance_rows(ctx, &cur);
         let lambda = 40.0;
         let w = Weights {
             trust: 1e6,
