@@ -1184,7 +1184,7 @@ mod tests {
             }
         }
         let cur = Iterate::new(&ctx, xs, us, p.dt());
-        let rows = clearance_rows(ctx, &cur);
+        let rows = clearance_rows(&ctx, &cur);
         let w = Weights {
             trust: 1e-3,
             lambda: set.penalty,
@@ -1398,7 +1398,7 @@ mod tests {
             cur.eval.goal_violation() > 1.0,
             "the reference misses the goal"
         );
-        let rows = clearance_rows(ctx, &cur);
+        let rows = clearance_rows(&ctx, &cur);
         let lambda = 40.0;
         let w = Weights {
             trust: 1e6,
