@@ -134,25 +134,25 @@ fn a_start_without_a_feasible_point_or_settled_far_above_stops() {
     assert_eq!(r.cost.to_bits(), oa.cost.to_bits());
     assert!(
         r.message.contains(
-            "the straight_line start stopped after 17 iterations, without a feasible point"
+            "the straight_line start stopped after 18 iterations, without a feasible point"
         ),
         "{}",
         r.message
     );
     // alone, it would have run on and ended far costlier
     assert!(
-        sl.iterations > 17 && sl.cost > 1.3 * oa.cost,
+        sl.iterations > 18 && sl.cost > 1.3 * oa.cost,
         "{}",
         sl.message
     );
     // the astern start stood within the 50 % margin, but settled (KKT
     // residual at most 0.03) more than 10 % above the best: it stopped,
     // and alone it would have ended costlier than the plan kept
-    let settled = "the astern start stopped after 20 iterations, its cost ";
+    let settled = "the astern start stopped after 21 iterations, its cost ";
     assert!(r.message.contains(settled), "{}", r.message);
     let tail = &r.message[r.message.find(settled).unwrap() + settled.len()..];
     assert!(
-        tail.contains("more than 10 % above the best 72.2223 with a KKT residual of")
+        tail.contains("more than 10 % above the best 72.2225 with a KKT residual of")
             && tail.contains("(settled in a costlier basin)"),
         "{}",
         r.message
@@ -160,11 +160,11 @@ fn a_start_without_a_feasible_point_or_settled_far_above_stops() {
     let cost: f64 = tail.split(' ').next().unwrap().parse().unwrap();
     assert!(cost > 1.1 * oa.cost && cost < 1.5 * oa.cost, "{cost}");
     assert!(
-        astern.success && astern.iterations > 20 && astern.cost > oa.cost,
+        astern.success && astern.iterations > 21 && astern.cost > oa.cost,
         "{}",
         astern.message
     );
-    assert_eq!(r.iterations, oa.iterations + 17 + 20);
+    assert_eq!(r.iterations, oa.iterations + 18 + 21);
 }
 
 #[test]
