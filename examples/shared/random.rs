@@ -68,30 +68,94 @@ impl Circles {
     }
 }
 
-/// The `i`-th random problem drawn from `rng`.
-pub fn random_scenario(rng: &mut Rng, i: usize) -> Scenario {
+/// Start and goal of a short trip: in a 120 m box, at least 30 m apart.
+fn short_trip(rng: &mut Rng) -> ([f64; 2], [f64; 2]) {
     let start = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
     let mut goal = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
     while ((goal[0] - start[0]).powi(2) + (goal[1] - start[1]).powi(2)).sqrt() < 30.0 {
         goal = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
     }
+    (start, goal)
+}
+
+/// A uniform current of up to `most` m/s in each component, as JSON.
+fn uniform_current(rng: &mut Rng, most: f64) -> String {
+    let vx = rng.range(-most, most);
+    let vy = rng.range(-most, most);
+    format!(r#"{{"kind": "uniform", "vx": {vx}, "vy": {vy}}}"#)
+}
+
+/// A river 300 m wide through the origin, its top speed drawn in
+/// `vmax`, at any angle, as JSON.
+fn river_current(rng: &mut Rng, vmax: (f64, f64)) -> String {
+    let v = rng.range(vmax.0, vmax.1);
+    let angle = rng.range(-3.1, 3.1);
+    format!(r#"{{"kind": "river", "vmax": {v}, "half_width": 150, "angle": {angle}}}"#)
+}
+
+/// No cost, a fuel cost or a distance cost, as scenario JSON.
+fn random_costs(rng: &mut Rng) -> &'static str {
+    match (rng.next() * 3.0) as usize {
+        0 => "{}",
+        1 => r#"{"fuel": 0.0001}"#,
+        _ => r#"{"distance": 1.0}"#,
+    }
+}
+
+/// A short trip from rest to rest, the goal's heading free, over 150
+/// steps of 0.5 s, with its cost.
+struct Trip {
+    start: [f64; 2],
+    heading: f64,
+    goal: [f64; 2],
+    costs: &'static str,
+}
+
+impl Trip {
+    /// From `start` to `goal`, the cost and then the start's heading drawn.
+    fn drawn(rng: &mut Rng, start: [f64; 2], goal: [f64; 2]) -> Trip {
+        let costs = random_costs(rng);
+        let heading = rng.range(-3.1, 3.1);
+        Trip {
+            start,
+            heading,
+            goal,
+            costs,
+        }
+    }
+
+    /// The scenario with the JSON `members` (name, hull, current) and the
+    /// `obstacles`.
+    fn scenario(&self, members: &str, obstacles: &[String]) -> Scenario {
+        let (s, g, heading, costs) = (self.start, self.goal, self.heading, self.costs);
+        let text = format!(
+            r#"{{{members},
+                "start": [{}, {}, {heading}, 0, 0, 0], "goal": [{}, {}, null, 0, 0, 0],
+                "goal_tolerance": [0, 0, 0, 0.1, 0.1, 0.1],
+                "horizon": {{"steps": 150, "dt": 0.5}},
+                "obstacles": [{}], "costs": {costs}}}"#,
+            s[0],
+            s[1],
+            g[0],
+            g[1],
+            obstacles.join(",")
+        );
+        Scenario::from_json(&text).expect("generated scenario is valid")
+    }
+}
+
+/// The `i`-th random problem drawn from `rng`.
+pub fn random_scenario(rng: &mut Rng, i: usize) -> Scenario {
+    let (start, goal) = short_trip(rng);
     let current = match (rng.next() * 5.0) as usize {
         0 => r#"{"kind": "none"}"#.to_string(),
-        1 => format!(
-            r#"{{"kind": "uniform", "vx": {}, "vy": {}}}"#,
-            rng.range(-0.6, 0.6),
-            rng.range(-0.6, 0.6)
-        ),
+        1 => uniform_current(rng, 0.6),
         2 => format!(
             r#"{{"kind": "whirlpool", "scale": {}}}"#,
             rng.range(0.2, 0.8)
         ),
         3 => format!(r#"{{"kind": "vortex", "scale": {}}}"#, rng.range(0.2, 0.8)),
-        _ => format!(
-            r#"{{"kind": "river", "vmax": {}, "half_width": 150, "angle": {}}}"#,
-            rng.range(0.2, 0.8),
-            rng.range(-3.1, 3.1)
-        ),
+        _ => river_current(rng, (0.2, 0.8)),
     };
     let circles = Circles {
         most: 5.0,
@@ -102,25 +166,8 @@ pub fn random_scenario(rng: &mut Rng, i: usize) -> Scenario {
         keep: 8.0,
     };
     let obstacles = circles.draw(rng, start, goal);
-    let costs = match (rng.next() * 3.0) as usize {
-        0 => "{}",
-        1 => r#"{"fuel": 0.0001}"#,
-        _ => r#"{"distance": 1.0}"#,
-    };
-    let heading = rng.range(-3.1, 3.1);
-    let text = format!(
-        r#"{{"name": "random_{i}", "current": {current},
-            "start": [{}, {}, {heading}, 0, 0, 0], "goal": [{}, {}, null, 0, 0, 0],
-            "goal_tolerance": [0, 0, 0, 0.1, 0.1, 0.1],
-            "horizon": {{"steps": 150, "dt": 0.5}},
-            "obstacles": [{}], "costs": {costs}}}"#,
-        start[0],
-        start[1],
-        goal[0],
-        goal[1],
-        obstacles.join(",")
-    );
-    Scenario::from_json(&text).expect("generated scenario is valid")
+    let members = format!(r#""name": "random_{i}", "current": {current}"#);
+    Trip::drawn(rng, start, goal).scenario(&members, &obstacles)
 }
 
 /// The `i`-th long random problem drawn from `rng`: start at rest, goal at
@@ -280,11 +327,7 @@ fn rectangle_gap(p: [f64; 2], c: [f64; 2], half: [f64; 2], angle: f64) -> f64 {
 /// 150 steps of 0.5 s.
 #[allow(dead_code)]
 pub fn random_harbour_scenario(rng: &mut Rng, i: usize) -> Scenario {
-    let start = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
-    let mut goal = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
-    while ((goal[0] - start[0]).powi(2) + (goal[1] - start[1]).powi(2)).sqrt() < 30.0 {
-        goal = [rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)];
-    }
+    let (start, goal) = short_trip(rng);
     let (a, b) = (rng.range(1.0, 2.0), rng.range(2.5, 5.0));
     let hull = if rng.next() < 0.5 {
         format!(r#"{{"shape": "rectangle", "half_extents": [{a}, {b}]}}"#)
@@ -301,41 +344,16 @@ pub fn random_harbour_scenario(rng: &mut Rng, i: usize) -> Scenario {
     };
     let current = match (rng.next() * 3.0) as usize {
         0 => r#"{"kind": "none"}"#.to_string(),
-        1 => format!(
-            r#"{{"kind": "uniform", "vx": {}, "vy": {}}}"#,
-            rng.range(-0.35, 0.35),
-            rng.range(-0.35, 0.35)
-        ),
-        _ => format!(
-            r#"{{"kind": "river", "vmax": {}, "half_width": 150, "angle": {}}}"#,
-            rng.range(0.1, 0.5),
-            rng.range(-3.1, 3.1)
-        ),
+        1 => uniform_current(rng, 0.35),
+        _ => river_current(rng, (0.1, 0.5)),
     };
     let obstacles = Harbour {
         hull: a.hypot(b),
         keep: 3.0,
     }
     .draw(rng, start, goal);
-    let costs = match (rng.next() * 3.0) as usize {
-        0 => "{}",
-        1 => r#"{"fuel": 0.0001}"#,
-        _ => r#"{"distance": 1.0}"#,
-    };
-    let heading = rng.range(-3.1, 3.1);
-    let text = format!(
-        r#"{{"name": "harbour_{i}", "hull": {hull}, "current": {current},
-            "start": [{}, {}, {heading}, 0, 0, 0], "goal": [{}, {}, null, 0, 0, 0],
-            "goal_tolerance": [0, 0, 0, 0.1, 0.1, 0.1],
-            "horizon": {{"steps": 150, "dt": 0.5}},
-            "obstacles": [{}], "costs": {costs}}}"#,
-        start[0],
-        start[1],
-        goal[0],
-        goal[1],
-        obstacles.join(",")
-    );
-    Scenario::from_json(&text).expect("generated scenario is valid")
+    let members = format!(r#""name": "harbour_{i}", "hull": {hull}, "current": {current}"#);
+    Trip::drawn(rng, start, goal).scenario(&members, &obstacles)
 }
 
 /// The first `count` harbour problems of `seed` (`examples/benchmark.rs`'

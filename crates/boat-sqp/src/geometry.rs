@@ -37,6 +37,9 @@
 //!   (e.g. a disc obstacle crossing the diagonal of a rectangle hull's
 //!   corner), so a linearized constraint may switch faces between iterations.
 //! - Rotating a disc hull never changes the distance: its theta gradient is 0.
+//! - Between two polygons the distance has a kink in the heading where two
+//!   vertices tie (a rectangle hull parallel to a wall);
+//!   [`vertex_clearances`] gives each vertex's own smooth clearance there.
 //! - For a constraint `distance >= margin` linearize as
 //!   `distance + gradient . (pose - pose_0) >= margin`; for a swept minimum
 //!   at `s`, split the gradient over the two knots (see [`swept_clearance`]).
