@@ -80,11 +80,16 @@ pub(super) fn clearance_rows(ctx: &Ctx, it: &Iterate) -> Vec<ClearanceRow> {
 /// The vertex rows of sample `pair` ([`clearance_rows`]).
 fn tied_vertices(ctx: &Ctx, it: &Iterate, pair: &ClearanceRow) -> Vec<ClearanceRow> {
     let (pose, o, t) = row_place(ctx, it, pair);
+    // empty unless both shapes are polygons: the signed distance (a parry
+    // query) only for those
+    let vs = vertex_clearances(&ctx.p.hull, pose, &o.collider, o.pose_at(t));
+    if vs.is_empty() {
+        return Vec::new();
+    }
     let whole = signed_distance(&ctx.p.hull, pose, &o.collider, o.pose_at(t));
     if whole.distance <= 0.0 {
         return Vec::new();
     }
-    let vs = vertex_clearances(&ctx.p.hull, pose, &o.collider, o.pose_at(t));
     let same = |v: &Clearance| {
         (v.distance - whole.distance).abs() <= 1e-9
             && (0..3).all(|j| (v.gradient[j] - whole.gradient[j]).abs() <= 1e-9)
