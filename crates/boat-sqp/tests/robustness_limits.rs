@@ -335,12 +335,14 @@ fn cancel_token_stops_a_solve() {
         assert_eq!(r.iterations, 0, "{guess:?}");
         assert!(!r.success);
         assert_eq!(r.states.len(), sc.horizon.steps + 1);
-        // cancelled from another thread while solving: the wait grows where
-        // a loaded machine had not finished the first iteration yet (the
-        // race builds its starts first)
+        // cancelled from another thread while solving: the wait doubles
+        // where a loaded machine had not finished the first iteration yet
+        // (the race builds its starts first), in steps small against the
+        // solve (about a second now), so that the first wait that sees an
+        // iteration comes before the solve ends
         sc.solver.time_limit = 600.0;
         sc.solver.max_iterations = 100_000;
-        let (r, after) = [300, 1000, 3000]
+        let (r, after) = [50, 100, 200, 400, 800, 1600, 3200]
             .into_iter()
             .map(|ms| cancelled_after(&sc, Duration::from_millis(ms)))
             .find(|(r, _)| r.iterations >= 1 || r.status != SolveStatus::Cancelled)
@@ -354,7 +356,7 @@ fn cancel_token_stops_a_solve() {
             "{guess:?}: cancelled after {} iterations, returned {after:.3} s after the flag (slowest subproblem {slowest:.3} s): {}",
             r.iterations, r.message
         );
-        // harbor_polygons takes seconds: the cancel came first
+        // harbor_polygons takes about a second: the cancel came first
         assert_eq!(r.status, SolveStatus::Cancelled, "{guess:?}: {}", r.message);
         assert!(r.iterations >= 1, "{guess:?}");
         assert!(r.message.contains("cancelled"), "{}", r.message);
