@@ -141,7 +141,7 @@ pub(super) struct Ctx<'a> {
     /// (`curvature::starts_hold`).
     pub hold_inputs: bool,
     /// Whether the clearance rows include the vertex clearances that tie
-    /// with a polygon pair's signed distance (`subproblem::clearance_rows`);
+    /// with a polygon pair's signed distance (`rows::clearance_rows`);
     /// set when the optimality phase starts.
     pub vertex_rows: bool,
 }

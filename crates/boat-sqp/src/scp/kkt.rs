@@ -38,8 +38,8 @@ use clarabel::solver::{
 use nalgebra::{DMatrix, DVector};
 
 use super::context::Ctx;
+use super::rows::{clearance_rows, row_clearance, row_pose};
 use super::step::Iterate;
-use super::subproblem::{clearance_rows, row_clearance, row_pose};
 use crate::settings::Transcription;
 
 /// Distance to a goal bound (metres, radians, m/s, rad/s) within which it is active.

@@ -17,8 +17,8 @@ use boat_dynamics::NX;
 use super::context::Ctx;
 use super::merit::Weights;
 use super::qp::QpSolver;
+use super::rows::clearance_rows;
 use super::step::{take_step, Iterate, Outcome};
-use super::subproblem::clearance_rows;
 
 /// Largest violation from which [`restore`] is tried.
 const RESTORE_FROM: f64 = 1e-2;
