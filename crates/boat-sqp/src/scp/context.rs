@@ -142,7 +142,11 @@ pub(super) struct Ctx<'a> {
     pub hold_inputs: bool,
     /// Whether the clearance rows include the vertex clearances that tie
     /// with a polygon pair's signed distance (`rows::clearance_rows`);
-    /// set when the optimality phase starts.
+    /// set when the optimality phase starts and cleared when it falls back
+    /// to the feasibility phase. The rows follow from the phase's first
+    /// accepted step: from its first subproblem instead,
+    /// fig7_slip_docking_hull took 152 iterations instead of 117
+    /// (docs/benchmarks.md, session 17).
     pub vertex_rows: bool,
 }
 

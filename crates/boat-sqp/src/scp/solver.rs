@@ -472,8 +472,14 @@ impl<'a, 'c> Run<'a, 'c> {
         self.ref_kkt = st.kkt;
         self.restored = None;
         self.duals = Some(st.duals);
-        self.rows = clearance_rows(&self.ctx, &self.cur);
+        self.refresh_rows();
         self.progress.accepted_cost(self.cur.eval.cost);
+    }
+
+    /// The clearance rows of the reference, with the vertex rows where the
+    /// phase has them: after every change of the reference or the phase.
+    fn refresh_rows(&mut self) {
+        self.rows = clearance_rows(&self.ctx, &self.cur);
     }
 
     /// Keep the cheapest feasible iterate and the violation seen.
@@ -574,6 +580,7 @@ impl<'a, 'c> Run<'a, 'c> {
             if let Some(r) = self.restore() {
                 if self.resume_from(&r) {
                     self.cur = r;
+                    self.refresh_rows();
                     self.progress.clear_costs();
                     self.filter.clear();
                     return None;
@@ -646,6 +653,10 @@ impl<'a, 'c> Run<'a, 'c> {
     /// waits for a feasible point.
     fn fall_back(&mut self) {
         self.early = Early::FellBack;
+        // the optimality phase's rows and hold start anew with it
+        self.ctx.vertex_rows = false;
+        self.ctx.hold_inputs = false;
+        self.refresh_rows();
         self.trust = TrustRegion::new(self.ctx.set.trust_weight);
         self.penalty.reset();
         self.duals = None;
