@@ -1056,6 +1056,10 @@ pub fn check(sc: &Value, states: &[[f64; 6]], inputs: &[[f64; 2]], dt: f64) -> R
     r
 }
 
+/// The checks in order: the horizon and sizes, finiteness, the start, the
+/// dynamics, the goal, the input bounds and rates, the cost and the
+/// clearances. A malformed scenario is an `Err`; an unsupported feature is
+/// noted and its check skipped.
 fn check_into(
     r: &mut Report,
     sc: &Value,
@@ -1073,6 +1077,33 @@ fn check_into(
             Field::Still
         }
     };
+    let n = check_horizon(r, sc, states, inputs, dt)?;
+    check_finite(r, states, inputs, dt);
+    check_start(r, sc, states)?;
+    check_dynamics(r, sc, (&boat, &field), states, inputs, dt);
+    for (i, spec) in goal_spec(sc)?.into_iter().enumerate() {
+        let Some((g, tol)) = spec else { continue };
+        let e = (states[n][i] - g).abs() - tol;
+        r.goal_excess[i] = Some(if e.is_nan() {
+            f64::INFINITY
+        } else {
+            e.max(0.0)
+        });
+    }
+    let thrust = check_inputs(r, sc, inputs, dt)?;
+    r.cost = recomputed_cost(sc, states, inputs, dt, thrust)?;
+    check_clearances(r, sc, &boat, states, dt)
+}
+
+/// The horizon's step count (the states and inputs must fit it) and the
+/// result's `dt` against the scenario's or its free-time bounds.
+fn check_horizon(
+    r: &mut Report,
+    sc: &Value,
+    states: &[[f64; 6]],
+    inputs: &[[f64; 2]],
+    dt: f64,
+) -> Result<usize, String> {
     let horizon = sc.get("horizon").ok_or("horizon is missing")?;
     let n = horizon
         .get("steps")
@@ -1096,30 +1127,32 @@ fn check_into(
             n + 1
         ));
     }
-    // NaN and infinities: the first one met, and every measure below is NaN-aware
+    Ok(n)
+}
+
+/// The first NaN or infinity met in `dt`, the states or the inputs; every
+/// measure after this one is NaN-aware.
+fn check_finite(r: &mut Report, states: &[[f64; 6]], inputs: &[[f64; 2]], dt: f64) {
     if !dt.is_finite() {
         r.non_finite = Some(format!("dt = {dt}"));
     }
-    'outer: for (k, x) in states.iter().enumerate() {
-        for (i, v) in x.iter().enumerate() {
-            if !v.is_finite() {
-                r.non_finite = Some(format!("states[{k}][{i}] = {v}"));
-                break 'outer;
-            }
-        }
+    let first = |what: &str, rows: &mut dyn Iterator<Item = &[f64]>| {
+        rows.enumerate().find_map(|(k, x)| {
+            let (i, v) = x.iter().enumerate().find(|(_, v)| !v.is_finite())?;
+            Some(format!("{what}[{k}][{i}] = {v}"))
+        })
+    };
+    // a state's names the failure before dt's, an input's only after both
+    if let Some(m) = first("states", &mut states.iter().map(|x| &x[..])) {
+        r.non_finite = Some(m);
     }
     if r.non_finite.is_none() {
-        'outer2: for (k, u) in inputs.iter().enumerate() {
-            for (i, v) in u.iter().enumerate() {
-                if !v.is_finite() {
-                    r.non_finite = Some(format!("inputs[{k}][{i}] = {v}"));
-                    break 'outer2;
-                }
-            }
-        }
+        r.non_finite = first("inputs", &mut inputs.iter().map(|u| &u[..]));
     }
+}
 
-    // start
+/// `max |states[0] - start|`, which also starts the largest defect.
+fn check_start(r: &mut Report, sc: &Value, states: &[[f64; 6]]) -> Result<(), String> {
     let start = sc
         .get("start")
         .and_then(Value::as_array)
@@ -1130,8 +1163,19 @@ fn check_into(
         r.start_defect = worst(r.start_defect, (states[0][i] - s).abs());
     }
     r.max_defect = r.start_defect;
+    Ok(())
+}
 
-    // dynamics
+/// The largest transcription residual (forward or backward Euler, as the
+/// scenario's solver asks) and where it is.
+fn check_dynamics(
+    r: &mut Report,
+    sc: &Value,
+    (boat, field): (&Boat, &Field),
+    states: &[[f64; 6]],
+    inputs: &[[f64; 2]],
+    dt: f64,
+) {
     let transcription = sc
         .get("solver")
         .and_then(|s| s.get("transcription"))
@@ -1147,7 +1191,7 @@ fn check_into(
         }
     };
     let mut worst_dyn = -1.0;
-    for k in 0..n {
+    for k in 0..inputs.len() {
         let (x, t) = if backward {
             (&states[k + 1], (k + 1) as f64 * dt)
         } else {
@@ -1165,19 +1209,11 @@ fn check_into(
         }
     }
     r.max_defect = worst(r.max_defect, worst_dyn.max(0.0));
+}
 
-    // goal
-    for (i, spec) in goal_spec(sc)?.into_iter().enumerate() {
-        let Some((g, tol)) = spec else { continue };
-        let e = (states[n][i] - g).abs() - tol;
-        r.goal_excess[i] = Some(if e.is_nan() {
-            f64::INFINITY
-        } else {
-            e.max(0.0)
-        });
-    }
-
-    // input bounds and rates
+/// The input bounds (ahead, astern, angle) and the rate limits; returns the
+/// thrust bound.
+fn check_inputs(r: &mut Report, sc: &Value, inputs: &[[f64; 2]], dt: f64) -> Result<f64, String> {
     let empty = Value::Object(Default::default());
     let limits = sc.get("limits").unwrap_or(&empty);
     let thrust = num(limits, "thrust", Some(10000.0), "limits")?;
@@ -1206,9 +1242,22 @@ fn check_into(
             prev = Some(u[c]);
         }
     }
+    Ok(thrust)
+}
 
-    // cost: fuel sum dt |F| and distance sum dt (vx^2 + vy^2) over k = 0..N-1,
-    // smoothness over consecutive inputs, time on the total time
+/// The cost from the trajectory and the scenario's weights: fuel sum dt |F|
+/// and distance sum dt (vx^2 + vy^2) over k = 0..N-1, smoothness over
+/// consecutive inputs (the thrust in units of `thrust`), time on the total
+/// time.
+fn recomputed_cost(
+    sc: &Value,
+    states: &[[f64; 6]],
+    inputs: &[[f64; 2]],
+    dt: f64,
+    thrust: f64,
+) -> Result<f64, String> {
+    let n = inputs.len();
+    let empty = Value::Object(Default::default());
     let costs = sc.get("costs").unwrap_or(&empty);
     let w_fuel = num(costs, "fuel", Some(0.0), "costs")?;
     let w_dist = num(costs, "distance", Some(0.0), "costs")?;
@@ -1239,10 +1288,20 @@ fn check_into(
                 })
                 .sum::<f64>();
     }
-    r.cost = cost;
+    Ok(cost)
+}
 
-    // obstacles
-    let hull = match hull(sc.get("hull"), &boat) {
+/// The smallest clearance at the knots and over the motion between them,
+/// for every obstacle of a supported shape (none when a number is not
+/// finite: the verdict already fails).
+fn check_clearances(
+    r: &mut Report,
+    sc: &Value,
+    boat: &Boat,
+    states: &[[f64; 6]],
+    dt: f64,
+) -> Result<(), String> {
+    let hull = match hull(sc.get("hull"), boat) {
         Ok(h) => h,
         Err(e) if e.starts_with("hull shape") => {
             r.unsupported.push(e);
@@ -1268,65 +1327,66 @@ fn check_into(
         // distances of NaN poses mean nothing; the verdict already fails
         return Ok(());
     }
-    let rh = hull.radius();
+    for (j, o) in obstacles.iter().enumerate() {
+        obstacle_clearances(r, (&hull, o, j), clearance, states, dt);
+    }
+    Ok(())
+}
+
+/// Obstacle `j`'s clearances from the hull: at every knot exactly, and
+/// between knots at samples no more than 2 cm of motion apart, skipping
+/// segments whose bounding circles cannot come closer than the best so far.
+fn obstacle_clearances(
+    r: &mut Report,
+    (hull, o, j): (&Shape, &Obstacle, usize),
+    clearance: f64,
+    states: &[[f64; 6]],
+    dt: f64,
+) {
+    let (rh, ro) = (hull.radius(), o.shape.radius());
     let better = |best: &mut Option<Clearance>, c: Clearance| {
         if best.is_none_or(|b| c.distance < b.distance || c.distance.is_nan()) {
             *best = Some(c);
         }
     };
-    let hull_at = |x: &[f64; 6]| place(&hull, x[0], x[1], x[2]);
-    for (j, o) in obstacles.iter().enumerate() {
-        let ro = o.shape.radius();
-        // knots: every one, exactly
-        let mut centre_gap = Vec::with_capacity(n + 1);
-        for (k, x) in states.iter().enumerate() {
-            let t = k as f64 * dt;
-            let d = signed_distance(&hull_at(x), &o.placed(t));
-            let c = Clearance {
-                distance: d,
-                margin: d - clearance,
-                obstacle: j,
-                knot: k,
-                s: 0.0,
-            };
-            better(&mut r.min_knot, c);
-            better(&mut r.min_between, c);
-            let q = o.position(t);
-            centre_gap.push((x[0] - q[0]).hypot(x[1] - q[1]));
+    let at = |x: &[f64; 6], t: f64, knot: usize, s: f64| {
+        let d = signed_distance(&place(hull, x[0], x[1], x[2]), &o.placed(t));
+        Clearance {
+            distance: d,
+            margin: d - clearance,
+            obstacle: j,
+            knot,
+            s,
         }
-        // between knots: samples no more than 2 cm of motion apart, skipping
-        // segments whose bounding circles cannot come closer than the best so far
-        for k in 0..n {
-            let (a, b) = (&states[k], &states[k + 1]);
-            let t = k as f64 * dt;
-            let moved = (b[0] - a[0]).hypot(b[1] - a[1]) + o.travel(t, t + dt);
-            let lower = 0.5 * (centre_gap[k] + centre_gap[k + 1] - moved) - rh - ro;
-            if r.min_between.is_some_and(|m| lower > m.distance) {
-                continue;
+    };
+    let mut centre_gap = Vec::with_capacity(states.len());
+    for (k, x) in states.iter().enumerate() {
+        let t = k as f64 * dt;
+        let c = at(x, t, k, 0.0);
+        better(&mut r.min_knot, c);
+        better(&mut r.min_between, c);
+        let q = o.position(t);
+        centre_gap.push((x[0] - q[0]).hypot(x[1] - q[1]));
+    }
+    for k in 0..states.len() - 1 {
+        let (a, b) = (&states[k], &states[k + 1]);
+        let t = k as f64 * dt;
+        let moved = (b[0] - a[0]).hypot(b[1] - a[1]) + o.travel(t, t + dt);
+        let lower = 0.5 * (centre_gap[k] + centre_gap[k + 1] - moved) - rh - ro;
+        if r.min_between.is_some_and(|m| lower > m.distance) {
+            continue;
+        }
+        let sweep = moved + (b[2] - a[2]).abs() * rh;
+        let m = ((sweep / 0.02).ceil() as usize).clamp(8, 4000);
+        for i in 1..m {
+            let s = i as f64 / m as f64;
+            let mut x = [0.0; 6];
+            for c in 0..6 {
+                x[c] = a[c] + s * (b[c] - a[c]);
             }
-            let sweep = moved + (b[2] - a[2]).abs() * rh;
-            let m = ((sweep / 0.02).ceil() as usize).clamp(8, 4000);
-            for i in 1..m {
-                let s = i as f64 / m as f64;
-                let mut x = [0.0; 6];
-                for c in 0..6 {
-                    x[c] = a[c] + s * (b[c] - a[c]);
-                }
-                let d = signed_distance(&hull_at(&x), &o.placed(t + s * dt));
-                better(
-                    &mut r.min_between,
-                    Clearance {
-                        distance: d,
-                        margin: d - clearance,
-                        obstacle: j,
-                        knot: k,
-                        s,
-                    },
-                );
-            }
+            better(&mut r.min_between, at(&x, t + s * dt, k, s));
         }
     }
-    Ok(())
 }
 
 /// The goal's components with their tolerances (`None`: a free component).
