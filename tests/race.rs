@@ -92,3 +92,32 @@ fn the_race_returns_the_best_finished_start_on_unseen_problems() {
         "{with_drops} problems with a dropped start"
     );
 }
+
+/// What a start the race stops leaves of its share of the iterations goes
+/// to the starts still running (`race/schedule.rs`). On harbour_20 of the
+/// harbour problems of seed 11 within 90 iterations, two starts settle in
+/// costlier basins after 12 and 16 of their 30; the astern start, cut at
+/// its own 30, had no feasible plan yet and the solve failed (90
+/// iterations over four starts); given the 32 they left, it returns a plan
+/// the checker verifies.
+#[test]
+fn a_start_left_alone_gets_the_iterations_the_stopped_ones_left() {
+    let mut sc = random::harbour_problems(11, 30)
+        .into_iter()
+        .find(|s| s.name == "harbour_20")
+        .expect("harbour_20");
+    sc.solver.max_iterations = 90;
+    let r = solve(&sc).expect("solve runs");
+    assert!(r.success, "{}", r.message);
+    assert!(
+        r.message.contains("this start's share (62)") && r.iterations <= 90,
+        "{} iterations: {}",
+        r.iterations,
+        r.message
+    );
+    let rep = check::check(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
+    assert!(
+        rep.verdict(check::Tol::default()).ok(),
+        "the checker refuses the plan: {rep:?}"
+    );
+}

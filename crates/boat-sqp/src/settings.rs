@@ -48,7 +48,8 @@ pub struct SolverSettings {
     /// iteration solves one convex subproblem, or two with the second-order
     /// correction):
     /// every start of the `auto` guess (the [`costed_starts`] run side by
-    /// side get an equal share of what is left each), the still-water
+    /// side get an equal share of what is left each, and what a start
+    /// stopped early leaves goes to those still running), the still-water
     /// phase of `two_phase` (half) and feasibility-restoration steps all
     /// count.
     ///

@@ -6,7 +6,8 @@
 //! use what the earlier ones left. Costed problems solve from the
 //! `solver.costed_starts` (by default the obstacle-aware guess, the
 //! straight line and the astern guess) side by side, round by round
-//! ([`race`]), each with an equal share of the iterations left, dropping
+//! ([`race`]), each with an equal share of the iterations left (what a
+//! stopped start leaves goes to those still running), dropping
 //! the starts that fall far behind the best (so that the result does not
 //! depend on which thread runs faster), and keep the cheapest verified
 //! plan: costed plans land in different local minima depending on the
@@ -106,8 +107,9 @@ fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<S
 }
 
 /// The starts of a costed `round` side by side, round by round ([`race`]),
-/// each with a fixed share of `budget` (the first ones get the remainder),
-/// so that no result depends on which thread runs faster.
+/// each with a share of `budget` (the first ones get the remainder; the
+/// race passes on what a stopped start leaves), so that no result depends
+/// on which thread runs faster.
 fn race_round(
     scenario: &Scenario,
     round: &[InitialGuess],

@@ -116,10 +116,12 @@ impl schedule::Advance for Lane<'_, '_> {
         self.kind
     }
 
-    /// One iteration; a run that ends is finished at once. Returns what
-    /// the drop rule reads of the lane after it.
-    fn advance(&mut self, started: Instant) -> Snap {
+    /// One iteration, with `grant` more iterations in its budget first; a
+    /// run that ends is finished at once. Returns what the drop rule reads
+    /// of the lane after it.
+    fn advance(&mut self, started: Instant, grant: usize) -> Snap {
         if let Some(run) = self.run.as_mut() {
+            run.grant(grant);
             if let Some(end) = run.advance() {
                 if let Some(run) = self.run.take() {
                     self.result = Some(run.finish(end, started));
@@ -139,6 +141,7 @@ impl Lane<'_, '_> {
             },
             (None, r) => Snap::Finished {
                 verified: r.as_ref().filter(|r| r.success).map(|r| r.cost),
+                spent: r.as_ref().map_or(0, |r| r.iterations),
             },
         }
     }
@@ -153,8 +156,9 @@ enum Snap {
         standing: Option<Standing>,
         spent: usize,
     },
-    /// Ended in this round or before: its verified plan's cost, if any.
-    Finished { verified: Option<f64> },
+    /// Ended in this round or before: its verified plan's cost, if any,
+    /// and the iterations it spent in all.
+    Finished { verified: Option<f64>, spent: usize },
 }
 
 impl Snap {
@@ -174,7 +178,7 @@ impl Snap {
     fn standing(&self) -> Option<f64> {
         match self {
             Snap::Running { .. } => self.running().map(|s| s.cost),
-            Snap::Finished { verified } => *verified,
+            Snap::Finished { verified, .. } => *verified,
         }
     }
 }
@@ -212,7 +216,8 @@ pub(super) fn race(
         })
         .collect();
     let settle = !scenario.limits.has_rates() && scenario.horizon.free_time.is_none();
-    let raced = schedule::run(lanes, settle, started);
+    let shares = budgets.iter().map(|b| b.iterations).collect();
+    let raced = schedule::run(lanes, shares, settle, started);
     Ok(Raced {
         finished: raced
             .kept
@@ -235,10 +240,15 @@ fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, usize, Why)> {
         .flatten()
         .filter_map(Snap::standing)
         .min_by(f64::total_cmp);
-    let verified = snaps
-        .iter()
-        .flatten()
-        .any(|s| matches!(s, Snap::Finished { verified: Some(_) }));
+    let verified = snaps.iter().flatten().any(|s| {
+        matches!(
+            s,
+            Snap::Finished {
+                verified: Some(_),
+                ..
+            }
+        )
+    });
     let mut out = Vec::new();
     for (i, snap) in snaps.iter().enumerate() {
         let Some(Snap::Running { standing, spent }) = snap else {

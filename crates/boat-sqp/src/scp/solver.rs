@@ -268,6 +268,12 @@ impl<'a, 'c> Run<'a, 'c> {
         self.check_budget().or_else(|| self.iterate())
     }
 
+    /// `extra` more iterations for this run (a race passes on what the
+    /// starts it stopped left unspent).
+    pub fn grant(&mut self, extra: usize) {
+        self.budget.iterations += extra;
+    }
+
     /// In the optimality phase, where the reference stands; `None` before it.
     pub fn standing(&self) -> Option<Standing> {
         (self.phase == Phase::Optimality).then_some(Standing {

@@ -11,9 +11,17 @@
 //! here a start dropped at round `r` wastes at most the rounds it ran past
 //! `r`, whose work is discarded.
 //!
-//! Owns: the schedule (which start advances on which thread, and when a
-//! round is decided), over anything that can take a round ([`Advance`]).
-//! The rule itself is [`drop_rule`]'s.
+//! What a start stopped in round `r` (dropped, or finished) left of its
+//! share of the iterations goes to the starts still running, in equal
+//! parts, from their round `r +` [`LOOKAHEAD`] on: by then every start
+//! taking that round knows it, so the grants, like the drops, do not
+//! depend on the threads. Without them a start left alone ended at its
+//! third of the limit while the others' thirds lay unspent (seed11/
+//! harbour_20 of the harbour problems: 188 iterations of 500, `max_iterations`).
+//!
+//! Owns: the schedule (which start advances on which thread, when a
+//! round is decided, and the grants), over anything that can take a
+//! round ([`Advance`]). The drop rule itself is [`drop_rule`]'s.
 
 use std::sync::{Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -25,9 +33,10 @@ use crate::settings::InitialGuess;
 pub(super) trait Advance: Send {
     /// Which start it is (what a drop names).
     fn kind(&self) -> InitialGuess;
-    /// One round (an iteration, or nothing once it has ended): what the
-    /// drop rule reads of the start after it.
-    fn advance(&mut self, started: Instant) -> Snap;
+    /// One round (an iteration, or nothing once it has ended), with
+    /// `grant` more iterations in its budget first: what the drop rule
+    /// reads of the start after it.
+    fn advance(&mut self, started: Instant, grant: usize) -> Snap;
 }
 
 /// The race's end: the starts that were not dropped (in their order) and
@@ -49,11 +58,22 @@ struct Track {
     busy: bool,
     /// The round after which it was dropped.
     dropped: Option<usize>,
+    /// Its share of the iterations and every grant decided for it.
+    total: usize,
+    /// Grants not yet passed on: (the round from which on, iterations).
+    pending: Vec<(usize, usize)>,
 }
 
 impl Track {
     fn finished(&self) -> bool {
         matches!(self.snaps.last(), Some(Snap::Finished { .. }))
+    }
+
+    /// The grants due before its round `q`, taken out of the pending ones.
+    fn due(&mut self, q: usize) -> usize {
+        let due = self.pending.iter().filter(|g| g.0 <= q).map(|g| g.1).sum();
+        self.pending.retain(|g| g.0 > q);
+        due
     }
 
     /// Its state after round `r` (a finished start's stays), if it got
@@ -106,14 +126,24 @@ impl State {
                     return;
                 }
             }
+            let mut unspent = 0;
             for (i, spent, why) in drop_rule(&snaps, self.settle) {
                 self.tracks[i].dropped = Some(r);
+                unspent += self.tracks[i].total.saturating_sub(spent);
                 self.dropped.push(Dropped {
                     kind: self.kinds[i],
                     iterations: spent,
                     why,
                 });
             }
+            for (t, snap) in self.tracks.iter().zip(&snaps) {
+                if let Some(Snap::Finished { spent, .. }) = snap {
+                    if t.dropped.is_none() && t.snaps.len() == r {
+                        unspent += t.total.saturating_sub(*spent);
+                    }
+                }
+            }
+            self.grant(r, unspent);
             self.decided = r;
             self.complete = self
                 .tracks
@@ -121,19 +151,51 @@ impl State {
                 .all(|t| t.dropped.is_some() || t.finished() && t.snaps.len() <= r);
         }
     }
+
+    /// `unspent` iterations, left by the starts stopped in round `r`, in
+    /// equal parts (the first ones get the remainder) to the starts still
+    /// running after it, from their round `r + LOOKAHEAD` on.
+    fn grant(&mut self, r: usize, unspent: usize) {
+        let running: Vec<usize> = (0..self.tracks.len())
+            .filter(|&i| {
+                let t = &self.tracks[i];
+                t.dropped.is_none() && matches!(t.at(r), Some(Snap::Running { .. }))
+            })
+            .collect();
+        let n = running.len();
+        if n == 0 {
+            return;
+        }
+        for (j, &i) in running.iter().enumerate() {
+            let part = unspent / n + usize::from(j < unspent % n);
+            if part > 0 {
+                self.tracks[i].total += part;
+                self.tracks[i].pending.push((r + LOOKAHEAD, part));
+            }
+        }
+    }
 }
 
-/// Race `lanes` to their ends on up to one thread per start (those of
-/// the current rayon pool), dropping by [`drop_rule`]. A panic in a start
-/// reaches the caller once every thread has left the race.
-pub(super) fn run<L: Advance>(lanes: Vec<L>, settle: bool, started: Instant) -> Scheduled<L> {
+/// Race `lanes` (each within its share of the iterations, `shares`) to
+/// their ends on up to one thread per start (those of the current rayon
+/// pool), dropping by [`drop_rule`]. A panic in a start reaches the caller
+/// once every thread has left the race.
+pub(super) fn run<L: Advance>(
+    lanes: Vec<L>,
+    shares: Vec<usize>,
+    settle: bool,
+    started: Instant,
+) -> Scheduled<L> {
+    debug_assert_eq!(lanes.len(), shares.len(), "one share per start");
     let kinds = lanes.iter().map(Advance::kind).collect();
-    let tracks = lanes
-        .iter()
-        .map(|_| Track {
+    let tracks = shares
+        .into_iter()
+        .map(|total| Track {
             snaps: Vec::new(),
             busy: false,
             dropped: None,
+            total,
+            pending: Vec::new(),
         })
         .collect();
     let state = Mutex::new(State {
@@ -173,7 +235,7 @@ pub(super) fn run<L: Advance>(lanes: Vec<L>, settle: bool, started: Instant) -> 
 fn work<L: Advance>(lanes: &[Mutex<L>], state: &Mutex<State>, wake: &Condvar, started: Instant) {
     let _unwinding = Unwinding { state, wake };
     loop {
-        let i = {
+        let (i, grant) = {
             let mut st = lock(state);
             loop {
                 if st.complete {
@@ -181,8 +243,10 @@ fn work<L: Advance>(lanes: &[Mutex<L>], state: &Mutex<State>, wake: &Condvar, st
                     return;
                 }
                 if let Some(i) = st.pick() {
-                    st.tracks[i].busy = true;
-                    break i;
+                    let t = &mut st.tracks[i];
+                    t.busy = true;
+                    let q = t.snaps.len() + 1;
+                    break (i, t.due(q));
                 }
                 // nothing to take here: let the pool thread run other
                 // jobs meanwhile (other solves sharing the pool would
@@ -197,7 +261,7 @@ fn work<L: Advance>(lanes: &[Mutex<L>], state: &Mutex<State>, wake: &Condvar, st
                 }
             }
         };
-        let snap = lock(&lanes[i]).advance(started);
+        let snap = lock(&lanes[i]).advance(started, grant);
         let mut st = lock(state);
         st.tracks[i].snaps.push(snap);
         st.tracks[i].busy = false;
@@ -237,21 +301,27 @@ mod tests {
 
     /// A start that follows a script: after round `r` it stands at
     /// `costs[r - 1]` with `r` optimality steps, it finishes with its last
-    /// cost verified, it panics in round `panic_at`, and each round takes
-    /// `pause`.
+    /// cost verified (or at its share of the iterations, [`SHARE`], and
+    /// the grants it was given), it panics in round `panic_at`, and each
+    /// round takes `pause`.
     struct Scripted {
         kind: InitialGuess,
         costs: Vec<f64>,
         round: usize,
+        granted: usize,
         panic_at: Option<usize>,
         pause: Duration,
     }
+
+    /// Each scripted start's share of the iterations.
+    const SHARE: usize = 30;
 
     fn scripted(costs: Vec<f64>, pause_ms: u64, panic_at: Option<usize>) -> Scripted {
         Scripted {
             kind: InitialGuess::Auto,
             costs,
             round: 0,
+            granted: 0,
             panic_at,
             pause: Duration::from_millis(pause_ms),
         }
@@ -262,15 +332,17 @@ mod tests {
             self.kind
         }
 
-        fn advance(&mut self, _: Instant) -> Snap {
+        fn advance(&mut self, _: Instant, grant: usize) -> Snap {
+            self.granted += grant;
             self.round += 1;
             if Some(self.round) == self.panic_at {
                 panic!("a scripted start fails in round {}", self.round);
             }
             std::thread::sleep(self.pause);
-            if self.round >= self.costs.len() {
+            if self.round >= self.costs.len() || self.round >= SHARE + self.granted {
                 return Snap::Finished {
                     verified: self.costs.last().copied(),
+                    spent: self.round,
                 };
             }
             Snap::Running {
@@ -309,7 +381,8 @@ mod tests {
                 .expect("a pool");
             let out = pool.install(|| {
                 catch_unwind(AssertUnwindSafe(|| {
-                    let s = run(lanes, false, Instant::now());
+                    let shares = vec![SHARE; lanes.len()];
+                    let s = run(lanes, shares, false, Instant::now());
                     let kept = s.kept.iter().map(|l| l.round).collect();
                     let dropped = s
                         .dropped
@@ -361,6 +434,36 @@ mod tests {
             )],
         );
         for pauses in [[0, 0, 0], [2, 0, 1], [0, 2, 0], [1, 1, 3]] {
+            for threads in [1, 2, 3] {
+                let lanes = (0..3)
+                    .map(|i| scripted(costs[i].clone(), pauses[i], None))
+                    .collect();
+                let got = race_on(threads, lanes)
+                    .expect("the race ends")
+                    .expect("no start panics");
+                assert_eq!(got, want, "{threads} threads, pauses {pauses:?} ms");
+            }
+        }
+    }
+
+    #[test]
+    fn stopped_starts_leave_their_iterations_to_the_others() {
+        // start 2 stands far above the others and is dropped after round
+        // 3 (27 of its 30 iterations unspent, 14 to start 0 and 13 to
+        // start 1); start 0 finishes after round 5 (39 of its 44 unspent,
+        // all to start 1), which then runs to round 30 + 13 + 39 = 82
+        // instead of stopping at its own share: the 90 iterations of the
+        // three shares are spent, whatever the threads and speeds
+        let costs = [vec![10.0; 5], vec![10.5; 100], vec![100.0; 100]];
+        let want: Outcome = (
+            vec![5, 82],
+            vec![(
+                InitialGuess::Astern,
+                3,
+                "Behind { cost: 100.0, best: 10.0 }".to_string(),
+            )],
+        );
+        for pauses in [[0, 0, 0], [2, 0, 1], [0, 1, 0]] {
             for threads in [1, 2, 3] {
                 let lanes = (0..3)
                     .map(|i| scripted(costs[i].clone(), pauses[i], None))
