@@ -397,6 +397,22 @@ mod tests {
         rx.recv_timeout(Duration::from_secs(20)).ok()
     }
 
+    /// The race of the scripted starts `costs` ends with `want` on 1, 2
+    /// and 3 threads, at each of the rounds' `pauses` (ms per start).
+    fn assert_everywhere(costs: &[Vec<f64>; 3], pauses: &[[u64; 3]], want: &Outcome) {
+        for p in pauses {
+            for threads in [1, 2, 3] {
+                let lanes = (0..3)
+                    .map(|i| scripted(costs[i].clone(), p[i], None))
+                    .collect();
+                let got = race_on(threads, lanes)
+                    .expect("the race ends")
+                    .expect("no start panics");
+                assert_eq!(&got, want, "{threads} threads, pauses {p:?} ms");
+            }
+        }
+    }
+
     #[test]
     fn a_panicking_start_ends_the_race_on_every_thread() {
         for threads in [1, 2, 3] {
@@ -433,17 +449,7 @@ mod tests {
                 "Behind { cost: 100.0, best: 10.0 }".to_string(),
             )],
         );
-        for pauses in [[0, 0, 0], [2, 0, 1], [0, 2, 0], [1, 1, 3]] {
-            for threads in [1, 2, 3] {
-                let lanes = (0..3)
-                    .map(|i| scripted(costs[i].clone(), pauses[i], None))
-                    .collect();
-                let got = race_on(threads, lanes)
-                    .expect("the race ends")
-                    .expect("no start panics");
-                assert_eq!(got, want, "{threads} threads, pauses {pauses:?} ms");
-            }
-        }
+        assert_everywhere(&costs, &[[0, 0, 0], [2, 0, 1], [0, 2, 0], [1, 1, 3]], &want);
     }
 
     #[test]
@@ -463,16 +469,6 @@ mod tests {
                 "Behind { cost: 100.0, best: 10.0 }".to_string(),
             )],
         );
-        for pauses in [[0, 0, 0], [2, 0, 1], [0, 1, 0]] {
-            for threads in [1, 2, 3] {
-                let lanes = (0..3)
-                    .map(|i| scripted(costs[i].clone(), pauses[i], None))
-                    .collect();
-                let got = race_on(threads, lanes)
-                    .expect("the race ends")
-                    .expect("no start panics");
-                assert_eq!(got, want, "{threads} threads, pauses {pauses:?} ms");
-            }
-        }
+        assert_everywhere(&costs, &[[0, 0, 0], [2, 0, 1], [0, 1, 0]], &want);
     }
 }
