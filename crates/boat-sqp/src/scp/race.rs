@@ -138,6 +138,7 @@ impl Lane<'_, '_> {
             (Some(run), _) => Snap::Running {
                 standing: run.standing(),
                 spent: run.spent(),
+                feasible: run.has_feasible(),
             },
             (None, r) => Snap::Finished {
                 verified: r.as_ref().filter(|r| r.success).map(|r| r.cost),
@@ -150,11 +151,12 @@ impl Lane<'_, '_> {
 /// What the drop rule reads of a lane after a round.
 #[derive(Debug, Clone, Copy)]
 enum Snap {
-    /// Still running: where it stands ([`Run::standing`]) and the
-    /// iterations it has spent.
+    /// Still running: where it stands ([`Run::standing`]), the
+    /// iterations it has spent, and whether it has seen a feasible point.
     Running {
         standing: Option<Standing>,
         spent: usize,
+        feasible: bool,
     },
     /// Ended in this round or before: its verified plan's cost, if any,
     /// and the iterations it spent in all.
@@ -251,7 +253,10 @@ fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, usize, Why)> {
     });
     let mut out = Vec::new();
     for (i, snap) in snaps.iter().enumerate() {
-        let Some(Snap::Running { standing, spent }) = snap else {
+        let Some(Snap::Running {
+            standing, spent, ..
+        }) = snap
+        else {
             continue;
         };
         let why = match (snap.and_then(|s| s.running()), best) {

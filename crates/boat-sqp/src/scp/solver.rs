@@ -274,6 +274,11 @@ impl<'a, 'c> Run<'a, 'c> {
         self.budget.iterations += extra;
     }
 
+    /// Whether the run has seen a feasible iterate.
+    pub fn has_feasible(&self) -> bool {
+        self.best_feasible.is_some()
+    }
+
     /// In the optimality phase, where the reference stands; `None` before it.
     pub fn standing(&self) -> Option<Standing> {
         (self.phase == Phase::Optimality).then_some(Standing {

@@ -12,7 +12,8 @@
 //! `r`, whose work is discarded.
 //!
 //! What a start stopped in round `r` (dropped, or finished) left of its
-//! share of the iterations goes to the starts still running, in equal
+//! share of the iterations goes to the starts still running (once a plan
+//! is verified, to those that have seen a feasible point), in equal
 //! parts, from their round `r +` [`LOOKAHEAD`] on: by then every start
 //! taking that round knows it, so the grants, like the drops, do not
 //! depend on the threads. Without them a start left alone ended at its
@@ -154,12 +155,27 @@ impl State {
 
     /// `unspent` iterations, left by the starts stopped in round `r`, in
     /// equal parts (the first ones get the remainder) to the starts still
-    /// running after it, from their round `r + LOOKAHEAD` on.
+    /// running after it, from their round `r + LOOKAHEAD` on; once a start
+    /// has finished with a verified plan, only to those that have seen a
+    /// feasible point (one still looking for one then rarely ends
+    /// cheapest, and seed7/harbour_1 of the harbour problems spent 434
+    /// iterations so for nothing).
     fn grant(&mut self, r: usize, unspent: usize) {
+        let verified = self.tracks.iter().any(|t| {
+            t.dropped.is_none()
+                && matches!(
+                    t.at(r),
+                    Some(Snap::Finished {
+                        verified: Some(_),
+                        ..
+                    })
+                )
+        });
         let running: Vec<usize> = (0..self.tracks.len())
             .filter(|&i| {
                 let t = &self.tracks[i];
-                t.dropped.is_none() && matches!(t.at(r), Some(Snap::Running { .. }))
+                t.dropped.is_none()
+                    && matches!(t.at(r), Some(Snap::Running { feasible, .. }) if feasible || !verified)
             })
             .collect();
         let n = running.len();
@@ -309,6 +325,8 @@ mod tests {
         costs: Vec<f64>,
         round: usize,
         granted: usize,
+        /// Whether it reports a feasible point while running.
+        feasible: bool,
         panic_at: Option<usize>,
         pause: Duration,
     }
@@ -322,6 +340,7 @@ mod tests {
             costs,
             round: 0,
             granted: 0,
+            feasible: true,
             panic_at,
             pause: Duration::from_millis(pause_ms),
         }
@@ -352,6 +371,7 @@ mod tests {
                     kkt: None,
                 }),
                 spent: self.round,
+                feasible: self.feasible,
             }
         }
     }
@@ -470,5 +490,23 @@ mod tests {
             )],
         );
         assert_everywhere(&costs, &[[0, 0, 0], [2, 0, 1], [0, 1, 0]], &want);
+    }
+
+    #[test]
+    fn once_a_plan_is_verified_a_start_without_a_feasible_point_gets_nothing() {
+        // as above, but start 1 never reports a feasible point: it gets its
+        // part of start 2's 27 (13, decided before any plan was verified),
+        // and none of the 39 start 0 leaves once it has finished with one
+        let costs = [vec![10.0; 5], vec![10.5; 100], vec![100.0; 100]];
+        for threads in [1, 2, 3] {
+            let mut lanes: Vec<Scripted> = (0..3)
+                .map(|i| scripted(costs[i].clone(), 0, None))
+                .collect();
+            lanes[1].feasible = false;
+            let (kept, _) = race_on(threads, lanes)
+                .expect("the race ends")
+                .expect("no start panics");
+            assert_eq!(kept, vec![5, 43], "{threads} threads");
+        }
     }
 }
