@@ -1081,15 +1081,7 @@ fn check_into(
     check_finite(r, states, inputs, dt);
     check_start(r, sc, states)?;
     check_dynamics(r, sc, (&boat, &field), states, inputs, dt);
-    for (i, spec) in goal_spec(sc)?.into_iter().enumerate() {
-        let Some((g, tol)) = spec else { continue };
-        let e = (states[n][i] - g).abs() - tol;
-        r.goal_excess[i] = Some(if e.is_nan() {
-            f64::INFINITY
-        } else {
-            e.max(0.0)
-        });
-    }
+    check_goal(r, sc, &states[n])?;
     let thrust = check_inputs(r, sc, inputs, dt)?;
     r.cost = recomputed_cost(sc, states, inputs, dt, thrust)?;
     check_clearances(r, sc, &boat, states, dt)
@@ -1209,6 +1201,21 @@ fn check_dynamics(
         }
     }
     r.max_defect = worst(r.max_defect, worst_dyn.max(0.0));
+}
+
+/// How far the last state `end` misses each given goal component beyond
+/// its tolerance (infinite for NaN).
+fn check_goal(r: &mut Report, sc: &Value, end: &[f64; 6]) -> Result<(), String> {
+    for (i, spec) in goal_spec(sc)?.into_iter().enumerate() {
+        let Some((g, tol)) = spec else { continue };
+        let e = (end[i] - g).abs() - tol;
+        r.goal_excess[i] = Some(if e.is_nan() {
+            f64::INFINITY
+        } else {
+            e.max(0.0)
+        });
+    }
+    Ok(())
 }
 
 /// The input bounds (ahead, astern, angle) and the rate limits; returns the

@@ -230,6 +230,20 @@ pub(super) fn race(
     })
 }
 
+/// Whether a start of `snaps` (the lanes after a round, `None`: dropped
+/// before) has finished with a verified plan.
+fn any_verified(snaps: &[Option<Snap>]) -> bool {
+    snaps.iter().flatten().any(|s| {
+        matches!(
+            s,
+            Snap::Finished {
+                verified: Some(_),
+                ..
+            }
+        )
+    })
+}
+
 /// The drop rule after a round: of the lanes still in the race (`None`:
 /// dropped before), which running ones stop (with the iterations each
 /// has spent) and why. A running start
@@ -242,15 +256,7 @@ fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, usize, Why)> {
         .flatten()
         .filter_map(Snap::standing)
         .min_by(f64::total_cmp);
-    let verified = snaps.iter().flatten().any(|s| {
-        matches!(
-            s,
-            Snap::Finished {
-                verified: Some(_),
-                ..
-            }
-        )
-    });
+    let verified = any_verified(snaps);
     let mut out = Vec::new();
     for (i, snap) in snaps.iter().enumerate() {
         let Some(Snap::Running {

@@ -27,7 +27,7 @@
 use std::sync::{Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-use super::{drop_rule, Dropped, Snap};
+use super::{any_verified, drop_rule, Dropped, Snap};
 use crate::settings::InitialGuess;
 
 /// A start the schedule can advance.
@@ -144,7 +144,7 @@ impl State {
                     }
                 }
             }
-            self.grant(r, unspent);
+            self.grant(r, unspent, &snaps);
             self.decided = r;
             self.complete = self
                 .tracks
@@ -159,23 +159,14 @@ impl State {
     /// has finished with a verified plan, only to those that have seen a
     /// feasible point (one still looking for one then rarely ends
     /// cheapest, and seed7/harbour_1 of the harbour problems spent 434
-    /// iterations so for nothing).
-    fn grant(&mut self, r: usize, unspent: usize) {
-        let verified = self.tracks.iter().any(|t| {
-            t.dropped.is_none()
-                && matches!(
-                    t.at(r),
-                    Some(Snap::Finished {
-                        verified: Some(_),
-                        ..
-                    })
-                )
-        });
+    /// iterations so for nothing). `snaps` are the states after `r` that
+    /// the drop rule read.
+    fn grant(&mut self, r: usize, unspent: usize, snaps: &[Option<Snap>]) {
+        let verified = any_verified(snaps);
         let running: Vec<usize> = (0..self.tracks.len())
             .filter(|&i| {
-                let t = &self.tracks[i];
-                t.dropped.is_none()
-                    && matches!(t.at(r), Some(Snap::Running { feasible, .. }) if feasible || !verified)
+                self.tracks[i].dropped.is_none()
+                    && matches!(snaps[i], Some(Snap::Running { feasible, .. }) if feasible || !verified)
             })
             .collect();
         let n = running.len();
