@@ -1,7 +1,7 @@
 //! Success rate and speed of the planner on every shipped scenario and on
 //! random problems it was never tuned on.
 //!
-//! `cargo run --release --example benchmark -- [RANDOM_COUNT] [SEED] [LONG_COUNT] [FREE_COUNT] [STARTS] [HARBOUR_COUNT]`
+//! `cargo run --release --example benchmark -- [RANDOM_COUNT] [SEED] [LONG_COUNT] [FREE_COUNT] [STARTS] [HARBOUR_COUNT] [TRAFFIC_COUNT]`
 //!
 //! Random problems: start and goal at rest in a 120 m box, a random current
 //! (none, uniform, whirlpool, vortex, river) of up to 0.8 m/s, up to four
@@ -16,7 +16,9 @@
 //! (`obstacle_aware,astern`; `""` or absent: the setting's default).
 //! `HARBOUR_COUNT` (default 0) harbour problems follow, drawn from the
 //! same seed: a rectangular or pointed polygon hull among piers and convex
-//! islands (`random_harbour_scenario`).
+//! islands (`random_harbour_scenario`). `TRAFFIC_COUNT` (default 0)
+//! traffic problems follow, drawn from the same seed: vessels crossing the
+//! route at up to 2.5 m/s (`random_traffic_scenario`).
 //!
 //! Every result is judged by the independent checker of the tests
 //! (`tests/check`: its own model, obstacle motion and geometry, sharing only
@@ -34,7 +36,10 @@ mod check;
 
 #[path = "shared/random.rs"]
 mod random;
-use random::{harbour_problems, random_long_scenario, random_scenario, Rng};
+use random::{harbour_problems, random_long_scenario, random_scenario, traffic_problems, Rng};
+
+/// The first `count` problems of a random family for a seed.
+type Family = fn(u64, usize) -> Vec<Scenario>;
 
 /// Tally of claimed and verified successes.
 #[derive(Default)]
@@ -97,6 +102,7 @@ fn main() {
     let free: usize = args.get(3).and_then(|a| a.parse().ok()).unwrap_or(0);
     let starts = random::costed_starts_arg(args.get(4));
     let harbour: usize = args.get(5).and_then(|a| a.parse().ok()).unwrap_or(0);
+    let traffic: usize = args.get(6).and_then(|a| a.parse().ok()).unwrap_or(0);
     let with_starts = |mut sc: Scenario| {
         if let Some(s) = &starts {
             sc.solver.costed_starts = s.clone();
@@ -166,15 +172,19 @@ fn main() {
             random_suite(&problems)
         ));
     }
-    if harbour > 0 {
-        let problems: Vec<Scenario> = harbour_problems(seed, harbour)
-            .into_iter()
-            .map(with_starts)
-            .collect();
-        summary.push(format!(
-            "harbour problems (seed {seed}): {}",
-            random_suite(&problems)
-        ));
+    let families: [(&str, usize, Family); 2] = [
+        ("harbour", harbour, harbour_problems),
+        ("traffic", traffic, traffic_problems),
+    ];
+    for (family, n, problems_of) in families {
+        if n > 0 {
+            let problems: Vec<Scenario> =
+                problems_of(seed, n).into_iter().map(with_starts).collect();
+            summary.push(format!(
+                "{family} problems (seed {seed}): {}",
+                random_suite(&problems)
+            ));
+        }
     }
     println!();
     for line in summary {

@@ -5,7 +5,9 @@
 //! The long family (issue 13): costed trips of 300-700 m over 300-400 steps
 //! of 1-2 s, with up to six circles along the route. The harbour family:
 //! a rectangular or pointed polygon hull among piers (long thin rectangles
-//! at any angle) and convex islands.
+//! at any angle) and convex islands. The traffic family: the first
+//! family's trips with vessels (moving circles and rectangles) crossing
+//! the route.
 //! Included by `#[path]` from the examples; it owns nothing else.
 
 use boatsqp::sqp::{InitialGuess, Scenario};
@@ -356,14 +358,140 @@ pub fn random_harbour_scenario(rng: &mut Rng, i: usize) -> Scenario {
     Trip::drawn(rng, start, goal).scenario(&members, &obstacles)
 }
 
+/// One vessel of a traffic problem: where it crosses the route and when.
+struct Vessel {
+    /// Its JSON object (a circle or a rectangle along its course, moving).
+    text: String,
+    /// Its centre at time `t` (s).
+    at: [f64; 2],
+    velocity: [f64; 2],
+    /// Its bounding radius (m).
+    radius: f64,
+}
+
+impl Vessel {
+    /// A vessel that crosses the route `start` -> `goal` at a fraction of
+    /// its length drawn in 0.25..0.75, at a time drawn in 0.2..0.8 of the
+    /// horizon `total` (s), at 0.5-2.5 m/s on a course at any angle.
+    fn drawn(rng: &mut Rng, start: [f64; 2], goal: [f64; 2], total: f64) -> Vessel {
+        let s = rng.range(0.25, 0.75);
+        let p = [
+            start[0] + s * (goal[0] - start[0]),
+            start[1] + s * (goal[1] - start[1]),
+        ];
+        let tc = rng.range(0.2, 0.8) * total;
+        let (speed, course) = (rng.range(0.5, 2.5), rng.range(-3.1, 3.1));
+        let velocity = [speed * course.sin(), speed * course.cos()];
+        let at = [p[0] - velocity[0] * tc, p[1] - velocity[1] * tc];
+        let (text, radius) = if rng.next() < 0.5 {
+            let r = rng.range(3.0, 8.0);
+            let text = format!(
+                r#"{{"shape": "circle", "center": [{}, {}], "radius": {r}, "velocity": [{}, {}]}}"#,
+                at[0], at[1], velocity[0], velocity[1]
+            );
+            (text, r)
+        } else {
+            let (a, b) = (rng.range(2.0, 4.0), rng.range(6.0, 15.0));
+            let text = format!(
+                r#"{{"shape": "rectangle", "center": [{}, {}], "half_extents": [{a}, {b}], "angle": {course}, "velocity": [{}, {}]}}"#,
+                at[0], at[1], velocity[0], velocity[1]
+            );
+            (text, a.hypot(b))
+        };
+        Vessel {
+            text,
+            at,
+            velocity,
+            radius,
+        }
+    }
+
+    /// The least distance from `p` to its bounding circle over times `t0..t1`.
+    fn gap(&self, p: [f64; 2], t0: f64, t1: f64) -> f64 {
+        (0..=20)
+            .map(|k| {
+                let t = t0 + (t1 - t0) * k as f64 / 20.0;
+                let c = [
+                    self.at[0] + self.velocity[0] * t,
+                    self.at[1] + self.velocity[1] * t,
+                ];
+                (c[0] - p[0]).hypot(c[1] - p[1]) - self.radius
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The `i`-th traffic problem drawn from `rng`: the first family's short
+/// trip (rest to rest, 150 steps of 0.5 s, a random cost) with the default
+/// disc hull or a rectangular one, no current, a uniform one of up to 0.5
+/// m/s or a river of up to 0.8 m/s, and 1-3 vessels (circles of 3-8 m, or
+/// rectangles 4-8 m wide and 12-30 m long along their course) crossing the
+/// route at 0.5-2.5 m/s at any angle, kept 5 m clear (beyond the hull) of
+/// the start over the first 10 s and of the goal over the last 10 s; half
+/// of them draw up to one static circle as well.
+#[allow(dead_code)]
+pub fn random_traffic_scenario(rng: &mut Rng, i: usize) -> Scenario {
+    let (start, goal) = short_trip(rng);
+    let total = 75.0;
+    let (hull, reach) = if rng.next() < 0.5 {
+        (r#"{"shape": "disc", "radius": 2.5}"#.to_string(), 2.5)
+    } else {
+        let (a, b) = (rng.range(1.0, 2.5), rng.range(3.0, 8.0));
+        (
+            format!(r#"{{"shape": "rectangle", "half_extents": [{a}, {b}]}}"#),
+            f64::hypot(a, b),
+        )
+    };
+    let current = match (rng.next() * 3.0) as usize {
+        0 => r#"{"kind": "none"}"#.to_string(),
+        1 => uniform_current(rng, 0.5),
+        _ => river_current(rng, (0.2, 0.8)),
+    };
+    let count = 1 + (rng.next() * 3.0) as usize;
+    let mut obstacles = Vec::new();
+    let mut tries = 0;
+    while obstacles.len() < count && tries < 100 {
+        tries += 1;
+        let v = Vessel::drawn(rng, start, goal, total);
+        let keep = reach + 5.0;
+        if v.gap(start, 0.0, 10.0) > keep && v.gap(goal, total - 10.0, total) > keep {
+            obstacles.push(v.text);
+        }
+    }
+    if rng.next() < 0.5 {
+        let circles = Circles {
+            most: 2.0,
+            tries: 100,
+            along: (0.2, 0.8),
+            spread: 15.0,
+            radius: (2.0, 6.0),
+            keep: 8.0 + reach,
+        };
+        obstacles.extend(circles.draw(rng, start, goal));
+    }
+    let members = format!(r#""name": "traffic_{i}", "hull": {hull}, "current": {current}"#);
+    Trip::drawn(rng, start, goal).scenario(&members, &obstacles)
+}
+
+/// The first `count` traffic problems of `seed` (`examples/benchmark.rs`'
+/// traffic family), named `traffic_{i}`.
+#[allow(dead_code)]
+pub fn traffic_problems(seed: u64, count: usize) -> Vec<Scenario> {
+    drawn(seed.max(1) ^ 0x7a4f_f1c5, count, random_traffic_scenario)
+}
+
+/// The first `count` problems `draw` makes from a generator seeded with
+/// `seed` (at least 1).
+fn drawn(seed: u64, count: usize, draw: fn(&mut Rng, usize) -> Scenario) -> Vec<Scenario> {
+    let mut rng = Rng(seed.max(1));
+    (0..count).map(|i| draw(&mut rng, i)).collect()
+}
+
 /// The first `count` harbour problems of `seed` (`examples/benchmark.rs`'
 /// harbour family), named `harbour_{i}`.
 #[allow(dead_code)]
 pub fn harbour_problems(seed: u64, count: usize) -> Vec<Scenario> {
-    let mut rng = Rng(seed.max(1) ^ 0x4a7b_0e12);
-    (0..count)
-        .map(|i| random_harbour_scenario(&mut rng, i))
-        .collect()
+    drawn(seed.max(1) ^ 0x4a7b_0e12, count, random_harbour_scenario)
 }
 
 #[allow(dead_code)]

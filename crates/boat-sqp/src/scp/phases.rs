@@ -101,6 +101,13 @@ impl Verdict {
 const FILTER_MAX_VIOLATION: f64 = 1.0;
 /// The margin by which a step must improve on a filter entry.
 const FILTER_MARGIN: f64 = 1e-5;
+/// How near (relative violation, and cost relative to 1 + |cost|) a
+/// reference must come to a filter entry to count as the same point
+/// again. The circles of [`Filter`] came back to an entry within 0.35 %
+/// and 4.8e-6 (seed 7's traffic_28 from the astern start) and 0.18 % and
+/// 8.4e-6 (seed 20261212's harbour_20 from the obstacle-aware start,
+/// which circled to the iteration limit as well).
+const REVISIT: (f64, f64) = (1e-2, 1e-5);
 
 /// A filter (Fletcher and Leyffer 2002; Wachter and Biegler 2006) of
 /// `(violation, cost)` pairs: a step is acceptable when it improves on
@@ -108,6 +115,19 @@ const FILTER_MARGIN: f64 = 1e-5;
 /// solution it takes the full steps that the l1 merit rejects (the
 /// Maratos effect), far from it it lets the cost fall while the defects of
 /// large steps are cleaned up by the next ones.
+///
+/// The merit's own steps are not held to the entries, so merit steps that
+/// lower the violation and filter steps that raise it again can circle:
+/// seed 7's traffic_28 of `examples/benchmark.rs`, from the astern start,
+/// went round five points (clearance violation 0.19, 0.10, 0.06, 0.19,
+/// 0.09 m) from its 20th iteration to the limit of 500. A step that would
+/// raise the violation from a reference the filter already holds (within
+/// [`REVISIT`]) is refused: the trust region then shrinks, and the next
+/// step leaves the circle. Holding every merit step to the entries, as
+/// Wachter and Biegler do, cost plans on the harbour problems (seed 7's
+/// harbour_21 5.49 -> 11.10); refusing every such step for the rest of the
+/// phase once one was refused left seed 7's harbour_0 to a collapsed trust
+/// region (8.16 -> 8.95); docs/benchmarks.md, session 18.
 #[derive(Debug, Default)]
 pub(super) struct Filter {
     entries: Vec<(f64, f64)>,
@@ -121,20 +141,43 @@ impl Filter {
 
     /// Whether the candidate `(h, f)` is acceptable from the reference
     /// `(h0, f0)`; if so and it raises the violation, the reference
-    /// becomes an entry (so that the iterates cannot cycle back).
+    /// becomes an entry (so that the iterates cannot cycle back), unless
+    /// it is an entry already: then the iterates have come back to it, and
+    /// the step is refused.
     pub fn admit(&mut self, (h, f): (f64, f64), (h0, f0): (f64, f64)) -> bool {
-        let better =
-            |(hj, fj): (f64, f64)| h <= (1.0 - FILTER_MARGIN) * hj || f <= fj - FILTER_MARGIN * hj;
         let ok = !f.is_nan()
             && h <= FILTER_MAX_VIOLATION
-            && better((h0, f0))
-            && self.entries.iter().all(|e| better(*e));
+            && improves((h, f), (h0, f0))
+            && !self.refuses((h, f));
         if ok && h > h0 {
+            if self.holds((h0, f0)) {
+                return false;
+            }
             self.entries.retain(|&(hj, fj)| !(hj >= h0 && fj >= f0));
             self.entries.push((h0, f0));
         }
         ok
     }
+
+    /// Whether an entry refuses `p`: `p` improves on it neither in
+    /// violation nor in cost.
+    fn refuses(&self, p: (f64, f64)) -> bool {
+        self.entries.iter().any(|e| !improves(p, *e))
+    }
+
+    /// Whether an entry is `(h, f)` again, within [`REVISIT`].
+    fn holds(&self, (h, f): (f64, f64)) -> bool {
+        let (dh, df) = REVISIT;
+        self.entries
+            .iter()
+            .any(|&(hj, fj)| (h - hj).abs() <= dh * hj && (f - fj).abs() <= df * (1.0 + fj.abs()))
+    }
+}
+
+/// Whether `(h, f)` improves on `(hj, fj)` by the filter's margin in
+/// violation or in cost.
+fn improves((h, f): (f64, f64), (hj, fj): (f64, f64)) -> bool {
+    h <= (1.0 - FILTER_MARGIN) * hj || f <= fj - FILTER_MARGIN * hj
 }
 
 /// What the run has seen, for its exit tests.
@@ -245,5 +288,21 @@ mod tests {
         assert!(!f.admit((1e-7, f64::NAN), (1e-6, 8.5)));
         f.clear();
         assert!(f.admit((1e-5, 9.9), (1e-6, 10.0)));
+    }
+
+    #[test]
+    fn a_step_raising_the_violation_again_from_the_same_point_is_refused() {
+        let mut f = Filter::default();
+        // a filter step from (0.06, 4.04) to (0.19, 4.03) keeps the reference
+        assert!(f.admit((0.19, 4.03), (0.06, 4.04)));
+        // merit steps brought the iterates to (0.07, 4.045), which that
+        // entry refuses but which is not the entry: taken
+        assert!(f.admit((0.2, 4.02), (0.07, 4.045)));
+        // merit steps brought them back to (0.06, 4.04): the same step
+        // again is refused, a different one from elsewhere is not
+        assert!(!f.admit((0.19, 4.03), (0.0600001, 4.04000001)));
+        assert!(f.admit((0.3, 3.0), (0.01, 5.0)));
+        // a step that lowers the violation from there is still taken
+        assert!(f.admit((1e-3, 4.0), (0.0600001, 4.04000001)));
     }
 }
