@@ -100,7 +100,8 @@ fn guess_arg(obj: &Bound<'_, PyAny>, steps: usize) -> PyResult<Guess> {
 /// scenario file. Keyword ``settings`` override the scenario's solver settings
 /// (``max_iterations=50``, ``verbose=True``, ...); an unknown one raises
 /// ScenarioError naming it. ``initial_guess`` is a guess kind
-/// (``"straight_line"``, ``"two_phase"``, ``"obstacle_aware"``, ``"astern"``), a
+/// (``"straight_line"``, ``"two_phase"``, ``"obstacle_aware"``, ``"astern"``,
+/// ``"let_by"``), a
 /// ``(states, inputs)`` pair of arrays of shapes (N + 1, 6) and (N, 2), or an
 /// earlier Result, for a warm start. The GIL is released while solving, and
 /// Ctrl-C raises KeyboardInterrupt at once (the interrupted solve is

@@ -15,6 +15,7 @@ use boat_dynamics::{dynamics, Control, State};
 
 use crate::geometry::{signed_distance, Collider, Pose, Shape};
 use crate::scenario::{Problem, ResolvedObstacle};
+use crate::timing;
 
 /// A trajectory: `N + 1` states and `N` inputs, and the step length it is
 /// timed for.
@@ -540,7 +541,16 @@ pub fn astern_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
 
 /// [`astern_until`] along a route already found ([`route_until`]).
 pub fn astern_along(p: &Problem, route: &[(f64, f64)]) -> Guess {
-    timed_path_facing(p, route, true)
+    timed_path_facing(p, route, true, false).0
+}
+
+/// The let-by guess: the obstacle-aware route (`route`) retimed so that
+/// the moving obstacles go by (`timing.rs`), bow first; `None` where the
+/// smooth timing of [`timed_path`] meets none of them (the guess would be
+/// that one).
+pub fn let_by_along(p: &Problem, route: &[(f64, f64)]) -> Option<Guess> {
+    let (g, retimed) = timed_path_facing(p, route, false, true);
+    retimed.then_some(g)
 }
 
 /// The step length a free-time solve starts from: the scenario's `dt`,
@@ -650,14 +660,21 @@ pub fn goal_behind(p: &Problem) -> bool {
 /// Time a polyline along the horizon: a cubic speed profile from the start's
 /// speed to rest, headings along the path, inputs by inverse dynamics.
 pub fn timed_path(p: &Problem, path: &[(f64, f64)]) -> Guess {
-    timed_path_facing(p, path, false)
+    timed_path_facing(p, path, false, false).0
 }
 
-/// [`timed_path`], bow first or (`astern`) stern first.
-fn timed_path_facing(p: &Problem, path: &[(f64, f64)], astern: bool) -> Guess {
+/// [`timed_path`], bow first or (`astern`) stern first, and (`let_by`)
+/// retimed round the moving obstacles where the smooth timing meets one;
+/// whether it was retimed.
+fn timed_path_facing(
+    p: &Problem,
+    path: &[(f64, f64)],
+    astern: bool,
+    let_by: bool,
+) -> (Guess, bool) {
     let n = p.steps();
     let dt = p.dt();
-    let mut states = along_path(p, path, astern);
+    let (mut states, retimed) = along_path(p, path, astern, let_by);
     // the branch of the travel headings that needs the least turning
     let shift = branch_shift(p, states[0][2], states[n][2]);
     for x in states.iter_mut() {
@@ -682,16 +699,19 @@ fn timed_path_facing(p: &Problem, path: &[(f64, f64)], astern: bool) -> Guess {
         }
     }
     let inputs = inverse_inputs(p, &states);
-    Guess {
+    let g = Guess {
         states,
         inputs,
         dt: Some(dt),
-    }
+    };
+    (g, retimed)
 }
 
 /// Positions and travel headings (unwrapped) of the knots along `path`,
-/// timed by a cubic speed profile; velocities zero.
-fn along_path(p: &Problem, path: &[(f64, f64)], astern: bool) -> Vec<State> {
+/// timed by a cubic speed profile (or, with `let_by`, retimed round the
+/// moving obstacles where that profile meets one: then the flag);
+/// velocities zero.
+fn along_path(p: &Problem, path: &[(f64, f64)], astern: bool, let_by: bool) -> (Vec<State>, bool) {
     let n = p.steps();
     let t_total = n as f64 * p.dt();
     let mut cum = vec![0.0];
@@ -729,20 +749,29 @@ fn along_path(p: &Problem, path: &[(f64, f64)], astern: bool) -> Vec<State> {
         let h01 = -2.0 * t3 + 3.0 * t2;
         (h01 * length + h10 * v0 * t_total).clamp(0.0, length)
     };
+    let mut prev_d: f64 = 0.0;
+    let smooth: Vec<f64> = (0..=n)
+        .map(|k| {
+            prev_d = profile(k as f64 / n as f64).max(prev_d);
+            prev_d
+        })
+        .collect();
+    // the moving obstacles let by, where the smooth timing runs into one
+    let retimed = let_by
+        .then(|| timing::clear_of_traffic(p, &smooth, length, &|d| at(d).0))
+        .flatten();
+    let was_retimed = retimed.is_some();
+    let dists = retimed.unwrap_or(smooth);
     let mut states = Vec::with_capacity(n + 1);
     let mut prev_head = p.start[2];
-    let mut prev_d: f64 = 0.0;
-    for k in 0..=n {
-        let tau = k as f64 / n as f64;
-        let d = profile(tau).max(prev_d);
-        prev_d = d;
+    for &d in &dists {
         let (pos, h) = at(d);
         let h = if astern { h + PI } else { h };
         let h = prev_head + wrap(h - prev_head);
         prev_head = h;
         states.push(State::from([pos.0, pos.1, h, 0.0, 0.0, 0.0]));
     }
-    states
+    (states, was_retimed)
 }
 
 /// Blend the heading from the start's and into the goal's, over as many

@@ -21,6 +21,7 @@ pub mod scenario;
 pub mod scp;
 pub mod settings;
 pub mod sparse;
+mod timing;
 pub mod tracking;
 pub mod verify;
 

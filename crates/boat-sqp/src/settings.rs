@@ -30,12 +30,17 @@ pub enum InitialGuess {
     /// direction of travel (reverse thrust); cheapest for most goals
     /// behind the bow, and for some ahead of it.
     Astern,
+    /// The obstacle-aware path retimed so that the moving obstacles go by
+    /// (the boat waits, or hurries, along the same route) where the
+    /// obstacle-aware timing meets one; otherwise the obstacle-aware guess.
+    LetBy,
     /// Start from the obstacle-aware guess; if that solve fails, from the
-    /// straight line, then two-phase. On costed problems the
-    /// obstacle-aware, straight-line and astern starts are solved side by
-    /// side, those that fall far behind the best are stopped, and the
-    /// cheapest verified plan is kept (costed plans land in different
-    /// local minima).
+    /// let-by guess (where a moving obstacle meets the obstacle-aware
+    /// timing), the straight line, then two-phase. On costed problems the
+    /// [`SolverSettings::costed_starts`] (by default the obstacle-aware,
+    /// straight-line and astern starts) are solved side by side, those
+    /// that fall far behind the best are stopped, and the cheapest verified
+    /// plan is kept (costed plans land in different local minima).
     #[default]
     Auto,
 }

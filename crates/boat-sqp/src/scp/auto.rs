@@ -83,7 +83,7 @@ pub(super) fn solve_auto(
 /// spent; the starts left untried are named.
 fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<Starts, PlanError> {
     let mut s = Starts::default();
-    for round in &rounds(scenario) {
+    for round in &rounds(scenario, &budget) {
         let b = budget.with_iterations(budget.iterations - s.used);
         if round.len() > 1 {
             race_round(scenario, round, b, started, &mut s)?;
@@ -141,18 +141,42 @@ fn race_round(
 /// obstacle-aware, straight-line and astern starts: going astern wherever
 /// the goal lies, since the race drops it early where it falls behind and
 /// it often ends cheapest even with the goal ahead; docs/benchmarks.md),
-/// then try the other starts one at a time.
-fn rounds(scenario: &Scenario) -> Vec<Vec<InitialGuess>> {
-    use InitialGuess::{Astern, ObstacleAware, StraightLine, TwoPhase};
+/// then try the other starts one at a time. Cost-free problems try the
+/// obstacle-aware start, the let-by start where a moving obstacle meets
+/// the obstacle-aware guess's timing, the straight line and two-phase.
+/// (The let-by start in the costed race as a fourth took 4-23 % more
+/// iterations on the traffic problems of four seeds for plans cheaper on
+/// some and dearer on others; docs/benchmarks.md, session 18.)
+fn rounds(scenario: &Scenario, budget: &Budget) -> Vec<Vec<InitialGuess>> {
+    use InitialGuess::{Astern, LetBy, ObstacleAware, StraightLine, TwoPhase};
     if !scenario.costs.any() {
-        return vec![vec![ObstacleAware], vec![StraightLine], vec![TwoPhase]];
+        let after = meets_traffic(scenario, budget).then_some(vec![LetBy]);
+        return std::iter::once(vec![ObstacleAware])
+            .chain(after)
+            .chain([vec![StraightLine], vec![TwoPhase]])
+            .collect();
     }
-    let first = &scenario.solver.costed_starts;
-    let rest = [ObstacleAware, StraightLine, Astern, TwoPhase]
+    let first = scenario.solver.costed_starts.clone();
+    let rest: Vec<Vec<InitialGuess>> = [ObstacleAware, StraightLine, Astern, TwoPhase]
         .into_iter()
         .filter(|k| !first.contains(k))
-        .map(|k| vec![k]);
-    std::iter::once(first.clone()).chain(rest).collect()
+        .map(|k| vec![k])
+        .collect();
+    std::iter::once(first).chain(rest).collect()
+}
+
+/// Whether a moving obstacle meets the obstacle-aware guess's timing (so
+/// that the let-by start differs from it); the route is searched only
+/// where something moves.
+fn meets_traffic(scenario: &Scenario, budget: &Budget) -> bool {
+    let Ok(p) = scenario.resolve() else {
+        return false;
+    };
+    if !p.obstacles.iter().any(|o| o.is_moving()) || p.free_time().is_some() {
+        return false;
+    }
+    let stop = || budget.interrupted().is_some();
+    guess::let_by_along(&p, &guess::route_until(&p, &stop)).is_some()
 }
 
 /// The result of `auto`: the cheapest verified plan, else the first
@@ -290,6 +314,7 @@ fn guess_name(kind: InitialGuess) -> &'static str {
         InitialGuess::TwoPhase => "two_phase",
         InitialGuess::ObstacleAware => "obstacle_aware",
         InitialGuess::Astern => "astern",
+        InitialGuess::LetBy => "let_by",
         InitialGuess::Auto => "auto",
     }
 }

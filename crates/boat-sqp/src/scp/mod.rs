@@ -165,7 +165,10 @@ fn needs_route(p: &Problem, kind: InitialGuess, guess: Option<&Guess>) -> bool {
             p.free_time().is_some()
                 || matches!(
                     kind,
-                    InitialGuess::ObstacleAware | InitialGuess::Auto | InitialGuess::Astern
+                    InitialGuess::ObstacleAware
+                        | InitialGuess::Auto
+                        | InitialGuess::Astern
+                        | InitialGuess::LetBy
                 )
         }
     }
@@ -242,6 +245,8 @@ pub(super) fn prepare(
             InitialGuess::StraightLine => guess::straight_line(&problem),
             InitialGuess::ObstacleAware | InitialGuess::Auto => guess::timed_path(&problem, &route),
             InitialGuess::Astern => guess::astern_along(&problem, &route),
+            InitialGuess::LetBy => guess::let_by_along(&problem, &route)
+                .unwrap_or_else(|| guess::timed_path(&problem, &route)),
             // Phase 1 (paper Sec. IV-A): the same problem in still water,
             // with half the time and half the iterations
             InitialGuess::TwoPhase if budget.iterations >= 2 => {

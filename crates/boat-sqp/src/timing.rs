@@ -1,0 +1,158 @@
+//! When a guess passes along its route: a timing that lets the moving
+//! obstacles go by.
+//!
+//! The guesses' routes go round the static obstacles only; their timing
+//! (a smooth speed profile along the route) can run the boat into a vessel
+//! that crosses the route. Where it does, [`clear_of_traffic`] retimes the
+//! route (a path-velocity decomposition, Kant and Zucker 1986): a dynamic
+//! program over the knots and distances along the route, forward only,
+//! that keeps the hull's bounding circle clear of every moving obstacle's
+//! where it can (and overlaps them least where it cannot) and otherwise
+//! stays nearest the smooth timing.
+//!
+//! Owns: [`clear_of_traffic`] and its grid. Knows nothing of the guesses'
+//! headings or inputs.
+
+use crate::scenario::{Problem, ResolvedObstacle};
+
+/// Distances along the route the program can stop at.
+const SAMPLES: usize = 200;
+
+/// Extra room (m) between the bounding circles, beyond the clearance.
+const MARGIN: f64 = 1.0;
+
+/// The fastest retimed step, as a multiple of the smooth timing's
+/// fastest step.
+const PACE: f64 = 2.0;
+
+/// The weight of the squared overlap (m^2) against the squared distance
+/// from the smooth timing (m^2).
+const OVERLAP: f64 = 1e4;
+
+/// A moving obstacle and how far (m) the hull's centre must keep from its
+/// reference point.
+struct Mover<'p> {
+    obstacle: &'p ResolvedObstacle,
+    keep: f64,
+}
+
+/// Distances along the route (`length` long; `pos` the point at a
+/// distance) for knots `0..=N`, from 0 to `length`, that least overlap
+/// the moving obstacles' bounding circles with the hull's (weighted
+/// [`OVERLAP`]) and then stay nearest (least squares) the smooth timing
+/// `smooth`; `None` where `smooth` keeps clear already or nothing moves.
+pub(crate) fn clear_of_traffic(
+    p: &Problem,
+    smooth: &[f64],
+    length: f64,
+    pos: &dyn Fn(f64) -> (f64, f64),
+) -> Option<Vec<f64>> {
+    let movers: Vec<Mover> = p
+        .obstacles
+        .iter()
+        .filter(|o| o.is_moving())
+        .map(|o| Mover {
+            obstacle: o,
+            keep: o.radius + p.hull_radius + p.scenario.clearance + MARGIN,
+        })
+        .collect();
+    let dt = p.dt();
+    // how far (m) the hull's bounding circle reaches into the movers' at
+    // knot `k`, distance `d` (summed over the movers)
+    let overlap = |k: usize, d: f64| -> f64 {
+        let q = pos(d);
+        movers
+            .iter()
+            .map(|m| {
+                let c = m.obstacle.pose_at(k as f64 * dt);
+                (m.keep - (q.0 - c.x).hypot(q.1 - c.y)).max(0.0)
+            })
+            .sum()
+    };
+    let n = smooth.len().checked_sub(1)?;
+    if movers.is_empty() || length.is_nan() || length <= 0.0 || n == 0 {
+        return None;
+    }
+    if smooth
+        .iter()
+        .enumerate()
+        .all(|(k, &d)| overlap(k, d) == 0.0)
+    {
+        return None;
+    }
+    let h = length / (SAMPLES - 1) as f64;
+    let fastest = smooth.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    let reach = ((PACE * fastest / h).ceil() as usize).clamp(1, SAMPLES - 1);
+    let cost: Vec<Vec<f64>> = (0..=n)
+        .map(|k| {
+            (0..SAMPLES)
+                .map(|j| {
+                    let d = j as f64 * h;
+                    (d - smooth[k]).powi(2) + OVERLAP * overlap(k, d).powi(2)
+                })
+                .collect()
+        })
+        .collect();
+    let from = program(&cost, reach);
+    Some(from.into_iter().map(|j| j as f64 * h).collect())
+}
+
+/// The cheapest sequence of samples `j_0 = 0, ..., j_N = last` with
+/// `j_k <= j_{k+1} <= j_k + reach`, by the sum of `cost[k][j_k]`.
+fn program(cost: &[Vec<f64>], reach: usize) -> Vec<usize> {
+    let (n, m) = (cost.len() - 1, cost[0].len());
+    let mut best = vec![vec![f64::INFINITY; m]; n + 1];
+    let mut back = vec![vec![0usize; m]; n + 1];
+    best[0][0] = cost[0][0];
+    for k in 0..n {
+        for j in 0..m {
+            let b = best[k][j];
+            if !b.is_finite() {
+                continue;
+            }
+            for jj in j..(j + reach + 1).min(m) {
+                let c = b + cost[k + 1][jj];
+                if c < best[k + 1][jj] {
+                    best[k + 1][jj] = c;
+                    back[k + 1][jj] = j;
+                }
+            }
+        }
+    }
+    let mut path = vec![m - 1];
+    for k in (1..=n).rev() {
+        path.push(back[k][path[path.len() - 1]]);
+    }
+    path.reverse();
+    path
+}
+
+#[cfg(test)]
+mod tests {
+    use super::program;
+
+    #[test]
+    fn the_program_waits_where_the_way_is_dear() {
+        // 4 samples, 4 knots; sample 2 is dear at knots 1 and 2
+        let mut cost = vec![vec![0.0; 4]; 4];
+        cost[1][2] = 1e6;
+        cost[2][2] = 1e6;
+        let path = program(&cost, 2);
+        assert_eq!((path.len(), path[0], path[3]), (4, 0, 3));
+        assert!(
+            path.iter().enumerate().all(|(k, &j)| cost[k][j] == 0.0),
+            "{path:?}"
+        );
+        assert!(path.windows(2).all(|w| w[0] <= w[1] && w[1] <= w[0] + 2));
+    }
+
+    #[test]
+    fn the_program_stays_nearest_the_wanted_samples() {
+        let want = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let cost: Vec<Vec<f64>> = want
+            .iter()
+            .map(|w| (0..5).map(|j| (j as f64 - w).powi(2)).collect())
+            .collect();
+        assert_eq!(program(&cost, 4), vec![0, 1, 2, 3, 4]);
+    }
+}

@@ -1,0 +1,81 @@
+//! Moving obstacles and the guesses' timing (`crates/boat-sqp/src/timing.rs`):
+//! where the obstacle-aware timing runs into a vessel that crosses the
+//! route, the let-by guess waits for it along the same route, and `auto`
+//! tries it, so that problems whose first starts ended at local minima of
+//! the violation converge (docs/benchmarks.md, session 18).
+
+#[path = "check/mod.rs"]
+mod check;
+
+#[allow(dead_code)]
+#[path = "../examples/shared/random.rs"]
+mod random;
+
+use boatsqp::sqp::guess::{let_by_along, obstacle_aware, route_until};
+use boatsqp::sqp::{solve, InitialGuess, Scenario, SolveStatus};
+use common::load;
+
+mod common;
+
+/// The least gap (m) over the knots between the hull's bounding circle
+/// (widened by the clearance) and any moving obstacle's.
+fn least_gap(sc: &Scenario, states: &[boatsqp::dynamics::State]) -> f64 {
+    let p = sc.resolve().expect("resolves");
+    let mut least = f64::INFINITY;
+    for (k, x) in states.iter().enumerate() {
+        for o in p.obstacles.iter().filter(|o| o.is_moving()) {
+            let c = o.pose_at(k as f64 * p.dt());
+            let keep = o.radius + p.hull_radius + p.scenario.clearance;
+            least = least.min((x[0] - c.x).hypot(x[1] - c.y) - keep);
+        }
+    }
+    least
+}
+
+#[test]
+fn the_let_by_guess_lets_the_crossing_vessel_by() {
+    // moving_crossing: a circle of 8 m crosses the route at 1.6 m/s, and
+    // the obstacle-aware guess's smooth timing meets it
+    let (sc, _) = load("moving_crossing");
+    let p = sc.resolve().expect("resolves");
+    let smooth = obstacle_aware(&p);
+    assert!(least_gap(&sc, &smooth.states) < 0.0);
+    let g = let_by_along(&p, &route_until(&p, &|| false)).expect("the timing meets the vessel");
+    let gap = least_gap(&sc, &g.states);
+    assert!(
+        gap > 0.0,
+        "the let-by guess comes within {gap:.2} m of the vessel"
+    );
+    // the same route: the first and last knots are the smooth guess's
+    assert_eq!(g.states[0], smooth.states[0]);
+    let n = p.steps();
+    assert!((g.states[n][0] - smooth.states[n][0]).abs() < 1e-9);
+    assert!((g.states[n][1] - smooth.states[n][1]).abs() < 1e-9);
+    // where nothing moves there is no let-by guess
+    let still = load("distance_obstacles").0.resolve().expect("resolves");
+    assert!(let_by_along(&still, &route_until(&still, &|| false)).is_none());
+}
+
+#[test]
+fn problems_whose_first_starts_met_a_vessel_converge() {
+    // seed 7's traffic_1 and seed 20261212's traffic_29 of
+    // `examples/benchmark.rs` (cost-free): the obstacle-aware and the
+    // straight-line starts end at local minima of the violation; `auto`
+    // used to report an infeasible verdict on traffic_1 (a plan only from
+    // the closest-plan phase) and needed two-phase on traffic_29
+    let problems = [
+        random::traffic_problems(7, 2).remove(1),
+        random::traffic_problems(20261212, 30).remove(29),
+    ];
+    for mut sc in problems {
+        sc.solver.time_limit = 600.0;
+        for start in [InitialGuess::LetBy, InitialGuess::Auto] {
+            sc.solver.initial_guess = start;
+            let r = solve(&sc).expect("solve runs");
+            let what = format!("{} from {start:?}: {}", sc.name, r.message);
+            assert_eq!(r.status, SolveStatus::Converged, "{what}");
+            assert!(!r.message.contains("infeasible"), "{what}");
+            check::assert_verified(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
+        }
+    }
+}
