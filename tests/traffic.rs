@@ -32,6 +32,27 @@ fn least_gap(sc: &Scenario, states: &[boatsqp::dynamics::State]) -> f64 {
     least
 }
 
+/// The distance of `q` from the polyline `route`, and how far along it
+/// the nearest point lies.
+fn on_route(route: &[(f64, f64)], q: (f64, f64)) -> (f64, f64) {
+    let (mut best, mut start) = ((f64::INFINITY, 0.0), 0.0);
+    for w in route.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = (b.0 - a.0).hypot(b.1 - a.1);
+        let t = if len > 0.0 {
+            (((q.0 - a.0) * (b.0 - a.0) + (q.1 - a.1) * (b.1 - a.1)) / (len * len)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let off = (a.0 + t * (b.0 - a.0) - q.0).hypot(a.1 + t * (b.1 - a.1) - q.1);
+        if off < best.0 {
+            best = (off, start + t * len);
+        }
+        start += len;
+    }
+    best
+}
+
 #[test]
 fn the_let_by_guess_lets_the_crossing_vessel_by() {
     // moving_crossing: a circle of 8 m crosses the route at 1.6 m/s, and
@@ -46,11 +67,35 @@ fn the_let_by_guess_lets_the_crossing_vessel_by() {
         gap > 0.0,
         "the let-by guess comes within {gap:.2} m of the vessel"
     );
-    // the same route: the first and last knots are the smooth guess's
-    assert_eq!(g.states[0], smooth.states[0]);
-    let n = p.steps();
-    assert!((g.states[n][0] - smooth.states[n][0]).abs() < 1e-9);
-    assert!((g.states[n][1] - smooth.states[n][1]).abs() < 1e-9);
+    // the same route: every knot on the route's polyline, never going back
+    let route = route_until(&p, &|| false);
+    let mut along = 0.0;
+    for x in &g.states {
+        let (off, at) = on_route(&route, (x[0], x[1]));
+        assert!(off < 1e-6, "a knot {off:.2e} m off the route");
+        assert!(
+            at >= along - 1e-9,
+            "back from {along} to {at} m along the route"
+        );
+        along = at;
+    }
+    // and no thrust jumping between the limits from one step to the next
+    let lim = p.scenario.limits.thrust;
+    let jump = g
+        .inputs
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).abs())
+        .fold(0.0, f64::max);
+    let sj = smooth
+        .inputs
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "JUMP let-by {jump:.0} smooth {sj:.0} lim {lim}; thrusts {:?}",
+        g.inputs.iter().map(|u| u[0].round()).collect::<Vec<_>>()
+    );
+    assert!(jump < lim, "the thrust jumps by {jump:.0} N");
     // where nothing moves there is no let-by guess
     let still = load("distance_obstacles").0.resolve().expect("resolves");
     assert!(let_by_along(&still, &route_until(&still, &|| false)).is_none());
@@ -69,12 +114,14 @@ fn problems_whose_first_starts_met_a_vessel_converge() {
     ];
     for mut sc in problems {
         sc.solver.time_limit = 600.0;
-        for start in [InitialGuess::LetBy, InitialGuess::Auto] {
+        // `auto` before the let-by start: 168 and 110 iterations
+        for (start, most) in [(InitialGuess::LetBy, 20), (InitialGuess::Auto, 100)] {
             sc.solver.initial_guess = start;
             let r = solve(&sc).expect("solve runs");
             let what = format!("{} from {start:?}: {}", sc.name, r.message);
             assert_eq!(r.status, SolveStatus::Converged, "{what}");
             assert!(!r.message.contains("infeasible"), "{what}");
+            assert!(r.iterations <= most, "{} iterations; {what}", r.iterations);
             check::assert_verified(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
         }
     }

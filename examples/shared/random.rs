@@ -362,7 +362,7 @@ pub fn random_harbour_scenario(rng: &mut Rng, i: usize) -> Scenario {
 struct Vessel {
     /// Its JSON object (a circle or a rectangle along its course, moving).
     text: String,
-    /// Its centre at time `t` (s).
+    /// Its centre at time 0.
     at: [f64; 2],
     velocity: [f64; 2],
     /// Its bounding radius (m).

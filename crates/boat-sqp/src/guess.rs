@@ -1,5 +1,7 @@
 //! Initial trajectories for the SCP: the paper's straight line and an
-//! obstacle-aware shortest path around the inflated static obstacles.
+//! obstacle-aware shortest path around the inflated static obstacles,
+//! sailed bow first, stern first (astern), or retimed so that moving
+//! obstacles go by (let-by, `timing.rs`).
 //!
 //! The obstacle-aware guess searches a grid (A*, 8-connected) around the
 //! obstacles inflated by the hull's half width and the clearance, shortens

@@ -177,7 +177,7 @@ impl SolverSettings {
         }
         for (i, k) in starts.iter().enumerate() {
             let reason = if *k == InitialGuess::Auto {
-                "must be obstacle_aware, straight_line, astern or two_phase".to_string()
+                "must be obstacle_aware, straight_line, astern, let_by or two_phase".to_string()
             } else if let Some(j) = starts[..i].iter().position(|s| s == k) {
                 format!("repeats costed_starts[{j}]")
             } else {

@@ -6,9 +6,9 @@
 //! that crosses the route. Where it does, [`clear_of_traffic`] retimes the
 //! route (a path-velocity decomposition, Kant and Zucker 1986): a dynamic
 //! program over the knots and distances along the route, forward only,
-//! that keeps the hull's bounding circle clear of every moving obstacle's
-//! where it can (and overlaps them least where it cannot) and otherwise
-//! stays nearest the smooth timing.
+//! that minimises the squared overlap of the hull's bounding circle with
+//! the moving obstacles' (weighted [`OVERLAP`]) plus the squared distance
+//! from the smooth timing, then averages the result over a few knots.
 //!
 //! Owns: [`clear_of_traffic`] and its grid. Knows nothing of the guesses'
 //! headings or inputs.
@@ -26,8 +26,12 @@ const MARGIN: f64 = 1.0;
 const PACE: f64 = 2.0;
 
 /// The weight of the squared overlap (m^2) against the squared distance
-/// from the smooth timing (m^2).
+/// from the smooth timing (m^2). A weighted sum: on a long route a
+/// timing far from the smooth one can cost more than a little overlap.
 const OVERLAP: f64 = 1e4;
+
+/// Knots either side that the program's distances are averaged over.
+const SMOOTH: usize = 6;
 
 /// A moving obstacle and how far (m) the hull's centre must keep from its
 /// reference point.
@@ -37,10 +41,11 @@ struct Mover<'p> {
 }
 
 /// Distances along the route (`length` long; `pos` the point at a
-/// distance) for knots `0..=N`, from 0 to `length`, that least overlap
-/// the moving obstacles' bounding circles with the hull's (weighted
-/// [`OVERLAP`]) and then stay nearest (least squares) the smooth timing
-/// `smooth`; `None` where `smooth` keeps clear already or nothing moves.
+/// distance) for knots `0..=N`, from 0 to `length`, that minimise the
+/// squared overlap of the hull's bounding circle with the moving
+/// obstacles' (weighted [`OVERLAP`]) plus the squared distance from the
+/// smooth timing `smooth`, averaged over a few knots ([`smoothed`]);
+/// `None` where `smooth` keeps clear already or nothing moves.
 pub(crate) fn clear_of_traffic(
     p: &Problem,
     smooth: &[f64],
@@ -70,7 +75,7 @@ pub(crate) fn clear_of_traffic(
             .sum()
     };
     let n = smooth.len().checked_sub(1)?;
-    if movers.is_empty() || length.is_nan() || length <= 0.0 || n == 0 {
+    if movers.is_empty() || !length.is_finite() || length <= 0.0 || n == 0 {
         return None;
     }
     if smooth
@@ -93,8 +98,38 @@ pub(crate) fn clear_of_traffic(
                 .collect()
         })
         .collect();
-    let from = program(&cost, reach);
-    Some(from.into_iter().map(|j| j as f64 * h).collect())
+    // within a sample of the smooth timing the program meant to follow it
+    let mut last: f64 = 0.0;
+    let d: Vec<f64> = program(&cost, reach)
+        .into_iter()
+        .enumerate()
+        .map(|(k, j)| {
+            let d = j as f64 * h;
+            let d = if (d - smooth[k]).abs() <= h {
+                smooth[k]
+            } else {
+                d
+            };
+            last = last.max(d);
+            last
+        })
+        .collect();
+    Some(smoothed(&d))
+}
+
+/// Knots averaged over [`SMOOTH`] neighbours either side (fewer near the
+/// ends, which stay where they are): the program's distances move in
+/// whole samples, and their differences would make the guess's inputs,
+/// by inverse dynamics, jump between the thrust limits. The average of a
+/// non-decreasing sequence does not decrease.
+fn smoothed(d: &[f64]) -> Vec<f64> {
+    let n = d.len() - 1;
+    (0..=n)
+        .map(|k| {
+            let w = SMOOTH.min(k).min(n - k);
+            d[k - w..=k + w].iter().sum::<f64>() / (2 * w + 1) as f64
+        })
+        .collect()
 }
 
 /// The cheapest sequence of samples `j_0 = 0, ..., j_N = last` with
@@ -119,6 +154,7 @@ fn program(cost: &[Vec<f64>], reach: usize) -> Vec<usize> {
             }
         }
     }
+    debug_assert!(best[n][m - 1].is_finite(), "the end is out of reach");
     let mut path = vec![m - 1];
     for k in (1..=n).rev() {
         path.push(back[k][path[path.len() - 1]]);
@@ -144,6 +180,20 @@ mod tests {
             "{path:?}"
         );
         assert!(path.windows(2).all(|w| w[0] <= w[1] && w[1] <= w[0] + 2));
+    }
+
+    #[test]
+    fn smoothing_keeps_the_ends_and_the_order() {
+        let d: Vec<f64> = (0..40).map(|k| 0.5 * (k / 3) as f64).collect();
+        let s = super::smoothed(&d);
+        assert_eq!((s[0], s[39]), (d[0], d[39]));
+        assert!(s.windows(2).all(|w| w[0] <= w[1]), "{s:?}");
+        // in the middle, the mean of the 2 SMOOTH + 1 knots around
+        let w = super::SMOOTH;
+        let mean = d[20 - w..=20 + w].iter().sum::<f64>() / (2 * w + 1) as f64;
+        assert!((s[20] - mean).abs() < 1e-12);
+        // near an end, of fewer
+        assert!((s[1] - d[0..=2].iter().sum::<f64>() / 3.0).abs() < 1e-12);
     }
 
     #[test]

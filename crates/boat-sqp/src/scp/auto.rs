@@ -1,8 +1,10 @@
 //! The `auto` strategy: several starts within one budget, and one result
 //! that says what was tried.
 //!
-//! Cost-free problems try the obstacle-aware guess, then the straight line,
-//! then the two-phase solve, stopping at the first solution; each start may
+//! Cost-free problems try the obstacle-aware guess, then (where a moving
+//! obstacle meets its timing, fixed time only) the let-by guess, then the
+//! straight line, then the two-phase solve, stopping at the first
+//! solution; each start may
 //! use what the earlier ones left. Costed problems solve from the
 //! `solver.costed_starts` (by default the obstacle-aware guess, the
 //! straight line and the astern guess) side by side, round by round
@@ -144,9 +146,11 @@ fn race_round(
 /// then try the other starts one at a time. Cost-free problems try the
 /// obstacle-aware start, the let-by start where a moving obstacle meets
 /// the obstacle-aware guess's timing, the straight line and two-phase.
-/// (The let-by start in the costed race as a fourth took 4-23 % more
-/// iterations on the traffic problems of four seeds for plans cheaper on
-/// some and dearer on others; docs/benchmarks.md, session 18.)
+/// (The let-by start in the costed race as a fourth took 12-23 % more
+/// iterations on the traffic problems of four seeds than without it, for
+/// plans cheaper on some and dearer on others; docs/benchmarks.md,
+/// session 18.) With free time the let-by start is not tried: the timing
+/// depends on the step length a start begins from.
 fn rounds(scenario: &Scenario, budget: &Budget) -> Vec<Vec<InitialGuess>> {
     use InitialGuess::{Astern, LetBy, ObstacleAware, StraightLine, TwoPhase};
     if !scenario.costs.any() {

@@ -108,7 +108,7 @@ pub fn solve_cancellable(
     if from_one_start && r.status == SolveStatus::Infeasible {
         // the verdict of one start: say so, and what else there is
         r.message = format!(
-            "{}; only this start was tried (initial_guess \"auto\" tries three)",
+            "{}; only this start was tried (initial_guess \"auto\" tries three or more)",
             r.message
         );
     }
