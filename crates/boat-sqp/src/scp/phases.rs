@@ -165,7 +165,11 @@ impl Filter {
         self.entries.iter().any(|e| !improves(p, *e))
     }
 
-    /// Whether an entry is `(h, f)` again, within [`REVISIT`].
+    /// Whether an entry is `(h, f)` again, within [`REVISIT`]. The
+    /// violation's tolerance is relative: an exactly feasible entry
+    /// (violation 0) holds only exactly feasible points, so a step that
+    /// raises the violation from such a point again is refused, and the
+    /// merit's steps (or a smaller region) go on from it.
     fn holds(&self, (h, f): (f64, f64)) -> bool {
         let (dh, df) = REVISIT;
         self.entries
