@@ -45,11 +45,8 @@ struct Circles {
 impl Circles {
     /// The circles as scenario JSON objects.
     fn draw(&self, rng: &mut Rng, start: [f64; 2], goal: [f64; 2]) -> Vec<String> {
-        let mut obstacles = Vec::new();
         let count = (rng.next() * self.most) as usize;
-        let mut tries = 0;
-        while obstacles.len() < count && tries < self.tries {
-            tries += 1;
+        up_to(count, self.tries, || {
             let s = rng.range(self.along.0, self.along.1);
             let c = [
                 start[0] + s * (goal[0] - start[0]) + rng.range(-self.spread, self.spread),
@@ -59,15 +56,26 @@ impl Circles {
             let clear = |p: [f64; 2]| {
                 ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() > r + self.keep
             };
-            if clear(start) && clear(goal) {
-                obstacles.push(format!(
+            (clear(start) && clear(goal)).then(|| {
+                format!(
                     r#"{{"shape": "circle", "center": [{}, {}], "radius": {}}}"#,
                     c[0], c[1], r
-                ));
-            }
-        }
-        obstacles
+                )
+            })
+        })
     }
+}
+
+/// Up to `count` objects that `one` draws (`None`: the draw was refused),
+/// giving up after `tries` draws.
+fn up_to(count: usize, tries: usize, mut one: impl FnMut() -> Option<String>) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut tried = 0;
+    while out.len() < count && tried < tries {
+        tried += 1;
+        out.extend(one());
+    }
+    out
 }
 
 /// Start and goal of a short trip: in a 120 m box, at least 30 m apart.
@@ -104,8 +112,12 @@ fn random_costs(rng: &mut Rng) -> &'static str {
     }
 }
 
-/// A short trip from rest to rest, the goal's heading free, over 150
-/// steps of 0.5 s, with its cost.
+/// Knots and step length of a short trip ([`Trip`]).
+const TRIP_STEPS: usize = 150;
+const TRIP_DT: f64 = 0.5;
+
+/// A short trip from rest to rest, the goal's heading free, over
+/// [`TRIP_STEPS`] steps of [`TRIP_DT`] s, with its cost.
 struct Trip {
     start: [f64; 2],
     heading: f64,
@@ -134,7 +146,7 @@ impl Trip {
             r#"{{{members},
                 "start": [{}, {}, {heading}, 0, 0, 0], "goal": [{}, {}, null, 0, 0, 0],
                 "goal_tolerance": [0, 0, 0, 0.1, 0.1, 0.1],
-                "horizon": {{"steps": 150, "dt": 0.5}},
+                "horizon": {{"steps": {TRIP_STEPS}, "dt": {TRIP_DT}}},
                 "obstacles": [{}], "costs": {costs}}}"#,
             s[0],
             s[1],
@@ -258,10 +270,7 @@ impl Harbour {
     /// `start` and `goal`.
     fn draw(&self, rng: &mut Rng, start: [f64; 2], goal: [f64; 2]) -> Vec<String> {
         let count = 1 + (rng.next() * 4.0) as usize;
-        let mut obstacles = Vec::new();
-        let mut tries = 0;
-        while obstacles.len() < count && tries < 100 {
-            tries += 1;
+        up_to(count, 100, || {
             let s = rng.range(0.2, 0.8);
             let c = [
                 start[0] + s * (goal[0] - start[0]) + rng.range(-15.0, 15.0),
@@ -297,11 +306,10 @@ impl Harbour {
                 let gap = |p: [f64; 2]| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() - r;
                 (text, [gap(start), gap(goal)])
             };
-            if gaps.iter().all(|g| *g > self.hull + self.keep) {
-                obstacles.push(text);
-            }
-        }
-        obstacles
+            gaps.iter()
+                .all(|g| *g > self.hull + self.keep)
+                .then_some(text)
+        })
     }
 }
 
@@ -432,7 +440,7 @@ impl Vessel {
 #[allow(dead_code)]
 pub fn random_traffic_scenario(rng: &mut Rng, i: usize) -> Scenario {
     let (start, goal) = short_trip(rng);
-    let total = 75.0;
+    let total = TRIP_STEPS as f64 * TRIP_DT;
     let (hull, reach) = if rng.next() < 0.5 {
         (r#"{"shape": "disc", "radius": 2.5}"#.to_string(), 2.5)
     } else {
@@ -448,16 +456,12 @@ pub fn random_traffic_scenario(rng: &mut Rng, i: usize) -> Scenario {
         _ => river_current(rng, (0.2, 0.8)),
     };
     let count = 1 + (rng.next() * 3.0) as usize;
-    let mut obstacles = Vec::new();
-    let mut tries = 0;
-    while obstacles.len() < count && tries < 100 {
-        tries += 1;
+    let keep = reach + 5.0;
+    let mut obstacles = up_to(count, 100, || {
         let v = Vessel::drawn(rng, start, goal, total);
-        let keep = reach + 5.0;
-        if v.gap(start, 0.0, 10.0) > keep && v.gap(goal, total - 10.0, total) > keep {
-            obstacles.push(v.text);
-        }
-    }
+        (v.gap(start, 0.0, 10.0) > keep && v.gap(goal, total - 10.0, total) > keep)
+            .then_some(v.text)
+    });
     if rng.next() < 0.5 {
         let circles = Circles {
             most: 2.0,
@@ -477,12 +481,12 @@ pub fn random_traffic_scenario(rng: &mut Rng, i: usize) -> Scenario {
 /// traffic family), named `traffic_{i}`.
 #[allow(dead_code)]
 pub fn traffic_problems(seed: u64, count: usize) -> Vec<Scenario> {
-    drawn(seed.max(1) ^ 0x7a4f_f1c5, count, random_traffic_scenario)
+    first_of_seed(seed.max(1) ^ 0x7a4f_f1c5, count, random_traffic_scenario)
 }
 
 /// The first `count` problems `draw` makes from a generator seeded with
 /// `seed` (at least 1).
-fn drawn(seed: u64, count: usize, draw: fn(&mut Rng, usize) -> Scenario) -> Vec<Scenario> {
+fn first_of_seed(seed: u64, count: usize, draw: fn(&mut Rng, usize) -> Scenario) -> Vec<Scenario> {
     let mut rng = Rng(seed.max(1));
     (0..count).map(|i| draw(&mut rng, i)).collect()
 }
@@ -491,7 +495,7 @@ fn drawn(seed: u64, count: usize, draw: fn(&mut Rng, usize) -> Scenario) -> Vec<
 /// harbour family), named `harbour_{i}`.
 #[allow(dead_code)]
 pub fn harbour_problems(seed: u64, count: usize) -> Vec<Scenario> {
-    drawn(seed.max(1) ^ 0x4a7b_0e12, count, random_harbour_scenario)
+    first_of_seed(seed.max(1) ^ 0x4a7b_0e12, count, random_harbour_scenario)
 }
 
 #[allow(dead_code)]

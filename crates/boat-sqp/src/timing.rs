@@ -62,16 +62,23 @@ pub(crate) fn clear_of_traffic(
         })
         .collect();
     let dt = p.dt();
-    // how far (m) the hull's bounding circle reaches into the movers' at
-    // knot `k`, distance `d` (summed over the movers)
-    let overlap = |k: usize, d: f64| -> f64 {
-        let q = pos(d);
+    // the movers' centres at knot `k`
+    let centres = |k: usize| -> Vec<(f64, f64)> {
         movers
             .iter()
             .map(|m| {
                 let c = m.obstacle.pose_at(k as f64 * dt);
-                (m.keep - (q.0 - c.x).hypot(q.1 - c.y)).max(0.0)
+                (c.x, c.y)
             })
+            .collect()
+    };
+    // how far (m) the hull's bounding circle at `q` reaches into the
+    // movers' about `at` (summed over the movers)
+    let overlap = |at: &[(f64, f64)], q: (f64, f64)| -> f64 {
+        movers
+            .iter()
+            .zip(at)
+            .map(|(m, c)| (m.keep - (q.0 - c.0).hypot(q.1 - c.1)).max(0.0))
             .sum()
     };
     let n = smooth.len().checked_sub(1)?;
@@ -81,19 +88,22 @@ pub(crate) fn clear_of_traffic(
     if smooth
         .iter()
         .enumerate()
-        .all(|(k, &d)| overlap(k, d) == 0.0)
+        .all(|(k, &d)| overlap(&centres(k), pos(d)) == 0.0)
     {
         return None;
     }
     let h = length / (SAMPLES - 1) as f64;
     let fastest = smooth.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
     let reach = ((PACE * fastest / h).ceil() as usize).clamp(1, SAMPLES - 1);
+    let points: Vec<(f64, f64)> = (0..SAMPLES).map(|j| pos(j as f64 * h)).collect();
     let cost: Vec<Vec<f64>> = (0..=n)
         .map(|k| {
-            (0..SAMPLES)
-                .map(|j| {
-                    let d = j as f64 * h;
-                    (d - smooth[k]).powi(2) + OVERLAP * overlap(k, d).powi(2)
+            let at = centres(k);
+            points
+                .iter()
+                .enumerate()
+                .map(|(j, &q)| {
+                    (j as f64 * h - smooth[k]).powi(2) + OVERLAP * overlap(&at, q).powi(2)
                 })
                 .collect()
         })

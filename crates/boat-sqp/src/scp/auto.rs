@@ -85,12 +85,16 @@ pub(super) fn solve_auto(
 /// spent; the starts left untried are named.
 fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<Starts, PlanError> {
     let mut s = Starts::default();
-    for round in &rounds(scenario, &budget) {
+    for round in &rounds(scenario) {
         let b = budget.with_iterations(budget.iterations - s.used);
         if round.len() > 1 {
             race_round(scenario, round, b, started, &mut s)?;
         } else {
             let kind = round[0];
+            if kind == InitialGuess::LetBy && !meets_traffic(scenario, &b) {
+                // the let-by guess would be the obstacle-aware one again
+                continue;
+            }
             // two-phase needs one iteration per phase
             if b.stop(0).is_some() || (kind == InitialGuess::TwoPhase && b.iterations < 2) {
                 s.skipped.push(guess_name(kind));
@@ -144,41 +148,42 @@ fn race_round(
 /// the goal lies, since the race drops it early where it falls behind and
 /// it often ends cheapest even with the goal ahead; docs/benchmarks.md),
 /// then try the other starts one at a time. Cost-free problems try the
-/// obstacle-aware start, the let-by start where a moving obstacle meets
-/// the obstacle-aware guess's timing, the straight line and two-phase.
+/// obstacle-aware start, the let-by start where something moves (run only
+/// where a moving obstacle meets the obstacle-aware guess's timing:
+/// [`meets_traffic`], asked when its turn comes), the straight line and
+/// two-phase.
 /// (The let-by start in the costed race as a fourth took 12-23 % more
 /// iterations on the traffic problems of four seeds than without it, for
 /// plans cheaper on some and dearer on others; docs/benchmarks.md,
 /// session 18.) With free time the let-by start is not tried: the timing
 /// depends on the step length a start begins from.
-fn rounds(scenario: &Scenario, budget: &Budget) -> Vec<Vec<InitialGuess>> {
+fn rounds(scenario: &Scenario) -> Vec<Vec<InitialGuess>> {
     use InitialGuess::{Astern, LetBy, ObstacleAware, StraightLine, TwoPhase};
     if !scenario.costs.any() {
-        let after = meets_traffic(scenario, budget).then_some(vec![LetBy]);
+        let moves = scenario
+            .obstacles
+            .iter()
+            .any(|o| o.velocity.is_some() || o.path.is_some());
+        let after = (moves && scenario.horizon.free_time.is_none()).then_some(vec![LetBy]);
         return std::iter::once(vec![ObstacleAware])
             .chain(after)
             .chain([vec![StraightLine], vec![TwoPhase]])
             .collect();
     }
-    let first = scenario.solver.costed_starts.clone();
-    let rest: Vec<Vec<InitialGuess>> = [ObstacleAware, StraightLine, Astern, TwoPhase]
+    let first = &scenario.solver.costed_starts;
+    let rest = [ObstacleAware, StraightLine, Astern, TwoPhase]
         .into_iter()
         .filter(|k| !first.contains(k))
-        .map(|k| vec![k])
-        .collect();
-    std::iter::once(first).chain(rest).collect()
+        .map(|k| vec![k]);
+    std::iter::once(first.clone()).chain(rest).collect()
 }
 
 /// Whether a moving obstacle meets the obstacle-aware guess's timing (so
-/// that the let-by start differs from it); the route is searched only
-/// where something moves.
+/// that the let-by start differs from it).
 fn meets_traffic(scenario: &Scenario, budget: &Budget) -> bool {
     let Ok(p) = scenario.resolve() else {
         return false;
     };
-    if !p.obstacles.iter().any(|o| o.is_moving()) || p.free_time().is_some() {
-        return false;
-    }
     let stop = || budget.interrupted().is_some();
     guess::let_by_along(&p, &guess::route_until(&p, &stop)).is_some()
 }
