@@ -20,7 +20,11 @@
 //!    and within 0.5 m, 0.1 rad, 0.2 m/s and 0.1 rad/s of the goal (or the
 //!    scenario's tolerance, if wider).
 //!
-//! `-- COUNT SEED sailing` runs parts 2 and 3 only. Output: markdown on stdout.
+//! `-- COUNT SEED sailing` runs parts 2 and 3 only. `-- 0 0 grid` instead
+//! solves every feasible fixed-time shipped scenario under a grid of
+//! rates (thrust 2000, 3000, 4000 and 6000 N/s by thrust angle 0.25, 0.5
+//! and 1 rad/s, from rest): status, checker verdict, iterations, and the
+//! starts the result names. Output: markdown on stdout.
 
 use std::time::Instant;
 
@@ -44,11 +48,48 @@ const ANGLE_RATE: f64 = 0.5;
 
 /// `sc` with the outboard's rates, from rest.
 fn with_rates(sc: &Scenario) -> Scenario {
+    rated(sc, THRUST_RATE, ANGLE_RATE)
+}
+
+/// `sc` with rates `thrust` (N/s) and `angle` (rad/s), from rest.
+fn rated(sc: &Scenario, thrust: f64, angle: f64) -> Scenario {
     let mut s = sc.clone();
-    s.limits.thrust_rate = Some(THRUST_RATE);
-    s.limits.thrust_angle_rate = Some(ANGLE_RATE);
+    s.limits.thrust_rate = Some(thrust);
+    s.limits.thrust_angle_rate = Some(angle);
     s.start_inputs = Some([0.0, 0.0]);
     s
+}
+
+/// The grid: every feasible fixed-time shipped scenario under each pair
+/// of rates, one row each, then the counts.
+fn grid() {
+    println!("## Shipped scenarios under a grid of rates (from rest)\n");
+    println!(
+        "| scenario | thrust rate N/s | angle rate rad/s | status | iters | time s | message |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    let (mut solved, mut all) = (0, 0);
+    for name in check::FEASIBLE {
+        let sc = Scenario::from_json(&check::scenario_text(name)).expect("loads");
+        for thrust in [2000.0, 3000.0, 4000.0, 6000.0] {
+            for angle in [0.25, 0.5, 1.0] {
+                let (r, ok, wall) = run(&rated(&sc, thrust, angle));
+                let status = format!(
+                    "{}{}",
+                    r.status.as_str(),
+                    if ok { " (verified)" } else { "" }
+                );
+                let msg: String = r.message.chars().take(160).collect();
+                println!(
+                    "| {name} | {thrust} | {angle} | {status} | {} | {wall:.2} | {msg} |",
+                    r.iterations
+                );
+                solved += usize::from(ok);
+                all += 1;
+            }
+        }
+    }
+    println!("\n- {solved} of {all} verified");
 }
 
 /// One solve: the result, whether the checker verifies it, the wall time.
@@ -334,6 +375,10 @@ fn main() {
     let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20261212);
     if args.get(2).is_some_and(|a| a == "sailing") {
         sailing();
+        return;
+    }
+    if args.get(2).is_some_and(|a| a == "grid") {
+        grid();
         return;
     }
     let shipped: Vec<Scenario> = check::FEASIBLE

@@ -75,12 +75,21 @@ fn solved(sc: &Scenario) -> SolveResult {
     solve(sc).expect("solve runs")
 }
 
+/// The shipped infeasible scenarios: the verdict comes after every start
+/// ran at the settings' trust weight and again with a wider region, and
+/// the plan returned can be sailed.
 #[test]
 fn infeasible_shipped_scenarios_return_sailable_plans() {
     for name in check::INFEASIBLE {
         let (mut sc, _) = load(name);
         sc.solver.time_limit = 600.0;
         let r = solved(&sc);
+        assert!(
+            r.message
+                .contains("and so did the starts run again with the trust weight at 1/100"),
+            "{name}: {}",
+            r.message
+        );
         sailable_and_relaxable(&sc, &r);
     }
 }

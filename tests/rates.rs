@@ -18,13 +18,6 @@ use proptest::prelude::*;
 const THRUST_RATE: f64 = 4000.0;
 const ANGLE_RATE: f64 = 0.5;
 
-/// Shipped scenarios that the planner does not solve with those rates,
-/// each diagnosed with a rate named. fig4_whirlpool: every start ends at a
-/// local minimum of the violation (goal vx missed by 0.045 m/s), although
-/// IPOPT, started from the rate-free plan, finds a plan that keeps the
-/// rates (docs/benchmarks.md): a planner weakness, stated, not hidden.
-const NOT_SOLVED: &[&str] = &["fig4_whirlpool"];
-
 /// `name` with the outboard's rates, the actuators at rest at the start.
 fn with_rates(name: &str) -> Scenario {
     let (mut sc, _) = load(name);
@@ -35,9 +28,8 @@ fn with_rates(name: &str) -> Scenario {
     sc
 }
 
-/// Solve `name` with rates: a verified plan (rates included, recomputed by
-/// the checker), or, only for [`NOT_SOLVED`], an infeasible verdict whose
-/// plan still keeps the rates and whose diagnosis names a rate.
+/// Solve `name` with rates: a verified plan, rates included, recomputed
+/// by the checker.
 fn solves_with_rates(name: &str) {
     let sc = with_rates(name);
     let r = solve(&sc).expect("solve runs");
@@ -47,15 +39,38 @@ fn solves_with_rates(name: &str) {
         "{name}: rate exceeded by {}",
         rep.rate_excess
     );
-    if NOT_SOLVED.contains(&name) {
-        assert_eq!(r.status, SolveStatus::Infeasible, "{name}: {}", r.message);
-        let named = r.diagnosis.iter().any(|v| {
-            v.kind == ViolationKind::Rate && v.message.contains("limits.thrust") && v.size > 0.0
-        });
-        assert!(named, "{name}: no rate in the diagnosis {:?}", r.diagnosis);
-    } else {
-        assert_converged(&json_of(&sc), &r);
-    }
+    assert_converged(&json_of(&sc), &r);
+}
+
+/// fig4_whirlpool with the outboard's rates: every start of the first
+/// round ends at a local minimum of the violation (goal vx missed by
+/// 0.037 m/s), and the starts run again with a wider trust region find a
+/// plan (IPOPT, from the rate-free plan, finds one too). Before the wider
+/// round the verdict was infeasible.
+#[test]
+fn a_wider_trust_region_finds_what_the_first_round_missed() {
+    let sc = with_rates("fig4_whirlpool");
+    let r = solve(&sc).expect("solve runs");
+    assert_converged(&json_of(&sc), &r);
+    assert!(
+        r.message.contains("trust weight at 1/100 of the setting's after each of the first 3 starts ended infeasible"),
+        "{}",
+        r.message
+    );
+    // with too few iterations for the wider round, the first round's
+    // verdict stands, says so, and still returns a plan the boat can sail
+    let mut short = sc.clone();
+    short.solver.max_iterations = 250;
+    let r = solve(&short).expect("solve runs");
+    assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
+    assert!(
+        r.message.contains("were cut short by the limits"),
+        "{}",
+        r.message
+    );
+    let rep = report(&json_of(&short), &r);
+    assert!(rep.rate_excess <= 1e-9, "{}", rep.rate_excess);
+    assert!(rep.max_defect <= 1e-6, "{}", rep.max_defect);
 }
 
 macro_rules! rate_variant_solves {

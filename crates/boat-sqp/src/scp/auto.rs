@@ -15,6 +15,13 @@
 //! plan: costed plans land in different local minima depending on the
 //! guess.
 //!
+//! When every start ends with an infeasible verdict (a local minimum of
+//! the violation), the starts run again with the trust weight at
+//! [`WIDER`] times the settings', within what the first round left: a
+//! wider first step can reach a basin the default one cannot
+//! (fig4_whirlpool with an outboard's rates). Only a solution from them
+//! replaces the verdict.
+//!
 //! Owns: the order of the starts, the choice among their results and the
 //! messages about starts and limits. Each start is an ordinary solve
 //! ([`solve_within`]) or run ([`race`]); nothing here enters the SCP loop.
@@ -35,6 +42,21 @@ use crate::settings::InitialGuess;
 /// The starts that were run, each with its result.
 type Tried = Vec<(InitialGuess, SolveResult)>;
 
+/// The trust weight of the second round of starts, as a fraction of the
+/// settings' (after every start ended infeasible). In the feasibility
+/// phase the weight never falls below the settings' (`trust.rs`), so this
+/// is what lets the steps grow. fig4_whirlpool with rates of 4000 N/s and
+/// 0.5 rad/s: each start infeasible at 1, and at 0.1 from the rate-free
+/// plan; at 1e-2 the two-phase start converges (docs/benchmarks.md,
+/// session 19).
+pub(super) const WIDER: f64 = 1e-2;
+
+/// The share of `solver.max_iterations` (and of the time left) that the
+/// wider round leaves for what follows a verdict: the closest plan (13-31
+/// iterations on the shipped infeasible scenarios) and the solve without
+/// rate limits.
+const KEPT: f64 = 0.2;
+
 /// What the rounds of starts gave.
 #[derive(Default)]
 struct Starts {
@@ -46,6 +68,23 @@ struct Starts {
     dropped: Vec<Dropped>,
     /// Iterations over all starts.
     used: usize,
+    /// What the wider round gave.
+    wide: Wide,
+}
+
+/// The outcome of the wider round ([`widen`]).
+#[derive(Default, Clone, Copy, PartialEq, Eq)]
+enum Wide {
+    /// Not run: a start succeeded, a limit cut the first round short, or
+    /// too little of the budget was left.
+    #[default]
+    NotRun,
+    /// A solution: its starts are in `tried` from this index on.
+    Solved(usize),
+    /// Every start of it ended infeasible too (its starts are not kept).
+    Infeasible,
+    /// No solution, and a limit cut it short.
+    CutShort,
 }
 
 impl Starts {
@@ -82,13 +121,30 @@ pub(super) fn solve_auto(
 }
 
 /// Run the starts, round by round, until one succeeds or the budget is
-/// spent; the starts left untried are named.
+/// spent; the starts left untried are named. If every start ended
+/// infeasible, the wider round follows ([`widen`]).
 fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<Starts, PlanError> {
     let mut s = Starts::default();
+    run_rounds(scenario, started, budget, &mut s)?;
+    if verdict_only(&s) {
+        widen(scenario, started, budget, &mut s)?;
+    }
+    Ok(s)
+}
+
+/// The rounds of `scenario`'s starts within `budget` (less what `s` has
+/// used), until one succeeds.
+fn run_rounds(
+    scenario: &Scenario,
+    started: Instant,
+    budget: Budget,
+    s: &mut Starts,
+) -> Result<(), PlanError> {
+    let first = s.used;
     for round in &rounds(scenario) {
-        let b = budget.with_iterations(budget.iterations - s.used);
+        let b = budget.with_iterations(budget.iterations - (s.used - first));
         if round.len() > 1 {
-            race_round(scenario, round, b, started, &mut s)?;
+            race_round(scenario, round, b, started, s)?;
         } else {
             let kind = round[0];
             if kind == InitialGuess::LetBy && !meets_traffic(scenario, &b) {
@@ -109,7 +165,57 @@ fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<S
             break;
         }
     }
-    Ok(s)
+    Ok(())
+}
+
+/// Whether every start ran and ended with an infeasible verdict (none cut
+/// short, left untried or dropped).
+fn verdict_only(s: &Starts) -> bool {
+    !s.tried.is_empty()
+        && s.skipped.is_empty()
+        && s.dropped.is_empty()
+        && s.tried
+            .iter()
+            .all(|(_, r)| r.status == SolveStatus::Infeasible)
+}
+
+/// The starts again with the trust weight at [`WIDER`] times the
+/// settings', within the iterations left less [`KEPT`] of the limit and
+/// within `1 - KEPT` of the time left (the rest is for the closest plan
+/// and the rates' measurement that follow a verdict). A
+/// solution joins `s`'s starts; without one, only the iterations count
+/// and the first round's verdict stands.
+fn widen(
+    scenario: &Scenario,
+    started: Instant,
+    budget: Budget,
+    s: &mut Starts,
+) -> Result<(), PlanError> {
+    let kept = (budget.iterations as f64 * KEPT) as usize;
+    let left = budget
+        .iterations
+        .saturating_sub(s.used)
+        .saturating_sub(kept);
+    let b = budget.with_iterations(left).with_time_fraction(1.0 - KEPT);
+    if b.stop(0).is_some() {
+        return Ok(());
+    }
+    let mut sc = scenario.clone();
+    sc.solver.trust_weight *= WIDER;
+    let mut w = Starts::default();
+    run_rounds(&sc, started, b, &mut w)?;
+    s.used += w.used;
+    s.wide = if w.tried.iter().any(|(_, r)| r.success) {
+        let from = s.tried.len();
+        s.tried.extend(w.tried);
+        s.dropped.extend(w.dropped);
+        Wide::Solved(from)
+    } else if verdict_only(&w) {
+        Wide::Infeasible
+    } else {
+        Wide::CutShort
+    };
+    Ok(())
 }
 
 /// The starts of a costed `round` side by side, round by round ([`race`]),
@@ -199,6 +305,7 @@ fn report(s: Starts, budget: &Budget) -> (SolveResult, bool) {
         skipped,
         dropped,
         used,
+        wide,
     } = s;
     let best = tried
         .iter()
@@ -219,14 +326,28 @@ fn report(s: Starts, budget: &Budget) -> (SolveResult, bool) {
     let (_, mut r) = tried.swap_remove(best);
     r.iterations = used;
     if starts > 1 {
+        let wider = format!("the trust weight at 1/{:.0} of the setting's", 1.0 / WIDER);
         r.message = if all_infeasible && dropped.is_empty() {
+            let again = match wide {
+                Wide::Infeasible => format!(", and so did the starts run again with {wider}"),
+                Wide::CutShort => {
+                    format!("; the starts run again with {wider} were cut short by the limits")
+                }
+                _ => String::new(),
+            };
             format!(
-                "{} (each of {starts} starts ended infeasible; {used} iterations in all)",
+                "{} (each of {starts} starts ended infeasible{again}; {used} iterations in all)",
                 r.message
             )
         } else {
+            let this = match wide {
+                Wide::Solved(w) if best >= w => format!(
+                    "this start, with {wider} after each of the first {w} starts ended infeasible"
+                ),
+                _ => "this start".to_string(),
+            };
             format!(
-                "{} (this start; {used} iterations over {starts} starts{})",
+                "{} ({this}; {used} iterations over {starts} starts{})",
                 r.message,
                 dropped_note(&dropped)
             )
