@@ -543,7 +543,7 @@ pub fn astern_until(p: &Problem, stop: &dyn Fn() -> bool) -> Guess {
 
 /// [`astern_until`] along a route already found ([`route_until`]).
 pub fn astern_along(p: &Problem, route: &[(f64, f64)]) -> Guess {
-    timed_path_facing(p, route, true, false).0
+    timed_path_facing(p, route, Facing::Stern, Pace::Smooth).0
 }
 
 /// The let-by guess: the obstacle-aware route (`route`) retimed so that
@@ -551,7 +551,7 @@ pub fn astern_along(p: &Problem, route: &[(f64, f64)]) -> Guess {
 /// smooth timing of [`timed_path`] meets none of them (the guess would be
 /// that one).
 pub fn let_by_along(p: &Problem, route: &[(f64, f64)]) -> Option<Guess> {
-    let (g, retimed) = timed_path_facing(p, route, false, true);
+    let (g, retimed) = timed_path_facing(p, route, Facing::Bow, Pace::LetBy);
     retimed.then_some(g)
 }
 
@@ -662,21 +662,39 @@ pub fn goal_behind(p: &Problem) -> bool {
 /// Time a polyline along the horizon: a cubic speed profile from the start's
 /// speed to rest, headings along the path, inputs by inverse dynamics.
 pub fn timed_path(p: &Problem, path: &[(f64, f64)]) -> Guess {
-    timed_path_facing(p, path, false, false).0
+    timed_path_facing(p, path, Facing::Bow, Pace::Smooth).0
 }
 
-/// [`timed_path`], bow first or (`astern`) stern first, and (`let_by`)
-/// retimed round the moving obstacles where the smooth timing meets one;
-/// whether it was retimed.
+/// Which end of the boat leads along a route.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Facing {
+    /// Bow first.
+    Bow,
+    /// Stern first (the astern guess).
+    Stern,
+}
+
+/// How a route is timed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pace {
+    /// A cubic speed profile from the start's speed to rest.
+    Smooth,
+    /// The smooth profile, retimed round the moving obstacles where it
+    /// meets one (the let-by guess, [`timing::clear_of_traffic`]).
+    LetBy,
+}
+
+/// [`timed_path`] with the boat `facing` along the route and the route
+/// timed by `timing`; whether the let-by timing retimed it.
 fn timed_path_facing(
     p: &Problem,
     path: &[(f64, f64)],
-    astern: bool,
-    let_by: bool,
+    facing: Facing,
+    pace: Pace,
 ) -> (Guess, bool) {
     let n = p.steps();
     let dt = p.dt();
-    let (mut states, retimed) = along_path(p, path, astern, let_by);
+    let (mut states, retimed) = along_path(p, path, facing, pace);
     // the branch of the travel headings that needs the least turning
     let shift = branch_shift(p, states[0][2], states[n][2]);
     for x in states.iter_mut() {
@@ -709,11 +727,11 @@ fn timed_path_facing(
     (g, retimed)
 }
 
-/// Positions and travel headings (unwrapped) of the knots along `path`,
-/// timed by a cubic speed profile (or, with `let_by`, retimed round the
-/// moving obstacles where that profile meets one: then the flag);
-/// velocities zero.
-fn along_path(p: &Problem, path: &[(f64, f64)], astern: bool, let_by: bool) -> (Vec<State>, bool) {
+/// Positions and travel headings (unwrapped, turned by pi when the stern
+/// leads) of the knots along `path`, timed by a cubic speed profile (or,
+/// with [`Pace::LetBy`], retimed round the moving obstacles where that
+/// profile meets one: then the flag); velocities zero.
+fn along_path(p: &Problem, path: &[(f64, f64)], facing: Facing, pace: Pace) -> (Vec<State>, bool) {
     let n = p.steps();
     let t_total = n as f64 * p.dt();
     let mut cum = vec![0.0];
@@ -759,7 +777,7 @@ fn along_path(p: &Problem, path: &[(f64, f64)], astern: bool, let_by: bool) -> (
         })
         .collect();
     // the moving obstacles let by, where the smooth timing runs into one
-    let retimed = let_by
+    let retimed = (pace == Pace::LetBy)
         .then(|| timing::clear_of_traffic(p, &smooth, length, &|d| at(d).0))
         .flatten();
     let was_retimed = retimed.is_some();
@@ -768,7 +786,7 @@ fn along_path(p: &Problem, path: &[(f64, f64)], astern: bool, let_by: bool) -> (
     let mut prev_head = p.start[2];
     for &d in &dists {
         let (pos, h) = at(d);
-        let h = if astern { h + PI } else { h };
+        let h = if facing == Facing::Stern { h + PI } else { h };
         let h = prev_head + wrap(h - prev_head);
         prev_head = h;
         states.push(State::from([pos.0, pos.1, h, 0.0, 0.0, 0.0]));
