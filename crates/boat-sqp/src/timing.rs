@@ -175,7 +175,66 @@ fn program(cost: &[Vec<f64>], reach: usize) -> Vec<usize> {
 
 #[cfg(test)]
 mod tests {
-    use super::program;
+    use super::{clear_of_traffic, program};
+    use crate::scenario::{Problem, Scenario};
+
+    /// A 100 m straight route along x in 100 steps of 0.5 s, with a circle
+    /// of radius 3 m crossing it at x = 50 with velocity `(0, vy)` from
+    /// `(50, y0)` (none when `vy` is `None`).
+    fn crossing(y0: f64, vy: Option<f64>) -> Problem {
+        let obstacles = vy.map_or(String::new(), |vy| {
+            format!(
+                r#", "obstacles": [{{"shape": "circle", "center": [50, {y0}], "radius": 3, "velocity": [0, {vy}]}}]"#
+            )
+        });
+        let text = format!(
+            r#"{{"name": "t", "start": [0, 0, 0, 0, 0, 0], "goal": [100, 0, 0, 0, 0, 0],
+                "horizon": {{"steps": 100, "dt": 0.5}}{obstacles}}}"#
+        );
+        Scenario::from_json(&text)
+            .expect("valid")
+            .resolve()
+            .expect("resolves")
+    }
+
+    /// The closest the hull's centre comes to the mover's centre when it is
+    /// at distance `d[k]` along the route at knot `k`.
+    fn closest(p: &Problem, d: &[f64]) -> f64 {
+        let o = p.obstacles.iter().find(|o| o.is_moving()).expect("a mover");
+        d.iter()
+            .enumerate()
+            .map(|(k, &x)| {
+                let c = o.pose_at(k as f64 * p.dt());
+                (x - c.x).hypot(-c.y)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn a_crossing_vessel_is_let_by_along_the_same_route() {
+        // the even timing reaches x = 50 at t = 25 s, where the vessel crosses
+        let smooth: Vec<f64> = (0..=100).map(|k| k as f64).collect();
+        let pos = |d: f64| (d, 0.0);
+        let p = crossing(-25.0, Some(1.0));
+        let keep = 3.0 + p.hull_radius;
+        assert!(closest(&p, &smooth) < keep, "the even timing must meet it");
+        let d = clear_of_traffic(&p, &smooth, 100.0, &pos).expect("retimed");
+        assert_eq!(d.len(), smooth.len());
+        assert_eq!((d[0], d[100]), (0.0, 100.0));
+        assert!(d.windows(2).all(|w| w[0] <= w[1]), "goes back: {d:?}");
+        // no step longer than PACE times the fastest even step, rounded
+        // up to whole samples of the route, plus the one sample by which a
+        // knot may be snapped to the even timing
+        let h = 100.0 / (super::SAMPLES - 1) as f64;
+        let most = ((super::PACE / h).ceil() + 1.0) * h;
+        assert!(d.windows(2).all(|w| w[1] - w[0] <= most + 1e-9), "{d:?}");
+        let gap = closest(&p, &d);
+        assert!(gap > keep, "still in contact: {gap} against {keep}");
+        // a vessel that crosses long before the boat comes is left alone,
+        // and so is a route with nothing moving
+        assert!(clear_of_traffic(&crossing(-5.0, Some(1.0)), &smooth, 100.0, &pos).is_none());
+        assert!(clear_of_traffic(&crossing(0.0, None), &smooth, 100.0, &pos).is_none());
+    }
 
     #[test]
     fn the_program_waits_where_the_way_is_dear() {
