@@ -201,7 +201,8 @@ fn widen(
         return Ok(());
     }
     let mut sc = scenario.clone();
-    sc.solver.trust_weight *= WIDER;
+    // still > 0 (as the settings require) for a setting near the smallest float
+    sc.solver.trust_weight = (sc.solver.trust_weight * WIDER).max(f64::MIN_POSITIVE);
     let mut w = Starts::default();
     run_rounds(&sc, started, b, &mut w)?;
     s.used += w.used;
