@@ -61,14 +61,14 @@ fn the_let_by_guess_lets_the_crossing_vessel_by() {
     let p = sc.resolve().expect("resolves");
     let smooth = obstacle_aware(&p);
     assert!(least_gap(&sc, &smooth.states) < 0.0);
-    let g = let_by_along(&p, &route_until(&p, &|| false)).expect("the timing meets the vessel");
+    let route = route_until(&p, &|| false);
+    let g = let_by_along(&p, &route).expect("the timing meets the vessel");
     let gap = least_gap(&sc, &g.states);
     assert!(
         gap > 0.0,
         "the let-by guess comes within {gap:.2} m of the vessel"
     );
     // the same route: every knot on the route's polyline, never going back
-    let route = route_until(&p, &|| false);
     let mut along = 0.0;
     for x in &g.states {
         let (off, at) = on_route(&route, (x[0], x[1]));
@@ -86,15 +86,6 @@ fn the_let_by_guess_lets_the_crossing_vessel_by() {
         .windows(2)
         .map(|w| (w[1][0] - w[0][0]).abs())
         .fold(0.0, f64::max);
-    let sj = smooth
-        .inputs
-        .windows(2)
-        .map(|w| (w[1][0] - w[0][0]).abs())
-        .fold(0.0, f64::max);
-    eprintln!(
-        "JUMP let-by {jump:.0} smooth {sj:.0} lim {lim}; thrusts {:?}",
-        g.inputs.iter().map(|u| u[0].round()).collect::<Vec<_>>()
-    );
     assert!(jump < lim, "the thrust jumps by {jump:.0} N");
     // where nothing moves there is no let-by guess
     let still = load("distance_obstacles").0.resolve().expect("resolves");

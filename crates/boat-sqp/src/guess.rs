@@ -685,7 +685,7 @@ enum Pace {
 }
 
 /// [`timed_path`] with the boat `facing` along the route and the route
-/// timed by `timing`; whether the let-by timing retimed it.
+/// timed by `pace`; whether the let-by timing retimed it.
 fn timed_path_facing(
     p: &Problem,
     path: &[(f64, f64)],

@@ -446,6 +446,11 @@ impl Hull {
 }
 
 impl Obstacle {
+    /// Whether the obstacle moves (a velocity or a timed path).
+    pub fn is_moving(&self) -> bool {
+        self.velocity.is_some() || self.path.is_some()
+    }
+
     /// Validate and resolve into a collider in a local frame with its motion.
     pub fn resolve(&self, index: usize) -> Result<ResolvedObstacle, PlanError> {
         let f = |name: &str| format!("obstacles[{index}].{name}");

@@ -267,10 +267,7 @@ fn race_round(
 fn rounds(scenario: &Scenario) -> Vec<Vec<InitialGuess>> {
     use InitialGuess::{Astern, LetBy, ObstacleAware, StraightLine, TwoPhase};
     if !scenario.costs.any() {
-        let moves = scenario
-            .obstacles
-            .iter()
-            .any(|o| o.velocity.is_some() || o.path.is_some());
+        let moves = scenario.obstacles.iter().any(|o| o.is_moving());
         let after = (moves && scenario.horizon.free_time.is_none()).then_some(vec![LetBy]);
         return std::iter::once(vec![ObstacleAware])
             .chain(after)
