@@ -76,8 +76,8 @@ fn solved(sc: &Scenario) -> SolveResult {
 }
 
 /// The shipped infeasible scenarios: the verdict comes after every start
-/// ran at the settings' trust weight and again with a wider region, and
-/// the plan returned can be sailed.
+/// ran once (without rate limits there is no second round with a wider
+/// region), and the plan returned can be sailed.
 #[test]
 fn infeasible_shipped_scenarios_return_sailable_plans() {
     for name in check::INFEASIBLE {
@@ -85,13 +85,33 @@ fn infeasible_shipped_scenarios_return_sailable_plans() {
         sc.solver.time_limit = 600.0;
         let r = solved(&sc);
         assert!(
-            r.message
-                .contains("and so did the starts run again with the trust weight at 1/100"),
+            r.message.contains("starts ended infeasible;") && !r.message.contains("run again"),
             "{name}: {}",
             r.message
         );
         sailable_and_relaxable(&sc, &r);
     }
+}
+
+/// Under rate limits an infeasible verdict comes only after the starts
+/// ran again with a wider trust region (crossing_uniform, infeasible
+/// without rates too), and the plan returned keeps the rates.
+#[test]
+fn under_rate_limits_the_starts_run_again_before_a_verdict() {
+    let (mut sc, _) = load("crossing_uniform");
+    sc.solver.time_limit = 600.0;
+    sc.limits.thrust_rate = Some(4000.0);
+    sc.limits.thrust_angle_rate = Some(0.5);
+    sc.start_inputs = Some([0.0, 0.0]);
+    let r = solved(&sc);
+    assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
+    assert!(
+        r.message
+            .contains("and so did the starts run again with the trust weight at 1/100"),
+        "{}",
+        r.message
+    );
+    sailable_and_relaxable(&sc, &r);
 }
 
 /// From rest at the origin to `goal` in `steps` of 0.5 s, with `extra`

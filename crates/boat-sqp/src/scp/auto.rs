@@ -16,11 +16,11 @@
 //! guess.
 //!
 //! When every start ends with an infeasible verdict (a local minimum of
-//! the violation), the starts run again with the trust weight at
-//! [`WIDER`] times the settings', within what the first round left: a
-//! wider first step can reach a basin the default one cannot
-//! (fig4_whirlpool with an outboard's rates). Only a solution from them
-//! replaces the verdict.
+//! the violation) on a problem with rate limits, the starts run again
+//! with the trust weight at [`WIDER`] times the settings', within what
+//! the first round left: a wider first step can reach a basin the
+//! default one cannot (fig4_whirlpool with an outboard's rates). Only a
+//! solution from them replaces the verdict.
 //!
 //! Owns: the order of the starts, the choice among their results and the
 //! messages about starts and limits. Each start is an ordinary solve
@@ -75,8 +75,8 @@ struct Starts {
 /// The outcome of the wider round ([`widen`]).
 #[derive(Default, Clone, Copy, PartialEq, Eq)]
 enum Wide {
-    /// Not run: a start succeeded, a limit cut the first round short, or
-    /// too little of the budget was left.
+    /// Not run: a start succeeded, a limit cut the first round short, the
+    /// problem has no rate limits, or too little of the budget was left.
     #[default]
     NotRun,
     /// A solution: its starts are in `tried` from this index on.
@@ -122,11 +122,19 @@ pub(super) fn solve_auto(
 
 /// Run the starts, round by round, until one succeeds or the budget is
 /// spent; the starts left untried are named. If every start ended
-/// infeasible, the wider round follows ([`widen`]).
+/// infeasible on a problem with rate limits, the wider round follows
+/// ([`widen`]). Without rate limits it found nothing: on the 16
+/// rate-free verdicts measured (the three shipped infeasible scenarios,
+/// seven shipped scenarios with the step cut to 0.4-0.6 of theirs, six
+/// whirlpool and vortex trips) every verdict and closest plan stood,
+/// and the shipped verdicts took 241-388 iterations instead of 102-155;
+/// under rate limits it solved 5 of the 12 problems of the rates grid
+/// whose first round ended infeasible (docs/benchmarks.md, sessions 19
+/// and 20).
 fn try_starts(scenario: &Scenario, started: Instant, budget: Budget) -> Result<Starts, PlanError> {
     let mut s = Starts::default();
     run_rounds(scenario, started, budget, &mut s)?;
-    if verdict_only(&s) {
+    if verdict_only(&s) && scenario.limits.has_rates() {
         widen(scenario, started, budget, &mut s)?;
     }
     Ok(s)
