@@ -24,7 +24,9 @@
 //! solves every feasible fixed-time shipped scenario under a grid of
 //! rates (thrust 2000, 3000, 4000 and 6000 N/s by thrust angle 0.25, 0.5
 //! and 1 rad/s, from rest): status, checker verdict, iterations, and the
-//! starts the result names. Output: markdown on stdout.
+//! starts the result names. `-- COUNT SEED tight` solves COUNT random
+//! problems of SEED under the tight pairs [`TIGHT`] (from rest), with the
+//! same columns and the count of each status. Output: markdown on stdout.
 
 use std::time::Instant;
 
@@ -58,6 +60,51 @@ fn rated(sc: &Scenario, thrust: f64, angle: f64) -> Scenario {
     s.limits.thrust_angle_rate = Some(angle);
     s.start_inputs = Some([0.0, 0.0]);
     s
+}
+
+/// The rate pairs of `tight`: the grid's slowest throttle with its
+/// slowest steering, and the next pair up.
+const TIGHT: [(f64, f64); 2] = [(2000.0, 0.25), (3000.0, 0.5)];
+
+/// `-- COUNT SEED tight`: COUNT random problems of SEED under each pair
+/// of [`TIGHT`], one row each, then the counts by status. The problems
+/// are those of part 1 (`examples/shared/random.rs`); no setting was
+/// chosen on them under these rates.
+fn tight(count: usize, seed: u64) {
+    println!("## Random problems (seed {seed}) under tight rates (from rest)\n");
+    println!("| problem | thrust rate N/s | angle rate rad/s | status | iters | time s | cost | message |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let mut rng = Rng(seed.max(1));
+    let problems: Vec<Scenario> = (0..count).map(|i| random_scenario(&mut rng, i)).collect();
+    let mut col = Column::default();
+    let mut statuses: std::collections::BTreeMap<&'static str, usize> = Default::default();
+    for sc in &problems {
+        for (thrust, angle) in TIGHT {
+            let (r, ok, wall) = run(&rated(sc, thrust, angle));
+            let msg: String = r.message.chars().take(160).collect();
+            println!(
+                "| {} | {thrust} | {angle} | {}{} | {} | {wall:.2} | {:.4} | {msg} |",
+                sc.name,
+                r.status.as_str(),
+                if ok { " (verified)" } else { "" },
+                r.iterations,
+                r.cost
+            );
+            col.add(&r, ok, wall);
+            *statuses.entry(r.status.as_str()).or_default() += 1;
+        }
+    }
+    let n = problems.len() * TIGHT.len();
+    let by: Vec<String> = statuses.iter().map(|(k, v)| format!("{k} {v}")).collect();
+    println!(
+        "\n- {} of {n} verified, {} of them converged; by status: {}; median {} iterations, median {:.3} s, total {:.1} s",
+        col.verified,
+        col.converged,
+        by.join(", "),
+        median(col.iters.clone()),
+        median(col.times.clone()),
+        col.times.iter().sum::<f64>()
+    );
 }
 
 /// The grid: every feasible fixed-time shipped scenario under each pair
@@ -379,6 +426,10 @@ fn main() {
     }
     if args.get(2).is_some_and(|a| a == "grid") {
         grid();
+        return;
+    }
+    if args.get(2).is_some_and(|a| a == "tight") {
+        tight(count, seed);
         return;
     }
     let shipped: Vec<Scenario> = check::FEASIBLE
