@@ -26,7 +26,8 @@
 //! and 1 rad/s, from rest): status, checker verdict, iterations, and the
 //! starts the result names. `-- COUNT SEED tight` solves COUNT random
 //! problems of SEED under the tight pairs [`TIGHT`] (from rest), with the
-//! same columns and the count of each status. Output: markdown on stdout.
+//! grid's columns and the cost, then the count of each status. Output:
+//! markdown on stdout.
 
 use std::time::Instant;
 

@@ -43,7 +43,8 @@ use crate::settings::InitialGuess;
 type Tried = Vec<(InitialGuess, SolveResult)>;
 
 /// The trust weight of the second round of starts, as a fraction of the
-/// settings' (after every start ended infeasible). In the feasibility
+/// settings' (after every start of a problem with rate limits ended
+/// infeasible). In the feasibility
 /// phase the weight never falls below the settings' (`trust.rs`), so this
 /// is what lets the steps grow. fig4_whirlpool with rates of 4000 N/s and
 /// 0.5 rad/s: each start infeasible at 1, and at 0.1 from the rate-free
