@@ -82,14 +82,13 @@ fn tight(count: usize, seed: u64) {
     for sc in &problems {
         for (thrust, angle) in TIGHT {
             let (r, ok, wall) = run(&rated(sc, thrust, angle));
-            let msg: String = r.message.chars().take(160).collect();
             println!(
-                "| {} | {thrust} | {angle} | {}{} | {} | {wall:.2} | {:.4} | {msg} |",
+                "| {} | {thrust} | {angle} | {} | {} | {wall:.2} | {:.4} | {} |",
                 sc.name,
-                r.status.as_str(),
-                if ok { " (verified)" } else { "" },
+                status_word(&r, ok),
                 r.iterations,
-                r.cost
+                r.cost,
+                short_message(&r)
             );
             col.add(&r, ok, wall);
             *statuses.entry(r.status.as_str()).or_default() += 1;
@@ -122,15 +121,11 @@ fn grid() {
         for thrust in [2000.0, 3000.0, 4000.0, 6000.0] {
             for angle in [0.25, 0.5, 1.0] {
                 let (r, ok, wall) = run(&rated(&sc, thrust, angle));
-                let status = format!(
-                    "{}{}",
-                    r.status.as_str(),
-                    if ok { " (verified)" } else { "" }
-                );
-                let msg: String = r.message.chars().take(160).collect();
                 println!(
-                    "| {name} | {thrust} | {angle} | {status} | {} | {wall:.2} | {msg} |",
-                    r.iterations
+                    "| {name} | {thrust} | {angle} | {} | {} | {wall:.2} | {} |",
+                    status_word(&r, ok),
+                    r.iterations,
+                    short_message(&r)
                 );
                 solved += usize::from(ok);
                 all += 1;
@@ -138,6 +133,20 @@ fn grid() {
         }
     }
     println!("\n- {solved} of {all} verified");
+}
+
+/// A result's status, and "(verified)" when the checker verifies its plan.
+fn status_word(r: &SolveResult, ok: bool) -> String {
+    format!(
+        "{}{}",
+        r.status.as_str(),
+        if ok { " (verified)" } else { "" }
+    )
+}
+
+/// The first 160 characters of a result's message, for a table cell.
+fn short_message(r: &SolveResult) -> String {
+    r.message.chars().take(160).collect()
 }
 
 /// One solve: the result, whether the checker verifies it, the wall time.
@@ -215,22 +224,15 @@ fn with_and_without(problems: &[Scenario]) -> (Column, Column) {
         let (r0, ok0, w0) = run(sc);
         let (r1, ok1, w1) = run(&with_rates(sc));
         let f = fastest(&r0.inputs, r0.dt);
-        let word = |r: &SolveResult, ok: bool| {
-            format!(
-                "{}{}",
-                r.status.as_str(),
-                if ok { " (verified)" } else { "" }
-            )
-        };
         println!(
             "| {} | {} | {} | {:.3} | {:.0} | {:.2} | {} | {} | {:.3} | {:.4} |",
             sc.name,
-            word(&r0, ok0),
+            status_word(&r0, ok0),
             r0.iterations,
             w0,
             f[0],
             f[1],
-            word(&r1, ok1),
+            status_word(&r1, ok1),
             r1.iterations,
             w1,
             r1.cost

@@ -14,7 +14,9 @@ mod random;
 use boatsqp::sqp::{
     solve, InitialGuess, Scenario, SolveResult, SolveStatus, Violation, ViolationKind,
 };
-use common::{assert_claims, assert_converged, assert_verified, json_of, load, report};
+use common::{
+    assert_claims, assert_converged, assert_verified, json_of, load, report, with_outboard_rates,
+};
 
 /// `r` is an infeasible verdict whose plan can be sailed: everything but
 /// the goal verifies independently (clearances included), no diagnosis
@@ -100,9 +102,7 @@ fn infeasible_shipped_scenarios_return_sailable_plans() {
 fn under_rate_limits_the_starts_run_again_before_a_verdict() {
     let (mut sc, _) = load("crossing_uniform");
     sc.solver.time_limit = 600.0;
-    sc.limits.thrust_rate = Some(4000.0);
-    sc.limits.thrust_angle_rate = Some(0.5);
-    sc.start_inputs = Some([0.0, 0.0]);
+    with_outboard_rates(&mut sc);
     let r = solved(&sc);
     assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
     assert!(

@@ -335,9 +335,7 @@ fn rate_limited_costed_plans_are_near_kkt_points() {
     ] {
         let (mut sc, _) = load(name);
         if add_rates {
-            sc.limits.thrust_rate = Some(4000.0);
-            sc.limits.thrust_angle_rate = Some(0.5);
-            sc.start_inputs = Some([0.0, 0.0]);
+            common::with_outboard_rates(&mut sc);
         }
         let (v, r, k) = solved_changed(name, sc);
         let own = r.kkt.expect("the planner measures rate-limited plans");

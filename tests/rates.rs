@@ -11,19 +11,14 @@ mod common;
 use boatsqp::dynamics::Control;
 use boatsqp::sqp::rates::{excess, project, squared_changes};
 use boatsqp::sqp::{solve, Scenario, SolveStatus, ViolationKind};
-use common::{assert_converged, assert_verified, json_of, load, report};
+use common::{assert_converged, assert_verified, json_of, load, report, with_outboard_rates};
 use proptest::prelude::*;
 
 /// An outboard's rates: thrust 4000 N/s, steering 0.5 rad/s (the issue's).
-const THRUST_RATE: f64 = 4000.0;
-const ANGLE_RATE: f64 = 0.5;
-
 /// `name` with the outboard's rates, the actuators at rest at the start.
 fn with_rates(name: &str) -> Scenario {
     let (mut sc, _) = load(name);
-    sc.limits.thrust_rate = Some(THRUST_RATE);
-    sc.limits.thrust_angle_rate = Some(ANGLE_RATE);
-    sc.start_inputs = Some([0.0, 0.0]);
+    with_outboard_rates(&mut sc);
     sc.solver.time_limit = 600.0;
     sc
 }

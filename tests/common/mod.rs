@@ -17,6 +17,14 @@ pub fn load(name: &str) -> (Scenario, Value) {
     (sc, check::json(&text))
 }
 
+/// `sc` with an outboard's rate limits (4000 N/s of thrust, 0.5 rad/s of
+/// thrust angle), the actuators at rest at the start.
+pub fn with_outboard_rates(sc: &mut Scenario) {
+    sc.limits.thrust_rate = Some(4000.0);
+    sc.limits.thrust_angle_rate = Some(0.5);
+    sc.start_inputs = Some([0.0, 0.0]);
+}
+
 /// The JSON of a scenario built or changed in code (its serde form, the file format).
 pub fn json_of(sc: &Scenario) -> Value {
     check::json(&sc.to_json())
