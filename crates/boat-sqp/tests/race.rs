@@ -1,5 +1,6 @@
 //! Costed `auto` runs its three starts round by round and drops those far behind
-//! the best (issue 13): the plan is the one the best start gives alone,
+//! the best or too slow to reach a finished plan (issue 13): the plan is
+//! the one the best start gives alone,
 //! the dropped starts are named, fewer iterations are spent, and the
 //! result does not depend on the number of threads.
 
@@ -75,34 +76,49 @@ fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
 }
 
 #[test]
-fn starts_within_the_margin_all_run_to_the_end() {
-    // the estuary: the three starts stay within the margin of each other
-    // to their ends; the iterations are those of all three in full and the
-    // cheapest plan is kept
+fn starts_too_slow_to_reach_the_finished_plan_are_dropped() {
+    // the estuary: the three starts stay within the margin of each other;
+    // once the first has finished, the other two stand 9-12 % above its
+    // plan and fall too slowly to reach it in the iterations they have
+    // left. Both stop, the finished plan is returned bit for bit, and each
+    // of them alone ends costlier.
     let sc = scenario("estuary");
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
     let each = each_alone(&sc);
-    assert!(!r.message.contains("stopped after"), "{}", r.message);
-    assert_eq!(
-        r.iterations,
-        each.iter().map(|o| o.iterations).sum::<usize>()
-    );
     let best = each
         .iter()
         .filter(|o| o.success)
         .min_by(|a, b| a.cost.total_cmp(&b.cost))
         .expect("a start succeeds");
     assert_eq!(r.states, best.states);
+    assert_eq!(r.inputs, best.inputs);
     assert_eq!(r.cost.to_bits(), best.cost.to_bits());
+    for name in ["obstacle_aware", "astern"] {
+        assert!(
+            r.message
+                .contains(&format!("the {name} start stopped after")),
+            "{}",
+            r.message
+        );
+    }
+    assert_eq!(
+        r.message.matches("too slow to reach it").count(),
+        2,
+        "{}",
+        r.message
+    );
+    let full: usize = each.iter().map(|o| o.iterations).sum();
+    assert!(r.iterations < full, "{} against {full}", r.iterations);
 }
 
 /// The starts run without a barrier between rounds (`race/schedule.rs`),
 /// each deciding round read from every start's state after it: on one
 /// thread (the lock-step order), two and three, and again on two, the
-/// same result bit for bit, with starts dropped for each of the three
-/// reasons (distance_obstacles: behind; harbor_polygons: settled, and no
-/// feasible point).
+/// same result bit for bit, with starts dropped for three of the four
+/// reasons (distance_obstacles: behind; harbor_polygons: too slow to reach
+/// the finished plan, and no feasible point; the fourth, settled, fires on
+/// random problems and in `race.rs`'s unit test).
 #[test]
 fn dropping_does_not_depend_on_the_threads() {
     for name in ["distance_obstacles", "harbor_polygons"] {
@@ -121,10 +137,11 @@ fn dropping_does_not_depend_on_the_threads() {
 }
 
 #[test]
-fn a_start_without_a_feasible_point_or_settled_far_above_stops() {
+fn a_start_without_a_feasible_point_or_too_slow_to_catch_up_stops() {
     // harbor_polygons: the straight line is still looking for a feasible
     // point when the obstacle-aware start has converged, and the astern
-    // start has settled in a costlier basin
+    // start stands within the 50 % margin but falls too slowly to reach
+    // the finished plan
     let sc = scenario("harbor_polygons");
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
@@ -145,26 +162,35 @@ fn a_start_without_a_feasible_point_or_settled_far_above_stops() {
         "{}",
         sl.message
     );
-    // the astern start stood within the 50 % margin, but settled (KKT
-    // residual at most 0.03) more than 10 % above the best: it stopped,
-    // and alone it would have ended costlier than the plan kept
-    let settled = "the astern start stopped after 21 iterations, its cost ";
-    assert!(r.message.contains(settled), "{}", r.message);
-    let tail = &r.message[r.message.find(settled).unwrap() + settled.len()..];
-    assert!(
-        tail.contains("more than 10 % above the best 72.2225 with a KKT residual of")
-            && tail.contains("(settled in a costlier basin)"),
+    // the astern start: its cost above the plan, over its last steps'
+    // descent, needs more iterations than it has left
+    let slow = "the astern start stopped after 20 iterations, its cost ";
+    assert!(r.message.contains(slow), "{}", r.message);
+    let tail = &r.message[r.message.find(slow).unwrap() + slow.len()..];
+    let words: Vec<&str> = tail.split(' ').collect();
+    // "C above the best plan B and falling D a step: too slow to reach it
+    // in the L iterations it had left"
+    assert_eq!(
+        words[1..5],
+        ["above", "the", "best", "plan"],
         "{}",
         r.message
     );
-    let cost: f64 = tail.split(' ').next().unwrap().parse().unwrap();
-    assert!(cost > 1.1 * oa.cost && cost < 1.5 * oa.cost, "{cost}");
+    let num = |i: usize| words[i].trim_end_matches(':').parse::<f64>().unwrap();
+    let (cost, best, descent, left) = (num(0), num(5), num(8), num(18));
+    assert_eq!(format!("{best:.4}"), format!("{:.4}", oa.cost));
+    assert!(tail.contains("too slow to reach it"), "{}", r.message);
     assert!(
-        astern.success && astern.iterations > 21 && astern.cost > oa.cost,
+        descent > 0.0 && (cost - best) / descent > left,
+        "{cost} {best} {descent} {left}"
+    );
+    // and alone it would have ended costlier than the plan kept
+    assert!(
+        astern.success && astern.iterations > 20 && astern.cost > oa.cost,
         "{}",
         astern.message
     );
-    assert_eq!(r.iterations, oa.iterations + 18 + 21);
+    assert_eq!(r.iterations, oa.iterations + 18 + 20);
 }
 
 #[test]
@@ -177,7 +203,8 @@ fn under_rate_limits_settled_starts_run_on() {
     assert!(r.success, "{}", r.message);
     assert!(r.kkt.is_some(), "no KKT residual with rates: {}", r.message);
     assert!(
-        !r.message.contains("settled in a costlier basin"),
+        !r.message.contains("settled in a costlier basin")
+            && !r.message.contains("too slow to reach it"),
         "{}",
         r.message
     );

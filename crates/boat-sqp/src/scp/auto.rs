@@ -32,6 +32,7 @@ use super::race::{race, Dropped, Why, DROP_MARGIN, SETTLED_MARGIN};
 use super::sailable;
 use super::solve_within;
 use super::solver::run;
+use super::solver::DESCENT_STEPS;
 use crate::budget::{Budget, Stop};
 use crate::error::PlanError;
 use crate::guess;
@@ -382,6 +383,17 @@ fn dropped_note(dropped: &[Dropped]) -> String {
                 Why::Settled { cost, best, kkt } => format!(
                     "its cost {cost:.4} more than {:.0} % above the best {best:.4} with a KKT residual of {kkt:.1e} (settled in a costlier basin)",
                     100.0 * SETTLED_MARGIN
+                ),
+                Why::Slow {
+                    cost,
+                    best,
+                    descent,
+                    left,
+                } if descent > 0.0 => format!(
+                    "its cost {cost:.4} above the best plan {best:.4} and falling {descent:.2e} a step: too slow to reach it in the {left} iterations it had left"
+                ),
+                Why::Slow { cost, best, .. } => format!(
+                    "its cost {cost:.4} above the best plan {best:.4} and not falling over its last {DESCENT_STEPS} steps"
                 ),
                 Why::Unfeasible => {
                     "without a feasible point when another start had a verified plan".to_string()

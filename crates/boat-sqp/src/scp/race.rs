@@ -12,8 +12,11 @@
 //! more than [`SETTLED_MARGIN`] above it with a KKT residual of at most
 //! [`SETTLED_KKT`] (nearly stationary, it has little descent left; not
 //! with rate limits or free time); and once a start has
-//! finished with a verified plan, the starts still looking for a feasible
-//! point stop (they would need more than that whole solve again: on the
+//! finished with a verified plan, a start above that plan stops where, at
+//! the rate its cost fell over its last few accepted steps, it would not
+//! reach the plan in the iterations it has left ([`Why::Slow`]; not with
+//! rate limits or free time either), and the starts still looking for a
+//! feasible point stop (they would need more than that whole solve again: on the
 //! costed example's 167 problems of four seed pairs, such a start never
 //! ended cheapest; docs/benchmarks.md). The decision reads only the
 //! runs' states after whole rounds, so the result does not depend on
@@ -93,6 +96,16 @@ pub(super) enum Why {
     /// best standing cost `best`, with the relative KKT residual `kkt` (at
     /// most [`SETTLED_KKT`]).
     Settled { cost: f64, best: f64, kkt: f64 },
+    /// Its reference cost `cost`, above the verified plan `best` of a
+    /// finished start, and fell by `descent` a step (over its last
+    /// [`super::solver::DESCENT_STEPS`] accepted optimality steps): at that rate it would
+    /// not reach `best` in the `left` iterations it had left.
+    Slow {
+        cost: f64,
+        best: f64,
+        descent: f64,
+        left: usize,
+    },
     /// It had no feasible point yet when another start had finished with
     /// a verified plan.
     Unfeasible,
@@ -230,25 +243,36 @@ pub(super) fn race(
     })
 }
 
-/// Whether a start of `snaps` (the lanes after a round, `None`: dropped
-/// before) has finished with a verified plan.
-fn any_verified(snaps: &[Option<Snap>]) -> bool {
-    snaps.iter().flatten().any(|s| {
-        matches!(
-            s,
-            Snap::Finished {
-                verified: Some(_),
-                ..
-            }
-        )
-    })
+/// The cheapest verified plan of a start of `snaps` (the lanes after a
+/// round, `None`: dropped before) that has finished.
+fn best_verified(snaps: &[Option<Snap>]) -> Option<f64> {
+    snaps
+        .iter()
+        .flatten()
+        .filter_map(|s| match s {
+            Snap::Finished { verified, .. } => *verified,
+            Snap::Running { .. } => None,
+        })
+        .min_by(f64::total_cmp)
+}
+
+/// Whether a start standing at `s` cannot reach the cost `best` at the rate
+/// it has been descending, in the iterations it has left ([`Why::Slow`]).
+/// The rate of a first-order tail only falls, so this extrapolation is the
+/// most it can hope for.
+fn too_slow(s: &Standing, best: f64) -> bool {
+    match s.descent {
+        Some(d) if s.cost > best => d <= 0.0 || (s.cost - best) / d > s.left as f64,
+        _ => false,
+    }
 }
 
 /// The drop rule after a round: of the lanes still in the race (`None`:
 /// dropped before), which running ones stop (with the iterations each
 /// has spent) and why. A running start
 /// stops when it stands more than the margin above the best (or, with
-/// `settle`, has settled more than [`SETTLED_MARGIN`] above it), or, once
+/// `settle`, has settled more than [`SETTLED_MARGIN`] above it, or is too
+/// slow to reach a finished start's verified plan: [`too_slow`]), or, once
 /// a start has a verified plan, when it has no feasible point.
 fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, usize, Why)> {
     let best = snaps
@@ -256,7 +280,7 @@ fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, usize, Why)> {
         .flatten()
         .filter_map(Snap::standing)
         .min_by(f64::total_cmp);
-    let verified = any_verified(snaps);
+    let verified = best_verified(snaps);
     let mut out = Vec::new();
     for (i, snap) in snaps.iter().enumerate() {
         let Some(Snap::Running {
@@ -279,10 +303,86 @@ fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, usize, Why)> {
             ) if settle && cost > (1.0 + SETTLED_MARGIN) * best && kkt <= SETTLED_KKT => {
                 Why::Settled { cost, best, kkt }
             }
-            _ if verified && standing.is_none() => Why::Unfeasible,
+            (Some(s), _) if settle && verified.is_some_and(|b| too_slow(&s, b)) => Why::Slow {
+                cost: s.cost,
+                best: verified.unwrap_or(s.cost),
+                descent: s.descent.unwrap_or(0.0),
+                left: s.left,
+            },
+            _ if verified.is_some() && standing.is_none() => Why::Unfeasible,
             _ => continue,
         };
         out.push((i, *spent, why));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn running(cost: f64, descent: Option<f64>, left: usize) -> Option<Snap> {
+        Some(Snap::Running {
+            standing: Some(Standing {
+                cost,
+                steps: DROP_AFTER + 5,
+                kkt: Some(0.1),
+                descent,
+                left,
+            }),
+            spent: 40,
+            feasible: true,
+        })
+    }
+
+    fn finished(cost: f64) -> Option<Snap> {
+        Some(Snap::Finished {
+            verified: Some(cost),
+            spent: 30,
+        })
+    }
+
+    /// A start 1.0 above a finished plan, falling 0.01 a step, needs 100
+    /// more: dropped with 99 left, kept with 100; a rising one is dropped;
+    /// none is dropped before a start has finished, without `settle`, or
+    /// below the plan.
+    #[test]
+    fn a_start_too_slow_to_reach_the_finished_plan_is_dropped() {
+        let slow = |descent: Option<f64>, left: usize| {
+            drop_rule(&[finished(10.0), running(11.0, descent, left)], true)
+        };
+        assert!(matches!(
+            slow(Some(0.01), 99)[..],
+            [(1, 40, Why::Slow { left: 99, .. })]
+        ));
+        assert!(slow(Some(0.01), 100).is_empty());
+        assert!(matches!(
+            slow(Some(-0.01), 400)[..],
+            [(1, 40, Why::Slow { .. })]
+        ));
+        assert!(slow(None, 0).is_empty(), "no descent measured yet");
+        let unsettled = drop_rule(&[finished(10.0), running(11.0, Some(0.01), 10)], false);
+        assert!(unsettled.is_empty(), "not with rate limits or free time");
+        let below = drop_rule(&[finished(10.0), running(9.0, Some(0.0), 10)], true);
+        assert!(below.is_empty());
+        // settled: the KKT residual at most SETTLED_KKT, above the margin
+        let mut calm = running(11.5, Some(1.0), 100);
+        if let Some(Snap::Running {
+            standing: Some(st), ..
+        }) = calm.as_mut()
+        {
+            st.kkt = Some(SETTLED_KKT);
+        }
+        let settled = drop_rule(&[finished(10.0), calm], true);
+        assert!(
+            matches!(settled[..], [(1, 40, Why::Settled { .. })]),
+            "{settled:?}"
+        );
+        // another running start is not a finished plan
+        let unfinished = drop_rule(
+            &[running(10.0, Some(0.5), 10), running(11.0, Some(0.0), 10)],
+            true,
+        );
+        assert!(unfinished.is_empty(), "{unfinished:?}");
+    }
 }

@@ -110,7 +110,15 @@ pub(super) struct Standing {
     /// The reference's relative KKT residual (`None` where it could not
     /// be measured).
     pub kkt: Option<f64>,
+    /// How much the cost fell per accepted optimality step over the last
+    /// [`DESCENT_STEPS`] of them (`None` before there were that many).
+    pub descent: Option<f64>,
+    /// Iterations left in the run's budget.
+    pub left: usize,
 }
+
+/// Accepted optimality steps over which [`Standing::descent`] is measured.
+pub(super) const DESCENT_STEPS: usize = 3;
 
 /// The state of one run.
 pub(super) struct Run<'a, 'c> {
@@ -141,6 +149,8 @@ pub(super) struct Run<'a, 'c> {
     filter: Filter,
     /// Steps the optimality phase has accepted.
     accepted_optimal: usize,
+    /// The cost of each reference the optimality phase accepted.
+    accepted_costs: Vec<f64>,
     /// The reference's relative KKT residual, where its step measured one.
     ref_kkt: Option<f64>,
     /// What replaced the last accepted iterate, if anything did (the
@@ -249,6 +259,7 @@ impl<'a, 'c> Run<'a, 'c> {
             best_feasible: None,
             filter: Filter::default(),
             accepted_optimal: 0,
+            accepted_costs: Vec::new(),
             ref_kkt: None,
             restored: None,
             resumed: false,
@@ -281,10 +292,15 @@ impl<'a, 'c> Run<'a, 'c> {
 
     /// In the optimality phase, where the reference stands; `None` before it.
     pub fn standing(&self) -> Option<Standing> {
+        let c = &self.accepted_costs;
+        let descent = (c.len() > DESCENT_STEPS)
+            .then(|| (c[c.len() - 1 - DESCENT_STEPS] - c[c.len() - 1]) / DESCENT_STEPS as f64);
         (self.phase == Phase::Optimality).then_some(Standing {
             cost: self.cur.eval.cost,
             steps: self.accepted_optimal,
             kkt: self.ref_kkt,
+            descent,
+            left: self.budget.iterations.saturating_sub(self.used),
         })
     }
 
@@ -378,8 +394,11 @@ impl<'a, 'c> Run<'a, 'c> {
             kkt: st.kkt,
         };
         if accepted {
-            self.accepted_optimal += usize::from(self.phase == Phase::Optimality);
             self.take(st);
+            if self.phase == Phase::Optimality {
+                self.accepted_optimal += 1;
+                self.accepted_costs.push(self.cur.eval.cost);
+            }
         }
         let feas = self.ctx.feasible(&self.cur.eval);
         self.remember(feas);
@@ -664,6 +683,7 @@ impl<'a, 'c> Run<'a, 'c> {
     /// waits for a feasible point.
     fn fall_back(&mut self) {
         self.early = Early::FellBack;
+        self.accepted_costs.clear();
         // the optimality phase's rows and hold start anew with it
         self.ctx.vertex_rows = false;
         self.ctx.hold_inputs = false;

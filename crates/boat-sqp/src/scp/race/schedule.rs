@@ -27,7 +27,7 @@
 use std::sync::{Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-use super::{any_verified, drop_rule, Dropped, Snap};
+use super::{best_verified, drop_rule, Dropped, Snap};
 use crate::settings::InitialGuess;
 
 /// A start the schedule can advance.
@@ -162,7 +162,7 @@ impl State {
     /// iterations so for nothing). `snaps` are the states after `r` that
     /// the drop rule read.
     fn grant(&mut self, r: usize, unspent: usize, snaps: &[Option<Snap>]) {
-        let verified = any_verified(snaps);
+        let verified = best_verified(snaps).is_some();
         let running: Vec<usize> = (0..self.tracks.len())
             .filter(|&i| {
                 self.tracks[i].dropped.is_none()
@@ -360,6 +360,8 @@ mod tests {
                     cost: self.costs[self.round - 1],
                     steps: self.round,
                     kkt: None,
+                    descent: None,
+                    left: 0,
                 }),
                 spent: self.round,
                 feasible: self.feasible,
