@@ -2,7 +2,7 @@
 on the starts' histories that `cargo run --release --example starts` prints,
 for other drop rules.
 
-    python3 benches/drop_replay.py MARGIN [AFTER] [--settled M,KKT] FILE.jsonl...
+    python3 benches/drop_replay.py MARGIN [AFTER] [--settled M,KKT] [--slow W] FILE.jsonl...
     python3 benches/drop_replay.py --oracle FILE.jsonl...
 
 After every iteration, a start in the optimality phase with at least AFTER
@@ -11,8 +11,12 @@ After every iteration, a start in the optimality phase with at least AFTER
 or a finished start's plan) stops; with `--settled M,KKT`, so does one
 whose reference costs more than (1 + M) times the best and whose relative
 KKT residual is at most KKT (the planner's rule is `--settled 0.1,0.03`);
-and once a start has finished with a verified plan, a start not yet in the
-optimality phase stops. Prints the iterations over all starts without and
+once a start has finished with a verified plan, a start not yet in the
+optimality phase stops, and with `--slow W` so does one whose reference
+costs more than the cheapest finished plan and whose cost, at the rate it
+fell over its last W accepted optimality steps, would not reach that plan
+within its share of the iterations (166 of the 500, less the round; the
+planner's rule is `--slow 3`, with the iterations its budget has left). Prints the iterations over all starts without and
 with the drops, the median per problem, and every problem whose best plan
 the drops would lose (more than 0.1 % costlier).
 
@@ -47,7 +51,18 @@ def standing(start, t, after):
     return (cost, kkt) if k >= after else None
 
 
-def replay(problem, margin, after, settled):
+def too_slow(start, t, cost, best, w, share=166):
+    """Whether a start standing at `cost` after t iterations cannot reach
+    `best` at the rate its cost fell over its last w accepted optimality
+    steps, in the iterations its share has left."""
+    costs = [x[0] for x in start["hist"][:t] if x[2] and x[3]]
+    if cost <= best or len(costs) <= w:
+        return False
+    rate = (costs[-1 - w] - costs[-1]) / w
+    return rate <= 0 or (cost - best) / rate > share - t
+
+
+def replay(problem, margin, after, settled, slow=None):
     starts = problem["starts"]
     n = [s["iters"] for s in starts]
     end = list(n)
@@ -68,7 +83,8 @@ def replay(problem, margin, after, settled):
         for i, (c, kkt) in cur.items():
             behind = c > (1 + margin) * best
             calm = settled is not None and kkt is not None and kkt <= settled[1]
-            if behind or (calm and c > (1 + settled[0]) * best):
+            late = slow is not None and done and too_slow(starts[i], t, c, min(done), slow)
+            if behind or (calm and c > (1 + settled[0]) * best) or late:
                 alive[i], end[i] = False, t
     kept = [s["cost"] for i, s in enumerate(starts) if s["success"] and end[i] == n[i]]
     full = [s["cost"] for s in starts if s["success"]]
@@ -103,6 +119,11 @@ def main():
         i = args.index("--settled")
         settled = tuple(float(v) for v in args[i + 1].split(","))
         del args[i : i + 2]
+    slow = None
+    if "--slow" in args:
+        i = args.index("--slow")
+        slow = int(args[i + 1])
+        del args[i : i + 2]
     margin = float(args[0])
     after = int(args[1]) if len(args) > 1 and not args[1].endswith(".jsonl") else 3
     files = [a for a in args[1:] if a.endswith(".jsonl")]
@@ -110,15 +131,17 @@ def main():
     old = new = 0
     per, lost = [], []
     for p in problems:
-        a, b, c_full, c_kept = replay(p, margin, after, settled)
+        a, b, c_full, c_kept = replay(p, margin, after, settled, slow)
         old, new = old + a, new + b
         per.append(b)
         if not c_kept <= c_full * (1 + 1e-3):
             lost.append(f"{p['name']} {c_full:.4f} -> {c_kept:.4f}")
     per.sort()
     rule = f", settled {settled[0]} at KKT <= {settled[1]}" if settled else ""
+    rule += f", slow over {slow} steps" if slow is not None else ""
     print(f"margin {margin}, after {after}{rule}: {len(problems)} problems, "
-          f"iterations {old} -> {new}, median {per[len(per) // 2]}, lost {len(lost)}")
+          f"iterations {old} -> {new}, median {per[len(per) // 2]}, max {per[-1]}, "
+          f"over 100 {sum(v > 100 for v in per)}, lost {len(lost)}")
     for line in lost:
         print("  lost:", line)
 
