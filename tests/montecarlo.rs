@@ -5,6 +5,7 @@
 
 #[path = "check/mod.rs"]
 mod check;
+mod common;
 
 use boatsqp::dynamics::simulate::{simulate, Integrator};
 use boatsqp::dynamics::{Control, State};
@@ -199,9 +200,7 @@ fn replans_see_the_tide_later() {
 #[test]
 fn the_actuator_keeps_the_rates() {
     let mut sc = crossing();
-    sc.limits.thrust_rate = Some(4000.0);
-    sc.limits.thrust_angle_rate = Some(0.5);
-    sc.start_inputs = Some([0.0, 0.0]);
+    common::with_outboard_rates(&mut sc);
     let plan = solve(&sc).expect("solves");
     let n = plan.inputs.len();
     let draws = Draws::new(&sc.current, &NoiseSpec::with_sigma(0.2), 1, 0, n, plan.dt);
