@@ -15,8 +15,12 @@ once a start has finished with a verified plan, a start not yet in the
 optimality phase stops, and with `--slow W` so does one whose reference
 costs more than the cheapest finished plan and whose cost, at the rate it
 fell over its last W accepted optimality steps, would not reach that plan
-within its share of the iterations (166 of the 500, less the round; the
-planner's rule is `--slow 3`, with the iterations its budget has left). Prints the iterations over all starts without and
+within its share of the iterations (166 of the 500 for every start, where
+the planner's shares are 167, 167 and 166, less the round). The planner's
+rule is `--slow 3`, with the iterations its budget has left, and only for
+starts that have seen no feasible point yet, and not with rate limits;
+the replay applies it to every start, with rate limits or free time too,
+as it does `--settled`. Prints the iterations over all starts without and
 with the drops, the median per problem, and every problem whose best plan
 the drops would lose (more than 0.1 % costlier).
 

@@ -8,7 +8,7 @@
 mod check;
 mod robustness_support;
 
-use boat_sqp::{solve, InitialGuess, Scenario, SolveResult};
+use boat_sqp::{solve, FreeTime, InitialGuess, Scenario, SolveResult};
 use robustness_support::{assert_same_result, on_threads, shipped as scenario};
 
 /// `sc` from one start alone, with the share of the iterations that
@@ -29,6 +29,34 @@ fn each_alone(sc: &Scenario) -> Vec<SolveResult> {
         InitialGuess::Astern,
     ];
     (0..3).map(|i| alone(sc, kinds[i], i, 3)).collect()
+}
+
+/// The figures of a too-slow drop in `message` after `prefix` ("the
+/// astern start stopped after 20 iterations, "): its cost, the finished
+/// plan's, its descent per accepted step and the iterations it had left,
+/// from "without a feasible point, its cost C above the finished plan B
+/// and falling D per accepted step: too slow to reach it in the L
+/// iterations it had left".
+fn slow_figures(message: &str, prefix: &str) -> (f64, f64, f64, f64) {
+    let at = message
+        .find(prefix)
+        .unwrap_or_else(|| panic!("{prefix}: {message}"));
+    let tail = &message[at + prefix.len()..];
+    let words: Vec<&str> = tail.split(' ').collect();
+    assert_eq!(
+        words[..6],
+        ["without", "a", "feasible", "point,", "its", "cost"],
+        "{message}"
+    );
+    assert_eq!(
+        words[7..11],
+        ["above", "the", "finished", "plan"],
+        "{message}"
+    );
+    assert_eq!(words[12..14], ["and", "falling"], "{message}");
+    assert_eq!(words[18..21], ["too", "slow", "to"], "{message}");
+    let num = |i: usize| words[i].trim_end_matches(':').parse::<f64>().unwrap();
+    (num(6), num(11), num(14), num(25))
 }
 
 #[test]
@@ -108,6 +136,18 @@ fn starts_too_slow_to_reach_the_finished_plan_are_dropped() {
         "{}",
         r.message
     );
+    for name in ["obstacle_aware", "astern"] {
+        let (cost, plan, descent, left) = slow_figures(
+            &r.message,
+            &format!("the {name} start stopped after 54 iterations, "),
+        );
+        assert_eq!(format!("{plan:.4}"), format!("{:.4}", best.cost));
+        assert!(
+            descent > 0.0 && (cost - plan) / descent > left,
+            "{}",
+            r.message
+        );
+    }
     let full: usize = each.iter().map(|o| o.iterations).sum();
     assert!(r.iterations < full, "{} against {full}", r.iterations);
 }
@@ -162,24 +202,11 @@ fn a_start_without_a_feasible_point_or_too_slow_to_catch_up_stops() {
         "{}",
         sl.message
     );
-    // the astern start: its cost above the plan, over its last steps'
-    // descent, needs more iterations than it has left
-    let slow = "the astern start stopped after 20 iterations, its cost ";
-    assert!(r.message.contains(slow), "{}", r.message);
-    let tail = &r.message[r.message.find(slow).unwrap() + slow.len()..];
-    let words: Vec<&str> = tail.split(' ').collect();
-    // "C above the best plan B and falling D a step: too slow to reach it
-    // in the L iterations it had left"
-    assert_eq!(
-        words[1..5],
-        ["above", "the", "best", "plan"],
-        "{}",
-        r.message
-    );
-    let num = |i: usize| words[i].trim_end_matches(':').parse::<f64>().unwrap();
-    let (cost, best, descent, left) = (num(0), num(5), num(8), num(18));
+    // the astern start, not yet feasible: its cost above the plan, over
+    // its last steps' descent, needs more iterations than it has left
+    let slow = "the astern start stopped after 20 iterations, ";
+    let (cost, best, descent, left) = slow_figures(&r.message, slow);
     assert_eq!(format!("{best:.4}"), format!("{:.4}", oa.cost));
-    assert!(tail.contains("too slow to reach it"), "{}", r.message);
     assert!(
         descent > 0.0 && (cost - best) / descent > left,
         "{cost} {best} {descent} {left}"
@@ -195,16 +222,17 @@ fn a_start_without_a_feasible_point_or_too_slow_to_catch_up_stops() {
 
 #[test]
 fn under_rate_limits_settled_starts_run_on() {
-    // with rates a nearly stationary start can still fall far (random
-    // problems of examples/rates.rs): harbor_polygons_rates' astern start
-    // settles more than 10 % above the best, and runs on
+    // with rates a nearly stationary start can still fall far, and one
+    // that falls slowly can still end cheapest (random problems of
+    // examples/rates.rs): harbor_polygons_rates' astern start settles more
+    // than 10 % above the best and falls slowly, and runs on
     let sc = scenario("harbor_polygons_rates");
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
     assert!(r.kkt.is_some(), "no KKT residual with rates: {}", r.message);
     assert!(
         !r.message.contains("settled in a costlier basin")
-            && !r.message.contains("too slow to reach it"),
+            && !r.message.contains("above the finished plan"),
         "{}",
         r.message
     );
@@ -219,6 +247,72 @@ fn under_rate_limits_settled_starts_run_on() {
         r.cost
     );
     assert!(r.message.contains("over 3 starts"), "{}", r.message);
+}
+
+#[test]
+fn with_free_time_a_start_too_slow_to_reach_the_finished_plan_stops() {
+    // distance_obstacles with free final time ({0.2 dt, 2 dt} and a time
+    // cost, as examples/benchmark.rs's free-time family): the settled rule
+    // is off, the too-slow one is not; the plan is the cheapest start's
+    // own, and the stopped one alone ends costlier
+    let mut sc = scenario("distance_obstacles");
+    let dt = sc.horizon.dt;
+    sc.horizon.free_time = Some(FreeTime {
+        min_dt: 0.2 * dt,
+        max_dt: 2.0 * dt,
+    });
+    sc.costs.time = 1.0;
+    let r = solve(&sc).expect("solve runs");
+    assert!(r.success, "{}", r.message);
+    assert!(r.message.contains("too slow to reach it"), "{}", r.message);
+    assert!(
+        !r.message.contains("settled in a costlier basin"),
+        "{}",
+        r.message
+    );
+    let each = each_alone(&sc);
+    let best = each
+        .iter()
+        .filter(|o| o.success)
+        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+        .expect("a start succeeds");
+    assert_eq!(r.states, best.states);
+    assert_eq!(r.dt.to_bits(), best.dt.to_bits());
+    assert_eq!(r.cost.to_bits(), best.cost.to_bits());
+    let full: usize = each.iter().map(|o| o.iterations).sum();
+    assert!(r.iterations < full, "{} against {full}", r.iterations);
+}
+
+#[test]
+fn a_start_whose_cost_stopped_falling_below_reach_of_the_plan_stops() {
+    // fig7_slip_docking_hull: once the obstacle-aware start has finished,
+    // the straight line, not yet feasible, stands above its plan with a
+    // cost no lower than three accepted steps before; it stops, and alone
+    // it would have ended costlier
+    let sc = scenario("fig7_slip_docking_hull");
+    let r = solve(&sc).expect("solve runs");
+    assert!(r.success, "{}", r.message);
+    let each = each_alone(&sc);
+    let (oa, sl) = (&each[0], &each[1]);
+    assert_eq!(r.states, oa.states);
+    assert_eq!(r.cost.to_bits(), oa.cost.to_bits());
+    let flat =
+        "the straight_line start stopped after 41 iterations, without a feasible point, its cost ";
+    let at = r
+        .message
+        .find(flat)
+        .unwrap_or_else(|| panic!("{}", r.message));
+    let tail = &r.message[at + flat.len()..];
+    assert!(
+        tail.contains(&format!(
+            "above the finished plan {:.4} and not lower than 3 accepted steps before",
+            oa.cost
+        )),
+        "{}",
+        r.message
+    );
+    assert!(sl.success && sl.cost > oa.cost, "{}", sl.message);
+    assert!(r.iterations < each.iter().map(|o| o.iterations).sum::<usize>());
 }
 
 /// `solver.costed_starts` chooses the starts raced: on distance_obstacles

@@ -390,10 +390,10 @@ fn dropped_note(dropped: &[Dropped]) -> String {
                     descent,
                     left,
                 } if descent > 0.0 => format!(
-                    "its cost {cost:.4} above the best plan {best:.4} and falling {descent:.2e} a step: too slow to reach it in the {left} iterations it had left"
+                    "without a feasible point, its cost {cost:.4} above the finished plan {best:.4} and falling {descent:.2e} per accepted step: too slow to reach it in the {left} iterations it had left"
                 ),
                 Why::Slow { cost, best, .. } => format!(
-                    "its cost {cost:.4} above the best plan {best:.4} and not falling over its last {DESCENT_STEPS} steps"
+                    "without a feasible point, its cost {cost:.4} above the finished plan {best:.4} and not lower than {DESCENT_STEPS} accepted steps before"
                 ),
                 Why::Unfeasible => {
                     "without a feasible point when another start had a verified plan".to_string()

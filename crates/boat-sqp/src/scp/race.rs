@@ -11,14 +11,15 @@
 //! have taken [`DROP_AFTER`] optimality steps; so does one that costs
 //! more than [`SETTLED_MARGIN`] above it with a KKT residual of at most
 //! [`SETTLED_KKT`] (nearly stationary, it has little descent left; not
-//! with rate limits or free time); and once a start has
-//! finished with a verified plan, a start above that plan stops where, at
-//! the rate its cost fell over its last few accepted steps, it would not
-//! reach the plan in the iterations it has left ([`Why::Slow`]; not with
-//! rate limits or free time either), and the starts still looking for a
-//! feasible point stop (they would need more than that whole solve again: on the
-//! costed example's 167 problems of four seed pairs, such a start never
-//! ended cheapest; docs/benchmarks.md). The decision reads only the
+//! with rate limits or free time). Once a start has finished with a
+//! verified plan, the starts still looking for a feasible point outside
+//! the optimality phase stop (they would need more than that whole solve
+//! again: on the costed example's 167 problems of four seed pairs, such a
+//! start never ended cheapest), and so does one in an optimality phase
+//! entered before it was feasible whose cost, at the rate it fell over its
+//! last three accepted steps, would not reach that plan in the iterations
+//! it has left, or did not fall ([`Why::Slow`]; not with rate limits;
+//! docs/benchmarks.md, session 21). The decision reads only the
 //! runs' states after whole rounds, so the result does not depend on
 //! which thread runs faster.
 //!
@@ -77,6 +78,35 @@ pub(super) const SETTLED_MARGIN: f64 = 0.1;
 /// above the best after 9 iterations, ends 0.18 % below the others.
 pub(super) const SETTLED_KKT: f64 = 0.03;
 
+/// Which of the drop rules that can lose a late winner apply: the settled
+/// one ([`SETTLED_MARGIN`]; not with rate limits or free time) and the
+/// too-slow one ([`Why::Slow`]; not with rate limits: there it left
+/// seed20261212/random_0 and random_18 of `examples/rates.rs`'s tight
+/// mode 20 % and 2.7 % costlier, docs/benchmarks.md, session 21).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct Rules {
+    pub settled: bool,
+    pub slow: bool,
+}
+
+impl Rules {
+    /// Only the rules that apply everywhere.
+    #[cfg(test)]
+    pub const NONE: Rules = Rules {
+        settled: false,
+        slow: false,
+    };
+
+    /// The rules for `scenario`.
+    fn of(scenario: &Scenario) -> Rules {
+        let rates = scenario.limits.has_rates();
+        Rules {
+            settled: !rates && scenario.horizon.free_time.is_none(),
+            slow: !rates,
+        }
+    }
+}
+
 /// A start that was stopped, and why.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Dropped {
@@ -96,10 +126,11 @@ pub(super) enum Why {
     /// best standing cost `best`, with the relative KKT residual `kkt` (at
     /// most [`SETTLED_KKT`]).
     Settled { cost: f64, best: f64, kkt: f64 },
-    /// Its reference cost `cost`, above the verified plan `best` of a
-    /// finished start, and fell by `descent` a step (over its last
-    /// [`super::solver::DESCENT_STEPS`] accepted optimality steps): at that rate it would
-    /// not reach `best` in the `left` iterations it had left.
+    /// Without a feasible point yet, its reference cost `cost`, above the
+    /// verified plan `best` of a finished start, and fell by `descent` per
+    /// accepted step (over its last [`super::solver::DESCENT_STEPS`]
+    /// accepted optimality steps): at that rate it would not reach `best`
+    /// in the `left` iterations it had left (or it did not fall).
     Slow {
         cost: f64,
         best: f64,
@@ -230,9 +261,8 @@ pub(super) fn race(
             result: None,
         })
         .collect();
-    let settle = !scenario.limits.has_rates() && scenario.horizon.free_time.is_none();
     let shares = budgets.iter().map(|b| b.iterations).collect();
-    let raced = schedule::run(lanes, shares, settle, started);
+    let raced = schedule::run(lanes, shares, Rules::of(scenario), started);
     Ok(Raced {
         finished: raced
             .kept
@@ -256,10 +286,18 @@ fn best_verified(snaps: &[Option<Snap>]) -> Option<f64> {
         .min_by(f64::total_cmp)
 }
 
-/// Whether a start standing at `s` cannot reach the cost `best` at the rate
-/// it has been descending, in the iterations it has left ([`Why::Slow`]).
-/// The rate of a first-order tail only falls, so this extrapolation is the
-/// most it can hope for.
+/// Whether a start standing at `s`, with no feasible point yet, cannot
+/// reach the cost `best` of a finished start's verified plan at the rate
+/// its cost fell over its last [`DESCENT_STEPS`] accepted optimality steps
+/// (per step), in the iterations it has left, or its cost did not fall
+/// ([`Why::Slow`]). A heuristic: such a start entered the optimality phase
+/// early (within [`super::solver`]'s reach of feasibility) and still has
+/// to become feasible, which the cost's descent does not measure. Only
+/// starts without a feasible point: those get no more iterations once a
+/// plan is verified (`race/schedule.rs`), so `left` is what they have
+/// (less the restoration's reserve, which a nearly feasible start keeps
+/// in hand); on the costed example's 210 problems every start the rule
+/// stopped was such a start (session 21).
 fn too_slow(s: &Standing, best: f64) -> bool {
     match s.descent {
         Some(d) if s.cost > best => d <= 0.0 || (s.cost - best) / d > s.left as f64,
@@ -270,11 +308,12 @@ fn too_slow(s: &Standing, best: f64) -> bool {
 /// The drop rule after a round: of the lanes still in the race (`None`:
 /// dropped before), which running ones stop (with the iterations each
 /// has spent) and why. A running start
-/// stops when it stands more than the margin above the best (or, with
-/// `settle`, has settled more than [`SETTLED_MARGIN`] above it, or is too
-/// slow to reach a finished start's verified plan: [`too_slow`]), or, once
-/// a start has a verified plan, when it has no feasible point.
-fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, usize, Why)> {
+/// stops when it stands more than the margin above the best, where
+/// `rules` have them when it has settled more than [`SETTLED_MARGIN`]
+/// above it or is too slow to reach a finished start's verified plan
+/// ([`too_slow`]), or, once a start has a verified plan, when it has no
+/// feasible point.
+fn drop_rule(snaps: &[Option<Snap>], rules: Rules) -> Vec<(usize, usize, Why)> {
     let best = snaps
         .iter()
         .flatten()
@@ -284,44 +323,76 @@ fn drop_rule(snaps: &[Option<Snap>], settle: bool) -> Vec<(usize, usize, Why)> {
     let mut out = Vec::new();
     for (i, snap) in snaps.iter().enumerate() {
         let Some(Snap::Running {
-            standing, spent, ..
+            standing,
+            spent,
+            feasible,
         }) = snap
         else {
             continue;
         };
-        let why = match (snap.and_then(|s| s.running()), best) {
-            (Some(s), Some(best)) if s.cost > (1.0 + DROP_MARGIN) * best => {
-                Why::Behind { cost: s.cost, best }
-            }
-            (
-                Some(Standing {
-                    cost,
-                    kkt: Some(kkt),
-                    ..
-                }),
-                Some(best),
-            ) if settle && cost > (1.0 + SETTLED_MARGIN) * best && kkt <= SETTLED_KKT => {
-                Why::Settled { cost, best, kkt }
-            }
-            (Some(s), _) if settle && verified.is_some_and(|b| too_slow(&s, b)) => Why::Slow {
-                cost: s.cost,
-                best: verified.unwrap_or(s.cost),
-                descent: s.descent.unwrap_or(0.0),
-                left: s.left,
-            },
-            _ if verified.is_some() && standing.is_none() => Why::Unfeasible,
-            _ => continue,
+        let running = snap.and_then(|s| s.running());
+        let lane = Runner {
+            running,
+            feasible: *feasible,
+            in_optimality: standing.is_some(),
         };
-        out.push((i, *spent, why));
+        if let Some(why) = lane.verdict(best, verified, rules) {
+            out.push((i, *spent, why));
+        }
     }
     out
+}
+
+/// What the drop rule reads of one running start.
+struct Runner {
+    /// Its standing once it has taken enough optimality steps.
+    running: Option<Standing>,
+    feasible: bool,
+    in_optimality: bool,
+}
+
+impl Runner {
+    /// Why it stops, given the best standing cost `best` and the cheapest
+    /// finished start's verified plan `verified`; `None`: it runs on.
+    fn verdict(&self, best: Option<f64>, verified: Option<f64>, rules: Rules) -> Option<Why> {
+        if let (Some(s), Some(best)) = (self.running, best) {
+            if s.cost > (1.0 + DROP_MARGIN) * best {
+                return Some(Why::Behind { cost: s.cost, best });
+            }
+            let calm = s.kkt.is_some_and(|k| k <= SETTLED_KKT);
+            if rules.settled && calm && s.cost > (1.0 + SETTLED_MARGIN) * best {
+                let kkt = s.kkt.unwrap_or(SETTLED_KKT);
+                return Some(Why::Settled {
+                    cost: s.cost,
+                    best,
+                    kkt,
+                });
+            }
+        }
+        if let (Some(s), Some(plan)) = (self.running, verified) {
+            if rules.slow && !self.feasible && too_slow(&s, plan) {
+                let descent = s.descent.unwrap_or(0.0);
+                let (cost, left) = (s.cost, s.left);
+                return Some(Why::Slow {
+                    cost,
+                    best: plan,
+                    descent,
+                    left,
+                });
+            }
+        }
+        (verified.is_some() && !self.in_optimality).then_some(Why::Unfeasible)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scp::solver::descent;
 
-    fn running(cost: f64, descent: Option<f64>, left: usize) -> Option<Snap> {
+    /// A running start after enough optimality steps, without a feasible
+    /// point unless `feasible`.
+    fn start(cost: f64, descent: Option<f64>, left: usize, feasible: bool) -> Option<Snap> {
         Some(Snap::Running {
             standing: Some(Standing {
                 cost,
@@ -331,8 +402,12 @@ mod tests {
                 left,
             }),
             spent: 40,
-            feasible: true,
+            feasible,
         })
+    }
+
+    fn running(cost: f64, descent: Option<f64>, left: usize) -> Option<Snap> {
+        start(cost, descent, left, false)
     }
 
     fn finished(cost: f64) -> Option<Snap> {
@@ -342,14 +417,30 @@ mod tests {
         })
     }
 
-    /// A start 1.0 above a finished plan, falling 0.01 a step, needs 100
-    /// more: dropped with 99 left, kept with 100; a rising one is dropped;
-    /// none is dropped before a start has finished, without `settle`, or
-    /// below the plan.
+    const ALL: Rules = Rules {
+        settled: true,
+        slow: true,
+    };
+
+    /// The descent over the last three of the accepted costs, per step.
+    #[test]
+    fn the_descent_is_over_the_last_three_accepted_steps() {
+        assert_eq!(descent(&[5.0, 4.0, 3.0]), None);
+        assert_eq!(descent(&[5.0, 4.0, 3.5, 2.0]), Some(1.0));
+        assert_eq!(descent(&[9.0, 5.0, 4.0, 3.5, 2.0]), Some(1.0));
+        assert_eq!(descent(&[1.0, 2.0, 2.0, 4.0]), Some(-1.0));
+    }
+
+    /// A start without a feasible point 1.0 above a finished plan, falling
+    /// 0.01 a step, needs 100 more: dropped with 99 left, kept with 100; a
+    /// rising or flat one is dropped; none is dropped before a start has
+    /// finished with a verified plan, without a measured descent, below
+    /// the plan, once it has seen a feasible point, or with rate limits
+    /// (free time alone keeps the rule).
     #[test]
     fn a_start_too_slow_to_reach_the_finished_plan_is_dropped() {
         let slow = |descent: Option<f64>, left: usize| {
-            drop_rule(&[finished(10.0), running(11.0, descent, left)], true)
+            drop_rule(&[finished(10.0), running(11.0, descent, left)], ALL)
         };
         assert!(matches!(
             slow(Some(0.01), 99)[..],
@@ -360,20 +451,71 @@ mod tests {
             slow(Some(-0.01), 400)[..],
             [(1, 40, Why::Slow { .. })]
         ));
+        assert!(matches!(
+            slow(Some(0.0), 400)[..],
+            [(1, 40, Why::Slow { .. })]
+        ));
         assert!(slow(None, 0).is_empty(), "no descent measured yet");
-        let unsettled = drop_rule(&[finished(10.0), running(11.0, Some(0.01), 10)], false);
-        assert!(unsettled.is_empty(), "not with rate limits or free time");
-        let below = drop_rule(&[finished(10.0), running(9.0, Some(0.0), 10)], true);
+        let feasible = drop_rule(&[finished(10.0), start(11.0, Some(0.01), 10, true)], ALL);
+        assert!(feasible.is_empty(), "{feasible:?}");
+        let unverified = [
+            Some(Snap::Finished {
+                verified: None,
+                spent: 30,
+            }),
+            running(11.0, Some(0.0), 10),
+        ];
+        assert!(drop_rule(&unverified, ALL).is_empty());
+        // the cheapest finished plan is the one to reach
+        let two = drop_rule(
+            &[
+                finished(10.5),
+                finished(10.0),
+                running(11.0, Some(0.01), 60),
+            ],
+            ALL,
+        );
+        assert!(
+            matches!(two[..], [(2, 40, Why::Slow { best, .. })] if best.to_bits() == 10.0f64.to_bits()),
+            "{two:?}"
+        );
+        // the margin's rule comes first
+        let far = drop_rule(&[finished(10.0), running(16.0, Some(0.0), 10)], ALL);
+        assert!(matches!(far[..], [(1, 40, Why::Behind { .. })]), "{far:?}");
+        let snaps = [finished(10.0), running(11.0, Some(0.01), 10)];
+        assert!(
+            drop_rule(&snaps, Rules::NONE).is_empty(),
+            "with rate limits"
+        );
+        let mut sc = Scenario::from_json(
+            &std::fs::read_to_string(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../scenarios/mintime_docking.json"
+            ))
+            .expect("reads"),
+        )
+        .expect("loads");
+        assert!(sc.horizon.free_time.is_some());
+        let free = Rules::of(&sc);
+        assert_eq!((free.settled, free.slow), (false, true), "free time");
+        assert!(matches!(
+            drop_rule(&snaps, free)[..],
+            [(1, 40, Why::Slow { .. })]
+        ));
+        sc.limits.thrust_rate = Some(4000.0);
+        assert_eq!(Rules::of(&sc), Rules::NONE, "rates");
+        let below = drop_rule(&[finished(10.0), running(9.0, Some(0.0), 10)], ALL);
         assert!(below.is_empty());
         // settled: the KKT residual at most SETTLED_KKT, above the margin
-        let mut calm = running(11.5, Some(1.0), 100);
+        let mut calm = start(11.5, Some(1.0), 100, true);
         if let Some(Snap::Running {
             standing: Some(st), ..
         }) = calm.as_mut()
         {
             st.kkt = Some(SETTLED_KKT);
         }
-        let settled = drop_rule(&[finished(10.0), calm], true);
+        assert!(drop_rule(&[finished(10.0), calm], free).is_empty());
+        let settled = drop_rule(&[finished(10.0), calm], ALL);
         assert!(
             matches!(settled[..], [(1, 40, Why::Settled { .. })]),
             "{settled:?}"
@@ -381,7 +523,7 @@ mod tests {
         // another running start is not a finished plan
         let unfinished = drop_rule(
             &[running(10.0, Some(0.5), 10), running(11.0, Some(0.0), 10)],
-            true,
+            ALL,
         );
         assert!(unfinished.is_empty(), "{unfinished:?}");
     }

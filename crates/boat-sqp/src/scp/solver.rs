@@ -111,14 +111,28 @@ pub(super) struct Standing {
     /// be measured).
     pub kkt: Option<f64>,
     /// How much the cost fell per accepted optimality step over the last
-    /// [`DESCENT_STEPS`] of them (`None` before there were that many).
+    /// [`DESCENT_STEPS`] of them ([`descent`]; `None` before
+    /// `DESCENT_STEPS + 1` were accepted since the phase began).
     pub descent: Option<f64>,
     /// Iterations left in the run's budget.
     pub left: usize,
 }
 
-/// Accepted optimality steps over which [`Standing::descent`] is measured.
+/// Accepted optimality steps over which [`Standing::descent`] is measured,
+/// for the race's too-slow rule. Chosen on replays of the starts'
+/// histories (`benches/drop_replay.py --slow W`): over 2 steps the rule
+/// lost seed2029/random_20's best plan (+6.4 %), over 5 it saved fewer
+/// iterations (docs/benchmarks.md, session 21).
 pub(super) const DESCENT_STEPS: usize = 3;
+
+/// The cost's fall per step over the last [`DESCENT_STEPS`] of `costs`
+/// (the accepted optimality references' costs, oldest first); `None`
+/// with fewer than `DESCENT_STEPS + 1` of them.
+pub(super) fn descent(costs: &[f64]) -> Option<f64> {
+    let n = costs.len();
+    (n > DESCENT_STEPS)
+        .then(|| (costs[n - 1 - DESCENT_STEPS] - costs[n - 1]) / DESCENT_STEPS as f64)
+}
 
 /// The state of one run.
 pub(super) struct Run<'a, 'c> {
@@ -149,7 +163,8 @@ pub(super) struct Run<'a, 'c> {
     filter: Filter,
     /// Steps the optimality phase has accepted.
     accepted_optimal: usize,
-    /// The cost of each reference the optimality phase accepted.
+    /// The costs of the last `DESCENT_STEPS + 1` references the optimality
+    /// phase accepted since it began or went on from a restored plan.
     accepted_costs: Vec<f64>,
     /// The reference's relative KKT residual, where its step measured one.
     ref_kkt: Option<f64>,
@@ -292,9 +307,7 @@ impl<'a, 'c> Run<'a, 'c> {
 
     /// In the optimality phase, where the reference stands; `None` before it.
     pub fn standing(&self) -> Option<Standing> {
-        let c = &self.accepted_costs;
-        let descent = (c.len() > DESCENT_STEPS)
-            .then(|| (c[c.len() - 1 - DESCENT_STEPS] - c[c.len() - 1]) / DESCENT_STEPS as f64);
+        let descent = descent(&self.accepted_costs);
         (self.phase == Phase::Optimality).then_some(Standing {
             cost: self.cur.eval.cost,
             steps: self.accepted_optimal,
@@ -397,6 +410,9 @@ impl<'a, 'c> Run<'a, 'c> {
             self.take(st);
             if self.phase == Phase::Optimality {
                 self.accepted_optimal += 1;
+                if self.accepted_costs.len() > DESCENT_STEPS {
+                    self.accepted_costs.remove(0);
+                }
                 self.accepted_costs.push(self.cur.eval.cost);
             }
         }
@@ -612,6 +628,8 @@ impl<'a, 'c> Run<'a, 'c> {
                     self.cur = r;
                     self.refresh_rows();
                     self.progress.clear_costs();
+                    // the restoration moved the cost: the descent starts anew
+                    self.accepted_costs.clear();
                     self.filter.clear();
                     return None;
                 }
@@ -683,6 +701,8 @@ impl<'a, 'c> Run<'a, 'c> {
     /// waits for a feasible point.
     fn fall_back(&mut self) {
         self.early = Early::FellBack;
+        // the costs of the early phase's infeasible references; the other
+        // drop rules keep counting its accepted steps
         self.accepted_costs.clear();
         // the optimality phase's rows and hold start anew with it
         self.ctx.vertex_rows = false;

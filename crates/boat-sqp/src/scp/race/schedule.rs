@@ -27,7 +27,7 @@
 use std::sync::{Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-use super::{best_verified, drop_rule, Dropped, Snap};
+use super::{best_verified, drop_rule, Dropped, Rules, Snap};
 use crate::settings::InitialGuess;
 
 /// A start the schedule can advance.
@@ -92,7 +92,7 @@ impl Track {
 struct State {
     tracks: Vec<Track>,
     kinds: Vec<InitialGuess>,
-    settle: bool,
+    rules: Rules,
     /// Rounds decided so far.
     decided: usize,
     dropped: Vec<Dropped>,
@@ -128,7 +128,7 @@ impl State {
                 }
             }
             let mut unspent = 0;
-            for (i, spent, why) in drop_rule(&snaps, self.settle) {
+            for (i, spent, why) in drop_rule(&snaps, self.rules) {
                 self.tracks[i].dropped = Some(r);
                 unspent += self.tracks[i].total.saturating_sub(spent);
                 self.dropped.push(Dropped {
@@ -190,7 +190,7 @@ impl State {
 pub(super) fn run<L: Advance>(
     lanes: Vec<L>,
     shares: Vec<usize>,
-    settle: bool,
+    rules: Rules,
     started: Instant,
 ) -> Scheduled<L> {
     debug_assert_eq!(lanes.len(), shares.len(), "one share per start");
@@ -208,7 +208,7 @@ pub(super) fn run<L: Advance>(
     let state = Mutex::new(State {
         tracks,
         kinds,
-        settle,
+        rules,
         decided: 0,
         dropped: Vec::new(),
         complete: lanes.is_empty(),
@@ -395,7 +395,7 @@ mod tests {
             let out = pool.install(|| {
                 catch_unwind(AssertUnwindSafe(|| {
                     let shares = vec![SHARE; lanes.len()];
-                    let s = run(lanes, shares, false, Instant::now());
+                    let s = run(lanes, shares, Rules::NONE, Instant::now());
                     let kept = s.kept.iter().map(|l| l.round).collect();
                     let dropped = s
                         .dropped
