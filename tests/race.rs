@@ -115,6 +115,13 @@ fn a_start_left_alone_gets_the_iterations_the_stopped_ones_left() {
         r.iterations,
         r.message
     );
+    // the race's settled rule, which no shipped scenario triggers
+    assert_eq!(
+        r.message.matches("(settled in a costlier basin)").count(),
+        2,
+        "{}",
+        r.message
+    );
     let rep = check::check(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
     assert!(
         rep.verdict(check::Tol::default()).ok(),

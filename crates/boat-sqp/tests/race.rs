@@ -158,7 +158,8 @@ fn starts_too_slow_to_reach_the_finished_plan_are_dropped() {
 /// same result bit for bit, with starts dropped for three of the four
 /// reasons (distance_obstacles: behind; harbor_polygons: too slow to reach
 /// the finished plan, and no feasible point; the fourth, settled, fires on
-/// random problems and in `race.rs`'s unit test).
+/// random problems: the root `tests/race.rs`, harbour_20 of seed 11, and
+/// `race.rs`'s unit test).
 #[test]
 fn dropping_does_not_depend_on_the_threads() {
     for name in ["distance_obstacles", "harbor_polygons"] {
