@@ -192,7 +192,7 @@ fn a_start_without_a_feasible_point_or_too_slow_to_catch_up_stops() {
     assert_eq!(r.cost.to_bits(), oa.cost.to_bits());
     assert!(
         r.message.contains(
-            "the straight_line start stopped after 18 iterations, without a feasible point"
+            "the straight_line start stopped after 18 iterations, without a feasible point when another start had a verified plan"
         ),
         "{}",
         r.message

@@ -16,7 +16,8 @@
 //! the optimality phase stop (they would need more than that whole solve
 //! again: on the costed example's 167 problems of four seed pairs, such a
 //! start never ended cheapest), and so does one in an optimality phase
-//! entered before it was feasible whose cost, at the rate it fell over its
+//! entered before it was feasible, still without a feasible point, whose
+//! cost, at the rate it fell over its
 //! last three accepted steps, would not reach that plan in the iterations
 //! it has left, or did not fall ([`Why::Slow`]; not with rate limits;
 //! docs/benchmarks.md, session 21). The decision reads only the
@@ -288,13 +289,15 @@ fn best_verified(snaps: &[Option<Snap>]) -> Option<f64> {
 
 /// Whether a start standing at `s`, with no feasible point yet, cannot
 /// reach the cost `best` of a finished start's verified plan at the rate
-/// its cost fell over its last [`DESCENT_STEPS`] accepted optimality steps
+/// its cost fell over its last [`super::solver::DESCENT_STEPS`] accepted optimality steps
 /// (per step), in the iterations it has left, or its cost did not fall
 /// ([`Why::Slow`]). A heuristic: such a start entered the optimality phase
-/// early (within [`super::solver`]'s reach of feasibility) and still has
+/// early (within [`super::phases::OPTIMALITY_FROM`] of feasibility) and still has
 /// to become feasible, which the cost's descent does not measure. Only
-/// starts without a feasible point: those get no more iterations once a
-/// plan is verified (`race/schedule.rs`), so `left` is what they have
+/// starts without a feasible point: grants decided after a plan is
+/// verified do not go to those (`race/schedule.rs`; one decided before
+/// still arrives two rounds later, and none was pending at any drop
+/// measured), so `left` is what they have
 /// (less the restoration's reserve, which a nearly feasible start keeps
 /// in hand); on the costed example's 210 problems every start the rule
 /// stopped was such a start (session 21).
@@ -307,12 +310,12 @@ fn too_slow(s: &Standing, best: f64) -> bool {
 
 /// The drop rule after a round: of the lanes still in the race (`None`:
 /// dropped before), which running ones stop (with the iterations each
-/// has spent) and why. A running start
-/// stops when it stands more than the margin above the best, where
-/// `rules` have them when it has settled more than [`SETTLED_MARGIN`]
-/// above it or is too slow to reach a finished start's verified plan
-/// ([`too_slow`]), or, once a start has a verified plan, when it has no
-/// feasible point.
+/// has spent) and why ([`Runner::verdict`]): more than the margin above
+/// the best; with `rules.settled`, settled more than [`SETTLED_MARGIN`]
+/// above it; with `rules.slow`, without a feasible point and too slow to
+/// reach a finished start's verified plan ([`too_slow`]); or, once a start
+/// has a verified plan, without a feasible point outside the optimality
+/// phase.
 fn drop_rule(snaps: &[Option<Snap>], rules: Rules) -> Vec<(usize, usize, Why)> {
     let best = snaps
         .iter()
@@ -359,14 +362,14 @@ impl Runner {
             if s.cost > (1.0 + DROP_MARGIN) * best {
                 return Some(Why::Behind { cost: s.cost, best });
             }
-            let calm = s.kkt.is_some_and(|k| k <= SETTLED_KKT);
-            if rules.settled && calm && s.cost > (1.0 + SETTLED_MARGIN) * best {
-                let kkt = s.kkt.unwrap_or(SETTLED_KKT);
-                return Some(Why::Settled {
-                    cost: s.cost,
-                    best,
-                    kkt,
-                });
+            if let Some(kkt) = s.kkt.filter(|&k| k <= SETTLED_KKT) {
+                if rules.settled && s.cost > (1.0 + SETTLED_MARGIN) * best {
+                    return Some(Why::Settled {
+                        cost: s.cost,
+                        best,
+                        kkt,
+                    });
+                }
             }
         }
         if let (Some(s), Some(plan)) = (self.running, verified) {

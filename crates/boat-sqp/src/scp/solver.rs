@@ -112,7 +112,8 @@ pub(super) struct Standing {
     pub kkt: Option<f64>,
     /// How much the cost fell per accepted optimality step over the last
     /// [`DESCENT_STEPS`] of them ([`descent`]; `None` before
-    /// `DESCENT_STEPS + 1` were accepted since the phase began).
+    /// `DESCENT_STEPS + 1` were accepted since the phase began, fell back
+    /// to feasibility or went on from a restored plan).
     pub descent: Option<f64>,
     /// Iterations left in the run's budget.
     pub left: usize,
