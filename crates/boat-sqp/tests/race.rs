@@ -31,6 +31,25 @@ fn each_alone(sc: &Scenario) -> Vec<SolveResult> {
     (0..3).map(|i| alone(sc, kinds[i], i, 3)).collect()
 }
 
+/// The cheapest of the starts that succeeded.
+fn cheapest(each: &[SolveResult]) -> &SolveResult {
+    each.iter()
+        .filter(|o| o.success)
+        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+        .expect("a start succeeds")
+}
+
+/// `r`'s plan is the start `own`'s, bit for bit (states and cost).
+fn assert_plan_of(r: &SolveResult, own: &SolveResult) {
+    assert_eq!(r.states, own.states);
+    assert_eq!(r.cost.to_bits(), own.cost.to_bits());
+}
+
+/// The iterations of every start run to its end.
+fn in_full(each: &[SolveResult]) -> usize {
+    each.iter().map(|o| o.iterations).sum()
+}
+
 /// The figures of a too-slow drop in `message` after `prefix` ("the
 /// astern start stopped after 20 iterations, "): its cost, the finished
 /// plan's, its descent per accepted step and the iterations it had left,
@@ -69,9 +88,8 @@ fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
     let each = each_alone(&sc);
     let astern = &each[2];
     // the plan is the astern start's own, bit for bit
-    assert_eq!(r.states, astern.states);
+    assert_plan_of(&r, astern);
     assert_eq!(r.inputs, astern.inputs);
-    assert_eq!(r.cost.to_bits(), astern.cost.to_bits());
     assert!(
         each[..2].iter().all(|o| o.cost > 1.5 * astern.cost),
         "the other starts are not far behind: {:?}",
@@ -94,7 +112,7 @@ fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
     assert!(r.message.contains("over 3 starts"), "{}", r.message);
     // fewer iterations than running every start to its end, more than the
     // best start alone
-    let full: usize = each.iter().map(|o| o.iterations).sum();
+    let full = in_full(&each);
     assert!(
         r.iterations < full && r.iterations > astern.iterations,
         "{} against {full} in full and {} for astern",
@@ -114,14 +132,9 @@ fn starts_too_slow_to_reach_the_finished_plan_are_dropped() {
     let r = solve(&sc).expect("solve runs");
     assert!(r.success, "{}", r.message);
     let each = each_alone(&sc);
-    let best = each
-        .iter()
-        .filter(|o| o.success)
-        .min_by(|a, b| a.cost.total_cmp(&b.cost))
-        .expect("a start succeeds");
-    assert_eq!(r.states, best.states);
+    let best = cheapest(&each);
+    assert_plan_of(&r, best);
     assert_eq!(r.inputs, best.inputs);
-    assert_eq!(r.cost.to_bits(), best.cost.to_bits());
     for name in ["obstacle_aware", "astern"] {
         assert!(
             r.message
@@ -148,7 +161,7 @@ fn starts_too_slow_to_reach_the_finished_plan_are_dropped() {
             r.message
         );
     }
-    let full: usize = each.iter().map(|o| o.iterations).sum();
+    let full = in_full(&each);
     assert!(r.iterations < full, "{} against {full}", r.iterations);
 }
 
@@ -188,8 +201,7 @@ fn a_start_without_a_feasible_point_or_too_slow_to_catch_up_stops() {
     assert!(r.success, "{}", r.message);
     let each = each_alone(&sc);
     let (oa, sl, astern) = (&each[0], &each[1], &each[2]);
-    assert_eq!(r.states, oa.states);
-    assert_eq!(r.cost.to_bits(), oa.cost.to_bits());
+    assert_plan_of(&r, oa);
     assert!(
         r.message.contains(
             "the straight_line start stopped after 18 iterations, without a feasible point when another start had a verified plan"
@@ -272,15 +284,10 @@ fn with_free_time_a_start_too_slow_to_reach_the_finished_plan_stops() {
         r.message
     );
     let each = each_alone(&sc);
-    let best = each
-        .iter()
-        .filter(|o| o.success)
-        .min_by(|a, b| a.cost.total_cmp(&b.cost))
-        .expect("a start succeeds");
-    assert_eq!(r.states, best.states);
+    let best = cheapest(&each);
+    assert_plan_of(&r, best);
     assert_eq!(r.dt.to_bits(), best.dt.to_bits());
-    assert_eq!(r.cost.to_bits(), best.cost.to_bits());
-    let full: usize = each.iter().map(|o| o.iterations).sum();
+    let full = in_full(&each);
     assert!(r.iterations < full, "{} against {full}", r.iterations);
 }
 
@@ -295,8 +302,7 @@ fn a_start_whose_cost_stopped_falling_below_reach_of_the_plan_stops() {
     assert!(r.success, "{}", r.message);
     let each = each_alone(&sc);
     let (oa, sl) = (&each[0], &each[1]);
-    assert_eq!(r.states, oa.states);
-    assert_eq!(r.cost.to_bits(), oa.cost.to_bits());
+    assert_plan_of(&r, oa);
     let flat =
         "the straight_line start stopped after 41 iterations, without a feasible point, its cost ";
     let at = r
@@ -313,7 +319,7 @@ fn a_start_whose_cost_stopped_falling_below_reach_of_the_plan_stops() {
         r.message
     );
     assert!(sl.success && sl.cost > oa.cost, "{}", sl.message);
-    assert!(r.iterations < each.iter().map(|o| o.iterations).sum::<usize>());
+    assert!(r.iterations < in_full(&each));
 }
 
 /// `solver.costed_starts` chooses the starts raced: on distance_obstacles
@@ -335,8 +341,7 @@ fn the_costed_starts_are_a_setting() {
         "{}",
         r.message
     );
-    assert_eq!(r.states, three.states);
-    assert_eq!(r.cost.to_bits(), three.cost.to_bits());
+    assert_plan_of(&r, &three);
     assert!(
         r.iterations < three.iterations,
         "{} iterations over two starts against {} over three",

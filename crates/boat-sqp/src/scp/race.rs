@@ -436,10 +436,9 @@ mod tests {
 
     /// A start without a feasible point 1.0 above a finished plan, falling
     /// 0.01 a step, needs 100 more: dropped with 99 left, kept with 100; a
-    /// rising or flat one is dropped; none is dropped before a start has
-    /// finished with a verified plan, without a measured descent, below
-    /// the plan, once it has seen a feasible point, or with rate limits
-    /// (free time alone keeps the rule).
+    /// rising or flat one is dropped; none before its descent is measured,
+    /// or below the plan; the cheapest finished plan is the one to reach,
+    /// and the margin's rule comes first.
     #[test]
     fn a_start_too_slow_to_reach_the_finished_plan_is_dropped() {
         let slow = |descent: Option<f64>, left: usize| {
@@ -459,17 +458,8 @@ mod tests {
             [(1, 40, Why::Slow { .. })]
         ));
         assert!(slow(None, 0).is_empty(), "no descent measured yet");
-        let feasible = drop_rule(&[finished(10.0), start(11.0, Some(0.01), 10, true)], ALL);
-        assert!(feasible.is_empty(), "{feasible:?}");
-        let unverified = [
-            Some(Snap::Finished {
-                verified: None,
-                spent: 30,
-            }),
-            running(11.0, Some(0.0), 10),
-        ];
-        assert!(drop_rule(&unverified, ALL).is_empty());
-        // the cheapest finished plan is the one to reach
+        let below = drop_rule(&[finished(10.0), running(9.0, Some(0.0), 10)], ALL);
+        assert!(below.is_empty());
         let two = drop_rule(
             &[
                 finished(10.5),
@@ -482,9 +472,36 @@ mod tests {
             matches!(two[..], [(2, 40, Why::Slow { best, .. })] if best.to_bits() == 10.0f64.to_bits()),
             "{two:?}"
         );
-        // the margin's rule comes first
         let far = drop_rule(&[finished(10.0), running(16.0, Some(0.0), 10)], ALL);
         assert!(matches!(far[..], [(1, 40, Why::Behind { .. })]), "{far:?}");
+    }
+
+    /// The too-slow rule needs a finished start's verified plan, and spares
+    /// a start that has seen a feasible point.
+    #[test]
+    fn the_too_slow_rule_spares_feasible_and_unfinished_starts() {
+        let feasible = drop_rule(&[finished(10.0), start(11.0, Some(0.01), 10, true)], ALL);
+        assert!(feasible.is_empty(), "{feasible:?}");
+        let unverified = [
+            Some(Snap::Finished {
+                verified: None,
+                spent: 30,
+            }),
+            running(11.0, Some(0.0), 10),
+        ];
+        assert!(drop_rule(&unverified, ALL).is_empty());
+        // another running start is not a finished plan
+        let unfinished = drop_rule(
+            &[running(10.0, Some(0.5), 10), running(11.0, Some(0.0), 10)],
+            ALL,
+        );
+        assert!(unfinished.is_empty(), "{unfinished:?}");
+    }
+
+    /// With free time the too-slow rule applies and the settled one does
+    /// not; with rate limits neither.
+    #[test]
+    fn the_rules_follow_rate_limits_and_free_time() {
         let snaps = [finished(10.0), running(11.0, Some(0.01), 10)];
         assert!(
             drop_rule(&snaps, Rules::NONE).is_empty(),
@@ -507,8 +524,6 @@ mod tests {
         ));
         sc.limits.thrust_rate = Some(4000.0);
         assert_eq!(Rules::of(&sc), Rules::NONE, "rates");
-        let below = drop_rule(&[finished(10.0), running(9.0, Some(0.0), 10)], ALL);
-        assert!(below.is_empty());
         // settled: the KKT residual at most SETTLED_KKT, above the margin
         let mut calm = start(11.5, Some(1.0), 100, true);
         if let Some(Snap::Running {
@@ -523,11 +538,5 @@ mod tests {
             matches!(settled[..], [(1, 40, Why::Settled { .. })]),
             "{settled:?}"
         );
-        // another running start is not a finished plan
-        let unfinished = drop_rule(
-            &[running(10.0, Some(0.5), 10), running(11.0, Some(0.0), 10)],
-            ALL,
-        );
-        assert!(unfinished.is_empty(), "{unfinished:?}");
     }
 }
