@@ -531,15 +531,22 @@ impl<'a, 'c> Run<'a, 'c> {
 
     /// Keep the cheapest feasible iterate and the violation seen.
     fn remember(&mut self, feas: bool) {
-        if feas
-            && self
-                .best_feasible
-                .as_ref()
-                .is_none_or(|b| self.cur.eval.cost < b.eval.cost)
+        if feas {
+            self.keep_if_cheapest();
+        }
+        self.progress.violation(self.ctx.violation(&self.cur.eval));
+    }
+
+    /// Keep the reference (feasible) if it is the cheapest feasible
+    /// iterate seen.
+    fn keep_if_cheapest(&mut self) {
+        if self
+            .best_feasible
+            .as_ref()
+            .is_none_or(|b| self.cur.eval.cost < b.eval.cost)
         {
             self.best_feasible = Some(self.cur.clone());
         }
-        self.progress.violation(self.ctx.violation(&self.cur.eval));
     }
 
     /// After a feasibility or diagnosis step: converge, move to the
@@ -627,6 +634,10 @@ impl<'a, 'c> Run<'a, 'c> {
             if let Some(r) = self.restore() {
                 if self.resume_from(&r) {
                     self.cur = r;
+                    // the restored plan is feasible: the run has seen a
+                    // feasible point, which the race's rules and the
+                    // answer after the loop go by
+                    self.keep_if_cheapest();
                     self.refresh_rows();
                     self.progress.clear_costs();
                     // the restoration moved the cost: the descent starts anew
@@ -864,6 +875,53 @@ impl<'a, 'c> Run<'a, 'c> {
                 self.cur = b;
                 self.restored = Some(Restored::BestFeasible);
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::budget::CancelToken;
+    use crate::scenario::Scenario;
+
+    /// The estuary from the straight-line start stops its optimality phase
+    /// a hair infeasible, far from a KKT point, before any of its iterates
+    /// was feasible; the restoration gives a feasible plan and the phase
+    /// goes on from it. From then on the run has seen a feasible point (the
+    /// race's rules and the answer after the loop go by it).
+    #[test]
+    fn a_start_resumed_from_a_restored_plan_has_seen_a_feasible_point() {
+        let path = format!(
+            "{}/../../scenarios/estuary.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let sc = Scenario::from_file(path).expect("scenario loads");
+        let p = sc.resolve().expect("resolves");
+        let set = sc.solver.clone();
+        let cancel = CancelToken::new();
+        let budget = Budget::new(Instant::now(), 600.0, set.max_iterations, &cancel);
+        let init = crate::guess::straight_line(&p);
+        let mut r = Run::new(&p, &set, init, budget, Vec::new(), 0);
+        loop {
+            let before = (r.resumed, r.has_feasible());
+            let end = r.advance();
+            if !before.0 && r.resumed {
+                assert!(
+                    !before.1,
+                    "a feasible point before the resume: the test shows nothing"
+                );
+                assert!(
+                    r.ctx.feasible(&r.cur.eval),
+                    "the resumed reference is feasible"
+                );
+                assert!(
+                    r.has_feasible(),
+                    "the restored plan is not counted as feasible"
+                );
+                return;
+            }
+            assert!(end.is_none(), "ended without resuming from a restored plan");
         }
     }
 }
