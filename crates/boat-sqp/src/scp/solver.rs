@@ -537,8 +537,9 @@ impl<'a, 'c> Run<'a, 'c> {
         self.progress.violation(self.ctx.violation(&self.cur.eval));
     }
 
-    /// Keep the reference (feasible) if it is the cheapest feasible
-    /// iterate seen.
+    /// Keep the reference if it is the cheapest feasible iterate seen; the
+    /// callers pass only feasible references (a feasible step, a restored
+    /// plan, which `restore_in` returns only once feasible).
     fn keep_if_cheapest(&mut self) {
         if self
             .best_feasible
@@ -630,24 +631,8 @@ impl<'a, 'c> Run<'a, 'c> {
             return None;
         }
         if done && restorable(&self.ctx, &self.cur) {
-            // stationary but a hair infeasible: restore next to it
-            if let Some(r) = self.restore() {
-                if self.resume_from(&r) {
-                    self.cur = r;
-                    // the restored plan is feasible: the run has seen a
-                    // feasible point, which the race's rules and the
-                    // answer after the loop go by
-                    self.keep_if_cheapest();
-                    self.refresh_rows();
-                    self.progress.clear_costs();
-                    // the restoration moved the cost: the descent starts anew
-                    self.accepted_costs.clear();
-                    self.filter.clear();
-                    return None;
-                }
-                self.cur = r;
-                self.restored = Some(Restored::AtStop);
-                return Some(self.converged(&format!(" ({why}; with feasibility restoration)")));
+            if let Some(end) = self.restore_at_stop(&why) {
+                return end;
             }
         }
         if done && !feas && self.stuck_early() {
@@ -667,6 +652,36 @@ impl<'a, 'c> Run<'a, 'c> {
             return Some(End::new(status, message));
         }
         None
+    }
+
+    /// Stopped (`why`) but a hair infeasible: restore next to the
+    /// reference. `None` where the restoration failed; otherwise the run
+    /// goes on from the restored plan (`Some(None)`, where
+    /// [`Run::resume_from`] says so) or converges there.
+    fn restore_at_stop(&mut self, why: &str) -> Option<Option<End>> {
+        let r = self.restore()?;
+        if self.resume_from(&r) {
+            self.resume(r);
+            return Some(None);
+        }
+        self.cur = r;
+        self.restored = Some(Restored::AtStop);
+        Some(Some(self.converged(&format!(
+            " ({why}; with feasibility restoration)"
+        ))))
+    }
+
+    /// Go on with the optimality phase from the restored plan `r`. It is
+    /// feasible: the run has seen a feasible point, which the race's rules
+    /// and the answer after the loop go by.
+    fn resume(&mut self, r: Iterate) {
+        self.cur = r;
+        self.keep_if_cheapest();
+        self.refresh_rows();
+        self.progress.clear_costs();
+        // the restoration moved the cost: the descent starts anew
+        self.accepted_costs.clear();
+        self.filter.clear();
     }
 
     /// Whether the KKT test may stop the optimality phase. Not with free
