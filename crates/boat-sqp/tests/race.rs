@@ -21,6 +21,13 @@ fn alone(sc: &Scenario, kind: InitialGuess, i: usize, n: usize) -> SolveResult {
     solve(&one).expect("solve runs")
 }
 
+/// `sc` solved by `auto`, which must succeed.
+fn raced(sc: &Scenario) -> SolveResult {
+    let r = solve(sc).expect("solve runs");
+    assert!(r.success, "{}", r.message);
+    r
+}
+
 /// Each of the three costed starts of `sc` alone, with its share.
 fn each_alone(sc: &Scenario) -> Vec<SolveResult> {
     let kinds = [
@@ -83,8 +90,7 @@ fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
     // the goal lies behind the bow: astern is far cheaper than turning
     // around (about 40 against 67 and more)
     let sc = scenario("distance_obstacles");
-    let r = solve(&sc).expect("solve runs");
-    assert!(r.success, "{}", r.message);
+    let r = raced(&sc);
     let each = each_alone(&sc);
     let astern = &each[2];
     // the plan is the astern start's own, bit for bit
@@ -129,8 +135,7 @@ fn starts_too_slow_to_reach_the_finished_plan_are_dropped() {
     // left. Both stop, the finished plan is returned bit for bit, and each
     // of them alone ends costlier.
     let sc = scenario("estuary");
-    let r = solve(&sc).expect("solve runs");
-    assert!(r.success, "{}", r.message);
+    let r = raced(&sc);
     let each = each_alone(&sc);
     let best = cheapest(&each);
     assert_plan_of(&r, best);
@@ -197,8 +202,7 @@ fn a_start_without_a_feasible_point_or_too_slow_to_catch_up_stops() {
     // start stands within the 50 % margin but falls too slowly to reach
     // the finished plan
     let sc = scenario("harbor_polygons");
-    let r = solve(&sc).expect("solve runs");
-    assert!(r.success, "{}", r.message);
+    let r = raced(&sc);
     let each = each_alone(&sc);
     let (oa, sl, astern) = (&each[0], &each[1], &each[2]);
     assert_plan_of(&r, oa);
@@ -240,8 +244,7 @@ fn under_rate_limits_settled_starts_run_on() {
     // examples/rates.rs): harbor_polygons_rates' astern start settles more
     // than 10 % above the best and falls slowly, and runs on
     let sc = scenario("harbor_polygons_rates");
-    let r = solve(&sc).expect("solve runs");
-    assert!(r.success, "{}", r.message);
+    let r = raced(&sc);
     assert!(r.kkt.is_some(), "no KKT residual with rates: {}", r.message);
     assert!(
         !r.message.contains("settled in a costlier basin")
@@ -275,8 +278,7 @@ fn with_free_time_a_start_too_slow_to_reach_the_finished_plan_stops() {
         max_dt: 2.0 * dt,
     });
     sc.costs.time = 1.0;
-    let r = solve(&sc).expect("solve runs");
-    assert!(r.success, "{}", r.message);
+    let r = raced(&sc);
     assert!(r.message.contains("too slow to reach it"), "{}", r.message);
     assert!(
         !r.message.contains("settled in a costlier basin"),
@@ -298,8 +300,7 @@ fn a_start_whose_cost_stopped_falling_below_reach_of_the_plan_stops() {
     // cost no lower than three accepted steps before; it stops, and alone
     // it would have ended costlier
     let sc = scenario("fig7_slip_docking_hull");
-    let r = solve(&sc).expect("solve runs");
-    assert!(r.success, "{}", r.message);
+    let r = raced(&sc);
     let each = each_alone(&sc);
     let (oa, sl) = (&each[0], &each[1]);
     assert_plan_of(&r, oa);
