@@ -384,7 +384,7 @@ impl Runner {
                 });
             }
         }
-        (verified.is_some() && !self.in_optimality).then_some(Why::Unfeasible)
+        (verified.is_some() && !self.in_optimality && !self.feasible).then_some(Why::Unfeasible)
     }
 }
 
@@ -496,6 +496,30 @@ mod tests {
             ALL,
         );
         assert!(unfinished.is_empty(), "{unfinished:?}");
+    }
+
+    /// Once a start has a verified plan, a start outside the optimality
+    /// phase stops if it has seen no feasible point, and runs on if it has
+    /// (fallen back to the feasibility phase with one in hand); before any
+    /// plan is verified, neither stops.
+    #[test]
+    fn only_starts_without_a_feasible_point_stop_outside_the_optimality_phase() {
+        let outside = |feasible: bool| {
+            Some(Snap::Running {
+                standing: None,
+                spent: 12,
+                feasible,
+            })
+        };
+        let searching = drop_rule(&[finished(10.0), outside(false)], ALL);
+        assert!(
+            matches!(searching[..], [(1, 12, Why::Unfeasible)]),
+            "{searching:?}"
+        );
+        let fallen_back = drop_rule(&[finished(10.0), outside(true)], ALL);
+        assert!(fallen_back.is_empty(), "{fallen_back:?}");
+        let early = drop_rule(&[running(10.0, Some(0.5), 10), outside(false)], ALL);
+        assert!(early.is_empty(), "{early:?}");
     }
 
     /// With free time the too-slow rule applies and the settled one does
