@@ -217,6 +217,22 @@ fn a_plan_restored_far_from_a_kkt_point_is_optimized_on() {
     assert_converges_within(costed_random_problem(2027, "random_16"), 1e-2);
 }
 
+/// A fuel-costed plan whose coasting steps point where thrust would not
+/// pay is optimized on once they are re-aimed: seed20261212/random_0 of
+/// `examples/costed.rs` stopped at 4.2442 with 137 of its 150 steps
+/// coasting, stationary in `(F, delta)` but not in the thrust vector
+/// (IPOPT, started from that plan, reached 3.3842); it now converges near
+/// that, and near a KKT point.
+#[test]
+fn coasting_steps_are_re_aimed_before_a_fuel_plan_is_returned() {
+    let sc = costed_random_problem(20261212, "random_0");
+    assert!(sc.costs.fuel > 0.0);
+    let name = sc.name.clone();
+    let (_, r, k) = solved_changed(&name, sc);
+    assert!(r.cost <= 3.45, "{name}: cost {:.4}: {}", r.cost, r.message);
+    assert_near_kkt(&name, &k);
+}
+
 /// A feasible plan that ignores the cost (the cost-free solve of the same
 /// scenario) is far from a KKT point of the costed problem, and the
 /// converged costed plan is at least a hundred times nearer.

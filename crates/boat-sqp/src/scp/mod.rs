@@ -33,6 +33,7 @@
 mod auto;
 mod binding;
 mod closest;
+mod coast;
 mod context;
 mod curvature;
 mod diagnose;

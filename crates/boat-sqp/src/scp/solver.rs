@@ -17,6 +17,7 @@ use std::time::Instant;
 
 use clarabel::solver::SolverStatus;
 
+use super::coast;
 use super::context::Ctx;
 use super::curvature::starts_hold;
 use super::diagnose::diagnose;
@@ -513,6 +514,26 @@ impl<'a, 'c> Run<'a, 'c> {
         }
     }
 
+    /// At the optimality phase's stopping test (after its first accepted
+    /// step): the reference's coasting steps aimed along the steepest
+    /// thrust direction where thrust there pays for its fuel
+    /// ([`coast::reaim`]); whether any was, and the phase goes on. Only at
+    /// the test: re-aiming every step from a residual of 0.1, or from the
+    /// phase's start, took fewer iterations but left plans up to 10 %
+    /// costlier (docs/benchmarks.md, session 23).
+    fn reaim_coasting(&mut self) -> bool {
+        if self.phase != Phase::Optimality || self.accepted_optimal == 0 {
+            return false;
+        }
+        match self.duals.as_deref().filter(|_| coast::applies(&self.ctx)) {
+            Some(z) => {
+                let n = coast::reaim(&self.ctx, &mut self.cur, z);
+                n > 0
+            }
+            None => false,
+        }
+    }
+
     /// The candidate becomes the reference.
     fn take(&mut self, st: Step) {
         self.cur = st.cand;
@@ -616,6 +637,10 @@ impl<'a, 'c> Run<'a, 'c> {
             self.ctx.hold_inputs = true;
         }
         if !optimal && acc && rv.kkt.is_some_and(|r| r <= THRUST_FROM) && self.switch_to_thrust() {
+            return None;
+        }
+        if done && self.reaim_coasting() {
+            self.progress.clear_costs();
             return None;
         }
         if done && feas {
