@@ -925,8 +925,9 @@ mod tests {
     use crate::budget::CancelToken;
     use crate::scenario::Scenario;
 
-    /// The estuary from the straight-line start stops its optimality phase
-    /// a hair infeasible, far from a KKT point, before any of its iterates
+    /// The estuary from the obstacle-aware start (the straight-line one
+    /// until its fuel plan's coasting steps were re-aimed, session 23)
+    /// stops its optimality phase a hair infeasible, far from a KKT point, before any of its iterates
     /// was feasible; the restoration gives a feasible plan and the phase
     /// goes on from it. From then on the run has seen a feasible point (the
     /// race's rules and the answer after the loop go by it).
@@ -941,7 +942,7 @@ mod tests {
         let set = sc.solver.clone();
         let cancel = CancelToken::new();
         let budget = Budget::new(Instant::now(), 600.0, set.max_iterations, &cancel);
-        let init = crate::guess::straight_line(&p);
+        let init = crate::guess::obstacle_aware(&p);
         let mut r = Run::new(&p, &set, init, budget, Vec::new(), 0);
         loop {
             let before = (r.resumed, r.has_feasible());
