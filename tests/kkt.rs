@@ -228,9 +228,35 @@ fn coasting_steps_are_re_aimed_before_a_fuel_plan_is_returned() {
     let sc = costed_random_problem(20261212, "random_0");
     assert!(sc.costs.fuel > 0.0);
     let name = sc.name.clone();
-    let (_, r, k) = solved_changed(&name, sc);
+    let (v, r, k) = solved_changed(&name, sc);
     assert!(r.cost <= 3.45, "{name}: cost {:.4}: {}", r.cost, r.message);
     assert_near_kkt(&name, &k);
+    assert!(
+        k.coasting <= 1e-2,
+        "{name}: thrust along a coasting step's best angle would pay: {:.2e}",
+        k.coasting
+    );
+    // the plan the planner returned before (141bee3): near a KKT point in
+    // (F, delta), not at its coasting steps
+    let before: Value = serde_json::from_str(include_str!("common/random_0_141bee3.json"))
+        .expect("the earlier plan reads");
+    let rows = |key: &str| -> Vec<Vec<f64>> {
+        serde_json::from_value(before[key].clone()).expect("rows of numbers")
+    };
+    let xs: Vec<[f64; 6]> = rows("states")
+        .iter()
+        .map(|r| std::array::from_fn(|i| r[i]))
+        .collect();
+    let us: Vec<[f64; 2]> = rows("inputs").iter().map(|r| [r[0], r[1]]).collect();
+    let old = check::kkt(&v, &xs, &us, r.dt);
+    assert!(old.errors.is_empty(), "{:?}", old.errors);
+    assert!(
+        old.coasting >= 10.0 * k.coasting.max(1e-3) && old.relative <= 5e-2,
+        "{name}: the plan of 141bee3 {:.2e} (relative {:.2e}) against {:.2e}",
+        old.coasting,
+        old.relative,
+        k.coasting
+    );
 }
 
 /// A feasible plan that ignores the cost (the cost-free solve of the same

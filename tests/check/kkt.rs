@@ -51,6 +51,14 @@ pub struct Kkt {
     /// Knot and input (0 thrust, 1 angle) of the largest residual; `(N, 0)`
     /// is the step length with free time.
     pub worst: (usize, usize),
+    /// With a fuel cost: the largest excess, over the fuel kink's
+    /// interval, of the Lagrangian's derivative in the thrust at a
+    /// coasting step along the best angle within the limit (the fitted
+    /// multipliers; relative, as `relative`). Zero where every coasting
+    /// step is stationary in the thrust vector, not only in `(F, delta)`;
+    /// not part of `relative`. Not measured with rate limits or a
+    /// smoothness cost (both bind the angle at zero thrust too).
+    pub coasting: f64,
     /// Active goal components and clearance contacts given multipliers.
     pub active: usize,
     /// Features this recomputation does not handle: no verdict then.
@@ -604,21 +612,24 @@ fn fit(s: &Setup, xs: &[[f64; 6]], us: &[[f64; 2]], out: &mut Kkt) -> Result<(),
     let active = s.active(xs);
     out.active = active.len();
     let rates = s.active_rates(us);
-    let mut cols: Vec<Vec<[f64; 2]>> = active
-        .iter()
-        .map(|(terms, _, explicit)| {
-            let mut g = vec![[0.0; 6]; n + 1];
-            for (k, v) in terms {
-                for i in 0..6 {
-                    g[*k][i] += v[i];
+    let columns = |jac: &[(Mat6, Mat62)]| -> Vec<Vec<[f64; 2]>> {
+        active
+            .iter()
+            .map(|(terms, _, explicit)| {
+                let mut g = vec![[0.0; 6]; n + 1];
+                for (k, v) in terms {
+                    for i in 0..6 {
+                        g[*k][i] += v[i];
+                    }
                 }
-            }
-            time_row(
-                s.reduce_with_time(&jac, &hs, &g, &vec![[0.0; 2]; n]),
-                *explicit,
-            )
-        })
-        .collect();
+                time_row(
+                    s.reduce_with_time(jac, &hs, &g, &vec![[0.0; 2]; n]),
+                    *explicit,
+                )
+            })
+            .collect()
+    };
+    let mut cols = columns(&jac);
     let mut sets: Vec<[(f64, f64); 2]> = (0..n)
         .map(|k| {
             [
@@ -633,7 +644,7 @@ fn fit(s: &Setup, xs: &[[f64; 6]], us: &[[f64; 2]], out: &mut Kkt) -> Result<(),
     let mut signed: Vec<bool> = active.iter().map(|(_, ineq, _)| *ineq).collect();
     signed.extend(rates.iter().map(|_| true));
     cols.extend(rates.into_iter().map(|(g, dt)| time_row((g, 0.0), dt)));
-    let e = solve_fit(&r0, &cols, &signed, &sets, scale)?;
+    let (e, theta) = solve_fit(&r0, &cols, &signed, &sets, scale)?;
     let mut worst = (0.0, (0, 0));
     let mut grad: f64 = 0.0;
     for k in 0..r0.len() {
@@ -648,19 +659,57 @@ fn fit(s: &Setup, xs: &[[f64; 6]], us: &[[f64; 2]], out: &mut Kkt) -> Result<(),
     out.worst = worst.1;
     out.gradient = grad;
     out.relative = worst.0 / grad.max(1.0);
+    // at a coasting step the angle moves nothing: the thrust may start
+    // along any angle, and the Lagrangian's derivative in the thrust
+    // along the best one must stay within the fuel kink's interval
+    let lagrangian = |angle: f64| -> Vec<[f64; 2]> {
+        let jac: Vec<(Mat6, Mat62)> = (0..n)
+            .map(|k| match coasting(s, &us[k]) {
+                true => s.jacobians(&xs[k], &[0.0, angle], k as f64 * s.dt),
+                false => jac[k],
+            })
+            .collect();
+        let mut g = s.reduce_with_time(&jac, &hs, &gx, &gu).0;
+        for (col, th) in columns(&jac).iter().zip(&theta) {
+            for (gk, ck) in g.iter_mut().zip(col) {
+                gk[0] += th * ck[0];
+            }
+        }
+        g
+    };
+    let rated = s.rates.iter().any(Option::is_some) || s.w_smooth > 0.0;
+    if s.w_fuel > 0.0 && !s.backward && !rated && us.iter().any(|u| coasting(s, u)) {
+        let (g0, g90) = (lagrangian(0.0), lagrangian(std::f64::consts::FRAC_PI_2));
+        let mut excess: f64 = 0.0;
+        for k in (0..n).filter(|&k| coasting(s, &us[k])) {
+            let (a, b) = (g0[k][0], g90[k][0]);
+            let best = (0..=720)
+                .map(|j| -s.angle + 2.0 * s.angle * j as f64 / 720.0)
+                .fold(0.0_f64, |m, d| m.max((a * d.cos() + b * d.sin()).abs()));
+            excess = excess.max((best - kinks[k]) * scale[0]);
+        }
+        out.coasting = excess / grad.max(1.0);
+    }
     Ok(())
+}
+
+/// Whether a step coasts: its thrust on the fuel kink, as [`Setup::fuel`]
+/// counts it (within [`BOUND_ACTIVE`] of the limit; the planner's sit
+/// below 5e-12 of it, or near 1e-6 after a feasibility restoration).
+fn coasting(s: &Setup, u: &[f64; 2]) -> bool {
+    u[0].abs() <= BOUND_ACTIVE * s.thrust
 }
 
 /// `min |e|^2` with `e = S (r0 + R theta) + beta`, `theta_j >= 0` where
 /// signed, `beta` in each input's set (already in scaled units): the
-/// residual `e` per input, scaled by `scale`.
+/// residual `e` per input, scaled by `scale`, and the multipliers `theta`.
 fn solve_fit(
     r0: &[[f64; 2]],
     cols: &[Vec<[f64; 2]>],
     signed: &[bool],
     sets: &[[(f64, f64); 2]],
     scale: [f64; 2],
-) -> Result<Vec<f64>, String> {
+) -> Result<(Vec<f64>, Vec<f64>), String> {
     let nr = 2 * r0.len();
     let m = cols.len();
     // the inputs whose bound or kink lets a multiplier absorb residual
@@ -722,11 +771,12 @@ fn solve_fit(
         ineq(nr + m + i, 1.0, hi);
         ineq(nr + m + i, -1.0, -lo);
     }
-    least_squares(nr, nv, (nzero, row), (ai, aj, av), &b)
+    let x = least_squares(nr, nv, (nzero, row), (ai, aj, av), &b)?;
+    Ok((x[..nr].to_vec(), x[nr..nr + m].to_vec()))
 }
 
 /// Clarabel on `min |x[..nr]|^2` over `A x + s = b`, the first `nzero` of
-/// the `rows` rows equalities and the rest inequalities: `x[..nr]`.
+/// the `rows` rows equalities and the rest inequalities: `x`.
 fn least_squares(
     nr: usize,
     nv: usize,
@@ -750,7 +800,7 @@ fn least_squares(
     let mut solver = DefaultSolver::new(&p, &q, &a, b, &cones, settings)
         .map_err(|e| format!("clarabel setup: {e:?}"))?;
     solver.solve();
-    Ok(solver.solution.x[..nr].to_vec())
+    Ok(solver.solution.x.clone())
 }
 
 /// The scenario's motion (its transcription) from its start under `inputs`

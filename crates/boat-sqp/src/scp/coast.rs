@@ -32,7 +32,10 @@ pub(super) const REAIM_BELOW: f64 = 1e-9;
 
 /// How far above the fuel it saves thrust along a coasting step's best
 /// angle must pay (as a fraction of the fuel price) for the step to be
-/// re-aimed.
+/// re-aimed. At 0.1 instead, seeds 20261212 and 7 of `examples/costed.rs`
+/// took 2179 iterations instead of 2466 but kept 1662.49 of summed cost
+/// instead of 1661.17 (random_7 4.7 % costlier; docs/benchmarks.md,
+/// session 23).
 pub(super) const REAIM_GAIN: f64 = 1e-2;
 
 /// Whether the runs of `ctx` re-aim their coasting steps: a fuel cost

@@ -87,7 +87,14 @@ enum Early {
 /// went on from plans restored at 2e-2 to 4e-2, for 2.5-3 % more
 /// iterations and one plan 0.17 % cheaper. Checked on seeds 13 and 2031,
 /// 11 and 2029, 5 and 2030: no change; docs/benchmarks.md, session 14.
-const RESUME_ABOVE: f64 = 1e-1;
+/// Since the re-aimed coasting steps (session 23) 1e-2: their steps after a
+/// re-aim can end a hair infeasible, and harbor_polygons' obstacle-aware
+/// start then returned a restored plan at 4.6e-2 (at 1e-2 it goes on to
+/// 7.6e-5, 70.5206 -> 70.4937); on seeds 20261212 and 7, 99 and 2027, 13
+/// and 2031: 2466 -> 2488, 2564 -> 2601, 2901 -> 2925 iterations, no plan
+/// costlier, the checker's largest residual 4.6e-2 -> 7.3e-3, 4.6e-2 ->
+/// 1.0e-2, 6.2e-2 -> 5.7e-2.
+const RESUME_ABOVE: f64 = 1e-2;
 
 /// What replaced the last accepted iterate as the plan to return.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -526,10 +533,7 @@ impl<'a, 'c> Run<'a, 'c> {
             return false;
         }
         match self.duals.as_deref().filter(|_| coast::applies(&self.ctx)) {
-            Some(z) => {
-                let n = coast::reaim(&self.ctx, &mut self.cur, z);
-                n > 0
-            }
+            Some(z) => coast::reaim(&self.ctx, &mut self.cur, z) > 0,
             None => false,
         }
     }
