@@ -128,3 +128,34 @@ fn a_start_left_alone_gets_the_iterations_the_stopped_ones_left() {
         "the checker refuses the plan: {rep:?}"
     );
 }
+
+/// Once a start has finished with a verified plan, a start still looking
+/// for a feasible point outside the optimality phase stops:
+/// seed20261212/random_21 of `examples/costed.rs` stops its straight-line
+/// start so after 30 iterations; alone, with its share, that start runs
+/// longer and ends no cheaper than the plan returned (the rule that
+/// harbor_polygons exercised until session 23).
+#[test]
+fn a_start_without_a_feasible_point_stops_once_a_plan_is_verified() {
+    let sc = random::costed_random(&[20261212], 30)
+        .into_iter()
+        .find(|s| s.name.ends_with("/random_21"))
+        .expect("random_21");
+    let r = solve(&sc).expect("solve runs");
+    assert!(r.success, "{}", r.message);
+    let stop = "the straight_line start stopped after 30 iterations, without a feasible point when another start had a verified plan";
+    assert!(r.message.contains(stop), "{}", r.message);
+    let sl = alone(&sc, 1);
+    assert!(
+        sl.iterations > 30 && (!sl.success || sl.cost >= r.cost),
+        "alone: {} iterations, cost {}: {}",
+        sl.iterations,
+        sl.cost,
+        sl.message
+    );
+    let rep = check::check(&check::json(&sc.to_json()), &r.states, &r.inputs, r.dt);
+    assert!(
+        rep.verdict(check::Tol::default()).ok(),
+        "the checker refuses the plan: {rep:?}"
+    );
+}

@@ -157,7 +157,7 @@ fn starts_too_slow_to_reach_the_finished_plan_are_dropped() {
     for name in ["obstacle_aware", "astern"] {
         let (cost, plan, descent, left) = slow_figures(
             &r.message,
-            &format!("the {name} start stopped after 54 iterations, "),
+            &format!("the {name} start stopped after 57 iterations, "),
         );
         assert_eq!(format!("{plan:.4}"), format!("{:.4}", best.cost));
         assert!(
@@ -173,11 +173,11 @@ fn starts_too_slow_to_reach_the_finished_plan_are_dropped() {
 /// The starts run without a barrier between rounds (`race/schedule.rs`),
 /// each deciding round read from every start's state after it: on one
 /// thread (the lock-step order), two and three, and again on two, the
-/// same result bit for bit, with starts dropped for three of the four
-/// reasons (distance_obstacles: behind; harbor_polygons: too slow to reach
-/// the finished plan, and no feasible point; the fourth, settled, fires on
-/// random problems: the root `tests/race.rs`, harbour_20 of seed 11, and
-/// `race.rs`'s unit test).
+/// same result bit for bit, with starts dropped for two of the four
+/// reasons (distance_obstacles: behind; harbor_polygons: settled in a
+/// costlier basin; too slow fires on the estuary and
+/// fig7_slip_docking_hull below, no feasible point on random problems:
+/// the root `tests/race.rs`).
 #[test]
 fn dropping_does_not_depend_on_the_threads() {
     for name in ["distance_obstacles", "harbor_polygons"] {
@@ -196,45 +196,32 @@ fn dropping_does_not_depend_on_the_threads() {
 }
 
 #[test]
-fn a_start_without_a_feasible_point_or_too_slow_to_catch_up_stops() {
-    // harbor_polygons: the straight line is still looking for a feasible
-    // point when the obstacle-aware start has converged, and the astern
-    // start stands within the 50 % margin but falls too slowly to reach
-    // the finished plan
+fn a_start_settled_in_a_costlier_basin_stops() {
+    // harbor_polygons: the astern start, nearly stationary (relative KKT
+    // residual at most 0.03), stands more than 10 % above the best and
+    // stops; the plan is the obstacle-aware start's own, and the astern
+    // start alone ends costlier (before session 23's re-aimed coasting
+    // steps this scenario dropped its starts as too slow and without a
+    // feasible point instead)
     let sc = scenario("harbor_polygons");
     let r = raced(&sc);
     let each = each_alone(&sc);
-    let (oa, sl, astern) = (&each[0], &each[1], &each[2]);
+    let (oa, astern) = (&each[0], &each[2]);
     assert_plan_of(&r, oa);
     assert!(
-        r.message.contains(
-            "the straight_line start stopped after 18 iterations, without a feasible point when another start had a verified plan"
-        ),
+        r.message
+            .contains("the astern start stopped after 21 iterations, its cost ")
+            && r.message.contains("more than 10 % above the best")
+            && r.message.contains("(settled in a costlier basin)"),
         "{}",
         r.message
     );
-    // alone, it would have run on and ended far costlier
     assert!(
-        sl.iterations > 18 && sl.cost > 1.3 * oa.cost,
-        "{}",
-        sl.message
-    );
-    // the astern start, not yet feasible: its cost above the plan, over
-    // its last steps' descent, needs more iterations than it has left
-    let slow = "the astern start stopped after 20 iterations, ";
-    let (cost, best, descent, left) = slow_figures(&r.message, slow);
-    assert_eq!(format!("{best:.4}"), format!("{:.4}", oa.cost));
-    assert!(
-        descent > 0.0 && (cost - best) / descent > left,
-        "{cost} {best} {descent} {left}"
-    );
-    // and alone it would have ended costlier than the plan kept
-    assert!(
-        astern.success && astern.iterations > 20 && astern.cost > oa.cost,
+        astern.success && astern.iterations > 21 && astern.cost > oa.cost,
         "{}",
         astern.message
     );
-    assert_eq!(r.iterations, oa.iterations + 18 + 20);
+    assert!(r.iterations < in_full(&each));
 }
 
 #[test]
@@ -305,7 +292,7 @@ fn a_start_whose_cost_stopped_falling_below_reach_of_the_plan_stops() {
     let (oa, sl) = (&each[0], &each[1]);
     assert_plan_of(&r, oa);
     let flat =
-        "the straight_line start stopped after 41 iterations, without a feasible point, its cost ";
+        "the straight_line start stopped after 49 iterations, without a feasible point, its cost ";
     let at = r
         .message
         .find(flat)
