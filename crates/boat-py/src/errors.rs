@@ -148,7 +148,8 @@ where
 }
 
 /// Apply `f` to every item on a pool of `threads` threads (all cores when
-/// `None`), results in the order of the items; a panic in one item becomes
+/// `None`; never more than the items or the cores, whichever is more),
+/// results in the order of the items; a panic in one item becomes
 /// `Err` with its message for that item only. With one thread everything
 /// runs in turn on that thread (nested `rayon::join`s included).
 pub(crate) fn run_batch<T, R, F>(
@@ -162,11 +163,12 @@ where
     F: Fn(T) -> R + Sync + Send,
 {
     use rayon::prelude::*;
-    let n = threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    // threads beyond both the items and the cores would only wait (and
+    // each reserves its stack): `threads=10000` once took minutes to start
+    let n = threads.unwrap_or(cores).min(items.len().max(cores));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .stack_size(SOLVE_STACK)

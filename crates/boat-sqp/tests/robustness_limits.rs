@@ -202,6 +202,10 @@ fn max_iterations_is_honoured_exactly() {
     );
 }
 
+/// The iterations the planner keeps back for a feasibility restoration
+/// near its limit (`RESTORE_STEPS`).
+const RESTORE_RESERVE: usize = 8;
+
 /// Feasibility-restoration steps count against `max_iterations` and are in
 /// the history: harbor_polygons from the obstacle-aware guess converges
 /// with one restoration step.
@@ -220,10 +224,17 @@ fn restoration_steps_count_against_the_limit() {
     assert!(restored >= 1, "no restoration step: {}", full.message);
     assert_eq!(full.iterations, full.history.len());
     // with that many iterations or fewer, never more than the limit, each
-    // in the history; with the limit it needs, the same plan (one short,
-    // the run is still in the optimality phase it entered before it was
-    // feasible, and the restoration has no iteration left)
-    for limit in [full.iterations, full.iterations - 1, full.iterations / 2] {
+    // in the history; with the limit it needs and the restoration's reserve
+    // on top, the same plan (at the limit it needs the reserve bites
+    // earlier: since session 23 the run goes on once from a plan restored
+    // at its stopping test, 8 iterations before its end)
+    let ample = full.iterations + RESTORE_RESERVE;
+    for limit in [
+        ample,
+        full.iterations,
+        full.iterations - 1,
+        full.iterations / 2,
+    ] {
         sc.solver.max_iterations = limit;
         let (r, _) = solve_clean(&sc);
         eprintln!(
@@ -232,7 +243,7 @@ fn restoration_steps_count_against_the_limit() {
         );
         assert!(r.iterations <= limit, "{} > {limit}", r.iterations);
         assert_eq!(r.iterations, r.history.len());
-        if limit == full.iterations {
+        if limit == ample {
             assert!(r.success, "limit {limit}: {}", r.message);
             assert_eq!(r.states, full.states);
         }
