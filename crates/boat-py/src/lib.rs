@@ -255,13 +255,34 @@ fn model_point<'py>(
     control: &ArrayArg<'py>,
     boat: Option<&Bound<'py, PyAny>>,
     current: Option<&Bound<'py, PyAny>>,
+    t: f64,
 ) -> PyResult<(State, Control, BoatParams, CurrentField)> {
+    let x = vector::<6>(state, "state")?;
+    let u = vector::<2>(control, "control")?;
+    finite(py, "state", &x)?;
+    finite(py, "control", &u)?;
+    finite(py, "t", &[t])?;
     Ok((
-        State::from(vector::<6>(state, "state")?),
-        Control::from(vector::<2>(control, "control")?),
+        State::from(x),
+        Control::from(u),
         boat_arg(py, boat)?,
         current_arg(py, current)?,
     ))
+}
+
+/// A ScenarioError naming `name` (`name[i]` for more than one value) and
+/// the value where one of `values` is NaN or infinite: the model would
+/// answer NaN.
+fn finite(py: Python<'_>, name: &str, values: &[f64]) -> PyResult<()> {
+    for (i, &v) in values.iter().enumerate() {
+        let field = if values.len() == 1 {
+            name.to_string()
+        } else {
+            format!("{name}[{i}]")
+        };
+        boat_dynamics::check_finite(&field, v).map_err(|e| model_error(py, &e))?;
+    }
+    Ok(())
 }
 
 /// ``dx/dt = f(x, u, t)`` of MODEL.md, shape (6,).
@@ -279,7 +300,7 @@ fn dynamics<'py>(
     current: Option<&Bound<'py, PyAny>>,
     t: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let (x, u, p, cf) = model_point(py, &state, &control, boat, current)?;
+    let (x, u, p, cf) = model_point(py, &state, &control, boat, current, t)?;
     let f = model_dynamics(&p, &cf, &x, &u, t);
     Ok(f.iter().copied().collect::<Vec<f64>>().into_pyarray(py))
 }
@@ -296,7 +317,7 @@ fn jacobians<'py>(
     current: Option<&Bound<'py, PyAny>>,
     t: f64,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
-    let (x, u, p, cf) = model_point(py, &state, &control, boat, current)?;
+    let (x, u, p, cf) = model_point(py, &state, &control, boat, current, t)?;
     let (_, a, b) = dynamics_and_jacobians(&p, &cf, &x, &u, t);
     let a = Array2::from_shape_fn((6, 6), |(i, j)| a[(i, j)]);
     let b = Array2::from_shape_fn((6, 2), |(i, j)| b[(i, j)]);
@@ -385,6 +406,7 @@ fn current_at<'py>(
     t: f64,
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
     let cf = current_arg(py, current)?;
+    finite(py, "t", &[t])?;
     let both = py
         .import("numpy")?
         .call_method1("broadcast_arrays", (&**x, &**y))
@@ -398,6 +420,11 @@ fn current_at<'py>(
         })?;
     let xb: PyReadonlyArrayDyn<'py, f64> = both.get_item(0)?.extract()?;
     let yb: PyReadonlyArrayDyn<'py, f64> = both.get_item(1)?.extract()?;
+    for (name, a) in [("x", &xb), ("y", &yb)] {
+        if let Some(&v) = a.as_array().iter().find(|v| !v.is_finite()) {
+            finite(py, name, &[v])?;
+        }
+    }
     let v: ArrayD<(f64, f64)> =
         Zip::from(&xb.as_array())
             .and(&yb.as_array())

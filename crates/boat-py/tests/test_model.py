@@ -175,3 +175,21 @@ def test_current_at_takes_lists_and_ints() -> None:
     still[3:5] = [float(cx), float(cy)]
     f = boatsqp.dynamics(still, np.zeros(2), current=c)
     np.testing.assert_allclose(f[3:5], 0.0, atol=1e-15)  # moving with the water: no drag
+
+
+@pytest.mark.parametrize(
+    "call, field",
+    [
+        (lambda: boatsqp.dynamics([np.nan, 0, 0, 0, 0, 0], [1000.0, 0.1]), "state[0]"),
+        (lambda: boatsqp.dynamics([0, 0, 0, 1, 0, 0], [np.inf, 0.0]), "control[0]"),
+        (lambda: boatsqp.jacobians([0, 0, 0, 1, 0, 0], [1000.0, np.nan]), "control[1]"),
+        (lambda: boatsqp.dynamics([0, 0, 0, 1, 0, 0], [1000.0, 0.1], t=np.nan), "t"),
+        (lambda: boatsqp.current_at({"kind": "whirlpool"}, 0.0, 0.0, t=float("nan")), "t"),
+        (lambda: boatsqp.current_at({"kind": "whirlpool"}, [0.0, np.inf], 0.0), "x"),
+    ],
+)
+def test_the_model_refuses_non_finite_arguments_by_name(call, field: str) -> None:
+    # the model would answer NaN; the error names the argument instead
+    with pytest.raises(boatsqp.ScenarioError) as info:
+        call()
+    assert info.value.field == field, str(info.value)
