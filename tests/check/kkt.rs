@@ -670,7 +670,10 @@ fn fit(s: &Setup, xs: &[[f64; 6]], us: &[[f64; 2]], out: &mut Kkt) -> Result<(),
             })
             .collect();
         let mut g = s.reduce_with_time(&jac, &hs, &gx, &gu).0;
-        for (col, th) in columns(&jac).iter().zip(&theta) {
+        // theta: the active columns' multipliers, then the rates' (none
+        // here: the measure is skipped with rate limits)
+        debug_assert_eq!(theta.len(), cols.len());
+        for (col, th) in columns(&jac).iter().zip(&theta[..active.len()]) {
             for (gk, ck) in g.iter_mut().zip(col) {
                 gk[0] += th * ck[0];
             }

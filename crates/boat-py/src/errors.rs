@@ -148,7 +148,7 @@ where
 }
 
 /// Apply `f` to every item on a pool of `threads` threads (all cores when
-/// `None`; never more than the items or the cores, whichever is more),
+/// `None`; never more than the cores, [`boat_sqp::budget::pool_threads`]),
 /// results in the order of the items; a panic in one item becomes
 /// `Err` with its message for that item only. With one thread everything
 /// runs in turn on that thread (nested `rayon::join`s included).
@@ -163,12 +163,7 @@ where
     F: Fn(T) -> R + Sync + Send,
 {
     use rayon::prelude::*;
-    let cores = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
-    // threads beyond both the items and the cores would only wait (and
-    // each reserves its stack): `threads=10000` once took minutes to start
-    let n = threads.unwrap_or(cores).min(items.len().max(cores));
+    let n = boat_sqp::budget::pool_threads(threads);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .stack_size(SOLVE_STACK)

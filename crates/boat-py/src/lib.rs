@@ -169,7 +169,7 @@ fn at_index(py: Python<'_>, i: usize, err: PyErr) -> PyErr {
 /// ``solve``); keyword ``settings`` apply to every one (an initial guess
 /// only as a kind, e.g. ``initial_guess="straight_line"``). ``threads`` is
 /// the number of solve threads: None uses every core, 1 solves one after
-/// another; more than both the scenarios and the cores are not started.
+/// another; never more than the cores are started.
 /// Each result is the one ``solve`` gives for that scenario (the
 /// same trajectory, bit for bit, unless a time limit cuts a solve short).
 ///

@@ -68,14 +68,6 @@ def test_results_in_order_and_identical_to_one_by_one(small_dict: dict, threads:
     assert np.allclose(ends, [20.0, 25.0, 15.0, 30.0], atol=0.01)
 
 
-def test_far_more_threads_than_scenarios_start_no_more_than_needed(small_dict: dict) -> None:
-    # a pool of 10000 threads once took minutes to start for two scenarios
-    items = _variants(small_dict)[:2]
-    many = boatsqp.solve_many(items, threads=10000)
-    for a, s in zip(many, items):
-        _assert_same(a, boatsqp.solve(s))
-
-
 def test_any_iterable_of_scenarios(small_dict: dict) -> None:
     items = _variants(small_dict)[:3]
     expected = [boatsqp.solve(s) for s in items]

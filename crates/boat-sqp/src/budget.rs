@@ -5,6 +5,20 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+/// The threads a pool of solves starts for `requested` (`None`: one per
+/// core): never more than the cores. The solves are bound by the
+/// processor, and each thread reserves a large stack: `threads=10000` once
+/// took minutes to start for two scenarios.
+pub fn pool_threads(requested: Option<usize>) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    pool_threads_on(requested, cores)
+}
+
+/// [`pool_threads`] on a machine with `cores` cores.
+fn pool_threads_on(requested: Option<usize>, cores: usize) -> usize {
+    requested.unwrap_or(cores).clamp(1, cores.max(1))
+}
+
 /// A flag that stops a running solve from another thread.
 ///
 /// Clones share the flag. A solve checks it before every subproblem and
@@ -111,5 +125,21 @@ impl<'c> Budget<'c> {
             deadline: Instant::now() + Duration::from_secs_f64(left),
             ..self
         }
+    }
+}
+
+#[cfg(test)]
+mod pool_tests {
+    use super::pool_threads_on;
+
+    /// At most the cores, at least one; the request where it fits.
+    #[test]
+    fn a_pool_starts_no_more_threads_than_cores() {
+        assert_eq!(pool_threads_on(Some(10000), 2), 2);
+        assert_eq!(pool_threads_on(None, 4), 4);
+        assert_eq!(pool_threads_on(Some(1), 8), 1);
+        assert_eq!(pool_threads_on(Some(3), 8), 3);
+        assert_eq!(pool_threads_on(Some(0), 8), 1);
+        assert_eq!(pool_threads_on(None, 0), 1);
     }
 }

@@ -354,7 +354,8 @@ fn run_with(
 }
 
 /// The runs `runs` of a campaign, in that order, on `threads` rayon
-/// threads (`None`: one per core); `progress` is called with the number of
+/// threads (`None`: one per core; never more than the cores,
+/// [`crate::budget::pool_threads`]); `progress` is called with the number of
 /// runs done after each run. The runs share one [`Helm`] (for LQR, one
 /// tracker): each outcome is the one [`run_once`] gives.
 pub fn run_many(
@@ -368,8 +369,7 @@ pub fn run_many(
     campaign.validate()?;
     let n = match threads {
         Some(0) => return Err(PlanError::invalid("threads", 0, "must be >= 1")),
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        other => crate::budget::pool_threads(other),
     };
     let sc = &problem.scenario;
     let planning = campaign.planning_scenario(sc);

@@ -115,7 +115,8 @@ def run_chunk(scenario_json: str, plan: Result, campaign: str, runs: List[int],
 
 def _local(sc: Scenario, plan: Result, campaign: str, indices: List[int], threads: Optional[int],
            tick: Callable[[int], None]) -> List[Dict[str, Any]]:
-    width = threads or os.cpu_count() or 1
+    cores = os.cpu_count() or 1
+    width = min(threads or cores, cores)  # the Rust pool starts no more
     out: List[Dict[str, Any]] = []
     for chunk in _chunks(indices, max(4 * width, 8)):
         out.extend(json.loads(_boatsqp._monte_carlo_runs(sc, plan, campaign, chunk, threads)))

@@ -4,13 +4,13 @@
 //! thrust. A fuel-costed plan coasts at most steps, and the optimality
 //! phase could stop where their angles point the wrong way: stationary in
 //! `(F, delta)`, not in the thrust vector. IPOPT started from such plans
-//! found plans up to 20 % cheaper next to them (seed20261212/random_0:
+//! found plans up to 25 % cheaper next to them (seed20261212/random_0:
 //! 4.2442 against 3.3842; docs/benchmarks.md, session 23), and our own
 //! planner, restarted with IPOPT's angles at its coasting steps and the
 //! plan otherwise the same, reached 3.389.
 //!
-//! Before each optimality subproblem in polar inputs, a coasting step's
-//! angle is set to the one, within the angle limit, along which thrust
+//! At the optimality phase's stopping test, in polar inputs, a coasting
+//! step's angle is set to the one, within the angle limit, along which thrust
 //! (ahead or astern) moves the multiplier-weighted dynamics fastest, from
 //! the last subproblem's duals of the dynamics rows: the steepest
 //! direction in the thrust vector, which the next subproblem's thrust then
@@ -27,7 +27,9 @@ use crate::settings::Transcription;
 /// Below this fraction of the thrust limit a step's thrust is zero for the
 /// re-aiming: its angle can change with the plan's defects moving by at
 /// most this fraction of the thrust's effect. The interior-point solver
-/// leaves coasting thrusts at 1e-14 to 5e-12 of the limit.
+/// leaves coasting thrusts at 1e-14 to 5e-12 of the limit; a feasibility
+/// restoration's cost-free steps leave them near 1e-6, which this does not
+/// re-aim (the checker's `Kkt::coasting` counts up to 1e-3).
 pub(super) const REAIM_BELOW: f64 = 1e-9;
 
 /// How far above the fuel it saves thrust along a coasting step's best

@@ -533,7 +533,15 @@ impl<'a, 'c> Run<'a, 'c> {
             return false;
         }
         match self.duals.as_deref().filter(|_| coast::applies(&self.ctx)) {
-            Some(z) => coast::reaim(&self.ctx, &mut self.cur, z) > 0,
+            Some(z) => {
+                let changed = coast::reaim(&self.ctx, &mut self.cur, z) > 0;
+                if changed {
+                    // the residual that passed the test was not the re-aimed
+                    // plan's (the race's settled rule reads it)
+                    self.ref_kkt = None;
+                }
+                changed
+            }
             None => false,
         }
     }
