@@ -41,7 +41,19 @@ impl Default for Integrator {
     }
 }
 
-/// Roll `inputs` forward from `start` with steps of `dt`; returns `inputs.len() + 1` states.
+/// The longest input step `simulate` takes, seconds (a day, as a
+/// scenario's `horizon.dt`).
+pub const MAX_DT: f64 = 86_400.0;
+
+/// The most fixed RK4 steps one `simulate` call takes (input steps times
+/// substeps): a few seconds of work; more is refused rather than left to
+/// run for minutes.
+pub const MAX_RK4_STEPS: usize = 10_000_000;
+
+/// Roll `inputs` forward from `start` with steps of `dt`; returns
+/// `inputs.len() + 1` states. A motion that leaves the finite numbers (a
+/// step or thrust far beyond the model's range) is an error naming `dt`
+/// and the step, never NaN states.
 pub fn simulate(
     p: &BoatParams,
     current: &CurrentField,
@@ -53,6 +65,10 @@ pub fn simulate(
     p.validate().map_err(|e| e.within("boat"))?;
     current.validate()?;
     check_positive("dt", dt)?;
+    if dt > MAX_DT {
+        let most = format!("must be at most {} s", crate::number(MAX_DT));
+        return Err(ModelError::invalid("dt", crate::number(dt), &most));
+    }
     for (i, v) in start.iter().enumerate() {
         crate::check_finite(&format!("start[{i}]"), *v)?;
     }
@@ -64,6 +80,18 @@ pub fn simulate(
     match integrator {
         Integrator::Rk4 { substeps } if substeps == 0 => {
             return Err(ModelError::invalid("substeps", substeps, "must be >= 1"));
+        }
+        Integrator::Rk4 { substeps }
+            if substeps.saturating_mul(inputs.len().max(1)) > MAX_RK4_STEPS =>
+        {
+            return Err(ModelError::invalid(
+                "substeps",
+                substeps,
+                &format!(
+                    "{} input steps of {substeps} substeps exceed {MAX_RK4_STEPS} RK4 steps",
+                    inputs.len()
+                ),
+            ));
         }
         Integrator::Dopri5 { rtol, atol } => {
             check_positive("rtol", rtol)?;
@@ -91,6 +119,13 @@ pub fn simulate(
                 dopri5_interval(p, current, &x, u, t0, dt, rtol, atol)?
             }
         };
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::invalid(
+                "dt",
+                crate::number(dt),
+                &format!("the motion is not finite after step {k}: the step or the inputs are beyond the model's range"),
+            ));
+        }
         times.push((k + 1) as f64 * dt);
         states.push(x);
     }

@@ -2,7 +2,7 @@
 
 use boat_dynamics::current::CurrentField;
 use boat_dynamics::discrete::rk4_step;
-use boat_dynamics::simulate::{simulate, Integrator};
+use boat_dynamics::simulate::{simulate, Integrator, MAX_RK4_STEPS};
 use boat_dynamics::{BoatParams, Control, ModelError, State};
 
 fn start() -> State {
@@ -42,7 +42,7 @@ fn field(r: Result<Vec<State>, ModelError>) -> String {
 #[test]
 fn rejects_bad_dt() {
     let (p, cur) = (BoatParams::default(), CurrentField::None {});
-    for dt in [0.0, -0.5, f64::NAN, f64::INFINITY] {
+    for dt in [0.0, -0.5, f64::NAN, f64::INFINITY, 1e300, 86_401.0] {
         for integ in [RK4, DOPRI] {
             assert_eq!(
                 field(run(&p, &cur, &start(), &inputs(3), dt, integ)),
@@ -315,5 +315,37 @@ fn dopri5_controls_its_step_on_a_stiff_light_boat() {
     for (a, b) in fine.states.iter().zip(&dp.states) {
         assert!(b.iter().all(|v| v.is_finite()), "{b:?}");
         approx::assert_abs_diff_eq!(*a, *b, epsilon = 1e-6);
+    }
+}
+
+#[test]
+fn rejects_more_rk4_steps_than_the_bound() {
+    // input steps times substeps beyond the bound: refused at once, named
+    let (p, cur) = (BoatParams::default(), CurrentField::None {});
+    for (n, substeps) in [(10, MAX_RK4_STEPS / 10 + 1), (0, MAX_RK4_STEPS + 1)] {
+        let integ = Integrator::Rk4 { substeps };
+        assert_eq!(
+            field(run(&p, &cur, &start(), &inputs(n), 0.5, integ)),
+            "substeps",
+            "{n} x {substeps}"
+        );
+    }
+    let within = Integrator::Rk4 { substeps: 1000 };
+    assert!(run(&p, &cur, &start(), &inputs(2), 0.5, within).is_ok());
+}
+
+#[test]
+fn a_motion_beyond_the_numbers_is_an_error_naming_dt() {
+    // thrust of 1e300 N: the velocities overflow within the first step
+    let (p, cur) = (BoatParams::default(), CurrentField::None {});
+    let huge = vec![Control::from([1e300, 0.1]); 3];
+    for integ in [RK4, DOPRI] {
+        match run(&p, &cur, &start(), &huge, 0.5, integ) {
+            Ok(states) => assert!(
+                states.iter().flatten().all(|v| v.is_finite()),
+                "non-finite states returned"
+            ),
+            Err(e) => assert!(["dt", "rtol"].contains(&e.field()), "{e}"),
+        }
     }
 }
