@@ -317,8 +317,9 @@ fn interpolate_path(path: &[[f64; 3]], t: f64) -> (f64, f64) {
 /// shapes 1e300 apart come out as nonsense), and no harbour is that large.
 pub const MAX_COORDINATE: f64 = 1e7;
 
-/// Longest time step in seconds (a day).
-pub const MAX_DT: f64 = 86_400.0;
+/// Longest time step in seconds (a day): the model's own bound on a
+/// simulated step.
+pub const MAX_DT: f64 = boat_dynamics::simulate::MAX_DT;
 /// Longest horizon `steps * dt` in seconds (a year).
 pub const MAX_HORIZON: f64 = 3.2e7;
 
