@@ -659,21 +659,13 @@ fn fit(s: &Setup, xs: &[[f64; 6]], us: &[[f64; 2]], out: &mut Kkt) -> Result<(),
     out.worst = worst.1;
     out.gradient = grad;
     out.relative = worst.0 / grad.max(1.0);
-    // at a coasting step the angle moves nothing: the thrust may start
-    // along any angle, and the Lagrangian's derivative in the thrust
-    // along the best one must stay within the fuel kink's interval
-    let lagrangian = |angle: f64| -> Vec<[f64; 2]> {
-        let jac: Vec<(Mat6, Mat62)> = (0..n)
-            .map(|k| match coasting(s, &us[k]) {
-                true => s.jacobians(&xs[k], &[0.0, angle], k as f64 * s.dt),
-                false => jac[k],
-            })
-            .collect();
-        let mut g = s.reduce_with_time(&jac, &hs, &gx, &gu).0;
-        // theta: the active columns' multipliers, then the rates' (none
-        // here: the measure is skipped with rate limits)
-        debug_assert_eq!(theta.len(), cols.len());
-        for (col, th) in columns(&jac).iter().zip(&theta[..active.len()]) {
+    // the Lagrangian's reduced gradient with the fitted multipliers, for
+    // the steps' Jacobians `jac` (theta: the active columns' multipliers,
+    // then the rates', which the coasting measure never has)
+    debug_assert_eq!(theta.len(), cols.len());
+    let lagrangian = |jac: &[(Mat6, Mat62)]| -> Vec<[f64; 2]> {
+        let mut g = s.reduce_with_time(jac, &hs, &gx, &gu).0;
+        for (col, th) in columns(jac).iter().zip(&theta[..active.len()]) {
             for (gk, ck) in g.iter_mut().zip(col) {
                 gk[0] += th * ck[0];
             }
@@ -682,18 +674,45 @@ fn fit(s: &Setup, xs: &[[f64; 6]], us: &[[f64; 2]], out: &mut Kkt) -> Result<(),
     };
     let rated = s.rates.iter().any(Option::is_some) || s.w_smooth > 0.0;
     if s.w_fuel > 0.0 && !s.backward && !rated && us.iter().any(|u| coasting(s, u)) {
-        let (g0, g90) = (lagrangian(0.0), lagrangian(std::f64::consts::FRAC_PI_2));
-        let mut excess: f64 = 0.0;
-        for k in (0..n).filter(|&k| coasting(s, &us[k])) {
-            let (a, b) = (g0[k][0], g90[k][0]);
-            let best = (0..=720)
-                .map(|j| -s.angle + 2.0 * s.angle * j as f64 / 720.0)
-                .fold(0.0_f64, |m, d| m.max((a * d.cos() + b * d.sin()).abs()));
-            excess = excess.max((best - kinks[k]) * scale[0]);
-        }
-        out.coasting = excess / grad.max(1.0);
+        let excess = coasting_excess(s, xs, us, &jac, lagrangian, &kinks);
+        out.coasting = excess * scale[0] / grad.max(1.0);
     }
     Ok(())
+}
+
+/// At a coasting step the angle moves nothing, so thrust may start along
+/// any angle: the largest excess, over the fuel kink's interval `kinks`,
+/// of the Lagrangian's derivative in the thrust along the best angle (a
+/// grid of 721 within the limit), the derivative at angle `d` being
+/// `a cos d + b sin d` from the Jacobians at 0 and a right angle
+/// (`lagrangian` of the steps' Jacobians gives the reduced gradient).
+fn coasting_excess(
+    s: &Setup,
+    xs: &[[f64; 6]],
+    us: &[[f64; 2]],
+    jac: &[(Mat6, Mat62)],
+    lagrangian: impl Fn(&[(Mat6, Mat62)]) -> Vec<[f64; 2]>,
+    kinks: &[f64],
+) -> f64 {
+    let at = |angle: f64| {
+        let jac: Vec<(Mat6, Mat62)> = (0..s.n)
+            .map(|k| match coasting(s, &us[k]) {
+                true => s.jacobians(&xs[k], &[0.0, angle], k as f64 * s.dt),
+                false => jac[k],
+            })
+            .collect();
+        lagrangian(&jac)
+    };
+    let (g0, g90) = (at(0.0), at(std::f64::consts::FRAC_PI_2));
+    let mut excess: f64 = 0.0;
+    for k in (0..s.n).filter(|&k| coasting(s, &us[k])) {
+        let (a, b) = (g0[k][0], g90[k][0]);
+        let best = (0..=720)
+            .map(|j| -s.angle + 2.0 * s.angle * j as f64 / 720.0)
+            .fold(0.0_f64, |m, d| m.max((a * d.cos() + b * d.sin()).abs()));
+        excess = excess.max(best - kinks[k]);
+    }
+    excess
 }
 
 /// Whether a step coasts: its thrust on the fuel kink, as [`Setup::fuel`]

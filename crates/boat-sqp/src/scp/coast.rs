@@ -16,7 +16,7 @@
 //! direction in the thrust vector, which the next subproblem's thrust then
 //! follows if it pays for its fuel. The states are untouched.
 //!
-//! Owns: [`reaim`], [`REAIM_BELOW`].
+//! Owns: [`applies`], [`reaim`], [`REAIM_BELOW`], [`REAIM_GAIN`].
 
 use boat_dynamics::{model::dynamics_and_jacobians, Control, NX};
 
@@ -36,8 +36,8 @@ pub(super) const REAIM_BELOW: f64 = 1e-9;
 /// angle must pay (as a fraction of the fuel price) for the step to be
 /// re-aimed. At 0.1 instead, seeds 20261212 and 7 of `examples/costed.rs`
 /// took 2179 iterations instead of 2466 but kept 1662.49 of summed cost
-/// instead of 1661.17 (random_7 4.7 % costlier; docs/benchmarks.md,
-/// session 23).
+/// instead of 1661.17 (random_7 4.7 % costlier; both before `RESUME_ABOVE`
+/// became 1e-2; docs/benchmarks.md, session 23).
 pub(super) const REAIM_GAIN: f64 = 1e-2;
 
 /// Whether the runs of `ctx` re-aim their coasting steps: a fuel cost
@@ -68,8 +68,8 @@ pub(super) fn reaim(ctx: &Ctx, it: &mut Iterate, z: &[f64]) -> usize {
         }
         let (a, b) = weighted_thrust(ctx, it, k, z);
         let best = steepest(a, b, lim.thrust_angle);
-        let along = |d: f64| (a * d.cos() + b * d.sin()).abs();
-        if along(best) > fuel * (1.0 + REAIM_GAIN) && along(best) > along(u[1]) {
+        let gain = along(a, b, best);
+        if gain > fuel * (1.0 + REAIM_GAIN) && gain > along(a, b, u[1]) {
             it.us[k] = Control::new(u[0], best);
             changed += 1;
         }
@@ -104,22 +104,26 @@ fn weighted_thrust(ctx: &Ctx, it: &Iterate, k: usize, z: &[f64]) -> (f64, f64) {
 fn steepest(a: f64, b: f64, limit: f64) -> f64 {
     let phi = (b / a).atan();
     let phi = if phi.is_nan() { 0.0 } else { phi };
-    let along = |d: f64| (a * d.cos() + b * d.sin()).abs();
-    [phi.clamp(-limit, limit), -limit, limit].into_iter().fold(
-        0.0_f64.clamp(-limit, limit),
-        |best, d| {
-            if along(d) > along(best) {
+    [phi.clamp(-limit, limit), -limit, limit]
+        .into_iter()
+        .fold(0.0, |best, d| {
+            if along(a, b, d) > along(a, b, best) {
                 d
             } else {
                 best
             }
-        },
-    )
+        })
+}
+
+/// `|a cos(delta) + b sin(delta)|`: how fast thrust along `delta` moves
+/// the weighted dynamics ([`weighted_thrust`]).
+fn along(a: f64, b: f64, delta: f64) -> f64 {
+    (a * delta.cos() + b * delta.sin()).abs()
 }
 
 #[cfg(test)]
 mod tests {
-    use super::steepest;
+    use super::{along, steepest};
 
     /// The best angle maximizes `|a cos + b sin|` over the range, found by
     /// a fine grid, for directions on every side, inside and outside it.
@@ -129,13 +133,13 @@ mod tests {
         for i in 0..72 {
             let phi = i as f64 * std::f64::consts::PI / 36.0;
             let (a, b) = (2.0 * phi.cos(), 2.0 * phi.sin());
-            let along = |d: f64| (a * d.cos() + b * d.sin()).abs();
             let d = steepest(a, b, limit);
             assert!(d.abs() <= limit);
             let grid = (0..=2000)
                 .map(|j| -limit + 2.0 * limit * j as f64 / 2000.0)
-                .fold(0.0_f64, |m, d| m.max(along(d)));
-            assert!(along(d) >= grid - 1e-9, "phi {phi}: {} < {grid}", along(d));
+                .fold(0.0_f64, |m, d| m.max(along(a, b, d)));
+            let got = along(a, b, d);
+            assert!(got >= grid - 1e-9, "phi {phi}: {got} < {grid}");
         }
         assert!(
             steepest(0.0, 0.0, limit).abs() < 1e-15,
