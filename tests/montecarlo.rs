@@ -541,3 +541,25 @@ fn mpc_tracked_by_lqr_arrives_where_open_loop_replans_miss() {
     let e = Controller::parse("mpc_lqr", -1.0).unwrap_err().to_string();
     assert!(e.contains("replan_every"), "{e}");
 }
+
+/// Water far too wild for the RK4 substeps (sigma 100 m/s): the campaign
+/// is an error that names the substeps, not NaN goal errors (which the
+/// Python module read back as a parse error of `outcomes[0].goal_error`).
+#[test]
+fn a_motion_the_substeps_cannot_follow_is_an_error_naming_them() {
+    let sc = crossing();
+    let c = campaign(Controller::OpenLoop, 2, 100.0);
+    let problem = sc.resolve().expect("resolves");
+    let plan = nominal_plan(&sc, &c).expect("plans");
+    let err = run_many(&problem, &plan, &c, &[0, 1], Some(1), &|_| {}).expect_err("diverges");
+    let text = err.to_string();
+    assert!(
+        text.contains("substeps") && text.contains("finite"),
+        "{text}"
+    );
+    // in calm water the same campaign runs
+    let calm = campaign(Controller::OpenLoop, 2, 0.1);
+    let plan = nominal_plan(&sc, &calm).expect("plans");
+    let outcomes = run_many(&problem, &plan, &calm, &[0, 1], Some(1), &|_| {}).expect("runs");
+    assert!(outcomes.iter().all(|o| o.goal_error.is_finite()));
+}

@@ -68,6 +68,9 @@ pub(crate) struct Budget<'c> {
     /// How many subproblems this piece may solve.
     pub iterations: usize,
     pub cancel: &'c CancelToken,
+    /// What the solve divided the scenario's cost weights by
+    /// (`scp::units`), for messages that state a cost.
+    pub cost_unit: f64,
 }
 
 impl<'c> Budget<'c> {
@@ -83,6 +86,7 @@ impl<'c> Budget<'c> {
             time_limit,
             iterations,
             cancel,
+            cost_unit: 1.0,
         }
     }
 
@@ -111,6 +115,14 @@ impl<'c> Budget<'c> {
         } else {
             None
         })
+    }
+
+    /// The same limits for a solve whose cost weights are divided by `unit`.
+    pub fn with_cost_unit(self, unit: f64) -> Budget<'c> {
+        Budget {
+            cost_unit: unit,
+            ..self
+        }
     }
 
     /// The same limits with `iterations` subproblems.

@@ -444,6 +444,21 @@ impl<'a> Helm<'a> {
         self.tracker.as_ref()
     }
 
+    /// The error of a sailed motion that left the finite numbers over
+    /// step `k` (RK4 substeps too long for the water: sigma 100 m/s gave
+    /// NaN goal errors, which surfaced as a parse error).
+    fn diverged(&self, k: usize, dt: f64) -> PlanError {
+        PlanError::invalid(
+            "substeps",
+            self.substeps,
+            &format!(
+                "the sailed motion left the finite numbers over step {k} (t = {} s): the water's noise is too strong for RK4 steps of {} s; use more substeps or less noise",
+                number(k as f64 * dt),
+                number(dt / self.substeps as f64)
+            ),
+        )
+    }
+
     /// Sail the plan through `draws`.
     pub fn sail(&self, draws: &Draws) -> Result<Rollout, PlanError> {
         let plan = self.plan;
@@ -469,6 +484,9 @@ impl<'a> Helm<'a> {
             let cmd = pilot.command(k, &measured, vessel.actuator);
             let a = vessel.actuate(&cmd);
             inputs.push(vessel.advance(k, a));
+            if !vessel.x.iter().all(|v| v.is_finite()) {
+                return Err(self.diverged(k, dt));
+            }
             states.push(vessel.x);
         }
         Ok(Rollout {

@@ -123,6 +123,20 @@ impl Limits {
     pub fn has_rates(&self) -> bool {
         self.thrust_rate.is_some() || self.thrust_angle_rate.is_some()
     }
+
+    /// These limits without the rate limits that cannot bind at steps of
+    /// at least `dt`: a rate whose one step `rate * dt` spans its input's
+    /// whole range says nothing the bounds do not (and
+    /// thrust_angle_rate = 1e12 rad/s left the rate rows without digits:
+    /// a numerical error).
+    pub fn binding_rates(&self, dt: f64) -> Limits {
+        let binds = |rate: Option<f64>, range: f64| rate.filter(|r| r * dt < range);
+        Limits {
+            thrust_rate: binds(self.thrust_rate, self.thrust + self.astern()),
+            thrust_angle_rate: binds(self.thrust_angle_rate, 2.0 * self.thrust_angle),
+            ..*self
+        }
+    }
 }
 
 impl Default for Limits {
@@ -333,6 +347,25 @@ pub const MAX_THRUST: f64 = 1e8;
 pub const MAX_SPEED: f64 = 1e3;
 /// Largest turn rate in a start or goal state, rad/s.
 pub const MAX_TURN_RATE: f64 = 1e2;
+
+/// Largest clearance, m. A clearance of 1e7 m made every subproblem
+/// primal infeasible (a numerical error, not a verdict); a kilometre
+/// already reaches across any harbour, and 1e4 m still ends in a verdict.
+pub const MAX_CLEARANCE: f64 = 1e4;
+
+/// The largest goal tolerance of state component `i` with its unit: the
+/// whole range of the component (twice its largest value). A wider one
+/// constrains nothing (a free component is `null` in `goal`), and 1e12 m
+/// left the goal rows without digits: an "infeasible" verdict on a
+/// problem that solves.
+fn max_goal_tolerance(i: usize) -> (f64, &'static str) {
+    match i {
+        0 | 1 => (2.0 * MAX_COORDINATE, " m"),
+        2 => (2.0 * MAX_COORDINATE, " rad"),
+        3 | 4 => (2.0 * MAX_SPEED, " m/s"),
+        _ => (2.0 * MAX_TURN_RATE, " rad/s"),
+    }
+}
 
 /// One component of a start or goal state: positions within
 /// [`MAX_COORDINATE`], a heading within it too (any number of turns),
@@ -725,8 +758,15 @@ impl Scenario {
             .map(|(i, o)| o.resolve(i))
             .collect::<Result<Vec<_>, _>>()?;
         self.check_goal_outside(&obstacles)?;
+        let mut scenario = self.clone();
+        let shortest = self
+            .horizon
+            .free_time
+            .as_ref()
+            .map_or(self.horizon.dt, |f| f.min_dt);
+        scenario.limits = self.limits.binding_rates(shortest);
         Ok(Problem {
-            scenario: self.clone(),
+            scenario,
             hull_shape,
             hull,
             hull_radius,
@@ -748,7 +788,19 @@ impl Scenario {
             }
         }
         for (i, v) in self.goal_tolerance.iter().enumerate() {
-            check_nonnegative(&format!("goal_tolerance[{i}]"), *v)?;
+            let field = format!("goal_tolerance[{i}]");
+            check_nonnegative(&field, *v)?;
+            let (most, unit) = max_goal_tolerance(i);
+            if *v > most {
+                return Err(PlanError::invalid(
+                    &field,
+                    number(*v),
+                    &format!(
+                        "must be within [0, {}]{unit}, the component's whole range; a free component is null in goal",
+                        number(most)
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -821,6 +873,7 @@ impl Scenario {
         }
         self.check_rates()?;
         check_nonnegative("clearance", self.clearance)?;
+        check_range("clearance", self.clearance, 0.0, MAX_CLEARANCE, " m")?;
         check_nonnegative("costs.fuel", self.costs.fuel)?;
         check_nonnegative("costs.distance", self.costs.distance)?;
         check_nonnegative("costs.time", self.costs.time)?;

@@ -130,7 +130,7 @@ fn the_starts_far_behind_are_dropped_and_the_best_plan_kept() {
 #[test]
 fn starts_too_slow_to_reach_the_finished_plan_are_dropped() {
     // the estuary: the three starts stay within the margin of each other;
-    // once the first has finished, the other two stand 9-12 % above its
+    // once the first has finished, the other two stand 12-18 % above its
     // plan and fall too slowly to reach it in the iterations they have
     // left. Both stop, the finished plan is returned bit for bit, and each
     // of them alone ends costlier.
@@ -157,7 +157,7 @@ fn starts_too_slow_to_reach_the_finished_plan_are_dropped() {
     for name in ["obstacle_aware", "astern"] {
         let (cost, plan, descent, left) = slow_figures(
             &r.message,
-            &format!("the {name} start stopped after 57 iterations, "),
+            &format!("the {name} start stopped after 43 iterations, "),
         );
         assert_eq!(format!("{plan:.4}"), format!("{:.4}", best.cost));
         assert!(

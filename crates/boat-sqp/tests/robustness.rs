@@ -784,6 +784,44 @@ fn other_range_checks_name_the_field() {
     assert_rejected(&sc, "obstacles[4].path", "given");
 }
 
+#[test]
+fn tolerances_and_clearances_beyond_any_meaning_name_the_field() {
+    // both ended in a numerical error or a wrong verdict before the checks
+    let mut sc = base();
+    sc.goal_tolerance[0] = 1e12;
+    assert_rejected(&sc, "goal_tolerance[0]", "1000000000000");
+    let mut sc = base();
+    sc.goal_tolerance[3] = 2001.0;
+    assert_rejected(&sc, "goal_tolerance[3]", "2001");
+    let mut sc = base();
+    sc.clearance = 1e7;
+    assert_rejected(&sc, "clearance", "10000000");
+}
+
+#[test]
+fn a_rate_limit_that_cannot_bind_is_left_out_and_the_problem_solves() {
+    // 1e12 rad/s turns the thrust angle across its range in a picosecond:
+    // before, its rows left the subproblem without digits (numerical error)
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/fig7_slip_docking.json"
+    );
+    let mut sc = Scenario::from_file(path).unwrap();
+    sc.limits.thrust_angle_rate = Some(1e12);
+    sc.limits.thrust_rate = Some(1e12);
+    let p = sc.resolve().unwrap();
+    assert_eq!(p.scenario.limits.rates(), [None, None]);
+    // a rate that can bind is kept
+    let mut tight = sc.clone();
+    tight.limits.thrust_angle_rate = Some(0.5);
+    assert_eq!(
+        tight.resolve().unwrap().scenario.limits.rates()[1],
+        Some(0.5)
+    );
+    let r = boat_sqp::solve(&sc).unwrap();
+    assert_eq!(r.status, boat_sqp::SolveStatus::Converged, "{}", r.message);
+}
+
 // ------------------------------------------------------------ random scenarios
 
 /// Proptest settings (`PROPTEST_CASES` overrides the number of cases);

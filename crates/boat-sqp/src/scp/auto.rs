@@ -357,7 +357,7 @@ fn report(s: Starts, budget: &Budget) -> (SolveResult, bool) {
             format!(
                 "{} ({this}; {used} iterations over {starts} starts{})",
                 r.message,
-                dropped_note(&dropped)
+                dropped_note(&dropped, budget.cost_unit)
             )
         };
     }
@@ -370,12 +370,13 @@ fn report(s: Starts, budget: &Budget) -> (SolveResult, bool) {
 }
 
 /// "; the straight_line start stopped after 21 iterations, its cost 73.06
-/// more than 50 % above the best 40.34", for each dropped start.
-fn dropped_note(dropped: &[Dropped]) -> String {
+/// more than 50 % above the best 40.34", for each dropped start, with
+/// the costs in the user's units (the solve's are divided by `unit`).
+fn dropped_note(dropped: &[Dropped], unit: f64) -> String {
     dropped
         .iter()
         .map(|d| {
-            let why = match d.why {
+            let why = match d.why.in_units(unit) {
                 Why::Behind { cost, best } => format!(
                     "its cost {cost:.4} more than {:.0} % above the best {best:.4}",
                     100.0 * DROP_MARGIN

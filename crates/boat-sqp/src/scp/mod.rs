@@ -51,6 +51,7 @@ mod step;
 mod subproblem;
 mod thrust;
 mod trust;
+mod units;
 
 use std::time::Instant;
 
@@ -98,12 +99,16 @@ pub fn solve_cancellable(
 ) -> Result<SolveResult, PlanError> {
     let started = Instant::now();
     scenario.solver.validate()?;
+    let unit = units::cost_unit(scenario)?;
+    let scaled = units::in_units(scenario, unit);
+    let scenario = &*scaled;
     let budget = Budget::new(
         started,
         scenario.solver.time_limit,
         scenario.solver.max_iterations,
         cancel,
-    );
+    )
+    .with_cost_unit(unit);
     let from_one_start = guess.is_some() || scenario.solver.initial_guess != InitialGuess::Auto;
     let mut r = solve_within(scenario, guess, started, budget)?;
     if from_one_start && r.status == SolveStatus::Infeasible {
@@ -121,6 +126,7 @@ pub fn solve_cancellable(
     if !r.success && !r.diagnosis.is_empty() {
         r.message = diagnose::explain(&r.message, &r.diagnosis);
     }
+    units::restore(&mut r, unit);
     r.solve_time = started.elapsed().as_secs_f64();
     Ok(r)
 }

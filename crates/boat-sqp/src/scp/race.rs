@@ -143,6 +143,36 @@ pub(super) enum Why {
     Unfeasible,
 }
 
+impl Why {
+    /// The same reason with its costs multiplied by `unit` (the user's
+    /// units, `super::units`).
+    pub fn in_units(self, unit: f64) -> Why {
+        match self {
+            Why::Behind { cost, best } => Why::Behind {
+                cost: cost * unit,
+                best: best * unit,
+            },
+            Why::Settled { cost, best, kkt } => Why::Settled {
+                cost: cost * unit,
+                best: best * unit,
+                kkt,
+            },
+            Why::Slow {
+                cost,
+                best,
+                descent,
+                left,
+            } => Why::Slow {
+                cost: cost * unit,
+                best: best * unit,
+                descent: descent * unit,
+                left,
+            },
+            Why::Unfeasible => Why::Unfeasible,
+        }
+    }
+}
+
 /// What the race gave: each finished start's result, and the dropped ones.
 pub(super) struct Raced {
     pub finished: Vec<(InitialGuess, SolveResult)>,
