@@ -4,8 +4,12 @@
 //! seeds, long, harbour and traffic of seeds 20261212 and 7), smallest
 //! first, then how many lie outside the band the planner solves as
 //! stated: `cargo run --release --example cost_units`.
+//!
+//! `-- solve FACTOR...` solves every costed shipped scenario with all its
+//! cost weights multiplied by each factor and prints one markdown row per
+//! scenario: status, iterations and cost over the factor at each.
 
-use boatsqp::sqp::{guess, verify, Scenario};
+use boatsqp::sqp::{guess, solve, verify, Scenario};
 
 #[allow(dead_code)]
 #[path = "shared/random.rs"]
@@ -53,7 +57,45 @@ fn problems() -> Vec<(&'static str, Scenario)> {
     all
 }
 
+/// The costed shipped scenarios at each factor, one row each.
+fn solve_scaled(factors: &[f64]) {
+    let head: Vec<String> = factors.iter().map(|f| format!("x{f}")).collect();
+    println!("| scenario | {} |", head.join(" | "));
+    println!("|---|{}", "---|".repeat(factors.len()));
+    let mut shipped: Vec<Scenario> = problems()
+        .into_iter()
+        .filter(|(f, _)| *f == "shipped")
+        .map(|(_, s)| s)
+        .collect();
+    shipped.sort_by(|a, b| a.name.cmp(&b.name));
+    for sc in shipped {
+        let cells: Vec<String> = factors
+            .iter()
+            .map(|&k| {
+                let mut s = sc.clone();
+                let c = &mut s.costs;
+                (c.fuel, c.distance, c.time, c.smoothness) =
+                    (c.fuel * k, c.distance * k, c.time * k, c.smoothness * k);
+                match solve(&s) {
+                    Ok(r) => format!("{} {} {:.4}", r.status.as_str(), r.iterations, r.cost / k),
+                    Err(e) => format!("error: {e}"),
+                }
+            })
+            .collect();
+        println!("| {} | {} |", sc.name, cells.join(" | "));
+    }
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().is_some_and(|a| a == "solve") {
+        let factors: Vec<f64> = args[1..]
+            .iter()
+            .map(|a| a.parse().expect("a factor is a number"))
+            .collect();
+        solve_scaled(&factors);
+        return;
+    }
     let mut v: Vec<(f64, String)> = problems()
         .iter()
         .map(|(f, s)| (first_cost(s), format!("{f} {}", s.name)))
