@@ -677,7 +677,10 @@ impl<'a, 'c> Run<'a, 'c> {
             return None;
         }
         if self.trust.collapsed() {
-            let status = if self.best_feasible.is_some() {
+            // a plan a hair infeasible is restored after the loop
+            // (`settle_final_iterate`), which says so if that fails;
+            // seed7/harbour_0 returned a verified plan as numerical_error
+            let status = if self.best_feasible.is_some() || restorable(&self.ctx, &self.cur) {
                 SolveStatus::Converged
             } else {
                 SolveStatus::NumericalError
