@@ -203,7 +203,7 @@ fn random_table(count: usize, seed: u64, md: &mut String) -> usize {
             .diagnosis
             .iter()
             .all(|v| v.kind != ViolationKind::Obstacle);
-        let relaxed = r.relaxed_scenario(&sc);
+        let relaxed = r.relaxed_scenario(&sc).expect("the result's own scenario");
         let rr = solve(&relaxed).expect("solve runs");
         let rcheck = checked(&relaxed, &rr, false);
         let ok = r.status.as_str() == "infeasible"
@@ -251,7 +251,7 @@ fn main() {
     for sc in problems() {
         let (t, r) = timed(&sc, repeat);
         let plan = checked(&sc, &r, true);
-        let relaxed = r.relaxed_scenario(&sc);
+        let relaxed = r.relaxed_scenario(&sc).expect("the result's own scenario");
         let (tr, rr) = timed(&relaxed, repeat);
         let longer = match r.feasible_horizon() {
             Some(total) => {

@@ -39,7 +39,7 @@ fn sailable_and_relaxable(sc: &Scenario, r: &SolveResult) {
     assert_claims(&rep, r);
     assert!(!r.diagnosis.is_empty(), "{}: no diagnosis", sc.name);
     only_what_a_user_can_change(&sc.name, &r.diagnosis);
-    let mut relaxed = r.relaxed_scenario(sc);
+    let mut relaxed = r.relaxed_scenario(sc).expect("the result's own scenario");
     relaxed.solver.time_limit = 600.0;
     assert_ne!(&relaxed, sc, "{}: nothing relaxed", sc.name);
     let again = solve(&relaxed).expect("solve runs");

@@ -205,9 +205,12 @@ impl PyPlan {
     /// Parse JSON text in the result format (a result file).
     #[classmethod]
     fn from_json(_cls: &Bound<'_, PyType>, text: &str) -> PyResult<Self> {
-        parse::<SolveResult>(text)
-            .map(|inner| PyPlan { inner })
-            .map_err(|msg| ScenarioError::new_err(format!("cannot parse result: {msg}")))
+        let inner = parse::<SolveResult>(text)
+            .map_err(|msg| ScenarioError::new_err(format!("cannot parse result: {msg}")))?;
+        inner
+            .check_shape()
+            .map_err(|e| ScenarioError::new_err(format!("cannot parse result: {e}")))?;
+        Ok(PyPlan { inner })
     }
 
     /// Build from a dict in the result format (what ``to_dict`` gives).
@@ -225,12 +228,15 @@ impl PyPlan {
     /// The scenario this result was solved from (a Scenario, a dict or a
     /// path), with every goal tolerance its diagnosis names widened by the
     /// reported amount plus a small margin: what the closest plan gave up,
-    /// as a Scenario that it solves. Unchanged for a successful result.
+    /// as a Scenario that it solves. Unchanged for a successful result; a
+    /// scenario of another name or number of steps raises ScenarioError.
     fn relaxed_scenario(&self, scenario: &Bound<'_, PyAny>) -> PyResult<PyScenario> {
         let sc = crate::scenario_arg(scenario)?;
-        Ok(PyScenario {
-            inner: self.inner.relaxed_scenario(&sc),
-        })
+        let inner = self
+            .inner
+            .relaxed_scenario(&sc)
+            .map_err(|e| crate::errors::plan_error(scenario.py(), e))?;
+        Ok(PyScenario { inner })
     }
 
     /// The result as JSON text in the result format.

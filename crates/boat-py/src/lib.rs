@@ -185,7 +185,7 @@ fn at_index(py: Python<'_>, i: usize, err: PyErr) -> PyErr {
 fn solve_many(
     py: Python<'_>,
     scenarios: &Bound<'_, PyAny>,
-    threads: Option<usize>,
+    threads: Option<i64>,
     settings: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Vec<PyPlan>> {
     if scenarios.is_instance_of::<PyDict>()
@@ -199,11 +199,14 @@ fn solve_many(
             scenarios.get_type().name()?
         )));
     }
-    if threads == Some(0) {
-        return Err(PyValueError::new_err(
-            "threads must be >= 1 (or None for every core)",
-        ));
-    }
+    let threads = match threads {
+        Some(t) if t < 1 => {
+            return Err(PyValueError::new_err(format!(
+                "threads must be >= 1 (or None for every core), got {t}"
+            )))
+        }
+        t => t.map(|t| usize::try_from(t).unwrap_or(usize::MAX)),
+    };
     let mut overrides = Vec::new();
     if let Some(d) = settings {
         for (k, v) in d.iter() {

@@ -98,6 +98,38 @@ def test_result_round_trips(small_dict: dict) -> None:
     assert r.status == "converged"
     assert isinstance(r.history, list) and r.history and {"iteration", "cost", "defect"} <= set(r.history[0])
     assert isinstance(r.diagnosis, list)
+
+
+def test_a_result_file_must_have_the_result_format(small_dict: dict) -> None:
+    # a misspelt key, a states table one row short, a non-finite input:
+    # errors naming them, not a Result that says something else
+    d = boatsqp.solve(small_dict).to_dict()
+    for mangle, words in [
+        (lambda e: e.__setitem__("sucess", True), ["sucess"]),
+        (lambda e: e["history"][0].__setitem__("kkt_residual", 0.0), ["kkt_residual"]),
+        (lambda e: e.__setitem__("states", e["states"][:-1]), ["states", "40 rows", "expected 41"]),
+        (lambda e: e.__setitem__("times", e["times"] + [99.0]), ["times", "42 rows"]),
+        (lambda e: e.__setitem__("dt", -0.5), ["dt", "-0.5"]),
+    ]:
+        bad = copy.deepcopy(d)
+        mangle(bad)
+        with pytest.raises(boatsqp.ScenarioError) as info:
+            boatsqp.Result.from_dict(bad)
+        assert all(w in str(info.value) for w in words), (words, str(info.value))
+
+
+def test_a_result_relaxes_only_its_own_scenario(small_dict: dict) -> None:
+    r = boatsqp.solve(small_dict)
+    other = copy.deepcopy(small_dict)
+    other["name"] = "another"
+    with pytest.raises(boatsqp.ScenarioError, match="scenario.name") as info:
+        r.relaxed_scenario(other)
+    assert "small" in str(info.value)
+    shorter = copy.deepcopy(small_dict)
+    shorter["horizon"]["steps"] = 30
+    with pytest.raises(boatsqp.ScenarioError, match="scenario.horizon.steps"):
+        r.relaxed_scenario(shorter)
+    assert r.relaxed_scenario(small_dict) == boatsqp.Scenario.from_dict(small_dict)
     assert r.iterations >= 1 and r.solve_time >= 0.0
     assert r.min_clearance is not None  # it has an obstacle
     assert r.status in repr(r)

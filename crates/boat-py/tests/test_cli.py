@@ -284,6 +284,9 @@ def test_usage_errors_exit_2(tmp_path: Path) -> None:
     assert run("fly", cwd=tmp_path).returncode == 2
     proc = run("--help", cwd=tmp_path)
     assert proc.returncode == 0 and "solve" in proc.stdout and "simulate" in proc.stdout and "sweep" in proc.stdout
+    # the usage line names every command (it lacked montecarlo)
+    usage = run(cwd=tmp_path).stderr
+    assert "{solve,sweep,simulate,montecarlo}" in usage, usage
 
 
 # ---------------------------------------------------------------- free final time, sweeps

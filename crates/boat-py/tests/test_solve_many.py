@@ -135,6 +135,9 @@ def test_bad_arguments(small_dict: dict) -> None:
         boatsqp.solve_many(str(SCENARIO_FILES[0]))
     with pytest.raises(ValueError, match="threads"):
         boatsqp.solve_many([small_dict], threads=0)
+    # a ValueError naming the value, not pyo3's OverflowError
+    with pytest.raises(ValueError, match="threads must be >= 1.*got -2"):
+        boatsqp.solve_many([small_dict], threads=-2)
     with pytest.raises(TypeError):
         boatsqp.solve_many(42)  # type: ignore[arg-type]
 

@@ -58,6 +58,7 @@ pub enum ViolationKind {
 
 /// One constraint that the trajectory does not meet.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Violation {
     /// Kind of constraint.
     pub kind: ViolationKind,
@@ -73,6 +74,7 @@ pub struct Violation {
 
 /// One SCP iteration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct IterationRecord {
     /// Iteration number, from 1.
     pub iteration: usize,
@@ -110,6 +112,7 @@ pub struct IterationRecord {
 
 /// What a solve returns.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SolveResult {
     /// Scenario name.
     pub name: String,
@@ -171,7 +174,13 @@ impl SolveResult {
     /// dynamics and the limits are the boat's, an obstacle is where it
     /// is (the diagnosis names it, with the knots and the depth), and a
     /// longer horizon is a suggestion of its own ([`Self::feasible_horizon`]).
-    pub fn relaxed_scenario(&self, scenario: &crate::Scenario) -> crate::Scenario {
+    /// A scenario of another name or number of steps is an error: this
+    /// result's diagnosis says nothing about it.
+    pub fn relaxed_scenario(
+        &self,
+        scenario: &crate::Scenario,
+    ) -> Result<crate::Scenario, crate::PlanError> {
+        self.solved_from(scenario)?;
         let mut relaxed = scenario.clone();
         for v in &self.diagnosis {
             if v.kind == ViolationKind::Goal && v.index < 6 && v.size.is_finite() {
@@ -182,7 +191,66 @@ impl SolveResult {
         if relaxed != *scenario {
             relaxed.name = format!("{}_relaxed", scenario.name);
         }
-        relaxed
+        Ok(relaxed)
+    }
+
+    /// The shapes a result file must have: `N >= 1` inputs, `N + 1` states
+    /// and knot times, a positive finite `dt`, finite states and inputs;
+    /// an error names the field.
+    pub fn check_shape(&self) -> Result<(), crate::PlanError> {
+        let n = self.inputs.len();
+        let rows = |field: &str, got: usize, want: usize| {
+            if got == want {
+                Ok(())
+            } else {
+                Err(crate::PlanError::invalid(
+                    field,
+                    format!("{got} rows"),
+                    &format!("expected {want}: one more than the {n} inputs"),
+                ))
+            }
+        };
+        if n == 0 {
+            return Err(crate::PlanError::invalid(
+                "inputs",
+                "0 rows",
+                "must have at least one",
+            ));
+        }
+        rows("states", self.states.len(), n + 1)?;
+        rows("times", self.times.len(), n + 1)?;
+        boat_dynamics::check_positive("dt", self.dt)?;
+        for (k, x) in self.states.iter().enumerate() {
+            for (i, v) in x.iter().enumerate() {
+                boat_dynamics::check_finite(&format!("states[{k}][{i}]"), *v)?;
+            }
+        }
+        for (k, u) in self.inputs.iter().enumerate() {
+            for (i, v) in u.iter().enumerate() {
+                boat_dynamics::check_finite(&format!("inputs[{k}][{i}]"), *v)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `scenario` can be the one this result was solved from: the
+    /// same name and number of steps, else an error naming the field.
+    fn solved_from(&self, scenario: &crate::Scenario) -> Result<(), crate::PlanError> {
+        if scenario.name != self.name {
+            return Err(crate::PlanError::invalid(
+                "scenario.name",
+                format!("{:?}", scenario.name),
+                &format!("this result was solved from {:?}", self.name),
+            ));
+        }
+        if scenario.horizon.steps != self.inputs.len() {
+            return Err(crate::PlanError::invalid(
+                "scenario.horizon.steps",
+                scenario.horizon.steps,
+                &format!("this result has {} steps", self.inputs.len()),
+            ));
+        }
+        Ok(())
     }
 
     /// The duration (seconds) at which a fixed-horizon problem without a

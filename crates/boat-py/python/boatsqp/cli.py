@@ -70,7 +70,7 @@ class BadInput(Exception):
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=PROG, description="Plan and simulate a motor boat in a water current.")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{solve,sweep,simulate}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{solve,sweep,simulate,montecarlo}")
 
     s = sub.add_parser("solve", help="plan a trajectory for a scenario file",
                        description="Plan a trajectory for a scenario file.")
