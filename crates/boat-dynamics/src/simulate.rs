@@ -204,10 +204,21 @@ fn dopri5_interval(
     while t < t_end {
         steps += 1;
         if steps > MAX_STEPS {
+            // the cap is per interval: a long one (a day) is as much the
+            // cause as tight tolerances, and the message names both
             return Err(ModelError::invalid(
-                "rtol",
-                rtol,
-                "Dormand-Prince needed more than 100000 steps in one interval",
+                "dt",
+                crate::number(dt),
+                &format!(
+                    "Dormand-Prince needed more than {MAX_STEPS} steps over one input interval \
+                     (reached t = {} s of [{}, {}] at rtol = {}, atol = {}): use shorter \
+                     intervals or looser tolerances",
+                    crate::number(t),
+                    crate::number(t0),
+                    crate::number(t_end),
+                    crate::number(rtol),
+                    crate::number(atol)
+                ),
             ));
         }
         let h_step = h.min(t_end - t);

@@ -349,3 +349,29 @@ fn a_motion_beyond_the_numbers_is_an_error_naming_dt() {
         }
     }
 }
+
+/// Dormand-Prince's step cap is per input interval: over a day of a boat
+/// turning circles at tight tolerances it is the interval the error names
+/// (it named `rtol` alone), with the tolerances in its message.
+#[test]
+fn dopri5_over_an_interval_too_long_names_dt() {
+    let p = BoatParams::default();
+    let u = [Control::from([5000.0, 0.8])];
+    let tight = Integrator::Dopri5 {
+        rtol: 1e-12,
+        atol: 1e-12,
+    };
+    let err = run(&p, &CurrentField::None {}, &start(), &u, 86400.0, tight)
+        .expect_err("more than the cap");
+    assert_eq!(err.field(), "dt", "{err}");
+    let text = err.to_string();
+    eprintln!("{text}");
+    assert!(text.contains("dt = 86400"), "{text}");
+    assert!(
+        text.contains(&format!("rtol = {}", boat_dynamics::number(1e-12))),
+        "{text}"
+    );
+    // the same day in steps of 10 s integrates
+    let steps = vec![u[0]; 8640];
+    assert!(run(&p, &CurrentField::None {}, &start(), &steps, 10.0, tight).is_ok());
+}
