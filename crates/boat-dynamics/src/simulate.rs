@@ -50,6 +50,12 @@ pub const MAX_DT: f64 = 86_400.0;
 /// run for minutes.
 pub const MAX_RK4_STEPS: usize = 10_000_000;
 
+/// The most adaptive Dormand-Prince steps one `simulate` call takes over
+/// all its input intervals (each of seven evaluations of the model): a
+/// few seconds of work, as [`MAX_RK4_STEPS`]; more is an error, not a call
+/// that runs for hours (10^5 intervals of up to 10^5 steps each).
+pub const MAX_DOPRI5_STEPS: usize = 5_000_000;
+
 /// Roll `inputs` forward from `start` with steps of `dt`; returns
 /// `inputs.len() + 1` states. A motion that leaves the finite numbers (a
 /// step or thrust far beyond the model's range) is an error naming `dt`
@@ -104,6 +110,7 @@ pub fn simulate(
     let mut x = *start;
     times.push(0.0);
     states.push(x);
+    let mut left = MAX_DOPRI5_STEPS;
     for (k, u) in inputs.iter().enumerate() {
         let t0 = k as f64 * dt;
         x = match integrator {
@@ -116,7 +123,23 @@ pub fn simulate(
                 y
             }
             Integrator::Dopri5 { rtol, atol } => {
-                dopri5_interval(p, current, &x, u, t0, dt, rtol, atol)?
+                let tol = (rtol, atol);
+                dopri5_interval(p, current, &x, u, t0, dt, tol, &mut left).map_err(|e| {
+                    e.unwrap_or_else(|| {
+                        ModelError::invalid(
+                            "inputs",
+                            format!("{} rows", inputs.len()),
+                            &format!(
+                                "Dormand-Prince took more than {MAX_DOPRI5_STEPS} steps in all over \
+                                 the first {} input intervals (rtol = {}, atol = {}): fewer or \
+                                 shorter intervals, or looser tolerances",
+                                k + 1,
+                                crate::number(rtol),
+                                crate::number(atol)
+                            ),
+                        )
+                    })
+                })?
             }
         };
         if !x.iter().all(|v| v.is_finite()) {
@@ -183,7 +206,10 @@ const B4: [f64; 7] = [
     1.0 / 40.0,
 ];
 
-/// Integrate one input interval `[t0, t0 + dt]` adaptively.
+/// Integrate one input interval `[t0, t0 + dt]` adaptively with
+/// tolerances `(rtol, atol)`, taking at most `left` steps (counted down):
+/// `Err(None)` when they run out, `Err(Some(_))` past the interval's own
+/// cap.
 #[allow(clippy::too_many_arguments)]
 fn dopri5_interval(
     p: &BoatParams,
@@ -192,9 +218,9 @@ fn dopri5_interval(
     u: &Control,
     t0: f64,
     dt: f64,
-    rtol: f64,
-    atol: f64,
-) -> Result<State, ModelError> {
+    (rtol, atol): (f64, f64),
+    left: &mut usize,
+) -> Result<State, Option<ModelError>> {
     const MAX_STEPS: usize = 100_000;
     let t_end = t0 + dt;
     let mut t = t0;
@@ -203,10 +229,14 @@ fn dopri5_interval(
     let mut steps = 0;
     while t < t_end {
         steps += 1;
+        if *left == 0 {
+            return Err(None);
+        }
+        *left -= 1;
         if steps > MAX_STEPS {
             // the cap is per interval: a long one (a day) is as much the
             // cause as tight tolerances, and the message names both
-            return Err(ModelError::invalid(
+            return Err(Some(ModelError::invalid(
                 "dt",
                 crate::number(dt),
                 &format!(
@@ -219,7 +249,7 @@ fn dopri5_interval(
                     crate::number(rtol),
                     crate::number(atol)
                 ),
-            ));
+            )));
         }
         let h_step = h.min(t_end - t);
         let mut k = [State::zeros(); 7];

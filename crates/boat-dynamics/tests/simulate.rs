@@ -371,7 +371,14 @@ fn dopri5_over_an_interval_too_long_names_dt() {
         text.contains(&format!("rtol = {}", boat_dynamics::number(1e-12))),
         "{text}"
     );
-    // the same day in steps of 10 s integrates
+    // the same day in steps of 10 s integrates (about 2.5e6 steps) ...
     let steps = vec![u[0]; 8640];
     assert!(run(&p, &CurrentField::None {}, &start(), &steps, 10.0, tight).is_ok());
+    // ... but not two and a third days: more than MAX_DOPRI5_STEPS in all,
+    // an error naming the inputs rather than a call that runs on
+    let steps = vec![u[0]; 20_000];
+    let err = run(&p, &CurrentField::None {}, &start(), &steps, 10.0, tight)
+        .expect_err("more than the call's steps");
+    assert_eq!(err.field(), "inputs", "{err}");
+    assert!(err.to_string().contains("20000 rows"), "{err}");
 }
