@@ -83,6 +83,29 @@ fn weights_a_power_of_two_apart_give_the_same_plan_bit_for_bit() {
     );
 }
 
+#[test]
+fn the_horizon_search_reports_its_own_cost_in_seconds() {
+    // a fixed horizon too short (fig4_uniform at dt 0.08 s) with a
+    // distance cost: the search for the horizon that solves has its own
+    // time cost, the same whatever the scenario's weights
+    let searched = |weight: f64| {
+        let mut v = check::json(&check::scenario_text("fig4_uniform"));
+        v["horizon"]["dt"] = Value::from(0.08);
+        v["costs"] = serde_json::json!({"distance": weight});
+        let r = solve(&Scenario::from_json(&v.to_string()).expect("loads")).expect("runs");
+        let costs: Vec<u64> = r
+            .history
+            .iter()
+            .filter(|h| h.subproblem_status.ends_with("(horizon search)"))
+            .map(|h| h.cost.to_bits())
+            .collect();
+        assert!(!costs.is_empty(), "no horizon search: {}", r.message);
+        costs
+    };
+    // before, the records came back multiplied by the unit (8192 at 1e4)
+    assert_eq!(searched(1.0), searched(1e4));
+}
+
 /// The first "the best X" or "the finished plan X" in a message.
 fn best_in_message(m: &str) -> Option<f64> {
     let at = ["the best ", "the finished plan "]

@@ -98,11 +98,15 @@ def test_result_round_trips(small_dict: dict) -> None:
     assert r.status == "converged"
     assert isinstance(r.history, list) and r.history and {"iteration", "cost", "defect"} <= set(r.history[0])
     assert isinstance(r.diagnosis, list)
+    assert r.iterations >= 1 and r.solve_time >= 0.0
+    assert r.min_clearance is not None  # it has an obstacle
+    assert r.status in repr(r)
 
 
 def test_a_result_file_must_have_the_result_format(small_dict: dict) -> None:
-    # a misspelt key, a states table one row short, a non-finite input:
-    # errors naming them, not a Result that says something else
+    # a misspelt key, tables of the wrong length, a negative step: errors
+    # naming them, not a Result that says something else (a NaN is
+    # refused before, by the JSON conversion)
     d = boatsqp.solve(small_dict).to_dict()
     for mangle, words in [
         (lambda e: e.__setitem__("sucess", True), ["sucess"]),
@@ -130,9 +134,6 @@ def test_a_result_relaxes_only_its_own_scenario(small_dict: dict) -> None:
     with pytest.raises(boatsqp.ScenarioError, match="scenario.horizon.steps"):
         r.relaxed_scenario(shorter)
     assert r.relaxed_scenario(small_dict) == boatsqp.Scenario.from_dict(small_dict)
-    assert r.iterations >= 1 and r.solve_time >= 0.0
-    assert r.min_clearance is not None  # it has an obstacle
-    assert r.status in repr(r)
 
 
 def test_solve_takes_scenario_dict_or_path(tmp_path: Path, small_dict: dict) -> None:

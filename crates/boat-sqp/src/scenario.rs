@@ -737,6 +737,15 @@ impl Scenario {
         self.resolve().map(|_| ())
     }
 
+    /// The limits without the rate limits that cannot bind at the
+    /// shortest step the horizon allows ([`Limits::binding_rates`]): the
+    /// ones the planner solves with.
+    pub fn binding_limits(&self) -> Limits {
+        let h = &self.horizon;
+        let shortest = h.free_time.as_ref().map_or(h.dt, |f| f.min_dt);
+        self.limits.binding_rates(shortest)
+    }
+
     /// Check every field and resolve the shapes for the solver.
     pub fn resolve(&self) -> Result<Problem, PlanError> {
         self.check_states()?;
@@ -759,12 +768,7 @@ impl Scenario {
             .collect::<Result<Vec<_>, _>>()?;
         self.check_goal_outside(&obstacles)?;
         let mut scenario = self.clone();
-        let shortest = self
-            .horizon
-            .free_time
-            .as_ref()
-            .map_or(self.horizon.dt, |f| f.min_dt);
-        scenario.limits = self.limits.binding_rates(shortest);
+        scenario.limits = self.binding_limits();
         Ok(Problem {
             scenario,
             hull_shape,

@@ -820,6 +820,23 @@ fn a_rate_limit_that_cannot_bind_is_left_out_and_the_problem_solves() {
     );
     let r = boat_sqp::solve(&sc).unwrap();
     assert_eq!(r.status, boat_sqp::SolveStatus::Converged, "{}", r.message);
+    // on a costed problem the race's rules too see no rates: the same
+    // solve as without them (before, 129 iterations instead of 101, no
+    // start dropped as settled)
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/harbor_polygons.json"
+    );
+    let free = Scenario::from_file(path).unwrap();
+    let mut rated = free.clone();
+    rated.limits.thrust_angle_rate = Some(1e12);
+    rated.limits.thrust_rate = Some(1e12);
+    let (a, b) = (
+        boat_sqp::solve(&free).unwrap(),
+        boat_sqp::solve(&rated).unwrap(),
+    );
+    assert_eq!(a.states, b.states);
+    assert_eq!((a.iterations, &a.message), (b.iterations, &b.message));
 }
 
 // ------------------------------------------------------------ random scenarios

@@ -61,8 +61,12 @@ pub(super) fn shortest_horizon(
     let b = budget.with_iterations(left).with_time_fraction(0.5);
     let r = solve_within(&sc, None, started, b).ok()?;
     *used += r.iterations;
+    // the search's cost is its own (seconds), not the scenario's, which
+    // `units::restore` multiplies every record by the unit to give back:
+    // divided here, it comes back in seconds
     history.extend(r.history.into_iter().map(|mut h| {
         h.subproblem_status = format!("{} (horizon search)", h.subproblem_status);
+        h.cost /= budget.cost_unit;
         h
     }));
     if !r.success {

@@ -100,8 +100,14 @@ pub fn solve_cancellable(
     let started = Instant::now();
     scenario.solver.validate()?;
     let unit = units::cost_unit(scenario)?;
-    let scaled = units::in_units(scenario, unit);
-    let scenario = &*scaled;
+    let mut solved = units::in_units(scenario, unit);
+    // the rate limits that cannot bind are left out for every part of
+    // the solve (the race's rules and the rate-free re-solve read them)
+    let limits = solved.binding_limits();
+    if limits != solved.limits {
+        solved.to_mut().limits = limits;
+    }
+    let scenario = &*solved;
     let budget = Budget::new(
         started,
         scenario.solver.time_limit,

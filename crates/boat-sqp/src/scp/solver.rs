@@ -508,7 +508,7 @@ impl<'a, 'c> Run<'a, 'c> {
             eprintln!(
                 "iter {it:3} {:11} cost {:12.6e}  defect {:9.2e}  violation {:9.2e}  trust {:9.2e}  penalty {:9.2e}  ratio {:8.3}  {}  kkt {:9.2e}  qp {:.1} ms",
                 self.phase.name(),
-                st.cand.eval.cost,
+                st.cand.eval.cost * self.budget.cost_unit,
                 st.cand.eval.max_defect,
                 viol,
                 self.trust.weight,

@@ -29,10 +29,12 @@ use crate::verify;
 /// seeds, long, harbour and traffic of seeds 20261212 and 7), whose costs
 /// by the measure of [`cost_unit`] run from 1.54 to 857, it leaves all but
 /// ten as they were: the estuary (300), eight long trips (265 to 857) and
-/// seed 7's traffic_15 (260) are halved to quartered. Above about 300
-/// fig7_slip_docking_hull slows (weights x60: the iteration limit, 18 %
-/// costlier); below about 1 the relative stopping test, which is absolute
-/// near zero cost, stops early.
+/// seed 7's traffic_15 (260) are halved to quartered. Below about 1 the
+/// relative stopping test, which is absolute near zero cost, stops early;
+/// above a few hundred most shipped scenarios slow or fail. The band does
+/// not make every size inside it safe: fig7_slip_docking_hull, the most
+/// sensitive, took 429 iterations at 127 and hit the iteration limit at
+/// 243 (docs/benchmarks.md, session 24).
 pub(super) const BAND: (f64, f64) = (1.0, 256.0);
 
 /// Most halvings or doublings: the weights are finite, so their cost is
