@@ -409,3 +409,29 @@ fn a_costed_search_cut_short_returns_a_sailable_plan() {
     assert!(!r.diagnosis.is_empty(), "{}", r.message);
     only_what_a_user_can_change(&sc.name, &r.diagnosis);
 }
+
+/// A current the boat cannot stem at a step forward Euler cannot follow
+/// (15 m/s across reference_default at dt 0.5 s): the closest plan's
+/// sailed candidates leave the finite numbers, and the plan returned is
+/// the finite minimum-violation one with a diagnosis, not NaN states
+/// (which no result file could hold).
+#[test]
+fn a_closest_plan_is_never_made_of_non_finite_numbers() {
+    let mut v = check::json(&check::scenario_text("reference_default"));
+    v["current"] = serde_json::json!({"kind": "uniform", "vx": 15.0, "vy": 0.0});
+    let sc = Scenario::from_json(&v.to_string()).expect("loads");
+    let r = solve(&sc).expect("solve runs");
+    assert_eq!(r.status, SolveStatus::Infeasible, "{}", r.message);
+    assert!(
+        r.states.iter().flatten().all(|x| x.is_finite()),
+        "{}",
+        r.message
+    );
+    assert!(r.inputs.iter().flatten().all(|x| x.is_finite()));
+    assert!(r.max_defect.is_finite() && !r.diagnosis.is_empty());
+    assert!(
+        r.diagnosis.iter().all(|d| d.size.is_finite()),
+        "{:?}",
+        r.diagnosis
+    );
+}

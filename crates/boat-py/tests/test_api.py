@@ -103,6 +103,19 @@ def test_result_round_trips(small_dict: dict) -> None:
     assert r.status in repr(r)
 
 
+def test_a_result_with_nan_in_its_history_round_trips() -> None:
+    # reference_default with goal = start: a step predicts nothing and its
+    # ratio is NaN, which JSON holds as null; pickling and from_json raised
+    sc = json.loads((SCENARIO_DIR / "reference_default.json").read_text())
+    sc["goal"] = list(sc["start"])
+    r = boatsqp.solve(sc)
+    assert r.success, r.message
+    assert any(h["ratio"] is None or math.isnan(h["ratio"]) for h in r.to_dict()["history"])
+    back = pickle.loads(pickle.dumps(r))
+    np.testing.assert_array_equal(back.states, r.states)
+    assert boatsqp.Result.from_json(r.to_json()).to_json() == r.to_json()
+
+
 def test_a_result_file_must_have_the_result_format(small_dict: dict) -> None:
     # a misspelt key, tables of the wrong length, a negative step: errors
     # naming them, not a Result that says something else (a NaN is

@@ -2,6 +2,13 @@
 
 use serde::{Deserialize, Serialize};
 
+/// A number a result file may hold as `null`: serde_json writes NaN and
+/// the infinities so (a step's ratio is NaN where nothing was predicted),
+/// and reads it back as NaN, so that every result round-trips.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
 /// Why a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -67,6 +74,7 @@ pub struct Violation {
     /// First and last knot involved.
     pub knots: [usize; 2],
     /// Largest violation, in the constraint's units (m, rad, m/s, rad/s, N).
+    #[serde(deserialize_with = "nan_if_null")]
     pub size: f64,
     /// A sentence a user can act on.
     pub message: String,
@@ -79,16 +87,22 @@ pub struct IterationRecord {
     /// Iteration number, from 1.
     pub iteration: usize,
     /// Cost of the candidate.
+    #[serde(deserialize_with = "nan_if_null")]
     pub cost: f64,
     /// Largest dynamics defect of the candidate.
+    #[serde(deserialize_with = "nan_if_null")]
     pub defect: f64,
     /// Largest goal or clearance violation of the candidate.
+    #[serde(deserialize_with = "nan_if_null")]
     pub violation: f64,
     /// Trust-region weight used.
+    #[serde(deserialize_with = "nan_if_null")]
     pub trust_weight: f64,
     /// Penalty weight used.
+    #[serde(deserialize_with = "nan_if_null")]
     pub penalty: f64,
     /// Ratio of actual to predicted merit decrease.
+    #[serde(deserialize_with = "nan_if_null")]
     pub ratio: f64,
     /// Whether the candidate became the new reference.
     pub accepted: bool,
@@ -98,6 +112,7 @@ pub struct IterationRecord {
     /// thrust coordinates).
     pub subproblem_status: String,
     /// Subproblem solve time, seconds.
+    #[serde(deserialize_with = "nan_if_null")]
     pub subproblem_time: f64,
     /// Optimality phase: the candidate's relative KKT residual of the
     /// original problem (the projected reduced gradient of the Lagrangian
@@ -133,10 +148,13 @@ pub struct SolveResult {
     /// SCP iterations used.
     pub iterations: usize,
     /// Wall-clock time of the solve, seconds.
+    #[serde(deserialize_with = "nan_if_null")]
     pub solve_time: f64,
     /// Cost of the returned trajectory (0 without cost terms).
+    #[serde(deserialize_with = "nan_if_null")]
     pub cost: f64,
     /// Largest absolute transcription residual over all knots and components.
+    #[serde(deserialize_with = "nan_if_null")]
     pub max_defect: f64,
     /// Smallest hull-to-obstacle distance over all knots (`None` without obstacles).
     pub min_clearance: Option<f64>,

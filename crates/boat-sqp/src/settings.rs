@@ -1,6 +1,6 @@
 //! Solver settings: a plain struct with documented fields, defaults and `validate()`.
 
-use boat_dynamics::{check_positive, ModelError};
+use boat_dynamics::{check_positive, check_range, ModelError};
 use serde::{Deserialize, Serialize};
 
 use crate::error::PlanError;
@@ -152,10 +152,17 @@ impl SolverSettings {
                 return Err(ModelError::invalid("max_iterations", 0, "must be >= 1"));
             }
             check_positive("time_limit", self.time_limit)?;
-            check_positive("feasibility_tolerance", self.feasibility_tolerance)?;
-            check_positive("optimality_tolerance", self.optimality_tolerance)?;
-            check_positive("trust_weight", self.trust_weight)?;
-            check_positive("penalty", self.penalty)?;
+            // beyond these ranges reference_default, which converges in 7
+            // iterations at the defaults, ended "infeasible" (tolerance
+            // 1e-16, trust weight 1e3, penalty 1) or numerically failed
+            // (penalty 1e15), or a success claimed a defect of 0.99 m
+            // (tolerance 1); at each end of them it and harbor_polygons
+            // converge (docs/benchmarks.md, session 24)
+            let (f, o) = (self.feasibility_tolerance, self.optimality_tolerance);
+            check_range("feasibility_tolerance", f, 1e-10, 1e-2, "")?;
+            check_range("optimality_tolerance", o, 1e-12, 1e-1, "")?;
+            check_range("trust_weight", self.trust_weight, 1e-3, 1e2, "")?;
+            check_range("penalty", self.penalty, 10.0, 1e8, "")?;
             for (i, w) in self.goal_weights.iter().enumerate() {
                 check_positive(&format!("goal_weights[{i}]"), *w)?;
             }

@@ -785,6 +785,36 @@ fn other_range_checks_name_the_field() {
 }
 
 #[test]
+fn solver_settings_outside_their_working_range_name_the_field() {
+    // each ended in a wrong verdict or a numerical error on
+    // reference_default, which converges at the defaults
+    type Case = (&'static str, fn(&mut Scenario), &'static str);
+    let cases: [Case; 4] = [
+        (
+            "solver.feasibility_tolerance",
+            |s| s.solver.feasibility_tolerance = 1e-16,
+            "1e-16",
+        ),
+        (
+            "solver.trust_weight",
+            |s| s.solver.trust_weight = 1e3,
+            "1000",
+        ),
+        ("solver.penalty", |s| s.solver.penalty = 1e15, "1e15"),
+        (
+            "solver.optimality_tolerance",
+            |s| s.solver.optimality_tolerance = 1.0,
+            "1",
+        ),
+    ];
+    for (field, set, value) in cases {
+        let mut sc = base();
+        set(&mut sc);
+        assert_rejected(&sc, field, value);
+    }
+}
+
+#[test]
 fn tolerances_and_clearances_beyond_any_meaning_name_the_field() {
     // both ended in a numerical error or a wrong verdict before the checks
     let mut sc = base();

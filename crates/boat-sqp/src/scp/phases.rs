@@ -61,7 +61,10 @@ impl Phase {
     /// predicted.
     pub fn accepts(self, st: &Step, tiny: f64) -> bool {
         match self {
-            Phase::Feasibility | Phase::Diagnosis => true,
+            // every step but one whose trajectory left the finite numbers
+            // (a 15 m/s current at dt 0.5 s made forward Euler diverge,
+            // and the minimum-violation plan returned had NaN states)
+            Phase::Feasibility | Phase::Diagnosis => st.cand.finite(),
             Phase::Optimality => st.actual > -tiny && (st.ratio > 1e-4 || st.predicted <= tiny),
         }
     }

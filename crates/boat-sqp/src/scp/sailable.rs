@@ -161,6 +161,9 @@ fn closest_plan(ctx: &Ctx, cur: &Iterate, run: &mut Closest) -> Option<Iterate> 
     if plans.is_empty() {
         plans.extend(sailed(ctx, cur));
     }
+    // a plan sailed by forward Euler can leave the finite numbers (a 15 m/s
+    // current at dt 0.5 s: NaN states were returned as the closest plan)
+    plans.retain(Iterate::finite);
     plans.into_iter().min_by(|a, b| {
         let (ra, rb) = (rank(ctx, a), rank(ctx, b));
         ra.0.total_cmp(&rb.0).then(ra.1.total_cmp(&rb.1))

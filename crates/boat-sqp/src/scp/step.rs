@@ -32,6 +32,16 @@ pub(super) struct Iterate {
 }
 
 impl Iterate {
+    /// Whether every state, input and the evaluation's cost and defect are
+    /// finite numbers.
+    pub fn finite(&self) -> bool {
+        let e = &self.eval;
+        e.cost.is_finite()
+            && e.max_defect.is_finite()
+            && self.xs.iter().all(|x| x.iter().all(|v| v.is_finite()))
+            && self.us.iter().all(|u| u.iter().all(|v| v.is_finite()))
+    }
+
     /// The trajectory `(xs, us)` at step length `dt` with its first knot on
     /// the start, evaluated.
     pub fn new(ctx: &Ctx, mut xs: Vec<State>, us: Vec<Control>, dt: f64) -> Iterate {
