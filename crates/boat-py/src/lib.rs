@@ -288,6 +288,30 @@ fn finite(py: Python<'_>, name: &str, values: &[f64]) -> PyResult<()> {
     Ok(())
 }
 
+/// A ScenarioError naming the state where the model's answer at `(x, u)`
+/// is not finite: finite states far beyond any boat's (1e300 m/s) gave
+/// inf and NaN derivatives.
+fn finite_answer<'a>(
+    py: Python<'_>,
+    what: &str,
+    mut out: impl Iterator<Item = &'a f64>,
+    x: &State,
+    u: &Control,
+) -> PyResult<()> {
+    if out.all(|v| v.is_finite()) {
+        return Ok(());
+    }
+    let e = boat_dynamics::ModelError::invalid(
+        "state",
+        format!("{:?}", x.as_slice()),
+        &format!(
+            "the model's {what} at this state and control {:?} are not finite numbers: beyond the model's range",
+            u.as_slice()
+        ),
+    );
+    Err(model_error(py, &e))
+}
+
 /// ``dx/dt = f(x, u, t)`` of MODEL.md, shape (6,).
 ///
 /// ``state`` is ``[x, y, theta, vx, vy, omega]``, ``control`` ``[F, delta]``;
@@ -305,6 +329,7 @@ fn dynamics<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let (x, u, p, cf) = model_point(py, &state, &control, boat, current, t)?;
     let f = model_dynamics(&p, &cf, &x, &u, t);
+    finite_answer(py, "dynamics", f.iter(), &x, &u)?;
     Ok(f.iter().copied().collect::<Vec<f64>>().into_pyarray(py))
 }
 
@@ -322,6 +347,7 @@ fn jacobians<'py>(
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
     let (x, u, p, cf) = model_point(py, &state, &control, boat, current, t)?;
     let (_, a, b) = dynamics_and_jacobians(&p, &cf, &x, &u, t);
+    finite_answer(py, "jacobians", a.iter().chain(b.iter()), &x, &u)?;
     let a = Array2::from_shape_fn((6, 6), |(i, j)| a[(i, j)]);
     let b = Array2::from_shape_fn((6, 2), |(i, j)| b[(i, j)]);
     Ok((a.into_pyarray(py), b.into_pyarray(py)))

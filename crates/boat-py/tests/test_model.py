@@ -186,6 +186,9 @@ def test_current_at_takes_lists_and_ints() -> None:
         (lambda: boatsqp.dynamics([0, 0, 0, 1, 0, 0], [1000.0, 0.1], t=np.nan), "t"),
         (lambda: boatsqp.current_at({"kind": "whirlpool"}, 0.0, 0.0, t=float("nan")), "t"),
         (lambda: boatsqp.current_at({"kind": "whirlpool"}, [0.0, np.inf], 0.0), "x"),
+        # finite, but far beyond any boat: the answer would be inf and NaN
+        (lambda: boatsqp.dynamics(np.full(6, 1e300), [1000.0, 0.1]), "state"),
+        (lambda: boatsqp.jacobians(np.full(6, 1e300), [1000.0, 0.1]), "state"),
     ],
 )
 def test_the_model_refuses_non_finite_arguments_by_name(call, field: str) -> None:
