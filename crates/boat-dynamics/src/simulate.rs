@@ -68,43 +68,8 @@ pub fn simulate(
     dt: f64,
     integrator: Integrator,
 ) -> Result<Trajectory, ModelError> {
-    p.validate().map_err(|e| e.within("boat"))?;
-    current.validate()?;
-    check_positive("dt", dt)?;
-    if dt > MAX_DT {
-        let most = format!("must be at most {} s", crate::number(MAX_DT));
-        return Err(ModelError::invalid("dt", crate::number(dt), &most));
-    }
-    for (i, v) in start.iter().enumerate() {
-        crate::check_finite(&format!("start[{i}]"), *v)?;
-    }
-    for (k, u) in inputs.iter().enumerate() {
-        for (i, v) in u.iter().enumerate() {
-            crate::check_finite(&format!("inputs[{k}][{i}]"), *v)?;
-        }
-    }
-    match integrator {
-        Integrator::Rk4 { substeps } if substeps == 0 => {
-            return Err(ModelError::invalid("substeps", substeps, "must be >= 1"));
-        }
-        Integrator::Rk4 { substeps }
-            if substeps.saturating_mul(inputs.len().max(1)) > MAX_RK4_STEPS =>
-        {
-            return Err(ModelError::invalid(
-                "substeps",
-                substeps,
-                &format!(
-                    "{} input steps of {substeps} substeps exceed {MAX_RK4_STEPS} RK4 steps",
-                    inputs.len()
-                ),
-            ));
-        }
-        Integrator::Dopri5 { rtol, atol } => {
-            check_positive("rtol", rtol)?;
-            check_positive("atol", atol)?;
-        }
-        Integrator::Rk4 { .. } => {}
-    }
+    check_arguments(p, current, start, inputs, dt)?;
+    check_integrator(integrator, inputs.len())?;
     let mut times = Vec::with_capacity(inputs.len() + 1);
     let mut states = Vec::with_capacity(inputs.len() + 1);
     let mut x = *start;
@@ -124,22 +89,8 @@ pub fn simulate(
             }
             Integrator::Dopri5 { rtol, atol } => {
                 let tol = (rtol, atol);
-                dopri5_interval(p, current, &x, u, t0, dt, tol, &mut left).map_err(|e| {
-                    e.unwrap_or_else(|| {
-                        ModelError::invalid(
-                            "inputs",
-                            format!("{} rows", inputs.len()),
-                            &format!(
-                                "Dormand-Prince took more than {MAX_DOPRI5_STEPS} steps in all over \
-                                 the first {} input intervals (rtol = {}, atol = {}): fewer or \
-                                 shorter intervals, or looser tolerances",
-                                k + 1,
-                                crate::number(rtol),
-                                crate::number(atol)
-                            ),
-                        )
-                    })
-                })?
+                dopri5_interval(p, current, &x, u, t0, dt, tol, &mut left)
+                    .map_err(|e| e.unwrap_or_else(|| out_of_steps(inputs.len(), k, tol)))?
             }
         };
         if !x.iter().all(|v| v.is_finite()) {
@@ -153,6 +104,71 @@ pub fn simulate(
         states.push(x);
     }
     Ok(Trajectory { times, states })
+}
+
+/// The boat, the current, `dt` and every number of `start` and `inputs`.
+fn check_arguments(
+    p: &BoatParams,
+    current: &CurrentField,
+    start: &State,
+    inputs: &[Control],
+    dt: f64,
+) -> Result<(), ModelError> {
+    p.validate().map_err(|e| e.within("boat"))?;
+    current.validate()?;
+    check_positive("dt", dt)?;
+    if dt > MAX_DT {
+        let most = format!("must be at most {} s", crate::number(MAX_DT));
+        return Err(ModelError::invalid("dt", crate::number(dt), &most));
+    }
+    for (i, v) in start.iter().enumerate() {
+        crate::check_finite(&format!("start[{i}]"), *v)?;
+    }
+    for (k, u) in inputs.iter().enumerate() {
+        for (i, v) in u.iter().enumerate() {
+            crate::check_finite(&format!("inputs[{k}][{i}]"), *v)?;
+        }
+    }
+    Ok(())
+}
+
+/// RK4's substeps (at least one, at most [`MAX_RK4_STEPS`] over `n` input
+/// steps) or Dormand-Prince's tolerances (positive).
+fn check_integrator(integrator: Integrator, n: usize) -> Result<(), ModelError> {
+    match integrator {
+        Integrator::Rk4 { substeps } if substeps == 0 => {
+            Err(ModelError::invalid("substeps", substeps, "must be >= 1"))
+        }
+        Integrator::Rk4 { substeps } if substeps.saturating_mul(n.max(1)) > MAX_RK4_STEPS => {
+            Err(ModelError::invalid(
+                "substeps",
+                substeps,
+                &format!("{n} input steps of {substeps} substeps exceed {MAX_RK4_STEPS} RK4 steps"),
+            ))
+        }
+        Integrator::Dopri5 { rtol, atol } => {
+            check_positive("rtol", rtol)?;
+            check_positive("atol", atol)
+        }
+        Integrator::Rk4 { .. } => Ok(()),
+    }
+}
+
+/// The error of a call whose Dormand-Prince steps ran out over the first
+/// `k + 1` of `n` input intervals at tolerances `(rtol, atol)`.
+fn out_of_steps(n: usize, k: usize, (rtol, atol): (f64, f64)) -> ModelError {
+    ModelError::invalid(
+        "inputs",
+        format!("{n} rows"),
+        &format!(
+            "Dormand-Prince took more than {MAX_DOPRI5_STEPS} steps in all over the first {} \
+             input intervals (rtol = {}, atol = {}): fewer or shorter intervals, or looser \
+             tolerances",
+            k + 1,
+            crate::number(rtol),
+            crate::number(atol)
+        ),
+    )
 }
 
 // Dormand & Prince (1980) coefficients, as in Hairer, Norsett & Wanner, Table 5.2.
