@@ -284,6 +284,13 @@ def test_usage_errors_exit_2(tmp_path: Path) -> None:
     assert run("fly", cwd=tmp_path).returncode == 2
     proc = run("--help", cwd=tmp_path)
     assert proc.returncode == 0 and "solve" in proc.stdout and "simulate" in proc.stdout and "sweep" in proc.stdout
+    # outputs that cannot be written are refused before the solve
+    for flag, path, words in [("--plot", str(tmp_path / "nowhere" / "p.png"), ["--plot", "does not exist"]),
+                              ("-o", str(tmp_path / "nowhere" / "r.json"), ["--output", "does not exist"]),
+                              ("--plot", "p.xyz", ["--plot", "'xyz'", "png"])]:
+        proc = run("solve", str(SOLVABLE), flag, path, cwd=tmp_path)
+        assert proc.returncode == 2 and all(w in proc.stderr for w in words), proc.stderr
+        assert "iterations" not in proc.stdout + proc.stderr, proc.stderr  # no solve ran
     # the usage line names every command (it lacked montecarlo)
     usage = run(cwd=tmp_path).stderr
     assert "{solve,sweep,simulate,montecarlo}" in usage, usage

@@ -122,6 +122,36 @@ def _setting(text: str) -> tuple[str, Any]:
     return key.strip(), value
 
 
+# every file option, with its flag and whether it is a picture
+_OUTPUTS = {"output": ("--output", False), "json": ("--json", False), "relaxed": ("--relaxed", False),
+            "plot": ("--plot", True), "timeseries": ("--timeseries", True),
+            "current_at_boat": ("--current-at-boat", True), "animate": ("--animate", False)}
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse, before any solve, an output whose directory does not exist or
+    a picture in a format matplotlib cannot write (they failed only after
+    the whole solve, without its summary)."""
+    from pathlib import Path
+
+    for name, (flag, picture) in _OUTPUTS.items():
+        path = getattr(args, name, None)
+        if not path or path == "-":
+            continue
+        parent = Path(path).parent
+        if not parent.is_dir():
+            raise BadInput(f"{flag} {path}: the directory {parent} does not exist")
+        if picture:
+            try:
+                from matplotlib.figure import Figure
+            except ImportError:
+                raise BadInput(f"{flag} needs matplotlib, the 'plot' extra: pip install 'boatsqp[plot]'") from None
+            formats = Figure().canvas.get_supported_filetypes()
+            suffix = Path(path).suffix.lstrip(".").lower()
+            if suffix not in formats:
+                raise BadInput(f"{flag} {path}: a picture is one of {', '.join(sorted(formats))}, not {suffix!r}")
+
+
 def _write(path: str, text: str) -> None:
     if path == "-":
         sys.stdout.write(text + "\n")
@@ -387,6 +417,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     written = args.json if args.command == "sweep" else args.output
     out = sys.stderr if written == "-" else sys.stdout
     try:
+        _check_outputs(args)
         if args.command == "solve":
             return _solve(args, out)
         if args.command == "sweep":
