@@ -53,6 +53,23 @@ pub fn check_finite(field: &str, value: f64) -> Result<(), ModelError> {
     }
 }
 
+/// Check that every number of a table of rows is finite, naming the first
+/// that is not as `name[k][i]` (row `k`, component `i`).
+pub fn check_finite_rows<'a, R>(
+    name: &str,
+    rows: impl IntoIterator<Item = R>,
+) -> Result<(), ModelError>
+where
+    R: IntoIterator<Item = &'a f64>,
+{
+    for (k, row) in rows.into_iter().enumerate() {
+        for (i, v) in row.into_iter().enumerate() {
+            check_finite(&format!("{name}[{k}][{i}]"), *v)?;
+        }
+    }
+    Ok(())
+}
+
 /// Check that a value is finite and strictly positive, naming the field when it is not.
 pub fn check_positive(field: &str, value: f64) -> Result<(), ModelError> {
     if value.is_finite() && value > 0.0 {

@@ -124,12 +124,7 @@ fn check_arguments(
     for (i, v) in start.iter().enumerate() {
         crate::check_finite(&format!("start[{i}]"), *v)?;
     }
-    for (k, u) in inputs.iter().enumerate() {
-        for (i, v) in u.iter().enumerate() {
-            crate::check_finite(&format!("inputs[{k}][{i}]"), *v)?;
-        }
-    }
-    Ok(())
+    crate::check_finite_rows("inputs", inputs)
 }
 
 /// RK4's substeps (at least one, at most [`MAX_RK4_STEPS`] over `n` input

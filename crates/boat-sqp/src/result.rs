@@ -238,17 +238,8 @@ impl SolveResult {
         rows("states", self.states.len(), n + 1)?;
         rows("times", self.times.len(), n + 1)?;
         boat_dynamics::check_positive("dt", self.dt)?;
-        for (k, x) in self.states.iter().enumerate() {
-            for (i, v) in x.iter().enumerate() {
-                boat_dynamics::check_finite(&format!("states[{k}][{i}]"), *v)?;
-            }
-        }
-        for (k, u) in self.inputs.iter().enumerate() {
-            for (i, v) in u.iter().enumerate() {
-                boat_dynamics::check_finite(&format!("inputs[{k}][{i}]"), *v)?;
-            }
-        }
-        Ok(())
+        boat_dynamics::check_finite_rows("states", &self.states)?;
+        Ok(boat_dynamics::check_finite_rows("inputs", &self.inputs)?)
     }
 
     /// Whether `scenario` can be the one this result was solved from: the

@@ -153,16 +153,8 @@ fn check_guess(g: &Guess, n: usize) -> Result<(), PlanError> {
             &format!("expected N = {n} rows"),
         ));
     }
-    for (k, x) in g.states.iter().enumerate() {
-        for (i, v) in x.iter().enumerate() {
-            boat_dynamics::check_finite(&format!("initial_guess.states[{k}][{i}]"), *v)?;
-        }
-    }
-    for (k, u) in g.inputs.iter().enumerate() {
-        for (i, v) in u.iter().enumerate() {
-            boat_dynamics::check_finite(&format!("initial_guess.inputs[{k}][{i}]"), *v)?;
-        }
-    }
+    boat_dynamics::check_finite_rows("initial_guess.states", &g.states)?;
+    boat_dynamics::check_finite_rows("initial_guess.inputs", &g.inputs)?;
     if let Some(dt) = g.dt {
         boat_dynamics::check_positive("initial_guess.dt", dt)?;
     }

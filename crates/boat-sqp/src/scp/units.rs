@@ -12,9 +12,11 @@
 //! power of two give the same subproblems bit for bit once both are out of
 //! [`BAND`].
 //!
-//! Owns: [`cost_unit`] (the divisor), [`in_units`] (the scenario the
-//! planner solves) and [`restore`] (the result in the user's units). The
-//! race's messages multiply by the unit the budget carries.
+//! Owns: [`cost_unit`] (the divisor), [`in_units`] (the scenario with its
+//! weights divided; `scp::solve_cancellable` also leaves out the rate
+//! limits that cannot bind) and [`restore`] (the result in the user's
+//! units). The race's messages multiply by the unit the budget carries,
+//! and the horizon search divides its records' own costs by it.
 
 use std::borrow::Cow;
 
@@ -79,8 +81,8 @@ fn unit_for(j: f64) -> f64 {
     2f64.powi((k as i32).clamp(-MAX_EXPONENT, MAX_EXPONENT))
 }
 
-/// The scenario the planner solves: `scenario` with its cost weights
-/// divided by `unit`.
+/// `scenario` with its cost weights divided by `unit`: the planner's
+/// units.
 #[allow(clippy::float_cmp)] // a power of two, exactly 1 in the band
 pub(super) fn in_units(scenario: &Scenario, unit: f64) -> Cow<'_, Scenario> {
     if unit == 1.0 {
