@@ -9,7 +9,7 @@ use boat_dynamics::{BoatParams, CurrentField, ModelError};
 use boat_sqp::{PlanError, Scenario, SolverSettings};
 use numpy::ndarray::Array2;
 use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayLikeDyn};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat, PyList, PyString, PyTuple};
 use serde::{de::DeserializeOwned, Serialize};
@@ -103,26 +103,16 @@ pub(crate) fn to_py<'py>(py: Python<'py>, value: &impl Serialize) -> PyResult<Bo
     py.import("json")?.call_method1("loads", (text,))
 }
 
-/// Parse JSON text strictly; on failure, the path of the bad value
+/// Parse JSON text strictly (`boat_sqp::json::parse_strict`: no unknown
+/// keys, no array for an object); on failure, the path of the bad value
 /// (`horizon.dt`, empty at the top level) and serde's message.
-fn parse_at<T: DeserializeOwned>(text: &str) -> Result<T, (String, String)> {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        // "." is the top level; "?" a position where no key had been read yet
-        // (text cut short): neither names a field
-        let path = if path == "." || path == "?" {
-            String::new()
-        } else {
-            path
-        };
-        (path, e.into_inner().to_string())
-    })
+fn parse_at<T: DeserializeOwned + Serialize>(text: &str) -> Result<T, (String, String)> {
+    boat_sqp::json::parse_strict(text).map_err(|f| (f.path, f.message))
 }
 
 /// Parse JSON text strictly, naming the path of a bad value
 /// (`horizon.dt: invalid type: string "fast", expected f64`).
-pub(crate) fn parse<T: DeserializeOwned>(text: &str) -> Result<T, String> {
+pub(crate) fn parse<T: DeserializeOwned + Serialize>(text: &str) -> Result<T, String> {
     parse_at(text).map_err(|(path, msg)| {
         if path.is_empty() {
             msg
@@ -194,7 +184,7 @@ pub(crate) fn scenario_from_file(py: Python<'_>, path: &std::path::Path) -> PyRe
 }
 
 /// A serde struct from an optional dict argument (`boat=`, `current=`), `None` giving the default.
-fn struct_arg<T: DeserializeOwned + Default>(
+fn struct_arg<T: DeserializeOwned + Serialize + Default>(
     obj: Option<&Bound<'_, PyAny>>,
     what: &str,
 ) -> PyResult<T> {
@@ -347,4 +337,48 @@ pub(crate) fn rows_to_numpy<'py, const C: usize>(
     Array2::from_shape_vec((rows.len(), C), flat)
         .expect("rows of C numbers fill a (rows, C) array")
         .into_pyarray(py)
+}
+
+/// A whole-number argument as Python gave it (`seed=`, `threads=`,
+/// `runs=`, `substeps=`): pyo3's own conversion raises an OverflowError
+/// that names neither the argument nor the value for an int that does not
+/// fit, and for a negative one given to an unsigned type.
+pub(crate) struct Int {
+    /// The value, when it fits in an i128.
+    value: Option<i128>,
+    /// Python's digits, for the error.
+    text: String,
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Int {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let value = match obj.extract::<i128>() {
+            Ok(v) => Some(v),
+            Err(e) if e.is_instance_of::<PyOverflowError>(obj.py()) => None,
+            Err(e) => return Err(e),
+        };
+        Ok(Int {
+            value,
+            text: obj.str()?.to_string(),
+        })
+    }
+}
+
+impl Int {
+    /// The value as a `T` within `lo..=hi`, or a ScenarioError naming
+    /// `field` and the value.
+    pub(crate) fn within<T>(&self, py: Python<'_>, field: &str, lo: T, hi: T) -> PyResult<T>
+    where
+        T: TryFrom<i128> + PartialOrd + std::fmt::Display + Copy,
+    {
+        match self.value.and_then(|v| T::try_from(v).ok()) {
+            Some(v) if v >= lo && v <= hi => Ok(v),
+            _ => Err(plan_error(
+                py,
+                PlanError::invalid(field, &self.text, &format!("must be within {lo} ..= {hi}")),
+            )),
+        }
+    }
 }

@@ -15,7 +15,7 @@ mod convert;
 mod errors;
 mod montecarlo;
 
-use boat_dynamics::simulate::{simulate as rollout, Integrator};
+use boat_dynamics::simulate::{simulate as rollout, Integrator, MAX_RK4_STEPS};
 use boat_dynamics::{
     dynamics as model_dynamics, dynamics_and_jacobians, BoatParams, Control, CurrentField, State,
 };
@@ -185,7 +185,7 @@ fn at_index(py: Python<'_>, i: usize, err: PyErr) -> PyErr {
 fn solve_many(
     py: Python<'_>,
     scenarios: &Bound<'_, PyAny>,
-    threads: Option<i64>,
+    threads: Option<convert::Int>,
     settings: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Vec<PyPlan>> {
     if scenarios.is_instance_of::<PyDict>()
@@ -199,14 +199,9 @@ fn solve_many(
             scenarios.get_type().name()?
         )));
     }
-    let threads = match threads {
-        Some(t) if t < 1 => {
-            return Err(PyValueError::new_err(format!(
-                "threads must be >= 1 (or None for every core), got {t}"
-            )))
-        }
-        t => t.map(|t| usize::try_from(t).unwrap_or(usize::MAX)),
-    };
+    let threads = threads
+        .map(|t| t.within(py, "threads", 1, usize::MAX))
+        .transpose()?;
     let mut overrides = Vec::new();
     if let Some(d) = settings {
         for (k, v) in d.iter() {
@@ -371,7 +366,7 @@ fn simulate<'py>(
     boat: Option<&Bound<'py, PyAny>>,
     current: Option<&Bound<'py, PyAny>>,
     method: &str,
-    substeps: Option<usize>,
+    substeps: Option<convert::Int>,
     rtol: Option<f64>,
     atol: Option<f64>,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
@@ -386,7 +381,10 @@ fn simulate<'py>(
                 unreachable!("the default integrator is RK4")
             };
             Integrator::Rk4 {
-                substeps: substeps.unwrap_or(default),
+                substeps: match substeps {
+                    Some(n) => n.within(py, "substeps", 1, MAX_RK4_STEPS)?,
+                    None => default,
+                },
             }
         }
         "dopri5" => {

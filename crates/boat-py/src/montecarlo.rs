@@ -12,14 +12,9 @@ use boat_sqp::rollout::Controller;
 use pyo3::prelude::*;
 
 use crate::classes::PyPlan;
-use crate::convert::{json_text, parse};
+use crate::convert::{json_text, parse, Int};
 use crate::errors::{interruptible, plan_error, ScenarioError, SolverError};
 use crate::scenario_arg;
-
-/// A [`ScenarioError`] naming `field` and `value`.
-fn bad(py: Python<'_>, field: &str, value: impl std::fmt::Display, reason: &str) -> PyErr {
-    plan_error(py, boat_sqp::PlanError::invalid(field, value, reason))
-}
 
 /// A campaign's JSON text, every field checked: the controller by name
 /// (``open_loop``, ``lqr``, ``mpc``), ``noise`` a dict of ``NoiseSpec``
@@ -31,12 +26,12 @@ fn bad(py: Python<'_>, field: &str, value: impl std::fmt::Display, reason: &str)
 fn _campaign(
     py: Python<'_>,
     controller: &str,
-    runs: i64,
+    runs: Int,
     noise: Option<&Bound<'_, PyAny>>,
-    seed: i64,
+    seed: Int,
     replan_every: f64,
     arrival: Option<[f64; 6]>,
-    substeps: i64,
+    substeps: Int,
     margin: f64,
     aim: Option<[f64; 6]>,
     keep_paths: bool,
@@ -47,16 +42,15 @@ fn _campaign(
             .map_err(|m| ScenarioError::new_err(format!("noise.{m}")))?,
         _ => NoiseSpec::default(),
     };
-    let count =
-        |field: &str, v: i64| usize::try_from(v).map_err(|_| bad(py, field, v, "must be >= 0"));
-    let seed = u64::try_from(seed).map_err(|_| bad(py, "seed", seed, "must be >= 0"))?;
+    let count = |field: &str, v: &Int| v.within(py, field, 0, usize::MAX);
+    let seed = seed.within(py, "seed", 0, u64::MAX)?;
     let c = Campaign {
         controller,
-        runs: count("runs", runs)?,
+        runs: count("runs", &runs)?,
         noise,
         seed,
         arrival,
-        substeps: count("substeps", substeps)?,
+        substeps: count("substeps", &substeps)?,
         margin,
         aim: aim.unwrap_or(boat_sqp::montecarlo::AIM),
         keep_paths,
@@ -93,12 +87,12 @@ fn _monte_carlo_runs(
     plan: &PyPlan,
     campaign: &str,
     runs: Vec<u64>,
-    threads: Option<i64>,
+    threads: Option<Int>,
 ) -> PyResult<String> {
     let sc = scenario_arg(scenario)?;
     let c = campaign_of(campaign)?;
     let threads = threads
-        .map(|t| usize::try_from(t).map_err(|_| bad(py, "threads", t, "must be >= 1")))
+        .map(|t| t.within(py, "threads", 1, usize::MAX))
         .transpose()?;
     let plan = plan.inner.clone();
     let outcomes = interruptible(py, None, move || {

@@ -312,6 +312,8 @@ def test_exception_hierarchy() -> None:
         (lambda d: d.update(current={"kind": "tornado"}), None, ["tornado"]),
         (lambda d: d.update(goal=[8.0, 10.0, 0, 0, 0, 0]), "goal", ["goal", "obstacles[0]"]),
         (lambda d: d.pop("start"), None, ["start"]),
+        (lambda d: d.update(limits=[10000.0, 1.2, 500.0]), "limits", ["limits", "not an array"]),
+        (lambda d: d["obstacles"].__setitem__(0, [[0.0, 0.0], 5.0]), None, ["obstacles[0]"]),
     ],
 )
 def test_bad_scenarios_name_the_field(small_dict: dict, change, field, words) -> None:
@@ -388,6 +390,21 @@ def test_wrong_array_shapes(small_dict: dict) -> None:
         boatsqp.solve(small_dict, initial_guess=(np.zeros((41, 6)), np.zeros((41, 2))))
     with pytest.raises(ValueError, match="broadcast"):
         boatsqp.current_at(None, np.zeros(3), np.zeros(4))
+
+
+@pytest.mark.parametrize("where, value, field", [
+    ("states", 1e300, "initial_guess.states[3][0]"),
+    ("states", 1e9, "initial_guess.states[3][0]"),
+    ("inputs", 1e300, "initial_guess.inputs[3][0]"),
+])
+def test_a_guess_beyond_any_boat_names_the_entry(small_dict: dict, where: str, value: float, field: str) -> None:
+    # finite, but the model overflows on it: refused by name, not solved from
+    first = boatsqp.solve(small_dict, max_iterations=1, initial_guess="straight_line")
+    states, inputs = first.states.copy(), first.inputs.copy()
+    (states if where == "states" else inputs)[3, 0] = value
+    with pytest.raises(boatsqp.ScenarioError) as info:
+        boatsqp.solve(small_dict, initial_guess=(states, inputs))
+    assert info.value.field == field, str(info.value)
 
 
 def test_bad_model_arguments() -> None:

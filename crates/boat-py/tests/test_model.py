@@ -196,3 +196,11 @@ def test_the_model_refuses_non_finite_arguments_by_name(call, field: str) -> Non
     with pytest.raises(boatsqp.ScenarioError) as info:
         call()
     assert info.value.field == field, str(info.value)
+
+
+@pytest.mark.parametrize("substeps", [0, -1, 2**70, 10**7 + 1])
+def test_simulate_names_bad_substeps(substeps: int) -> None:
+    # pyo3 alone raises an OverflowError naming neither the argument nor the value
+    with pytest.raises(boatsqp.ScenarioError, match=f"substeps = {substeps}: must be within 1") as info:
+        boatsqp.simulate([0, 0, 0, 1, 0, 0], [[1000.0, 0.0]], 0.5, substeps=substeps)
+    assert info.value.field == "substeps"

@@ -109,6 +109,11 @@ def test_the_result_pickles_and_the_worker_function_runs_alone(mpc_one_thread: b
     ({"replan_every": 0.0}, "replan_every"),
     ({"seed": -1}, "seed"),
     ({"threads": 0}, "threads"),
+    # pyo3 alone raises an OverflowError naming neither
+    ({"seed": 2**70}, "seed"),
+    ({"runs": 2**70}, "runs"),
+    ({"substeps": -2**70}, "substeps"),
+    ({"threads": 2**70}, "threads"),
     ({"aim": [0.0] * 6}, "aim[0]"),
 ])
 def test_bad_input_names_the_field(kwargs: Dict[str, Any], field: str) -> None:

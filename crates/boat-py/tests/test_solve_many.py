@@ -136,8 +136,11 @@ def test_bad_arguments(small_dict: dict) -> None:
     with pytest.raises(ValueError, match="threads"):
         boatsqp.solve_many([small_dict], threads=0)
     # a ValueError naming the value, not pyo3's OverflowError
-    with pytest.raises(ValueError, match="threads must be >= 1.*got -2"):
+    with pytest.raises(boatsqp.ScenarioError, match="threads = -2: must be within 1") as info:
         boatsqp.solve_many([small_dict], threads=-2)
+    assert info.value.field == "threads"
+    with pytest.raises(boatsqp.ScenarioError, match=f"threads = {2**70}: must be within 1"):
+        boatsqp.solve_many([small_dict], threads=2**70)
     with pytest.raises(TypeError):
         boatsqp.solve_many(42)  # type: ignore[arg-type]
 

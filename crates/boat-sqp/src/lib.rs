@@ -12,6 +12,7 @@ pub mod budget;
 pub mod error;
 pub mod geometry;
 pub mod guess;
+pub mod json;
 pub mod montecarlo;
 pub mod noise;
 pub mod rates;

@@ -370,7 +370,7 @@ fn max_goal_tolerance(i: usize) -> (f64, &'static str) {
 /// One component of a start or goal state: positions within
 /// [`MAX_COORDINATE`], a heading within it too (any number of turns),
 /// velocities within [`MAX_SPEED`] and [`MAX_TURN_RATE`].
-fn check_state_component(field: &str, i: usize, v: f64) -> Result<(), PlanError> {
+pub(crate) fn check_state_component(field: &str, i: usize, v: f64) -> Result<(), PlanError> {
     match i {
         0 | 1 => check_coordinate(field, v),
         2 => Ok(check_range(
@@ -687,32 +687,27 @@ fn check_span(field: &str, steps: usize, dt: f64) -> Result<(), PlanError> {
 pub const MAX_STEPS: usize = 20_000;
 
 impl Scenario {
-    /// Parse JSON text strictly (unknown keys are errors) and validate.
+    /// Parse JSON text strictly (unknown keys are errors, and so is an array
+    /// in place of an object: [`crate::json::parse_strict`]) and validate.
     ///
     /// A parse error starts with the path of the bad value when there is one
     /// (`horizon.dt: invalid type: string "fast", expected f64 at line 3
     /// column 20`; `start: invalid length 5, ...`), and keeps serde_json's
     /// position.
     pub fn from_json(text: &str) -> Result<Scenario, PlanError> {
-        let parse_error = |path: String, e: serde_json::Error| {
-            // serde_path_to_error writes "." for the top level and "?" where
-            // the text ended before a key was read
-            if path.is_empty() || path == "." || path == "?" {
-                PlanError::Parse(e.to_string())
-            } else if e.to_string().starts_with("trailing characters") {
+        let s: Scenario = crate::json::parse_strict(text).map_err(|f| {
+            if f.path.is_empty() {
+                PlanError::Parse(f.message)
+            } else if f.message.starts_with("trailing characters") {
                 // serde_json's word for an array longer than its fixed length
-                PlanError::Parse(format!("{path}: more elements than expected ({e})"))
+                PlanError::Parse(format!(
+                    "{}: more elements than expected ({})",
+                    f.path, f.message
+                ))
             } else {
-                PlanError::Parse(format!("{path}: {e}"))
+                PlanError::Parse(format!("{}: {}", f.path, f.message))
             }
-        };
-        let mut de = serde_json::Deserializer::from_str(text);
-        let s: Scenario = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let path = e.path().to_string();
-            parse_error(path, e.into_inner())
         })?;
-        // like serde_json::from_str: nothing but whitespace may follow
-        de.end().map_err(|e| parse_error(String::new(), e))?;
         s.validate()?;
         Ok(s)
     }

@@ -660,6 +660,25 @@ fn costed_starts_must_be_distinct_starts() {
 }
 
 #[test]
+fn arrays_in_place_of_objects_are_rejected() {
+    // serde's derived structs read an array as the fields in order: the
+    // third number here would have set limits.reverse_thrust
+    for (pointer, raw, path) in [
+        ("/limits", "[10000, 1.2, 500]", "limits"),
+        ("/horizon", "[150, 0.5]", "horizon"),
+        ("/boat", "[]", "boat"),
+        ("/solver", "[300]", "solver"),
+    ] {
+        assert_parse_error(
+            &with_raw(pointer, raw),
+            &[path, "expected an object with named fields, not an array"],
+        );
+    }
+    // an obstacle (a tagged enum) was refused already, at its path
+    assert_parse_error(&with_raw("/obstacles/0", "[[0, 0], 5]"), &["obstacles[0]"]);
+}
+
+#[test]
 fn wrong_array_lengths_are_rejected() {
     assert_parse_error(
         &with_raw("/start", "[0, 0, 0, 0, 0]"),

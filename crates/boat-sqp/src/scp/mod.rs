@@ -68,7 +68,7 @@ use crate::budget::{Budget, CancelToken};
 use crate::error::PlanError;
 use crate::guess::{self, Guess};
 use crate::result::{IterationRecord, SolveResult, SolveStatus};
-use crate::scenario::{Problem, Scenario};
+use crate::scenario::{check_state_component, Problem, Scenario, MAX_DT, MAX_THRUST};
 use crate::settings::InitialGuess;
 
 /// Plan a trajectory for `scenario` with its own solver settings and initial guess.
@@ -155,8 +155,27 @@ fn check_guess(g: &Guess, n: usize) -> Result<(), PlanError> {
     }
     boat_dynamics::check_finite_rows("initial_guess.states", &g.states)?;
     boat_dynamics::check_finite_rows("initial_guess.inputs", &g.inputs)?;
+    check_guess_ranges(g)?;
     if let Some(dt) = g.dt {
         boat_dynamics::check_positive("initial_guess.dt", dt)?;
+        boat_dynamics::check_range("initial_guess.dt", dt, 0.0, MAX_DT, " s")?;
+    }
+    Ok(())
+}
+
+/// Every guessed state within the ranges of a start state (finite but huge
+/// values, 1e300 m, overflow the model into NaN defects), every thrust
+/// within [`MAX_THRUST`] and every angle within as many turns as a heading.
+fn check_guess_ranges(g: &Guess) -> Result<(), PlanError> {
+    for (k, x) in g.states.iter().enumerate() {
+        for (i, v) in x.iter().enumerate() {
+            check_state_component(&format!("initial_guess.states[{k}][{i}]"), i, *v)?;
+        }
+    }
+    for (k, u) in g.inputs.iter().enumerate() {
+        let field = |i: usize| format!("initial_guess.inputs[{k}][{i}]");
+        boat_dynamics::check_range(&field(0), u[0], -MAX_THRUST, MAX_THRUST, " N")?;
+        check_state_component(&field(1), 2, u[1])?;
     }
     Ok(())
 }
