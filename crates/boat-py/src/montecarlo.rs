@@ -6,7 +6,9 @@
 //! Dask cluster's workers alike; the outcomes come back as JSON text in run
 //! order and are summed up by the crate's [`summarize`], wherever they ran.
 
-use boat_sqp::montecarlo::{nominal_plan, run_many, summarize, Campaign, RunOutcome};
+use boat_sqp::montecarlo::{
+    nominal_plan, run_many, summarize, Campaign, RunOutcome, MAX_RUNS, MAX_SUBSTEPS,
+};
 use boat_sqp::noise::NoiseSpec;
 use boat_sqp::rollout::Controller;
 use pyo3::prelude::*;
@@ -42,15 +44,14 @@ fn _campaign(
             .map_err(|m| ScenarioError::new_err(format!("noise.{m}")))?,
         _ => NoiseSpec::default(),
     };
-    let count = |field: &str, v: &Int| v.within(py, field, 0, usize::MAX);
     let seed = seed.within(py, "seed", 0, u64::MAX)?;
     let c = Campaign {
         controller,
-        runs: count("runs", &runs)?,
+        runs: runs.within(py, "runs", 1, MAX_RUNS)?,
         noise,
         seed,
         arrival,
-        substeps: count("substeps", &substeps)?,
+        substeps: substeps.within(py, "substeps", 1, MAX_SUBSTEPS)?,
         margin,
         aim: aim.unwrap_or(boat_sqp::montecarlo::AIM),
         keep_paths,

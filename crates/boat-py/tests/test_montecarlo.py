@@ -113,6 +113,7 @@ def test_the_result_pickles_and_the_worker_function_runs_alone(mpc_one_thread: b
     ({"seed": 2**70}, "seed"),
     ({"runs": 2**70}, "runs"),
     ({"substeps": -2**70}, "substeps"),
+    ({"substeps": 10**18}, "substeps"),  # would sail for ever
     ({"threads": 2**70}, "threads"),
     ({"aim": [0.0] * 6}, "aim[0]"),
 ])

@@ -33,6 +33,9 @@ pub const GOAL_WEIGHT_FLOOR: f64 = 1e-3;
 
 /// Largest number of runs in one campaign.
 pub const MAX_RUNS: usize = 10_000_000;
+/// Most RK4 substeps per plan step in a sailed run: far past any accuracy
+/// the runs need (the default is 10), and 1e18 would sail for ever.
+pub const MAX_SUBSTEPS: usize = 10_000;
 
 /// Broad-phase margin of the clearance check, m: obstacles farther than
 /// this from the hull's bounding circle are not measured.
@@ -96,8 +99,12 @@ impl Campaign {
                 &format!("must be within 1 ..= {MAX_RUNS}"),
             ));
         }
-        if self.substeps == 0 {
-            return Err(PlanError::invalid("substeps", 0, "must be >= 1"));
+        if self.substeps == 0 || self.substeps > MAX_SUBSTEPS {
+            return Err(PlanError::invalid(
+                "substeps",
+                self.substeps,
+                &format!("must be within 1 ..= {MAX_SUBSTEPS}"),
+            ));
         }
         boat_dynamics::check_nonnegative("margin", self.margin)?;
         for (i, a) in self.aim.iter().enumerate() {
