@@ -9,7 +9,7 @@ use boat_dynamics::{BoatParams, CurrentField, ModelError};
 use boat_sqp::{PlanError, Scenario, SolverSettings};
 use numpy::ndarray::Array2;
 use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayLikeDyn};
-use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat, PyList, PyString, PyTuple};
 use serde::{de::DeserializeOwned, Serialize};
@@ -31,8 +31,25 @@ fn json_default<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     )))
 }
 
+/// Deepest nesting `find_nonfinite` looks into: the scenario format nests
+/// a few levels, and a cyclic or very deep value (which `json.dumps` has
+/// already refused) would otherwise overflow the stack.
+const MAX_DEPTH: usize = 64;
+
 /// The first non-finite float inside `obj`, with its path (`start[2]`, `boat.mass`).
 fn find_nonfinite(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Option<(String, f64)>> {
+    find_nonfinite_within(obj, path, MAX_DEPTH)
+}
+
+fn find_nonfinite_within(
+    obj: &Bound<'_, PyAny>,
+    path: &str,
+    depth: usize,
+) -> PyResult<Option<(String, f64)>> {
+    if depth == 0 {
+        return Ok(None);
+    }
+    let inner = |v: &Bound<'_, PyAny>, p: &str| find_nonfinite_within(v, p, depth - 1);
     if let Ok(d) = obj.cast::<PyDict>() {
         for (k, v) in d.iter() {
             let key = k.str()?.to_string();
@@ -41,13 +58,13 @@ fn find_nonfinite(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Option<(String
             } else {
                 format!("{path}.{key}")
             };
-            if let Some(hit) = find_nonfinite(&v, &p)? {
+            if let Some(hit) = inner(&v, &p)? {
                 return Ok(Some(hit));
             }
         }
     } else if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         for (i, v) in obj.try_iter()?.enumerate() {
-            if let Some(hit) = find_nonfinite(&v?, &format!("{path}[{i}]"))? {
+            if let Some(hit) = inner(&v?, &format!("{path}[{i}]"))? {
                 return Ok(Some(hit));
             }
         }
@@ -59,7 +76,7 @@ fn find_nonfinite(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Option<(String
     } else if obj.hasattr("tolist")? && !obj.is_instance_of::<PyString>() {
         let plain = obj.call_method0("tolist")?;
         if !plain.is(obj) {
-            return find_nonfinite(&plain, path);
+            return inner(&plain, path);
         }
     }
     Ok(None)
@@ -118,6 +135,21 @@ pub(crate) fn parse<T: DeserializeOwned + Serialize>(text: &str) -> Result<T, St
             msg
         } else {
             format!("{path}: {msg}")
+        }
+    })
+}
+
+/// Parse the JSON text of the argument `what`, naming the path of a bad
+/// value inside it (`noise.sigma: ...`, or `noise: ...` for the whole).
+pub(crate) fn parse_within<T: DeserializeOwned + Serialize>(
+    text: &str,
+    what: &str,
+) -> Result<T, String> {
+    parse_at(text).map_err(|(path, msg)| {
+        if path.is_empty() {
+            format!("{what}: {msg}")
+        } else {
+            format!("{what}.{path}: {msg}")
         }
     })
 }
@@ -278,7 +310,7 @@ pub(crate) fn shape_text(shape: &[usize]) -> String {
 }
 
 fn shape_error(name: &str, expected: &str, actual: &[usize]) -> PyErr {
-    PyValueError::new_err(format!(
+    ScenarioError::new_err(format!(
         "{name}: expected an array of shape {expected}, got shape {}",
         shape_text(actual)
     ))

@@ -373,7 +373,7 @@ fn simulate<'py>(
     let integrator = match method {
         "rk4" => {
             if rtol.is_some() || atol.is_some() {
-                return Err(PyValueError::new_err(
+                return Err(ScenarioError::new_err(
                     "rtol and atol apply to method=\"dopri5\", not \"rk4\"",
                 ));
             }
@@ -389,7 +389,7 @@ fn simulate<'py>(
         }
         "dopri5" => {
             if substeps.is_some() {
-                return Err(PyValueError::new_err(
+                return Err(ScenarioError::new_err(
                     "substeps applies to method=\"rk4\", not \"dopri5\"",
                 ));
             }
@@ -399,7 +399,7 @@ fn simulate<'py>(
             }
         }
         other => {
-            return Err(PyValueError::new_err(format!(
+            return Err(ScenarioError::new_err(format!(
                 "method must be \"rk4\" or \"dopri5\", not {other:?}"
             )))
         }
@@ -438,7 +438,7 @@ fn current_at<'py>(
         .import("numpy")?
         .call_method1("broadcast_arrays", (&**x, &**y))
         .map_err(|e| {
-            PyValueError::new_err(format!(
+            ScenarioError::new_err(format!(
                 "x and y do not broadcast: shapes {} and {} ({})",
                 convert::shape_text(x.as_array().shape()),
                 convert::shape_text(y.as_array().shape()),

@@ -14,7 +14,7 @@ use boat_sqp::rollout::Controller;
 use pyo3::prelude::*;
 
 use crate::classes::PyPlan;
-use crate::convert::{json_text, parse, Int};
+use crate::convert::{json_text, parse, parse_within, Int};
 use crate::errors::{interruptible, plan_error, ScenarioError, SolverError};
 use crate::scenario_arg;
 
@@ -40,8 +40,9 @@ fn _campaign(
 ) -> PyResult<String> {
     let controller = Controller::parse(controller, replan_every).map_err(|e| plan_error(py, e))?;
     let noise: NoiseSpec = match noise {
-        Some(n) if !n.is_none() => parse(&json_text(n, "noise")?)
-            .map_err(|m| ScenarioError::new_err(format!("noise.{m}")))?,
+        Some(n) if !n.is_none() => {
+            parse_within(&json_text(n, "noise")?, "noise").map_err(ScenarioError::new_err)?
+        }
         _ => NoiseSpec::default(),
     };
     let seed = seed.within(py, "seed", 0, u64::MAX)?;

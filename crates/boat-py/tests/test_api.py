@@ -330,6 +330,40 @@ def test_bad_scenarios_name_the_field(small_dict: dict, change, field, words) ->
         boatsqp.solve(small_dict)
 
 
+def test_cyclic_or_deep_values_are_errors_not_crashes(small_dict: dict) -> None:
+    # json.dumps refuses them; the search for the non-finite number that
+    # follows overflowed the stack (the interpreter died, exit 139)
+    cyclic = dict(small_dict)
+    cyclic["x"] = cyclic
+    with pytest.raises(boatsqp.ScenarioError, match="Circular reference"):
+        boatsqp.Scenario.from_dict(cyclic)
+    loop: list = []
+    loop.append(loop)
+    with pytest.raises(boatsqp.ScenarioError):
+        boatsqp.Scenario.from_dict({**small_dict, "start": loop})
+    boat: dict = {}
+    boat["b"] = boat
+    with pytest.raises(boatsqp.ScenarioError):
+        boatsqp.dynamics([0] * 6, [0, 0], boat=boat)
+    deep: dict = {}
+    for _ in range(100_000):
+        deep = {"a": deep}
+    with pytest.raises(boatsqp.ScenarioError):
+        boatsqp.Scenario.from_dict({**small_dict, "boat": deep})
+    with pytest.raises(boatsqp.ScenarioError):
+        boatsqp.solve(small_dict, costed_starts=loop)
+
+
+def test_arrays_too_long_and_a_byte_order_mark(tmp_path: Path, small_dict: dict) -> None:
+    small_dict["start"] = [0.0] * 7
+    with pytest.raises(boatsqp.ScenarioError, match="start: more elements than expected"):
+        boatsqp.Scenario.from_dict(small_dict)
+    small_dict["start"] = [0.0] * 6
+    bom = tmp_path / "bom.json"
+    bom.write_bytes(b"\xef\xbb\xbf" + json.dumps(small_dict).encode())
+    assert boatsqp.Scenario.from_file(bom).steps == small_dict["horizon"]["steps"]
+
+
 def test_bad_file_errors(tmp_path: Path, small_dict: dict) -> None:
     with pytest.raises(boatsqp.ScenarioError, match="cannot read .*missing.json"):
         boatsqp.Scenario.from_file(tmp_path / "missing.json")
@@ -376,17 +410,17 @@ def test_unknown_and_bad_settings(small_dict: dict) -> None:
 
 
 def test_wrong_array_shapes(small_dict: dict) -> None:
-    with pytest.raises(ValueError, match=r"expected an array of shape \(6,\), got shape \(3,\)"):
+    with pytest.raises(boatsqp.ScenarioError, match=r"expected an array of shape \(6,\), got shape \(3,\)"):
         boatsqp.dynamics([0, 0, 0], [0, 0])
-    with pytest.raises(ValueError, match=r"control: expected an array of shape \(2,\), got shape \(2, 1\)"):
+    with pytest.raises(boatsqp.ScenarioError, match=r"control: expected an array of shape \(2,\), got shape \(2, 1\)"):
         boatsqp.jacobians(np.zeros(6), np.zeros((2, 1)))
-    with pytest.raises(ValueError, match=r"inputs: expected an array of shape \(N, 2\), got shape \(5, 3\)"):
+    with pytest.raises(boatsqp.ScenarioError, match=r"inputs: expected an array of shape \(N, 2\), got shape \(5, 3\)"):
         boatsqp.simulate(np.zeros(6), np.zeros((5, 3)), 0.5)
-    with pytest.raises(ValueError, match=r"start: expected .*\(6,\), got shape \(6, 1\)"):
+    with pytest.raises(boatsqp.ScenarioError, match=r"start: expected .*\(6,\), got shape \(6, 1\)"):
         boatsqp.simulate(np.zeros((6, 1)), np.zeros((5, 2)), 0.5)
-    with pytest.raises(ValueError, match=r"states: expected an array of shape \(41, 6\), got shape \(40, 6\)"):
+    with pytest.raises(boatsqp.ScenarioError, match=r"states: expected an array of shape \(41, 6\), got shape \(40, 6\)"):
         boatsqp.solve(small_dict, initial_guess=(np.zeros((40, 6)), np.zeros((40, 2))))
-    with pytest.raises(ValueError, match=r"inputs: expected an array of shape \(40, 2\), got shape \(41, 2\)"):
+    with pytest.raises(boatsqp.ScenarioError, match=r"inputs: expected an array of shape \(40, 2\), got shape \(41, 2\)"):
         boatsqp.solve(small_dict, initial_guess=(np.zeros((41, 6)), np.zeros((41, 2))))
     with pytest.raises(ValueError, match="broadcast"):
         boatsqp.current_at(None, np.zeros(3), np.zeros(4))

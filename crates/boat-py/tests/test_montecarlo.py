@@ -105,6 +105,7 @@ def test_the_result_pickles_and_the_worker_function_runs_alone(mpc_one_thread: b
     ({"noise": {"sigma": -0.1}}, "noise.sigma"),
     ({"noise": {"sigma": float("nan")}}, "sigma"),
     ({"noise": {"sigmaa": 0.1}}, "sigmaa"),
+    ({"noise": "x"}, "noise: invalid type"),
     ({"noise": {"length": 0.0}}, "noise.length"),
     ({"replan_every": 0.0}, "replan_every"),
     ({"seed": -1}, "seed"),

@@ -47,12 +47,18 @@ pub fn parse_strict<T: DeserializeOwned + Serialize>(text: &str) -> Result<T, Pa
 }
 
 /// serde_path_to_error writes "." for the top level and "?" where the text
-/// ended before a key was read: neither names a field.
+/// ended before a key was read: neither names a field. serde_json's word for an array longer than its fixed length inside the
+/// text is "trailing characters": said plainly where a path names it.
 fn failure(path: String, message: String) -> ParseFailure {
     let path = if path == "." || path == "?" {
         String::new()
     } else {
         path
+    };
+    let message = if !path.is_empty() && message.starts_with("trailing characters") {
+        format!("more elements than expected ({message})")
+    } else {
+        message
     };
     ParseFailure { path, message }
 }

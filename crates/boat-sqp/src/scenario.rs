@@ -698,12 +698,6 @@ impl Scenario {
         let s: Scenario = crate::json::parse_strict(text).map_err(|f| {
             if f.path.is_empty() {
                 PlanError::Parse(f.message)
-            } else if f.message.starts_with("trailing characters") {
-                // serde_json's word for an array longer than its fixed length
-                PlanError::Parse(format!(
-                    "{}: more elements than expected ({})",
-                    f.path, f.message
-                ))
             } else {
                 PlanError::Parse(format!("{}: {}", f.path, f.message))
             }
@@ -719,7 +713,8 @@ impl Scenario {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        Scenario::from_json(&text)
+        // editors on Windows may start a UTF-8 file with a byte-order mark
+        Scenario::from_json(text.strip_prefix('\u{feff}').unwrap_or(&text))
     }
 
     /// JSON text of the scenario.
