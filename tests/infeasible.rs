@@ -170,6 +170,56 @@ fn horizon_too_short_names_the_horizon_that_solves() {
     }
 }
 
+/// A start that ends in a local minimum of the violation on a problem
+/// that solves (the astern start alone, goal ahead): the horizon search
+/// finds the scenario's own duration feasible, so the verdict is
+/// overturned and the plan solved from the search's is returned,
+/// verified. It was an "infeasible" verdict whose diagnosis read
+/// "feasible with 20.0 s instead of 20.0 s"; at dt 2 s its closest plan
+/// turned at 8780 rad/s.
+#[test]
+fn a_verdict_the_horizon_search_finds_wrong_is_overturned() {
+    for (steps, dt) in [(40, 0.5), (10, 2.0)] {
+        let text = format!(
+            r#"{{"name": "t", "start": [0, 0, 0, 0, 0, 0], "goal": [5, 20, 0, 0, 0, 0],
+                "goal_tolerance": [0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+                "horizon": {{"steps": {steps}, "dt": {dt}}},
+                "obstacles": [{{"shape": "circle", "center": [-3, 10], "radius": 2}}],
+                "solver": {{"time_limit": 600, "initial_guess": "astern"}}}}"#
+        );
+        let sc = Scenario::from_json(&text).expect("valid");
+        let r = solved(&sc);
+        assert_converged(&json_of(&sc), &r);
+        assert!(r.message.contains("horizon search"), "{}", r.message);
+        assert!(r.feasible_horizon().is_none(), "{:?}", r.diagnosis);
+        assert_eq!(r.iterations, r.history.len(), "{}", r.message);
+    }
+}
+
+/// Rate limits too tight to turn away from an obstacle on the way to the
+/// goal: every plan toward the goal went 0.15 m into it ("no plan found
+/// keeps clear"), though holding the start's inputs keeps clear. The
+/// closest plan keeps clear, verified, and the relaxed scenario solves.
+#[test]
+fn under_tight_rates_the_closest_plan_keeps_clear_where_holding_still_does() {
+    let text = r#"{"name": "t", "start": [0, 0, 0, 0, 0, 0], "goal": [5, 20, 0, 0, 0, 0],
+        "goal_tolerance": [0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+        "horizon": {"steps": 15, "dt": 1.5},
+        "limits": {"thrust_rate": 300, "thrust_angle_rate": 0.02}, "start_inputs": [0, 0],
+        "obstacles": [{"shape": "circle", "center": [-3, 10], "radius": 2}],
+        "solver": {"time_limit": 600}}"#;
+    let sc = Scenario::from_json(text).expect("valid");
+    let r = solved(&sc);
+    sailable_and_relaxable(&sc, &r);
+    assert!(
+        !r.diagnosis
+            .iter()
+            .any(|v| v.kind == ViolationKind::Obstacle),
+        "{:?}",
+        r.diagnosis
+    );
+}
+
 /// A goal velocity the boat cannot hold against the current: no horizon
 /// helps, only the velocity is given up.
 #[test]

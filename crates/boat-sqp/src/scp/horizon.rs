@@ -9,7 +9,10 @@
 //!
 //! Owns: [`shortest_horizon`] and its bounds. It changes nothing of the run
 //! but the iterations used and the history (its steps marked "horizon
-//! search").
+//! search"), except when the duration it finds is the scenario's own: then
+//! the verdict was wrong (a start's local minimum of the violation), and
+//! the fixed-time solve from the search's plan is the result
+//! ([`Finding::Solved`]).
 
 use std::time::Instant;
 
@@ -17,7 +20,10 @@ use super::context::Ctx;
 use super::solve_within;
 use crate::budget::Budget;
 use crate::guess;
-use crate::result::{IterationRecord, Violation, ViolationKind};
+use boat_dynamics::{Control, State};
+
+use crate::guess::Guess;
+use crate::result::{IterationRecord, SolveResult, Violation, ViolationKind};
 use crate::scenario::{Costs, FreeTime, Scenario};
 use crate::settings::InitialGuess;
 
@@ -26,9 +32,25 @@ const STRETCH: f64 = 4.0;
 /// Most iterations of the search.
 const HORIZON_ITERATIONS: usize = 120;
 
-/// The shortest horizon a free-time solve of `scenario` finds, as a
-/// diagnosis entry (`size`: the seconds missing), within `budget` after
-/// `used` iterations; its steps join `history`.
+/// A free-time plan whose step is within this fraction of the scenario's
+/// is at the search's lower bound: the scenario's own duration is
+/// feasible, and the verdict was a start's local minimum of the violation.
+const SAME_DT: f64 = 1e-3;
+
+/// What the horizon search found.
+pub(super) enum Finding {
+    /// The scenario is feasible with more time: the diagnosis entry
+    /// (`size`: the seconds missing).
+    Longer(Violation),
+    /// The scenario's own duration was feasible: the fixed-time solve from
+    /// the search's plan, which succeeded.
+    Solved(Box<SolveResult>),
+}
+
+/// The shortest horizon a free-time solve of `scenario` finds, within
+/// `budget` after `used` iterations; its steps join `history`. When that
+/// is the scenario's own horizon, the fixed-time problem is solved from
+/// the search's plan.
 pub(super) fn shortest_horizon(
     scenario: &Scenario,
     ctx: &Ctx,
@@ -36,7 +58,7 @@ pub(super) fn shortest_horizon(
     budget: &Budget,
     used: &mut usize,
     history: &mut Vec<IterationRecord>,
-) -> Option<Violation> {
+) -> Option<Finding> {
     let (n, dt) = (scenario.horizon.steps, scenario.horizon.dt);
     if scenario.horizon.free_time.is_some() || !too_far(ctx, budget) {
         return None;
@@ -59,12 +81,12 @@ pub(super) fn shortest_horizon(
     };
     sc.solver.initial_guess = InitialGuess::ObstacleAware;
     let b = budget.with_iterations(left).with_time_fraction(0.5);
-    let r = solve_within(&sc, None, started, b).ok()?;
+    let mut r = solve_within(&sc, None, started, b).ok()?;
     *used += r.iterations;
     // the search's cost is its own (seconds), not the scenario's, which
     // `units::restore` multiplies every record by the unit to give back:
     // divided here, it comes back in seconds
-    history.extend(r.history.into_iter().map(|mut h| {
+    history.extend(std::mem::take(&mut r.history).into_iter().map(|mut h| {
         h.subproblem_status = format!("{} (horizon search)", h.subproblem_status);
         h.cost /= budget.cost_unit;
         h
@@ -72,8 +94,11 @@ pub(super) fn shortest_horizon(
     if !r.success {
         return None;
     }
+    if r.dt <= dt * (1.0 + SAME_DT) {
+        return from_search_plan(scenario, &r, started, budget, used).map(Finding::Solved);
+    }
     let (have, need) = (n as f64 * dt, n as f64 * r.dt);
-    Some(Violation {
+    Some(Finding::Longer(Violation {
         kind: ViolationKind::Horizon,
         index: 0,
         knots: [n, n],
@@ -82,7 +107,31 @@ pub(super) fn shortest_horizon(
             "feasible with {need:.1} s instead of {have:.1} s (horizon.dt {:.4} instead of {dt}, found by a free-time solve)",
             r.dt
         ),
-    })
+    }))
+}
+
+/// The fixed-time solve of `scenario` from the search's plan `found`, if it
+/// succeeds within what `budget` has left after `used` iterations (which
+/// it adds to).
+fn from_search_plan(
+    scenario: &Scenario,
+    found: &SolveResult,
+    started: Instant,
+    budget: &Budget,
+    used: &mut usize,
+) -> Option<Box<SolveResult>> {
+    let left = budget.iterations.saturating_sub(*used);
+    if left == 0 || budget.stop(*used).is_some() {
+        return None;
+    }
+    let guess = Guess {
+        states: found.states.iter().map(|x| State::from(*x)).collect(),
+        inputs: found.inputs.iter().map(|u| Control::from(*u)).collect(),
+        dt: None,
+    };
+    let r = solve_within(scenario, Some(guess), started, budget.with_iterations(left)).ok()?;
+    *used += r.iterations;
+    r.success.then(|| Box::new(r))
 }
 
 /// Whether the route to the goal, when there is one, is longer than the

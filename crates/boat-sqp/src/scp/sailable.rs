@@ -26,14 +26,14 @@ use boat_dynamics::{discrete::euler_step, Control, State, NX};
 use super::closest::{closest, weighted_miss, Closest};
 use super::context::Ctx;
 use super::diagnose::diagnose;
-use super::horizon::shortest_horizon;
+use super::horizon::{shortest_horizon, Finding};
 use super::qp::QpSolver;
 use super::restore::{restore_in, Steps};
 use super::step::Iterate;
 use crate::budget::Budget;
 use crate::guess;
 use crate::result::{widened, IterationRecord, SolveResult, SolveStatus};
-use crate::scenario::{Problem, Scenario};
+use crate::scenario::{check_state_component, Problem, Scenario};
 use crate::settings::Transcription;
 use crate::verify::Evaluation;
 
@@ -115,6 +115,14 @@ fn sailed(ctx: &Ctx, cur: &Iterate) -> Option<Iterate> {
     Some(Iterate::new(ctx, xs, cur.us.clone(), cur.dt))
 }
 
+/// The start's inputs (none given: no thrust) held over the horizon and
+/// sailed from the start: within every limit and rate by construction.
+fn held(ctx: &Ctx, like: &Iterate) -> Option<Iterate> {
+    let u = Control::from(ctx.p.scenario.start_inputs.unwrap_or([0.0, 0.0]));
+    let still = Iterate::new(ctx, like.xs.clone(), vec![u; like.us.len()], like.dt);
+    sailed(ctx, &still)
+}
+
 /// After an infeasible verdict `r` of `scenario`: the closest plan the
 /// boat can sail becomes the result's trajectory, with the diagnosis of
 /// what it gives up (and, with a fixed horizon too short, the one that
@@ -139,11 +147,39 @@ pub(super) fn settle(scenario: &Scenario, r: &mut SolveResult, started: Instant,
         history: &mut r.history,
     };
     let plan = closest_plan(&ctx, &cur, &mut run).unwrap_or(cur);
-    let horizon = shortest_horizon(scenario, &ctx, started, budget, &mut used, &mut r.history);
+    let found = shortest_horizon(scenario, &ctx, started, budget, &mut used, &mut r.history);
     let more = used - r.iterations;
+    let horizon = match found {
+        Some(Finding::Solved(fixed)) => return adopt(r, *fixed, used, more),
+        Some(Finding::Longer(v)) => Some(v),
+        None => None,
+    };
     r.iterations = used;
     report(&ctx, &plan, horizon, r);
     r.message = format!("{} ({more} iterations after the verdict)", r.message);
+}
+
+/// The verdict `r` overturned: the horizon search found the scenario's own
+/// duration feasible, and `fixed`, solved from its plan, is the result
+/// (after `used` iterations in all, `more` of them after the verdict).
+fn adopt(r: &mut SolveResult, fixed: SolveResult, used: usize, more: usize) {
+    let verdict = std::mem::take(&mut r.message);
+    let mut history = std::mem::take(&mut r.history);
+    history.extend(fixed.history.iter().cloned().map(|mut h| {
+        h.subproblem_status = format!("{} (from the horizon search)", h.subproblem_status);
+        h
+    }));
+    *r = SolveResult {
+        message: format!(
+            "{} from the plan of the horizon search, which found the scenario's own duration \
+             feasible after the verdict \"{verdict}\" ({used} iterations in all, {more} after \
+             the verdict)",
+            fixed.message
+        ),
+        iterations: used,
+        history,
+        ..fixed
+    };
 }
 
 /// The closest plan: from the verdict's plan `cur` and, if that does not
@@ -158,15 +194,35 @@ fn closest_plan(ctx: &Ctx, cur: &Iterate, run: &mut Closest) -> Option<Iterate> 
             plans.extend(sail_from(ctx, &closest(ctx, &start, run), run));
         }
     }
+    if !plans.iter().any(|p| clear(ctx, &p.eval)) && !ctx.p.obstacles.is_empty() {
+        // tight rate limits can keep every plan toward the goal from
+        // turning away in time (0.02 rad/s: 0.15 m inside), where holding
+        // the start's inputs keeps clear
+        if let Some(h) = held(ctx, cur).filter(|h| clear(ctx, &h.eval)) {
+            plans.extend(sail_from(ctx, &closest(ctx, &h, run), run));
+            plans.push(h);
+        }
+    }
     if plans.is_empty() {
         plans.extend(sailed(ctx, cur));
     }
     // a plan sailed by forward Euler can leave the finite numbers (a 15 m/s
-    // current at dt 0.5 s: NaN states were returned as the closest plan)
-    plans.retain(Iterate::finite);
+    // current at dt 0.5 s: NaN states were returned as the closest plan),
+    // or blow up within them (8780 rad/s at dt 2 s)
+    plans.retain(|p| p.finite() && within_state_ranges(p));
     plans.into_iter().min_by(|a, b| {
         let (ra, rb) = (rank(ctx, a), rank(ctx, b));
         ra.0.total_cmp(&rb.0).then(ra.1.total_cmp(&rb.1))
+    })
+}
+
+/// Whether every state of `plan` is within the ranges of a start state
+/// (positions, speeds and turn rates no boat leaves).
+fn within_state_ranges(plan: &Iterate) -> bool {
+    plan.xs.iter().all(|x| {
+        x.iter()
+            .enumerate()
+            .all(|(i, v)| check_state_component("state", i, *v).is_ok())
     })
 }
 
