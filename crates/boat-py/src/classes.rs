@@ -4,7 +4,7 @@
 //! dicts in the file format, trajectories as numpy arrays). Both pickle as
 //! their JSON text, through `from_json`.
 
-use boat_sqp::{Scenario, SolveResult};
+use boat_sqp::{PlanError, Scenario, SolveResult};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyTuple, PyType};
@@ -207,9 +207,14 @@ impl PyPlan {
     fn from_json(_cls: &Bound<'_, PyType>, text: &str) -> PyResult<Self> {
         let inner = parse::<SolveResult>(text)
             .map_err(|msg| ScenarioError::new_err(format!("cannot parse result: {msg}")))?;
-        inner
-            .check_shape()
-            .map_err(|e| ScenarioError::new_err(format!("cannot parse result: {e}")))?;
+        inner.check_shape().map_err(|e| {
+            // a result's field, not a scenario's: without "invalid scenario"
+            let what = match e {
+                PlanError::Scenario(m) => m.to_string(),
+                other => other.to_string(),
+            };
+            ScenarioError::new_err(format!("cannot parse result: {what}"))
+        })?;
         Ok(PyPlan { inner })
     }
 

@@ -127,12 +127,15 @@ def test_a_result_file_must_have_the_result_format(small_dict: dict) -> None:
         (lambda e: e.__setitem__("states", e["states"][:-1]), ["states", "40 rows", "expected 41"]),
         (lambda e: e.__setitem__("times", e["times"] + [99.0]), ["times", "42 rows"]),
         (lambda e: e.__setitem__("dt", -0.5), ["dt", "-0.5"]),
+        (lambda e: e.__setitem__("status", "infeasible"), ["success", "contradicts status \"infeasible\""]),
+        (lambda e: e.__setitem__("success", False), ["success", "contradicts status \"converged\""]),
     ]:
         bad = copy.deepcopy(d)
         mangle(bad)
         with pytest.raises(boatsqp.ScenarioError) as info:
             boatsqp.Result.from_dict(bad)
         assert all(w in str(info.value) for w in words), (words, str(info.value))
+        assert "invalid scenario" not in str(info.value), str(info.value)
 
 
 def test_a_result_relaxes_only_its_own_scenario(small_dict: dict) -> None:

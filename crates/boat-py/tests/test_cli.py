@@ -287,7 +287,10 @@ def test_usage_errors_exit_2(tmp_path: Path) -> None:
     # outputs that cannot be written are refused before the solve
     for flag, path, words in [("--plot", str(tmp_path / "nowhere" / "p.png"), ["--plot", "does not exist"]),
                               ("-o", str(tmp_path / "nowhere" / "r.json"), ["--output", "does not exist"]),
-                              ("--plot", "p.xyz", ["--plot", "'xyz'", "png"])]:
+                              ("--plot", "p.xyz", ["--plot", "'xyz'", "png"]),
+                              ("-o", str(tmp_path), ["--output", "a directory"]),
+                              ("--relaxed", str(tmp_path), ["--relaxed", "a directory"]),
+                              ("--animate", "plan.txt", ["--animate", "'txt'", "gif"])]:
         proc = run("solve", str(SOLVABLE), flag, path, cwd=tmp_path)
         assert proc.returncode == 2 and all(w in proc.stderr for w in words), proc.stderr
         assert "iterations" not in proc.stdout + proc.stderr, proc.stderr  # no solve ran

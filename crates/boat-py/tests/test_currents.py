@@ -347,6 +347,11 @@ def test_bad_input_names_the_argument(tmp_path: Path) -> None:
         (lambda: currents.from_xarray(ds, depth=5.0), "depth = 5.0"),
         (lambda: currents.from_xarray(ds, departure="yesterday"), "departure = 'yesterday'"),
         (lambda: currents.from_xarray(ds, spacing=-1.0), "spacing = -1.0"),
+        # a millimetre over the source asked numpy for terabytes; a spacing
+        # wider than the source left one sample, refused later as the shape
+        (lambda: currents.from_xarray(ds, spacing=1e-3), "spacing = 0.001: a grid of"),
+        (lambda: currents.from_xarray(ds, spacing=1e7), "at least 2 per axis"),
+        (lambda: currents.from_xarray(ds, max_speed=-1.0), "max_speed = -1.0"),
         (lambda: currents.from_xarray(ds.assign(u=ds.u * 100.0)), "exceeds"),
         (lambda: currents.from_xarray(ds.isel(x=[0])), "x: 1 value"),
         (lambda: currents.from_netcdf(tmp_path / "missing.nc"), "missing.nc"),

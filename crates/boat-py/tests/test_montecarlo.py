@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, List
 
+import numpy as np
 import pytest
 
 import boatsqp
@@ -115,12 +116,24 @@ def test_the_result_pickles_and_the_worker_function_runs_alone(mpc_one_thread: b
     ({"runs": 2**70}, "runs"),
     ({"substeps": -2**70}, "substeps"),
     ({"substeps": 10**18}, "substeps"),  # would sail for ever
+    ({"arrival": [1.0] * 5}, "arrival"),
+    ({"arrival": 1.0}, "arrival"),
+    ({"aim": [0.5] * 3}, "aim"),
     ({"threads": 2**70}, "threads"),
     ({"aim": [0.0] * 6}, "aim[0]"),
 ])
 def test_bad_input_names_the_field(kwargs: Dict[str, Any], field: str) -> None:
     with pytest.raises(boatsqp.ScenarioError, match=field.replace("[", r"\[").replace("]", r"\]")):
         boatsqp.monte_carlo(CROSSING, **{"runs": 2, **kwargs})
+
+
+def test_numpy_integers_are_whole_numbers_and_a_plan_without_solution_warns() -> None:
+    mc = boatsqp.monte_carlo(CROSSING, controller="open_loop", runs=np.int64(2), seed=np.int32(3), threads=1)
+    assert len(mc.runs) == 2
+    short = json.loads(json.dumps(CROSSING))
+    short["horizon"]["steps"] = 2
+    with pytest.warns(UserWarning, match="no solution"):
+        boatsqp.monte_carlo(short, controller="open_loop", runs=2, threads=1)
 
 
 def test_client_without_dask_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -239,7 +239,27 @@ impl SolveResult {
         rows("times", self.times.len(), n + 1)?;
         boat_dynamics::check_positive("dt", self.dt)?;
         boat_dynamics::check_finite_rows("states", &self.states)?;
-        Ok(boat_dynamics::check_finite_rows("inputs", &self.inputs)?)
+        boat_dynamics::check_finite_rows("inputs", &self.inputs)?;
+        self.check_status()
+    }
+
+    /// A converged result is a success and an infeasible one is not (the
+    /// limits' statuses may carry a feasible plan either way).
+    fn check_status(&self) -> Result<(), crate::PlanError> {
+        let consistent = match self.status {
+            SolveStatus::Converged => self.success,
+            SolveStatus::Infeasible => !self.success,
+            _ => true,
+        };
+        if consistent {
+            return Ok(());
+        }
+        let status = serde_json::to_string(&self.status).unwrap_or_default();
+        Err(crate::PlanError::invalid(
+            "success",
+            self.success,
+            &format!("contradicts status {status}"),
+        ))
     }
 
     /// Whether `scenario` can be the one this result was solved from: the

@@ -126,6 +126,8 @@ def _setting(text: str) -> tuple[str, Any]:
 _OUTPUTS = {"output": ("--output", False), "json": ("--json", False), "relaxed": ("--relaxed", False),
             "plot": ("--plot", True), "timeseries": ("--timeseries", True),
             "current_at_boat": ("--current-at-boat", True), "animate": ("--animate", False)}
+# what matplotlib's PillowWriter writes as an animation
+_ANIMATIONS = ("gif", "png", "webp")
 
 
 def _check_outputs(args: argparse.Namespace) -> None:
@@ -141,13 +143,17 @@ def _check_outputs(args: argparse.Namespace) -> None:
         parent = Path(path).parent
         if not parent.is_dir():
             raise BadInput(f"{flag} {path}: the directory {parent} does not exist")
+        if Path(path).is_dir():
+            raise BadInput(f"{flag} {path}: a directory, not a file")
+        suffix = Path(path).suffix.lstrip(".").lower()
+        if name == "animate" and suffix not in _ANIMATIONS:
+            raise BadInput(f"{flag} {path}: an animation is one of {', '.join(_ANIMATIONS)}, not {suffix!r}")
         if picture:
             try:
                 from matplotlib.figure import Figure
             except ImportError:
                 raise BadInput(f"{flag} needs matplotlib, the 'plot' extra: pip install 'boatsqp[plot]'") from None
             formats = Figure().canvas.get_supported_filetypes()
-            suffix = Path(path).suffix.lstrip(".").lower()
             if suffix not in formats:
                 raise BadInput(f"{flag} {path}: a picture is one of {', '.join(sorted(formats))}, not {suffix!r}")
 

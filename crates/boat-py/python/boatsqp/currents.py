@@ -366,6 +366,22 @@ def _land_rectangles(land: NDArray[np.bool_], x: Array, y: Array, dx: float, dy:
     return out
 
 
+# Most samples of one frame of a resampled grid: 4e6 (two 32 MB arrays a
+# frame); a spacing of a millimetre over kilometres asked for 92 TiB.
+MAX_GRID_SAMPLES = 4_000_000
+
+
+def _check_grid(width: float, height: float, spacing: float) -> None:
+    """A regular grid of ``spacing`` over ``width`` x ``height`` metres has
+    at least two samples per axis and at most MAX_GRID_SAMPLES."""
+    nx = math.floor(width / spacing + 1e-9) + 1
+    ny = math.floor(height / spacing + 1e-9) + 1
+    if nx < 2 or ny < 2 or nx * ny > MAX_GRID_SAMPLES:
+        raise CurrentDataError(
+            f"spacing = {spacing:g}: a grid of {nx} x {ny} samples over the source's {width:g} m x {height:g} m "
+            f"(at least 2 per axis, at most {MAX_GRID_SAMPLES} in all)")
+
+
 def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
                 departure: Any = None, origin: Optional[Tuple[float, float]] = None,
                 depth: Optional[float] = None, land: str = "still",
@@ -408,6 +424,8 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
         raise CurrentDataError(f"interpolation = {interpolation!r}: must be 'bicubic' or 'bilinear'")
     if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
         raise CurrentDataError(f"spacing = {spacing}: must be finite and > 0 (m)")
+    if not (isinstance(max_speed, (int, float)) and math.isfinite(max_speed) and max_speed > 0):
+        raise CurrentDataError(f"max_speed = {max_speed}: must be finite and > 0 (m/s)")
     try:
         # times, _FillValue and packing of a dataset built in memory (files are decoded on opening)
         ds = xarray.decode_cf(ds)
@@ -490,6 +508,7 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
             spacing = max(sx, sy)
         x0, x1 = float(px.min()), float(px.max())
         y0, y1 = float(py.min()), float(py.max())
+        _check_grid(x1 - x0, y1 - y0, spacing)
         nx = int(math.floor((x1 - x0) / spacing + 1e-9)) + 1
         ny = int(math.floor((y1 - y0) / spacing + 1e-9)) + 1
         gx = x0 + spacing * np.arange(nx)
@@ -522,6 +541,7 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
             land_mask = np.asarray(mask_src.any(axis=0), dtype=bool)
         else:
             step = spacing if spacing is not None else float(max(np.diff(hx).min(), np.diff(hy).min()))
+            _check_grid(float(hx[-1] - hx[0]), float(hy[-1] - hy[0]), step)
             gx = np.arange(hx[0], hx[-1] + 1e-9 * step, step) - origin[0]
             gy = np.arange(hy[0], hy[-1] + 1e-9 * step, step) - origin[1]
             qx, qy = np.meshgrid(gx + origin[0], gy + origin[1])

@@ -19,8 +19,10 @@ from __future__ import annotations
 import importlib
 import json
 import math
+import numbers
 import os
 import sys
+import warnings
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, List, Optional, Sequence, Union
 
@@ -87,9 +89,23 @@ def _scenario(scenario: ScenarioLike) -> Scenario:
 
 
 def _count(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
+    # numbers.Integral: numpy's integers are whole numbers too
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise ScenarioError(f"invalid {name} = {value!r}: must be a whole number")
-    return value
+    return int(value)
+
+
+def _six(name: str, value: Any) -> Optional[List[float]]:
+    """Six numbers (``arrival``, ``aim``), or None."""
+    if value is None:
+        return None
+    try:
+        six = [float(v) for v in value]
+    except (TypeError, ValueError):
+        raise ScenarioError(f"invalid {name} = {value!r}: must be six numbers (or None)") from None
+    if len(six) != 6:
+        raise ScenarioError(f"invalid {name} = {value!r}: must be six numbers, got {len(six)}")
+    return six
 
 
 def _chunks(indices: Sequence[int], size: int) -> List[List[int]]:
@@ -184,13 +200,17 @@ def monte_carlo(scenario: ScenarioLike, controller: str = "mpc", runs: int = 100
     sc = _scenario(scenario)
     if not isinstance(controller, str):
         raise ScenarioError(f"invalid controller = {controller!r}: must be one of {', '.join(CONTROLLERS)}")
+    runs = _count("runs", runs)
     campaign = _boatsqp._campaign(
-        controller, _count("runs", runs), noise, _count("seed", seed), float(replan_every),
-        None if arrival is None else list(arrival), _count("substeps", substeps), float(margin),
-        None if aim is None else list(aim), bool(keep_paths))
+        controller, runs, noise, _count("seed", seed), float(replan_every),
+        _six("arrival", arrival), _count("substeps", substeps), float(margin),
+        _six("aim", aim), bool(keep_paths))
     if threads is not None and (_count("threads", threads) < 1):
         raise ScenarioError(f"invalid threads = {threads}: must be >= 1")
     plan = _boatsqp._monte_carlo_plan(sc, campaign)
+    if not plan.success:
+        warnings.warn(f"the plan has no solution ({plan.status}: {plan.message}); the runs sail the "
+                      "closest plan it returned", stacklevel=2)
     indices = list(range(runs))
     bar = _progress(runs, progress)
     tick: Callable[[int], None] = bar.update if bar is not None else (lambda n: None)
