@@ -459,6 +459,18 @@ fn current_at<'py>(
                 let c = cf.velocity(px, py_, t);
                 (c.x, c.y)
             });
+    if v.iter().any(|c| !(c.0.is_finite() && c.1.is_finite())) {
+        // a tidal phase far beyond the period's precision (t = 1e308 for
+        // a period of 1 s): as dynamics() would, name it
+        return Err(model_error(
+            py,
+            &boat_dynamics::ModelError::invalid(
+                "t",
+                boat_dynamics::number(t),
+                "the current is not finite at this time",
+            ),
+        ));
+    }
     Ok((
         v.mapv(|c| c.0).into_pyarray(py),
         v.mapv(|c| c.1).into_pyarray(py),

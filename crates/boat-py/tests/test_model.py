@@ -204,3 +204,15 @@ def test_simulate_names_bad_substeps(substeps: int) -> None:
     with pytest.raises(boatsqp.ScenarioError, match=f"substeps = {substeps}: must be within 1") as info:
         boatsqp.simulate([0, 0, 0, 1, 0, 0], [[1000.0, 0.0]], 0.5, substeps=substeps)
     assert info.value.field == "substeps"
+
+
+def test_current_at_names_a_time_where_the_tide_is_not_finite() -> None:
+    # cos(2 pi t / period) of t = 1e308 s over a 1 s period is not a number:
+    # current_at returned NaN where dynamics() raised
+    tide = {"kind": "tidal", "base": {"kind": "uniform", "vx": 1.0, "vy": 0.0},
+            "constituents": [{"amplitude": 1.0, "period": 1.0}]}
+    with pytest.raises(boatsqp.ScenarioError) as info:
+        boatsqp.current_at(tide, 0.0, 0.0, t=1e308)
+    assert info.value.field == "t", str(info.value)
+    cx, _ = boatsqp.current_at(tide, 0.0, 0.0, t=0.0)
+    assert float(cx) == pytest.approx(1.0)

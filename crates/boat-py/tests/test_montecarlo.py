@@ -119,6 +119,8 @@ def test_the_result_pickles_and_the_worker_function_runs_alone(mpc_one_thread: b
     ({"arrival": [1.0] * 5}, "arrival"),
     ({"arrival": 1.0}, "arrival"),
     ({"aim": [0.5] * 3}, "aim"),
+    ({"replan_every": "often"}, "replan_every"),
+    ({"margin": None}, "margin"),
     ({"threads": 2**70}, "threads"),
     ({"aim": [0.0] * 6}, "aim[0]"),
 ])

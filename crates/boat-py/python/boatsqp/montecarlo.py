@@ -95,6 +95,12 @@ def _count(name: str, value: Any) -> int:
     return int(value)
 
 
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ScenarioError(f"invalid {name} = {value!r}: must be a number")
+    return float(value)
+
+
 def _six(name: str, value: Any) -> Optional[List[float]]:
     """Six numbers (``arrival``, ``aim``), or None."""
     if value is None:
@@ -202,8 +208,8 @@ def monte_carlo(scenario: ScenarioLike, controller: str = "mpc", runs: int = 100
         raise ScenarioError(f"invalid controller = {controller!r}: must be one of {', '.join(CONTROLLERS)}")
     runs = _count("runs", runs)
     campaign = _boatsqp._campaign(
-        controller, runs, noise, _count("seed", seed), float(replan_every),
-        _six("arrival", arrival), _count("substeps", substeps), float(margin),
+        controller, runs, noise, _count("seed", seed), _number("replan_every", replan_every),
+        _six("arrival", arrival), _count("substeps", substeps), _number("margin", margin),
         _six("aim", aim), bool(keep_paths))
     if threads is not None and (_count("threads", threads) < 1):
         raise ScenarioError(f"invalid threads = {threads}: must be >= 1")
