@@ -301,9 +301,12 @@ pub(super) fn prepare(
 }
 
 /// Build and solve the first subproblem of `scenario` from its initial guess
-/// once, returning Clarabel's status: what one SCP iteration costs, for benchmarks.
+/// once, returning Clarabel's status: what one SCP iteration costs, for
+/// benchmarks. The cost weights are in the planner's units, as in a solve.
 pub fn first_subproblem(scenario: &Scenario) -> Result<String, PlanError> {
-    let problem = scenario.resolve()?;
+    scenario.solver.validate()?;
+    let scaled = units::in_units(scenario, units::cost_unit(scenario)?);
+    let problem = scaled.resolve()?;
     let set = &scenario.solver;
     let init = guess::obstacle_aware(&problem);
     let ctx = Ctx::new(&problem, set);
