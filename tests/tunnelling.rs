@@ -68,3 +68,29 @@ fn sweep_never_reports_a_tunnelling_success() {
         );
     }
 }
+
+/// An obstacle whose path turns between two knots: at the knots (t = 4 and
+/// 6 s) it is 1.5 m off the resting hull, but at t = 5 s its corner is 0.5
+/// m into it. The sweep cut the corner and the plan (staying put) was a
+/// success with a swept clearance of 1 m; the sweep now follows the path
+/// piece by piece, and the plan returned verifies between knots.
+#[test]
+fn a_path_that_turns_between_knots_is_swept_along_its_corner() {
+    let text = r#"{"name": "corner", "start": [0, 0, 0, 0, 0, 0],
+        "goal": [0, 0, null, null, null, null], "goal_tolerance": [1, 1, 0, 0, 0, 0],
+        "horizon": {"steps": 10, "dt": 2.0},
+        "obstacles": [{"shape": "circle", "center": [10, 0], "radius": 0.5,
+                       "path": [[0, 10, 0], [5, 2.5, 0], [10, 10, 0]]}],
+        "solver": {"time_limit": 600}}"#;
+    let sc = Scenario::from_json(text).expect("valid");
+    let r = solve(&sc).expect("solve runs");
+    let c = assert_verified(&json_of(&sc), &r);
+    let between = c.min_between.expect("an obstacle");
+    assert!(between.margin >= -1e-3, "{between:?}");
+    let swept = r.min_swept_clearance.expect("checked between knots");
+    assert!(
+        (swept - between.distance).abs() < 2e-2,
+        "the planner's swept clearance {swept} against the checker's {}",
+        between.distance
+    );
+}

@@ -150,6 +150,13 @@ def test_a_result_relaxes_only_its_own_scenario(small_dict: dict) -> None:
     with pytest.raises(boatsqp.ScenarioError, match="scenario.horizon.steps"):
         r.relaxed_scenario(shorter)
     assert r.relaxed_scenario(small_dict) == boatsqp.Scenario.from_dict(small_dict)
+    # a solve cut short before a plan the boat can sail: no goal
+    # tolerance makes a scenario it solves
+    cut = boatsqp.solve(small_dict, max_iterations=1, initial_guess="straight_line")
+    assert not cut.success and any(v["kind"] == "dynamics" for v in cut.diagnosis), cut.diagnosis
+    with pytest.raises(boatsqp.ScenarioError, match="breaks the dynamics") as info:
+        cut.relaxed_scenario(small_dict)
+    assert info.value.field == "result"
 
 
 def test_solve_takes_scenario_dict_or_path(tmp_path: Path, small_dict: dict) -> None:

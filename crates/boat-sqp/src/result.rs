@@ -193,12 +193,36 @@ impl SolveResult {
     /// is (the diagnosis names it, with the knots and the depth), and a
     /// longer horizon is a suggestion of its own ([`Self::feasible_horizon`]).
     /// A scenario of another name or number of steps is an error: this
-    /// result's diagnosis says nothing about it.
+    /// result's diagnosis says nothing about it; so is a result whose plan
+    /// breaks the dynamics or the thrust limits (a solve cut short before
+    /// a plan the boat can sail).
     pub fn relaxed_scenario(
         &self,
         scenario: &crate::Scenario,
     ) -> Result<crate::Scenario, crate::PlanError> {
         self.solved_from(scenario)?;
+        if let Some(v) = self
+            .diagnosis
+            .iter()
+            .find(|v| matches!(v.kind, ViolationKind::Dynamics | ViolationKind::Limit))
+        {
+            // a solve cut short (time or iteration limit) before a plan
+            // the boat can sail: no goal tolerance makes a scenario it solves
+            return Err(crate::PlanError::invalid(
+                "result",
+                self.status.as_str(),
+                &format!(
+                    "its plan breaks the {} ({}): relaxing the goal does not make a \
+                     scenario it solves (solve again with a larger time_limit or max_iterations)",
+                    if v.kind == ViolationKind::Dynamics {
+                        "dynamics"
+                    } else {
+                        "thrust limits"
+                    },
+                    v.message
+                ),
+            ));
+        }
         let mut relaxed = scenario.clone();
         for v in &self.diagnosis {
             if v.kind == ViolationKind::Goal && v.index < 6 && v.size.is_finite() {

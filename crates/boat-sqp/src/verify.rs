@@ -15,6 +15,81 @@ use crate::rates::{self, RateExcess};
 use crate::scenario::Problem;
 use crate::settings::Transcription;
 
+/// One step of the hull's motion: from `from` at knot `knot` (time `t`)
+/// to `to`, `dt` later.
+struct Step {
+    knot: usize,
+    t: f64,
+    dt: f64,
+    from: Pose,
+    to: Pose,
+}
+
+/// The pose a fraction `s` of the way from `a` to `b` (exactly `a` and `b`
+/// at 0 and 1).
+fn between(a: Pose, b: Pose, s: f64) -> Pose {
+    if s == 1.0 {
+        return b;
+    }
+    Pose {
+        x: a.x + s * (b.x - a.x),
+        y: a.y + s * (b.y - a.y),
+        theta: a.theta + s * (b.theta - a.theta),
+    }
+}
+
+/// The fractions of the step from `t` to `t + dt` at which obstacle `o`'s
+/// path turns (its vertices strictly inside), between 0 and 1: between
+/// them it moves on straight lines, as [`swept_clearance`] assumes. A
+/// corner inside a step had been cut: an obstacle 0.5 m into the hull
+/// halfway between two knots was a success.
+fn straight_pieces(o: &crate::scenario::ResolvedObstacle, t: f64, dt: f64) -> Vec<f64> {
+    let mut s = vec![0.0];
+    if let Some(path) = &o.path {
+        let inside = |f: &f64| *f > 1e-12 && *f < 1.0 - 1e-12;
+        s.extend(path.iter().map(|v| (v[0] - t) / dt).filter(inside));
+    }
+    s.push(1.0);
+    s
+}
+
+/// The clearance from obstacle `j` over one step of the hull, piece by
+/// straight piece of the obstacle's motion, into `c` (the broad phase
+/// skips pieces whose bounding circles stay `margin` apart).
+fn swept_step(problem: &Problem, j: usize, step: &Step, margin: f64, c: &mut Clearances) {
+    let o = &problem.obstacles[j];
+    for w in straight_pieces(o, step.t, step.dt).windows(2) {
+        let (sa, sb) = (w[0], w[1]);
+        let (p, p1) = (
+            between(step.from, step.to, sa),
+            between(step.from, step.to, sb),
+        );
+        let (q, q1) = (
+            o.pose_at(step.t + sa * step.dt),
+            o.pose_at(step.t + sb * step.dt),
+        );
+        let lower =
+            ((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt() - problem.hull_radius - o.radius;
+        let reach = ((p1.x - p.x).powi(2) + (p1.y - p.y).powi(2)).sqrt()
+            + ((q1.x - q.x).powi(2) + (q1.y - q.y).powi(2)).sqrt()
+            + (p1.theta - p.theta).abs() * problem.hull_radius;
+        if lower >= margin + reach {
+            continue;
+        }
+        let (dmin, s_piece, _) = swept_clearance(&problem.hull, p, p1, &o.collider, q, q1);
+        c.min_swept = Some(c.min_swept.map_or(dmin, |m: f64| m.min(dmin)));
+        let s = sa + s_piece * (sb - sa);
+        if s > 1e-9 && s < 1.0 - 1e-9 {
+            c.samples.push(ClearanceSample {
+                obstacle: j,
+                knot: step.knot,
+                s,
+                distance: dmin,
+            });
+        }
+    }
+}
+
 /// Pose of the hull at a state.
 pub fn pose_of(x: &State) -> Pose {
     Pose {
@@ -274,23 +349,14 @@ fn clearances(
                 });
             }
             if swept && k < n {
-                let p1 = pose_of(&states[k + 1]);
-                let q1 = o.pose_at(t + dt);
-                let reach = ((p1.x - p.x).powi(2) + (p1.y - p.y).powi(2)).sqrt()
-                    + ((q1.x - q.x).powi(2) + (q1.y - q.y).powi(2)).sqrt()
-                    + (p1.theta - p.theta).abs() * problem.hull_radius;
-                if lower < margin + reach {
-                    let (dmin, s, _) = swept_clearance(&problem.hull, p, p1, &o.collider, q, q1);
-                    c.min_swept = Some(c.min_swept.map_or(dmin, |m: f64| m.min(dmin)));
-                    if s > 1e-9 && s < 1.0 - 1e-9 {
-                        c.samples.push(ClearanceSample {
-                            obstacle: j,
-                            knot: k,
-                            s,
-                            distance: dmin,
-                        });
-                    }
-                }
+                let step = Step {
+                    knot: k,
+                    t,
+                    dt,
+                    from: p,
+                    to: pose_of(&states[k + 1]),
+                };
+                swept_step(problem, j, &step, margin, &mut c);
             }
         }
     }
