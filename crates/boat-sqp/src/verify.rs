@@ -28,7 +28,7 @@ struct Step {
 /// The pose a fraction `s` of the way from `a` to `b` (exactly `a` and `b`
 /// at 0 and 1).
 fn between(a: Pose, b: Pose, s: f64) -> Pose {
-    if s == 1.0 {
+    if s >= 1.0 {
         return b;
     }
     Pose {
