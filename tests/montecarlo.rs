@@ -263,6 +263,53 @@ fn bad_fields_are_named() {
     assert!(e.contains("threads"), "{e}");
 }
 
+/// The public sailing functions check what the campaign's validation
+/// checks for them (a Rust-API probe): substeps of usize::MAX sailed for
+/// ever, a plan of dt 0 sailed nowhere without an error, a plan of
+/// another step count was accepted, and run_once skipped the campaign's
+/// validation (noise.modes 0 divided by zero).
+#[test]
+fn the_sailing_functions_name_bad_arguments() {
+    let sc = crossing();
+    let plan = solve(&sc).expect("solves");
+    let draws = Draws::new(&sc.current, &NoiseSpec::default(), 0, 0, 40, 0.5);
+    let sail = |plan: &boatsqp::sqp::SolveResult, substeps: usize| {
+        rollout(
+            &sc,
+            plan,
+            &draws,
+            &Controller::OpenLoop,
+            substeps,
+            &[0.5; 6],
+        )
+        .map(|_| ())
+        .unwrap_err()
+        .to_string()
+    };
+    let e = sail(&plan, usize::MAX);
+    assert!(e.contains("substeps") && e.contains("10000"), "{e}");
+    let mut still = plan.clone();
+    still.dt = 0.0;
+    assert!(sail(&still, 10).contains("plan.dt"));
+    let mut short = plan.clone();
+    short.states.truncate(11);
+    short.inputs.truncate(10);
+    short.times.truncate(11);
+    let e = sail(&short, 10);
+    assert!(e.contains("plan.inputs") && e.contains("40 steps"), "{e}");
+    let bad = Campaign {
+        noise: NoiseSpec {
+            modes: 0,
+            ..NoiseSpec::default()
+        },
+        ..Campaign::default()
+    };
+    let e = run_once(&sc.resolve().expect("ok"), &plan, &bad, 0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("noise.modes"), "{e}");
+}
+
 fn shipped(name: &str) -> Scenario {
     Scenario::from_json(&check::scenario_text(name)).expect("loads")
 }
@@ -436,6 +483,7 @@ fn warm_started_replans_verify() {
     let mut short = plan.clone();
     short.states = plan.states[k0..=k0 + between].to_vec();
     short.inputs = plan.inputs[k0..k0 + between].to_vec();
+    short.times = plan.times[k0..=k0 + between].to_vec();
     let sub = remaining_scenario(
         &sc,
         &State::from(plan.states[k0]),

@@ -327,6 +327,7 @@ pub fn run_once(
     campaign: &Campaign,
     run: u64,
 ) -> Result<RunOutcome, PlanError> {
+    campaign.validate()?;
     let sc = &problem.scenario;
     let planning = campaign.planning_scenario(sc);
     let helm = campaign.helm(&planning, plan, sc)?;

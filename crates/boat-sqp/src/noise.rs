@@ -27,6 +27,9 @@ use crate::PlanError;
 
 /// Largest number of Fourier modes.
 pub const MAX_MODES: usize = 4096;
+/// Most amplitudes one run's water holds (modes x components x grid
+/// times): 128 MB.
+pub const MAX_AMPLITUDES: usize = 1 << 24;
 
 /// The noise of a campaign. Each field is validated by [`NoiseSpec::validate`],
 /// which names it (`noise.sigma`) in its error.
@@ -91,7 +94,8 @@ impl NoiseSpec {
     }
 
     /// Step of the grid on which the amplitudes are drawn (linear between):
-    /// a tenth of `tau`, at most 1 s.
+    /// a tenth of `tau`, at most 1 s (a run's water widens it to keep within
+    /// [`MAX_AMPLITUDES`]).
     pub fn grid_step(&self) -> f64 {
         (self.tau / 10.0).min(1.0)
     }
@@ -131,8 +135,12 @@ impl NoisyWater {
         for mode in &mut modes {
             mode.phase = rng.gen_range(0.0..std::f64::consts::TAU);
         }
-        let step = spec.grid_step();
-        let points = (duration / step).ceil() as usize + 2;
+        // at most MAX_AMPLITUDES values: a tau of 1e-6 s asked for 150 GB
+        // (and 1e-300 overflowed the count); the drift is drawn exactly at
+        // any step, so a coarser grid only interpolates it more coarsely
+        let most = (MAX_AMPLITUDES / (2 * m)).max(3) - 2;
+        let step = spec.grid_step().max(duration / most as f64);
+        let points = ((duration / step).ceil() as usize).min(most) + 2;
         let decay = (-step / spec.tau).exp();
         let kick = (1.0 - decay * decay).sqrt();
         let mut amplitudes = Vec::with_capacity(points * 2 * m);
@@ -313,6 +321,34 @@ mod tests {
     }
 
     const PINNED: &str = "-0.245777864234 0.033312990101";
+
+    /// A valid but tiny tau: 1e-6 s asked for 150 GB of amplitudes (the
+    /// process aborted) and 1e-300 overflowed the grid's count (a panic).
+    #[test]
+    fn a_tiny_tau_keeps_the_water_within_its_size() {
+        let nominal = CurrentField::Uniform { vx: 0.5, vy: 0.0 };
+        for tau in [1e-6, 1e-300] {
+            let spec = NoiseSpec {
+                tau,
+                modes: MAX_MODES,
+                ..NoiseSpec::default()
+            };
+            spec.validate().expect("a valid spec");
+            let w = Draws::new(&nominal, &spec, 1, 0, 20_000, 1.0).water;
+            assert!(
+                w.amplitudes.len() <= MAX_AMPLITUDES,
+                "{}",
+                w.amplitudes.len()
+            );
+            for t in [0.0, 7.3, 19_999.5, 30_000.0] {
+                let v = w.perturbation(3.0, -4.0, t).0;
+                assert!(
+                    v.x.is_finite() && v.y.is_finite(),
+                    "tau {tau}, t {t}: {v:?}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn jacobian_matches_differences() {

@@ -16,6 +16,7 @@ use boat_dynamics::model::dynamics_in_water;
 use boat_dynamics::{number, BoatParams, Control, State};
 use serde::{Deserialize, Serialize};
 
+use crate::montecarlo::MAX_SUBSTEPS;
 use crate::noise::{Draws, NoisyWater};
 use crate::tracking::{Model, Tracker, TrackerWeights};
 use crate::Transcription;
@@ -385,6 +386,41 @@ pub fn rollout(
     Helm::new(sc, plan, controller, substeps, arrival)?.sail(draws)
 }
 
+/// What a helm needs to sail: a valid scenario, a plan of its steps with
+/// the shapes of a result (a positive finite dt, finite rows), substeps
+/// within `1 ..= MAX_SUBSTEPS` (1e18 sailed for ever) and an arrival
+/// tolerance of finite numbers >= 0; an error names the field.
+fn check_sailing(
+    sc: &Scenario,
+    plan: &SolveResult,
+    substeps: usize,
+    arrival: &[f64; 6],
+) -> Result<(), PlanError> {
+    sc.validate()?;
+    if substeps == 0 || substeps > MAX_SUBSTEPS {
+        return Err(PlanError::invalid(
+            "substeps",
+            substeps,
+            &format!("must be within 1 ..= {MAX_SUBSTEPS}"),
+        ));
+    }
+    plan.check_shape().map_err(|e| match e {
+        PlanError::Scenario(m) => PlanError::Scenario(m.within("plan")),
+        other => other,
+    })?;
+    if plan.inputs.len() != sc.horizon.steps {
+        return Err(PlanError::invalid(
+            "plan.inputs",
+            format!("{} rows", plan.inputs.len()),
+            &format!("the scenario has {} steps", sc.horizon.steps),
+        ));
+    }
+    for (i, a) in arrival.iter().enumerate() {
+        boat_dynamics::check_nonnegative(&format!("arrival[{i}]"), *a)?;
+    }
+    Ok(())
+}
+
 /// What the runs of one plan share: the scenario, the plan, the
 /// controller and, for LQR, its [`Tracker`] (built once: it depends on the
 /// plan and the nominal water, not on a run's noise).
@@ -411,16 +447,7 @@ impl<'a> Helm<'a> {
         arrival: &[f64; 6],
     ) -> Result<Self, PlanError> {
         controller.validate()?;
-        if substeps == 0 {
-            return Err(PlanError::invalid("substeps", 0, "must be >= 1"));
-        }
-        if plan.inputs.is_empty() || plan.states.len() != plan.inputs.len() + 1 {
-            return Err(PlanError::invalid(
-                "plan.inputs",
-                plan.inputs.len(),
-                "must be at least 1, with one state more",
-            ));
-        }
+        check_sailing(sc, plan, substeps, arrival)?;
         let tracker = controller
             .tracks()
             .then(|| Tracker::new(sc, plan, arrival, substeps, &TrackerWeights::default()));

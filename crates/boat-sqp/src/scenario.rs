@@ -440,6 +440,16 @@ fn points_text(points: &[[f64; 2]]) -> String {
     format!("[{}]", inner.join(", "))
 }
 
+/// Largest hull size, m (a radius, a half extent, a polygon vertex's
+/// distance from the body origin along each axis): the boat parameters'
+/// 10 km. A disc of 1e12 m ended in a numerical error, a rectangle of
+/// 1e300 m in a verdict after 15 s.
+pub const MAX_HULL: f64 = 1e4;
+
+fn check_hull_size(field: &str, v: f64) -> Result<(), PlanError> {
+    Ok(check_range(field, v, 0.0, MAX_HULL, " m")?)
+}
+
 impl Hull {
     /// The hull shape in the body frame, validated.
     pub fn resolve(&self, boat: &BoatParams) -> Result<Shape, PlanError> {
@@ -449,6 +459,7 @@ impl Hull {
                 forbid("hull.points", &self.points, "disc")?;
                 let r = need("hull.radius", &self.radius, "disc")?;
                 check_positive("hull.radius", r)?;
+                check_hull_size("hull.radius", r)?;
                 Shape::Disc { radius: r }
             }
             HullShape::Rectangle => {
@@ -457,8 +468,10 @@ impl Hull {
                 let he = self
                     .half_extents
                     .unwrap_or([boat.width / 2.0, boat.half_length]);
-                check_positive("hull.half_extents[0]", he[0])?;
-                check_positive("hull.half_extents[1]", he[1])?;
+                for (i, h) in he.iter().enumerate() {
+                    check_positive(&format!("hull.half_extents[{i}]"), *h)?;
+                    check_hull_size(&format!("hull.half_extents[{i}]"), *h)?;
+                }
                 Shape::Rectangle { half_extents: he }
             }
             HullShape::Polygon => {
@@ -467,6 +480,9 @@ impl Hull {
                 let pts = need("hull.points", &self.points, "polygon")?;
                 for (i, p) in pts.iter().enumerate() {
                     check_point(&format!("hull.points[{i}]"), *p)?;
+                    for (c, v) in p.iter().enumerate() {
+                        check_hull_size(&format!("hull.points[{i}][{c}]"), v.abs())?;
+                    }
                 }
                 let text = points_text(&pts);
                 let shape = Shape::Polygon { points: pts };

@@ -481,6 +481,42 @@ fn boat_parameters_out_of_physical_range_are_rejected() {
     }
 }
 
+/// A hull beyond the boat parameters' 10 km is an error naming the
+/// dimension (a disc of 1e12 m ended in a numerical error); 10 km is
+/// allowed, 1000 km is not.
+#[test]
+fn hulls_beyond_ten_kilometres_are_rejected() {
+    for (hull, field) in [
+        (r#"{"shape": "disc", "radius": RADIUS}"#, "hull.radius"),
+        (
+            r#"{"shape": "rectangle", "half_extents": [1, RADIUS]}"#,
+            "hull.half_extents[1]",
+        ),
+        (
+            r#"{"shape": "polygon", "points": [[-1, -1], [RADIUS, 0], [-1, 1]]}"#,
+            "hull.points[1][0]",
+        ),
+    ] {
+        let at = |r: &str| {
+            let mut v = base_json();
+            v.as_object_mut()
+                .expect("an object")
+                .insert("hull".into(), json!("__RAW__"));
+            v.to_string()
+                .replace("\"__RAW__\"", &hull.replace("RADIUS", r))
+        };
+        Scenario::from_json(&at("1e4"))
+            .unwrap_or_else(|e| panic!("{field} = 1e4 must be allowed: {e}"));
+        match Scenario::from_json(&at("1e6")) {
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(msg.contains(field) && msg.contains("[0, 10000] m"), "{msg}");
+            }
+            Ok(_) => panic!("{field} = 1e6 accepted"),
+        }
+    }
+}
+
 /// Start and goal velocities beyond any boat's are errors naming the
 /// component; the ends of the range are allowed.
 #[test]
