@@ -351,7 +351,7 @@ impl<'a, 'c> Run<'a, 'c> {
                 SolveStatus::TimeLimit,
                 format!(
                     "time limit of {} s reached after {} iterations",
-                    self.budget.time_limit,
+                    boat_dynamics::number(self.budget.time_limit),
                     self.spent()
                 ),
             ),
