@@ -196,6 +196,25 @@ fn a_verdict_the_horizon_search_finds_wrong_is_overturned() {
     }
 }
 
+/// The same problem at 2 s steps with too few iterations for the horizon
+/// search: the verdict stands, and its closest plan is one a boat can
+/// sail. The start's inputs sailed by forward Euler blew up (8780 rad/s)
+/// and were returned as "sailable", and the relaxed scenario then asked
+/// for a turn-rate tolerance of 8787 rad/s.
+#[test]
+fn a_closest_plan_never_blows_up() {
+    let text = r#"{"name": "t", "start": [0, 0, 0, 0, 0, 0], "goal": [5, 20, 0, 0, 0, 0],
+        "goal_tolerance": [0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+        "horizon": {"steps": 10, "dt": 2.0},
+        "obstacles": [{"shape": "circle", "center": [-3, 10], "radius": 2}],
+        "solver": {"time_limit": 600, "initial_guess": "astern", "max_iterations": 80}}"#;
+    let sc = Scenario::from_json(text).expect("valid");
+    let r = solved(&sc);
+    sailable_and_relaxable(&sc, &r);
+    let turn = r.states.iter().map(|x| x[5].abs()).fold(0.0, f64::max);
+    assert!(turn < 10.0, "turns at {turn} rad/s");
+}
+
 /// Rate limits too tight to turn away from an obstacle on the way to the
 /// goal: every plan toward the goal went 0.15 m into it ("no plan found
 /// keeps clear"), though holding the start's inputs keeps clear. The

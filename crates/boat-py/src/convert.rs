@@ -31,25 +31,31 @@ fn json_default<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     )))
 }
 
-/// Deepest nesting `find_nonfinite` looks into: the scenario format nests
-/// a few levels, and a cyclic or very deep value (which `json.dumps` has
-/// already refused) would otherwise overflow the stack.
+/// Deepest nesting `find_nonfinite` looks into, and the most values it
+/// visits: the scenario format nests a few levels, and a cyclic or very
+/// deep value (which `json.dumps` has already refused) would otherwise
+/// overflow the stack, or with two self-references take 2^64 paths.
 const MAX_DEPTH: usize = 64;
+const MAX_VISITS: usize = 1_000_000;
 
 /// The first non-finite float inside `obj`, with its path (`start[2]`, `boat.mass`).
 fn find_nonfinite(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Option<(String, f64)>> {
-    find_nonfinite_within(obj, path, MAX_DEPTH)
+    let mut visits = MAX_VISITS;
+    find_nonfinite_within(obj, path, MAX_DEPTH, &mut visits)
 }
 
 fn find_nonfinite_within(
     obj: &Bound<'_, PyAny>,
     path: &str,
     depth: usize,
+    visits: &mut usize,
 ) -> PyResult<Option<(String, f64)>> {
-    if depth == 0 {
+    if depth == 0 || *visits == 0 {
         return Ok(None);
     }
-    let inner = |v: &Bound<'_, PyAny>, p: &str| find_nonfinite_within(v, p, depth - 1);
+    *visits -= 1;
+    let mut inner =
+        |v: &Bound<'_, PyAny>, p: &str| find_nonfinite_within(v, p, depth - 1, &mut *visits);
     if let Ok(d) = obj.cast::<PyDict>() {
         for (k, v) in d.iter() {
             let key = k.str()?.to_string();

@@ -362,6 +362,12 @@ def test_cyclic_or_deep_values_are_errors_not_crashes(small_dict: dict) -> None:
         boatsqp.Scenario.from_dict({**small_dict, "boat": deep})
     with pytest.raises(boatsqp.ScenarioError):
         boatsqp.solve(small_dict, costed_starts=loop)
+    # two self-references: 2^64 paths to the depth limit (it hung)
+    twice: list = []
+    twice.append(twice)
+    twice.append(twice)
+    with pytest.raises(boatsqp.ScenarioError):
+        boatsqp.Scenario.from_dict({**small_dict, "obstacles": twice})
 
 
 def test_arrays_too_long_and_a_byte_order_mark(tmp_path: Path, small_dict: dict) -> None:

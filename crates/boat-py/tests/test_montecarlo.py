@@ -118,6 +118,7 @@ def test_the_result_pickles_and_the_worker_function_runs_alone(mpc_one_thread: b
     ({"substeps": 10**18}, "substeps"),  # would sail for ever
     ({"arrival": [1.0] * 5}, "arrival"),
     ({"arrival": 1.0}, "arrival"),
+    ({"arrival": "123456"}, "arrival"),
     ({"aim": [0.5] * 3}, "aim"),
     ({"replan_every": "often"}, "replan_every"),
     ({"margin": None}, "margin"),

@@ -213,13 +213,18 @@ impl SolveResult {
                 self.status.as_str(),
                 &format!(
                     "its plan breaks the {} ({}): relaxing the goal does not make a \
-                     scenario it solves (solve again with a larger time_limit or max_iterations)",
+                     scenario it solves{}",
                     if v.kind == ViolationKind::Dynamics {
                         "dynamics"
                     } else {
                         "thrust limits"
                     },
-                    v.message
+                    v.message,
+                    match self.status {
+                        SolveStatus::TimeLimit | SolveStatus::MaxIterations =>
+                            " (solve again with a larger time_limit or max_iterations)",
+                        _ => "",
+                    }
                 ),
             ));
         }
@@ -259,12 +264,33 @@ impl SolveResult {
                 "must have at least one",
             ));
         }
-        rows("states", self.states.len(), n + 1)?;
         rows("times", self.times.len(), n + 1)?;
+        self.check_trajectory()?;
+        self.check_status()
+    }
+
+    /// What a plan sailed must be: `N >= 1` inputs, `N + 1` states, a
+    /// positive finite `dt`, finite rows (the knot times are not read).
+    pub fn check_trajectory(&self) -> Result<(), crate::PlanError> {
+        let n = self.inputs.len();
+        if n == 0 {
+            return Err(crate::PlanError::invalid(
+                "inputs",
+                "0 rows",
+                "must have at least one",
+            ));
+        }
+        if self.states.len() != n + 1 {
+            return Err(crate::PlanError::invalid(
+                "states",
+                format!("{} rows", self.states.len()),
+                &format!("expected {}: one more than the {n} inputs", n + 1),
+            ));
+        }
         boat_dynamics::check_positive("dt", self.dt)?;
         boat_dynamics::check_finite_rows("states", &self.states)?;
         boat_dynamics::check_finite_rows("inputs", &self.inputs)?;
-        self.check_status()
+        Ok(())
     }
 
     /// A converged result is a success and an infeasible one is not (the

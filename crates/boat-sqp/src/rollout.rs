@@ -387,7 +387,7 @@ pub fn rollout(
 }
 
 /// What a helm needs to sail: a valid scenario, a plan of its steps with
-/// the shapes of a result (a positive finite dt, finite rows), substeps
+/// a trajectory's shapes (a positive finite dt, finite rows), substeps
 /// within `1 ..= MAX_SUBSTEPS` (1e18 sailed for ever) and an arrival
 /// tolerance of finite numbers >= 0; an error names the field.
 fn check_sailing(
@@ -404,7 +404,7 @@ fn check_sailing(
             &format!("must be within 1 ..= {MAX_SUBSTEPS}"),
         ));
     }
-    plan.check_shape().map_err(|e| match e {
+    plan.check_trajectory().map_err(|e| match e {
         PlanError::Scenario(m) => PlanError::Scenario(m.within("plan")),
         other => other,
     })?;

@@ -481,7 +481,8 @@ impl Hull {
                 for (i, p) in pts.iter().enumerate() {
                     check_point(&format!("hull.points[{i}]"), *p)?;
                     for (c, v) in p.iter().enumerate() {
-                        check_hull_size(&format!("hull.points[{i}][{c}]"), v.abs())?;
+                        let field = format!("hull.points[{i}][{c}]");
+                        check_range(&field, *v, -MAX_HULL, MAX_HULL, " m")?;
                     }
                 }
                 let text = points_text(&pts);

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+import numbers
 from dataclasses import dataclass
 from dataclasses import field as _field
 from typing import Any, Dict, List, Optional, Sequence, Tuple
@@ -424,7 +425,7 @@ def from_xarray(ds: Any, u: Optional[str] = None, v: Optional[str] = None, *,
         raise CurrentDataError(f"interpolation = {interpolation!r}: must be 'bicubic' or 'bilinear'")
     if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
         raise CurrentDataError(f"spacing = {spacing}: must be finite and > 0 (m)")
-    if not (isinstance(max_speed, (int, float)) and math.isfinite(max_speed) and max_speed > 0):
+    if not (isinstance(max_speed, numbers.Real) and math.isfinite(max_speed) and max_speed > 0):
         raise CurrentDataError(f"max_speed = {max_speed}: must be finite and > 0 (m/s)")
     try:
         # times, _FillValue and packing of a dataset built in memory (files are decoded on opening)

@@ -105,6 +105,8 @@ def _six(name: str, value: Any) -> Optional[List[float]]:
     """Six numbers (``arrival``, ``aim``), or None."""
     if value is None:
         return None
+    if isinstance(value, (str, bytes)):
+        raise ScenarioError(f"invalid {name} = {value!r}: must be six numbers (or None)")
     try:
         six = [float(v) for v in value]
     except (TypeError, ValueError):

@@ -95,7 +95,7 @@ pub(super) fn shortest_horizon(
         return None;
     }
     if r.dt <= dt * (1.0 + SAME_DT) {
-        return from_search_plan(scenario, &r, started, budget, used).map(Finding::Solved);
+        return from_search_plan(scenario, &r, started, budget, used, history).map(Finding::Solved);
     }
     let (have, need) = (n as f64 * dt, n as f64 * r.dt);
     Some(Finding::Longer(Violation {
@@ -112,13 +112,15 @@ pub(super) fn shortest_horizon(
 
 /// The fixed-time solve of `scenario` from the search's plan `found`, if it
 /// succeeds within what `budget` has left after `used` iterations (which
-/// it adds to).
+/// it adds to; a failed solve's steps join `history`, a successful one
+/// keeps its own).
 fn from_search_plan(
     scenario: &Scenario,
     found: &SolveResult,
     started: Instant,
     budget: &Budget,
     used: &mut usize,
+    history: &mut Vec<IterationRecord>,
 ) -> Option<Box<SolveResult>> {
     let left = budget.iterations.saturating_sub(*used);
     if left == 0 || budget.stop(*used).is_some() {
@@ -129,9 +131,16 @@ fn from_search_plan(
         inputs: found.inputs.iter().map(|u| Control::from(*u)).collect(),
         dt: None,
     };
-    let r = solve_within(scenario, Some(guess), started, budget.with_iterations(left)).ok()?;
+    let mut r = solve_within(scenario, Some(guess), started, budget.with_iterations(left)).ok()?;
     *used += r.iterations;
-    r.success.then(|| Box::new(r))
+    if r.success {
+        return Some(Box::new(r));
+    }
+    history.extend(std::mem::take(&mut r.history).into_iter().map(|mut h| {
+        h.subproblem_status = format!("{} (from the horizon search)", h.subproblem_status);
+        h
+    }));
+    None
 }
 
 /// Whether the route to the goal, when there is one, is longer than the

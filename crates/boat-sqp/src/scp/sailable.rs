@@ -100,7 +100,9 @@ fn rollout(ctx: &Ctx, cur: &Iterate) -> Option<Iterate> {
 }
 
 /// The inputs of `cur` sailed from the start (forward Euler only): the
-/// dynamics hold exactly, wherever that takes the boat.
+/// dynamics hold exactly, wherever that takes the boat, unless the motion
+/// leaves the ranges of a start state (forward Euler at long steps can
+/// blow up: 8780 rad/s at dt 2 s), which is no plan at all.
 fn sailed(ctx: &Ctx, cur: &Iterate) -> Option<Iterate> {
     if ctx.set.transcription != Transcription::ForwardEuler {
         return None;
@@ -112,7 +114,8 @@ fn sailed(ctx: &Ctx, cur: &Iterate) -> Option<Iterate> {
         let x = euler_step(&sc.boat, &sc.current, &xs[k], u, k as f64 * cur.dt, cur.dt);
         xs.push(x);
     }
-    Some(Iterate::new(ctx, xs, cur.us.clone(), cur.dt))
+    let plan = Iterate::new(ctx, xs, cur.us.clone(), cur.dt);
+    (plan.finite() && within_state_ranges(&plan)).then_some(plan)
 }
 
 /// The start's inputs (none given: no thrust) held over the horizon and
