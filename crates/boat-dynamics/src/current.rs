@@ -262,12 +262,15 @@ impl<'de> Deserialize<'de> for Samples {
 }
 
 impl Samples {
-    /// Sample `(n, j, i)`; a steady grid has the one frame 0.
+    /// Sample `(n, j, i)`; a steady grid has the one frame 0. NaN where
+    /// the samples do not reach (a grid that was not validated: ragged
+    /// rows panicked here).
     fn at(&self, n: usize, j: usize, i: usize) -> f64 {
-        match self {
-            Samples::Steady(rows) => rows[j][i],
-            Samples::Frames(frames) => frames[n][j][i],
-        }
+        let sample = match self {
+            Samples::Steady(rows) => rows.get(j).and_then(|r| r.get(i)),
+            Samples::Frames(frames) => frames.get(n).and_then(|f| f.get(j)).and_then(|r| r.get(i)),
+        };
+        sample.copied().unwrap_or(f64::NAN)
     }
 }
 
@@ -803,7 +806,16 @@ impl GridField {
     }
 
     pub(crate) fn sample(&self, x: f64, y: f64, t: f64) -> CurrentRates {
-        let (nx, ny) = (self.shape[0], self.shape[1]);
+        // a grid that was not validated (`validate` refuses these): NaN,
+        // not an index out of bounds
+        let frames_ok = self.is_steady() || self.shape.get(2).is_some_and(|&nt| nt >= 2);
+        let (nx, ny) = match (self.shape.first(), self.shape.get(1)) {
+            (Some(&nx), Some(&ny)) if nx >= 2 && ny >= 2 && frames_ok => (nx, ny),
+            _ => {
+                let nan = Vector2::repeat(f64::NAN);
+                return (nan, Matrix2::repeat(f64::NAN), nan);
+            }
+        };
         let (i, tx, inx) = Self::locate(x, self.origin[0], self.spacing[0], nx);
         let (j, ty, iny) = Self::locate(y, self.origin[1], self.spacing[1], ny);
         let (wx, dwx, offsets) = axis_weights(self.interpolation, tx);

@@ -375,3 +375,31 @@ fn bicubic_reproduces_biquadratic_field_in_interior_cells() {
     let g = grid_from(Interpolation::Bicubic, |x, y, _, _| q(x, y).0);
     check_reproduces(&g, ([1, NX - 2], [1, NY - 2]), q);
 }
+
+/// A grid built in code and never validated (ragged rows, one sample, no
+/// shape) panicked with an index out of bounds inside `velocity`; it now
+/// answers NaN, which `validate` (and every solve) refuses first.
+#[test]
+fn an_unvalidated_grid_answers_nan_not_a_panic() {
+    let ragged = GridField::steady(
+        [0.0, 0.0],
+        [1.0, 1.0],
+        vec![vec![0.1, 0.2, 0.3], vec![0.1]],
+        vec![vec![0.0; 3], vec![0.0]],
+        Interpolation::Bicubic,
+    );
+    let one = GridField::steady(
+        [0.0, 0.0],
+        [1.0, 1.0],
+        vec![vec![0.1]],
+        vec![vec![0.0]],
+        Interpolation::Bilinear,
+    );
+    let mut shapeless = one.clone();
+    shapeless.shape = vec![];
+    for g in [ragged, one, shapeless] {
+        assert!(g.validate().is_err());
+        let v = CurrentField::Grid(g).velocity(1.5, 0.5, 0.0);
+        assert!(v.x.is_nan() || v.y.is_nan(), "{v:?}");
+    }
+}
