@@ -64,7 +64,10 @@ where
 {
     for (k, row) in rows.into_iter().enumerate() {
         for (i, v) in row.into_iter().enumerate() {
-            check_finite(&format!("{name}[{k}][{i}]"), *v)?;
+            // the name is formatted for the one that fails, not for each
+            if !v.is_finite() {
+                check_finite(&format!("{name}[{k}][{i}]"), *v)?;
+            }
         }
     }
     Ok(())

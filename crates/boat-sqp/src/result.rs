@@ -172,6 +172,18 @@ pub struct SolveResult {
     pub history: Vec<IterationRecord>,
 }
 
+/// A table of `got` rows where one more than the `n` inputs belong.
+fn one_more_than_inputs(field: &str, got: usize, n: usize) -> Result<(), crate::PlanError> {
+    if got == n + 1 {
+        return Ok(());
+    }
+    Err(crate::PlanError::invalid(
+        field,
+        format!("{got} rows"),
+        &format!("expected {}: one more than the {n} inputs", n + 1),
+    ))
+}
+
 /// The relative margin a relaxed tolerance adds to a reported shortfall ...
 pub const RELAX_MARGIN: f64 = 1e-3;
 /// ... and the absolute one, in the component's units.
@@ -245,27 +257,8 @@ impl SolveResult {
     /// and knot times, a positive finite `dt`, finite states and inputs;
     /// an error names the field.
     pub fn check_shape(&self) -> Result<(), crate::PlanError> {
-        let n = self.inputs.len();
-        let rows = |field: &str, got: usize, want: usize| {
-            if got == want {
-                Ok(())
-            } else {
-                Err(crate::PlanError::invalid(
-                    field,
-                    format!("{got} rows"),
-                    &format!("expected {want}: one more than the {n} inputs"),
-                ))
-            }
-        };
-        if n == 0 {
-            return Err(crate::PlanError::invalid(
-                "inputs",
-                "0 rows",
-                "must have at least one",
-            ));
-        }
-        rows("times", self.times.len(), n + 1)?;
         self.check_trajectory()?;
+        one_more_than_inputs("times", self.times.len(), self.inputs.len())?;
         self.check_status()
     }
 
@@ -280,13 +273,7 @@ impl SolveResult {
                 "must have at least one",
             ));
         }
-        if self.states.len() != n + 1 {
-            return Err(crate::PlanError::invalid(
-                "states",
-                format!("{} rows", self.states.len()),
-                &format!("expected {}: one more than the {n} inputs", n + 1),
-            ));
-        }
+        one_more_than_inputs("states", self.states.len(), n)?;
         boat_dynamics::check_positive("dt", self.dt)?;
         boat_dynamics::check_finite_rows("states", &self.states)?;
         boat_dynamics::check_finite_rows("inputs", &self.inputs)?;

@@ -112,8 +112,8 @@ pub(super) fn shortest_horizon(
 
 /// The fixed-time solve of `scenario` from the search's plan `found`, if it
 /// succeeds within what `budget` has left after `used` iterations (which
-/// it adds to; a failed solve's steps join `history`, a successful one
-/// keeps its own).
+/// it adds to; its steps are marked "from the horizon search", and join
+/// `history` when it fails, while a successful one keeps them).
 fn from_search_plan(
     scenario: &Scenario,
     found: &SolveResult,
@@ -133,13 +133,13 @@ fn from_search_plan(
     };
     let mut r = solve_within(scenario, Some(guess), started, budget.with_iterations(left)).ok()?;
     *used += r.iterations;
+    for h in &mut r.history {
+        h.subproblem_status = format!("{} (from the horizon search)", h.subproblem_status);
+    }
     if r.success {
         return Some(Box::new(r));
     }
-    history.extend(std::mem::take(&mut r.history).into_iter().map(|mut h| {
-        h.subproblem_status = format!("{} (from the horizon search)", h.subproblem_status);
-        h
-    }));
+    history.append(&mut r.history);
     None
 }
 

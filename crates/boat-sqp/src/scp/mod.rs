@@ -167,15 +167,32 @@ fn check_guess(g: &Guess, n: usize) -> Result<(), PlanError> {
 /// values, 1e300 m, overflow the model into NaN defects), every thrust
 /// within [`MAX_THRUST`] and every angle within as many turns as a heading.
 fn check_guess_ranges(g: &Guess) -> Result<(), PlanError> {
+    // each check runs unnamed first: the name is formatted for the entry
+    // that fails, not for each of the N x 8
+    let named = |check: &dyn Fn(&str) -> Result<(), PlanError>, field: &dyn Fn() -> String| {
+        check("").or_else(|_| check(&field()))
+    };
     for (k, x) in g.states.iter().enumerate() {
         for (i, v) in x.iter().enumerate() {
-            check_state_component(&format!("initial_guess.states[{k}][{i}]"), i, *v)?;
+            named(&|f| check_state_component(f, i, *v), &|| {
+                format!("initial_guess.states[{k}][{i}]")
+            })?;
         }
     }
     for (k, u) in g.inputs.iter().enumerate() {
-        let field = |i: usize| format!("initial_guess.inputs[{k}][{i}]");
-        boat_dynamics::check_range(&field(0), u[0], -MAX_THRUST, MAX_THRUST, " N")?;
-        check_state_component(&field(1), 2, u[1])?;
+        let thrust = |f: &str| {
+            Ok(boat_dynamics::check_range(
+                f,
+                u[0],
+                -MAX_THRUST,
+                MAX_THRUST,
+                " N",
+            )?)
+        };
+        named(&thrust, &|| format!("initial_guess.inputs[{k}][0]"))?;
+        named(&|f| check_state_component(f, 2, u[1]), &|| {
+            format!("initial_guess.inputs[{k}][1]")
+        })?;
     }
     Ok(())
 }

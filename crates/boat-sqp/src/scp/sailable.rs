@@ -168,10 +168,7 @@ pub(super) fn settle(scenario: &Scenario, r: &mut SolveResult, started: Instant,
 fn adopt(r: &mut SolveResult, fixed: SolveResult, used: usize, more: usize) {
     let verdict = std::mem::take(&mut r.message);
     let mut history = std::mem::take(&mut r.history);
-    history.extend(fixed.history.iter().cloned().map(|mut h| {
-        h.subproblem_status = format!("{} (from the horizon search)", h.subproblem_status);
-        h
-    }));
+    history.extend(fixed.history.iter().cloned());
     *r = SolveResult {
         message: format!(
             "{} from the plan of the horizon search, which found the scenario's own duration \
